@@ -1,0 +1,188 @@
+//! Adapter and device selection: "auto" prefers a real GPU and falls back to lavapipe, "cpu"
+//! forces lavapipe, anything else picks the adapter whose name contains it.
+
+use crate::error::{Error, Result};
+use std::sync::{Arc, Mutex};
+
+/// An adapter as the user sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+}
+
+impl From<&wgpu::AdapterInfo> for AdapterSummary {
+    fn from(i: &wgpu::AdapterInfo) -> Self {
+        AdapterSummary {
+            name: i.name.clone(),
+            backend: format!("{:?}", i.backend),
+            device_type: format!("{:?}", i.device_type),
+            driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
+        }
+    }
+}
+
+pub struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub timestamps: bool,
+    /// Validation errors wgpu reported outside an error scope; checked after every frame so a
+    /// failure becomes an `Error`, never a panic.
+    errors: Arc<Mutex<Vec<String>>>,
+}
+
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = wgpu::Backends::VULKAN;
+    // Indirect-dispatch validation adds a pass before every indirect dispatch; our producers
+    // never count more workgroups than the queue holds, so it is off unless asked for.
+    if std::env::var_os("WGPU_VALIDATION_INDIRECT_CALL").is_none() {
+        desc.flags.remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
+    }
+    wgpu::Instance::new(desc)
+}
+
+/// Every Vulkan adapter on this machine.
+pub fn adapters() -> Vec<AdapterSummary> {
+    pollster::block_on(instance().enumerate_adapters(wgpu::Backends::VULKAN))
+        .iter()
+        .map(|a| AdapterSummary::from(&a.get_info()))
+        .collect()
+}
+
+fn pick(all: Vec<wgpu::Adapter>, selector: &str) -> Result<wgpu::Adapter> {
+    let names = || {
+        all.iter()
+            .map(|a| format!("'{}'", a.get_info().name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if all.is_empty() {
+        return Err(Error::Device(
+            "no Vulkan adapter found: install a GPU driver, or Mesa's lavapipe for the CPU \
+             (apt-get install mesa-vulkan-drivers libvulkan1)"
+                .into(),
+        ));
+    }
+    let is_cpu = |a: &wgpu::Adapter| a.get_info().device_type == wgpu::DeviceType::Cpu;
+    let env = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
+    let sel = match (selector, env.as_deref()) {
+        ("auto", Some(name)) => name.to_string(),
+        _ => selector.to_string(),
+    };
+    let found = match sel.as_str() {
+        "auto" => {
+            let rank = |a: &wgpu::Adapter| match a.get_info().device_type {
+                wgpu::DeviceType::DiscreteGpu => 0,
+                wgpu::DeviceType::IntegratedGpu => 1,
+                wgpu::DeviceType::VirtualGpu => 2,
+                wgpu::DeviceType::Other => 3,
+                wgpu::DeviceType::Cpu => 4,
+            };
+            let best = all.iter().map(rank).min();
+            all.iter().position(|a| Some(rank(a)) == best)
+        }
+        "cpu" => all.iter().position(is_cpu),
+        name => {
+            let n = name.to_lowercase();
+            all.iter()
+                .position(|a| a.get_info().name.to_lowercase().contains(&n))
+        }
+    };
+    match found {
+        Some(i) => Ok(all.into_iter().nth(i).expect("index from position")),
+        None if sel == "cpu" => Err(Error::Device(format!(
+            "device='cpu' needs Mesa's lavapipe (apt-get install mesa-vulkan-drivers); adapters here: {}",
+            names()
+        ))),
+        None => Err(Error::Device(format!(
+            "no adapter matches '{sel}'; use 'auto', 'cpu' or part of one of: {}",
+            names()
+        ))),
+    }
+}
+
+impl Gpu {
+    pub fn open(selector: &str) -> Result<Gpu> {
+        let inst = instance();
+        let all = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN));
+        let adapter = pick(all, selector)?;
+        let info = adapter.get_info();
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let mut features = wgpu::Features::empty();
+        if timestamps {
+            features |= wgpu::Features::TIMESTAMP_QUERY;
+        }
+        // The adapter's own limits: the defaults cap storage bindings at 128 MiB everywhere.
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("rrm"),
+            required_features: features,
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Device(format!("could not open '{}': {e}", info.name)))?;
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            sink.lock().expect("error sink").push(e.to_string());
+        }));
+        Ok(Gpu {
+            device,
+            queue,
+            info,
+            limits,
+            timestamps,
+            errors,
+        })
+    }
+
+    /// Fails with the first wgpu error reported since the last call.
+    pub fn take_error(&self) -> Result<()> {
+        let mut errs = self.errors.lock().expect("error sink");
+        if errs.is_empty() {
+            Ok(())
+        } else {
+            let first = errs.remove(0);
+            errs.clear();
+            Err(Error::Device(format!("GPU error: {first}")))
+        }
+    }
+
+    /// Blocks until all submitted work has finished.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
+        self.take_error()
+    }
+
+    /// Copies `size` bytes of `src` back to the host through `staging` (MAP_READ).
+    pub fn read_buffer(&self, staging: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let slot: Arc<Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>> =
+            Arc::new(Mutex::new(None));
+        let s = slot.clone();
+        staging.map_async(wgpu::MapMode::Read, 0..size, move |r| {
+            *s.lock().expect("map slot") = Some(r);
+        });
+        self.wait()?;
+        match slot.lock().expect("map slot").take() {
+            Some(Ok(())) => {}
+            other => {
+                return Err(Error::Device(format!(
+                    "mapping a readback buffer failed: {other:?}"
+                )))
+            }
+        }
+        let data = staging
+            .get_mapped_range(0..size)
+            .map_err(|e| Error::Device(format!("readback: {e}")))?
+            .to_vec();
+        staging.unmap();
+        Ok(data)
+    }
+}

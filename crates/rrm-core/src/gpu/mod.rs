@@ -1,0 +1,8 @@
+//! wgpu plumbing: adapter selection, the Pod mirrors of GPU structs, shader assembly, pipelines.
+
+mod device;
+pub mod pipelines;
+pub mod shaders;
+pub mod types;
+
+pub use device::{adapters, AdapterSummary, Gpu};

@@ -1,0 +1,120 @@
+//! Bind group layouts and compute pipelines, specialised per scene with WGSL override constants.
+
+use super::shaders::{source, Pass};
+use crate::error::{Error, Result};
+use crate::scene::Features;
+use std::borrow::Cow;
+
+pub struct Pipelines {
+    pub globals: wgpu::BindGroupLayout,
+    pub targets: wgpu::BindGroupLayout,
+    pub queues: wgpu::BindGroupLayout,
+    pub primary: wgpu::ComputePipeline,
+    /// None when the scene has depth 0: no secondary code is even compiled.
+    pub secondary: Option<wgpu::ComputePipeline>,
+    pub resolve: Option<wgpu::ComputePipeline>,
+}
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
+}
+
+fn uniform(dynamic: bool) -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Uniform,
+        has_dynamic_offset: dynamic,
+        min_binding_size: None,
+    }
+}
+
+fn storage() -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only: false },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    }
+}
+
+/// The override constants for a scene's features.
+pub fn constants(f: &Features) -> Vec<(&'static str, f64)> {
+    let b = |x: bool| if x { 1.0 } else { 0.0 };
+    vec![
+        ("MAX_DEPTH", f64::from(f.max_depth)),
+        ("NUM_SPHERES", f64::from(f.num_spheres)),
+        ("NUM_PLANES", f64::from(f.num_planes)),
+        ("HAS_REFLECTION", b(f.has_reflection)),
+        ("HAS_REFRACTION", b(f.has_refraction)),
+        ("SHADOWS", b(f.shadows)),
+    ]
+}
+
+impl Pipelines {
+    pub fn new(device: &wgpu::Device, features: &Features) -> Result<Self> {
+        let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let globals = layout("globals", &[entry(0, uniform(false)), entry(1, uniform(false))]);
+        let targets = layout(
+            "targets",
+            &[entry(0, storage()), entry(1, storage()), entry(2, storage())],
+        );
+        let queues = layout(
+            "queues",
+            &[
+                entry(0, storage()),
+                entry(1, storage()),
+                entry(2, storage()),
+                entry(3, uniform(true)),
+                entry(4, storage()),
+            ],
+        );
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rrm"),
+            bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues)],
+            immediate_size: 0,
+        });
+        let consts = constants(features);
+        let make = |pass: Pass| -> Result<wgpu::ComputePipeline> {
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(pass.name()),
+                source: wgpu::ShaderSource::Wgsl(Cow::Owned(source(pass))),
+            });
+            let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(pass.name()),
+                layout: Some(&pl),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &consts,
+                    zero_initialize_workgroup_memory: false,
+                },
+                cache: None,
+            });
+            match pollster::block_on(scope.pop()) {
+                None => Ok(p),
+                Some(e) => Err(Error::Device(format!(
+                    "building the {} pipeline failed: {e}",
+                    pass.name()
+                ))),
+            }
+        };
+        let deep = features.max_depth > 0;
+        Ok(Pipelines {
+            primary: make(Pass::Primary)?,
+            secondary: if deep { Some(make(Pass::Secondary)?) } else { None },
+            resolve: if deep { Some(make(Pass::Resolve)?) } else { None },
+            globals,
+            targets,
+            queues,
+        })
+    }
+}

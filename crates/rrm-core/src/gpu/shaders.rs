@@ -1,0 +1,47 @@
+//! WGSL assembly: WGSL has no includes, so each pass is the shared common/ files followed by the
+//! pass's own file.
+
+const COMMON: [(&str, &str); 4] = [
+    ("common/types.wgsl", include_str!("../../../../shaders/common/types.wgsl")),
+    ("common/schedule.wgsl", include_str!("../../../../shaders/common/schedule.wgsl")),
+    ("common/intersect.wgsl", include_str!("../../../../shaders/common/intersect.wgsl")),
+    ("common/shade.wgsl", include_str!("../../../../shaders/common/shade.wgsl")),
+];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    Primary,
+    Secondary,
+    Resolve,
+}
+
+impl Pass {
+    pub const ALL: [Pass; 3] = [Pass::Primary, Pass::Secondary, Pass::Resolve];
+
+    pub fn file(self) -> (&'static str, &'static str) {
+        match self {
+            Pass::Primary => ("primary.wgsl", include_str!("../../../../shaders/primary.wgsl")),
+            Pass::Secondary => ("secondary.wgsl", include_str!("../../../../shaders/secondary.wgsl")),
+            Pass::Resolve => ("resolve.wgsl", include_str!("../../../../shaders/resolve.wgsl")),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Primary => "primary",
+            Pass::Secondary => "secondary",
+            Pass::Resolve => "resolve",
+        }
+    }
+}
+
+/// The common declarations alone (what the layout test reflects).
+pub fn common_source() -> String {
+    COMMON.iter().map(|(name, src)| format!("// ---- {name}\n{src}\n")).collect()
+}
+
+/// The full WGSL source of one pass.
+pub fn source(pass: Pass) -> String {
+    let (name, src) = pass.file();
+    format!("{}// ---- {name}\n{src}", common_source())
+}

@@ -1,0 +1,15 @@
+//! rrm-core: a Whitted ray tracer on wgpu compute with Refresh Rate Modulation (Smith, Booth and
+//! Bailey, GRAPP 2014). The fovea is traced every frame, the periphery once every N frames, and a
+//! persistent GPU pixel buffer keeps the stale pixels.
+
+pub mod error;
+pub mod gpu;
+pub mod reference;
+pub mod render;
+pub mod rrm;
+pub mod scene;
+
+pub use error::{Error, Result};
+pub use render::{FrameStats, Renderer};
+pub use rrm::{Display, RefreshOrder, Schedule, ScheduleConfig};
+pub use scene::{Camera, Scene};

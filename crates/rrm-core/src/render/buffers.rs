@@ -1,0 +1,167 @@
+//! GPU buffers of a renderer: the persistent targets, the shared scratch (accumulators, ray
+//! queues, control), and the readback staging.
+
+use crate::error::{Error, Result};
+use crate::gpu::types::{ControlGpu, DispatchArgsGpu, PassInfoGpu, RayGpu, WG};
+use crate::gpu::Gpu;
+use wgpu::util::DeviceExt;
+
+/// A persistent image: display-ready RGBA8 and the frame each pixel was last traced.
+pub struct Target {
+    pub pixels: wgpu::Buffer,
+    pub last: wgpu::Buffer,
+    pub bind_group: wgpu::BindGroup,
+}
+
+/// Marks a pixel that has never been traced in `last_refresh`.
+pub const NEVER: u32 = u32::MAX;
+
+/// Dynamic-offset stride of the per-level PassInfo uniforms.
+pub const PASS_STRIDE: u64 = 256;
+
+pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64, extra: wgpu::BufferUsages) -> Result<wgpu::Buffer> {
+    let max = gpu.limits.max_storage_buffer_binding_size;
+    if size > max {
+        return Err(Error::InvalidArgument(format!(
+            "the {label} buffer would need {size} bytes, more than the {max} bytes '{}' allows \
+             in one storage binding: use a smaller image",
+            gpu.info.name
+        )));
+    }
+    Ok(gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(4),
+        usage: wgpu::BufferUsages::STORAGE | extra,
+        mapped_at_creation: false,
+    }))
+}
+
+impl Target {
+    pub fn new(gpu: &Gpu, layout: &wgpu::BindGroupLayout, pixels_n: u64, accum: &wgpu::Buffer) -> Result<Target> {
+        let pixels = storage_buffer(
+            gpu,
+            "pixels",
+            pixels_n * 4,
+            wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        )?;
+        // Starts all NEVER; the buffers are never cleared afterwards.
+        let last = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("last_refresh"),
+            contents: &vec![0xFF; (pixels_n * 4) as usize],
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("targets"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: pixels.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: last.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: accum.as_entire_binding() },
+            ],
+        });
+        Ok(Target { pixels, last, bind_group })
+    }
+}
+
+/// Scratch shared by every frame: nothing in it survives from one frame to the next.
+pub struct Scratch {
+    pub accum: wgpu::Buffer,
+    pub control: wgpu::Buffer,
+    /// Level d is dispatched from `args[d % 2]` and counts level d + 1 into the other one.
+    pub args: [wgpu::Buffer; 2],
+    /// Bind groups for even and odd levels: level d reads queue (d + 1) % 2, writes queue d % 2
+    /// and the arguments of level d + 1 into `args[(d + 1) % 2]`.
+    pub queue_groups: [wgpu::BindGroup; 2],
+    pub queue_capacity: u32,
+    // Kept with the bind groups that use them.
+    _queues: [wgpu::Buffer; 2],
+    _pass_info: wgpu::Buffer,
+}
+
+impl Scratch {
+    pub fn new(gpu: &Gpu, layout: &wgpu::BindGroupLayout, pixels_n: u64, depth: u32) -> Result<Scratch> {
+        let ray = std::mem::size_of::<RayGpu>() as u64;
+        // One ray per pixel per level is ample for Whitted scenes; the cap keeps a queue inside one
+        // storage binding and its indirect dispatch inside the workgroup-count limit.
+        let capacity = if depth == 0 {
+            1
+        } else {
+            pixels_n
+                .min(gpu.limits.max_storage_buffer_binding_size / ray)
+                .min(u64::from(gpu.limits.max_compute_workgroups_per_dimension) * u64::from(WG))
+        };
+        let accum_bytes = if depth == 0 { 4 } else { pixels_n * 12 };
+        let accum = storage_buffer(gpu, "accumulators", accum_bytes, wgpu::BufferUsages::empty())?;
+        let queue = |label| storage_buffer(gpu, label, capacity * ray, wgpu::BufferUsages::empty());
+        let queues = [queue("ray queue 0")?, queue("ray queue 1")?];
+        let control = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("control"),
+            size: std::mem::size_of::<ControlGpu>() as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let args_buffer = |label| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<DispatchArgsGpu>() as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let args = [args_buffer("dispatch args 0"), args_buffer("dispatch args 1")];
+        let levels = crate::gpu::types::MAX_LEVELS as u64;
+        let mut info = vec![0u8; (PASS_STRIDE * levels) as usize];
+        for d in 0..levels {
+            let p = PassInfoGpu { level: d as u32, _pad: [0; 3] };
+            let at = (d * PASS_STRIDE) as usize;
+            info[at..at + 16].copy_from_slice(bytemuck::bytes_of(&p));
+        }
+        let pass_info = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("pass info"),
+            contents: &info,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let group = |input: &wgpu::Buffer, output: &wgpu::Buffer, next_args: &wgpu::Buffer| {
+            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("queues"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: control.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &pass_info,
+                            offset: 0,
+                            size: wgpu::BufferSize::new(16),
+                        }),
+                    },
+                    wgpu::BindGroupEntry { binding: 4, resource: next_args.as_entire_binding() },
+                ],
+            })
+        };
+        let queue_groups = [
+            group(&queues[1], &queues[0], &args[1]),
+            group(&queues[0], &queues[1], &args[0]),
+        ];
+        Ok(Scratch {
+            accum,
+            control,
+            args,
+            queue_groups,
+            queue_capacity: capacity as u32,
+            _queues: queues,
+            _pass_info: pass_info,
+        })
+    }
+}
+
+pub fn readback_buffer(gpu: &Gpu, label: &str, size: u64) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(4),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}

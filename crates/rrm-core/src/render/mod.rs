@@ -1,0 +1,361 @@
+//! The frame loop: primary pass, compacted secondary passes, resolve, persistent buffer, readback.
+
+mod buffers;
+mod timing;
+
+use crate::error::{check_finite, invalid, Result};
+use crate::gpu::pipelines::Pipelines;
+use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEVELS, WG};
+use crate::gpu::Gpu;
+use crate::rrm::{FramePlan, Schedule, ScheduleConfig};
+use crate::scene::{Camera, Features, ObjectUpdate, Scene};
+use bytemuck::Zeroable;
+use buffers::{readback_buffer, Scratch, Target, PASS_STRIDE};
+use std::time::Instant;
+use timing::Timer;
+
+pub use buffers::NEVER;
+
+/// What the last rendered frame did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameStats {
+    /// "rrm" for `step()`, "full" for `render_full()`.
+    pub kind: &'static str,
+    pub frame: u64,
+    pub primary_rays: u64,
+    /// Rays traced by secondary level 1, 2, ... (counted on the GPU).
+    pub secondary_rays: Vec<u64>,
+    pub dropped_rays: u64,
+    /// GPU time of each pass, from timestamp queries; empty where the adapter has none.
+    pub gpu_ms: Vec<(String, f64)>,
+    /// CPU time to schedule, encode and submit the frame.
+    pub cpu_ms: f64,
+    /// Wall time from the start of the call until the GPU finished the frame.
+    pub frame_ms: f64,
+}
+
+pub struct Renderer {
+    gpu: Gpu,
+    scene: Scene,
+    features: Features,
+    pipelines: Pipelines,
+    width: u32,
+    height: u32,
+    schedule: Schedule,
+    gaze: (f32, f32),
+    frame: u64,
+    scene_dirty: bool,
+    scene_buf: wgpu::Buffer,
+    frame_buf: wgpu::Buffer,
+    full_frame_buf: wgpu::Buffer,
+    globals: wgpu::BindGroup,
+    full_globals: wgpu::BindGroup,
+    scratch: Scratch,
+    target: Target,
+    full_target: Option<Target>,
+    staging: wgpu::Buffer,
+    control_readback: wgpu::Buffer,
+    timer: Option<Timer>,
+    stats: FrameStats,
+    /// Whether `stats.secondary_rays` and `gpu_ms` still need reading from the GPU.
+    stats_pending: bool,
+}
+
+fn uniform_buffer(gpu: &Gpu, label: &str, size: usize) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Splits a workgroup count over x and y when it exceeds the per-dimension limit.
+fn dispatch_dims(workgroups: u32, max: u32) -> (u32, u32) {
+    if workgroups <= max {
+        (workgroups, 1)
+    } else {
+        let y = workgroups.div_ceil(max);
+        (workgroups.div_ceil(y), y)
+    }
+}
+
+impl Renderer {
+    pub fn new(scene: Scene, width: u32, height: u32, device: &str) -> Result<Renderer> {
+        scene.validate()?;
+        let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
+        let gpu = Gpu::open(device)?;
+        let features = scene.features();
+        let pipelines = Pipelines::new(&gpu.device, &features)?;
+        let pixels_n = u64::from(width) * u64::from(height);
+        let scratch = Scratch::new(&gpu, &pipelines.queues, pixels_n, features.max_depth)?;
+        let target = Target::new(&gpu, &pipelines.targets, pixels_n, &scratch.accum)?;
+        let scene_buf = uniform_buffer(&gpu, "scene", std::mem::size_of::<SceneGpu>());
+        let frame_buf = uniform_buffer(&gpu, "frame", std::mem::size_of::<FrameGpu>());
+        let full_frame_buf = uniform_buffer(&gpu, "full frame", std::mem::size_of::<FrameGpu>());
+        let globals_for = |fb: &wgpu::Buffer| {
+            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("globals"),
+                layout: &pipelines.globals,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: fb.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: scene_buf.as_entire_binding() },
+                ],
+            })
+        };
+        let globals = globals_for(&frame_buf);
+        let full_globals = globals_for(&full_frame_buf);
+        let staging = readback_buffer(&gpu, "image readback", pixels_n * 4);
+        let control_readback = readback_buffer(&gpu, "control readback", std::mem::size_of::<ControlGpu>() as u64);
+        let timer = Timer::new(&gpu, features.max_depth + 2);
+        gpu.take_error()?;
+        Ok(Renderer {
+            gaze: (width as f32 * 0.5, height as f32 * 0.5),
+            gpu,
+            scene,
+            features,
+            pipelines,
+            width,
+            height,
+            schedule,
+            frame: 0,
+            scene_dirty: true,
+            scene_buf,
+            frame_buf,
+            full_frame_buf,
+            globals,
+            full_globals,
+            scratch,
+            target,
+            full_target: None,
+            staging,
+            control_readback,
+            timer,
+            stats: FrameStats::default(),
+            stats_pending: false,
+        })
+    }
+
+    pub fn adapter(&self) -> &wgpu::AdapterInfo {
+        &self.gpu.info
+    }
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    pub fn features(&self) -> Features {
+        self.features
+    }
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+    pub fn gaze(&self) -> (f32, f32) {
+        self.gaze
+    }
+    /// Index of the next RRM frame.
+    pub fn frame(&self) -> u64 {
+        self.frame
+    }
+    pub fn queue_capacity(&self) -> u32 {
+        self.scratch.queue_capacity
+    }
+
+    /// Replaces the schedule; takes effect at the next frame. Nothing on the GPU is rebuilt.
+    pub fn configure(&mut self, config: ScheduleConfig) -> Result<()> {
+        self.schedule = Schedule::new(self.width, self.height, config)?;
+        Ok(())
+    }
+
+    /// Gaze in image pixels, top-left origin. Off-screen positions are allowed.
+    pub fn set_gaze(&mut self, x: f32, y: f32) -> Result<()> {
+        check_finite("gaze", &[x, y])?;
+        self.gaze = (x, y);
+        Ok(())
+    }
+
+    pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
+        camera.validate()?;
+        self.scene.camera = camera;
+        Ok(())
+    }
+
+    /// Moves or resizes a named scene object from the next frame on.
+    pub fn update_object(&mut self, name: &str, update: ObjectUpdate) -> Result<()> {
+        self.scene.update_object(name, update)?;
+        self.scene_dirty = true;
+        Ok(())
+    }
+
+    fn frame_uniform(&self, schedule: &Schedule, plan: &FramePlan, frame: u64) -> FrameGpu {
+        let ip = self.scene.camera.image_plane(self.width, self.height);
+        let v = |a: glam::Vec3| [a.x, a.y, a.z, 0.0];
+        let c = &schedule.config;
+        FrameGpu {
+            eye: v(self.scene.camera.eye),
+            corner: v(ip.corner),
+            du: v(ip.du),
+            dv: v(ip.dv),
+            size: [self.width, self.height],
+            block: [c.block.0, c.block.1],
+            blocks: [schedule.blocks.0, schedule.blocks.1],
+            group: [c.group.0, c.group.1],
+            groups: [schedule.groups.0, schedule.groups.1],
+            cell: [plan.cell.0, plan.cell.1],
+            fovea_origin: [plan.fovea_origin.0, plan.fovea_origin.1],
+            fovea_size: [schedule.fovea_blocks.0, schedule.fovea_blocks.1],
+            frame: frame as u32,
+            queue_capacity: self.scratch.queue_capacity,
+            _pad: [0; 2],
+        }
+    }
+
+    /// Records and submits one frame of `schedule` into `target`; waits for it to finish.
+    fn render(&mut self, full: bool, readback: bool) -> Result<Option<Vec<u8>>> {
+        let t0 = Instant::now();
+        if self.scene_dirty {
+            self.scene.validate()?;
+            let s = SceneGpu::from_scene(&self.scene);
+            self.gpu.queue.write_buffer(&self.scene_buf, 0, bytemuck::bytes_of(&s));
+            self.scene_dirty = false;
+        }
+        let schedule = if full {
+            Schedule::new(self.width, self.height, ScheduleConfig::full(self.schedule.config.block))?
+        } else {
+            self.schedule.clone()
+        };
+        let plan = schedule.plan(self.gaze, self.frame);
+        let fu = self.frame_uniform(&schedule, &plan, self.frame);
+        if full && self.full_target.is_none() {
+            let n = u64::from(self.width) * u64::from(self.height);
+            self.full_target = Some(Target::new(&self.gpu, &self.pipelines.targets, n, &self.scratch.accum)?);
+        }
+        let (frame_buf, globals, target) = if full {
+            (&self.full_frame_buf, &self.full_globals, self.full_target.as_ref().expect("created above"))
+        } else {
+            (&self.frame_buf, &self.globals, &self.target)
+        };
+        let q = &self.gpu.queue;
+        q.write_buffer(frame_buf, 0, bytemuck::bytes_of(&fu));
+        q.write_buffer(&self.scratch.control, 0, bytemuck::bytes_of(&ControlGpu::zeroed()));
+        for a in &self.scratch.args {
+            q.write_buffer(a, 0, bytemuck::bytes_of(&DispatchArgsGpu::reset()));
+        }
+
+        let mut enc = self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let workgroups = u32::try_from(schedule.invocations().div_ceil(u64::from(WG)))
+            .map_err(|_| invalid("image too large to dispatch"))?;
+        let (wx, wy) = dispatch_dims(workgroups, self.gpu.limits.max_compute_workgroups_per_dimension);
+        let depth = self.features.max_depth;
+        let mut pass_index = 0u32;
+        let timer = self.timer.as_ref();
+        let mut pass = |enc: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::ComputePipeline, level: u32, indirect: bool| {
+            let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: timer.and_then(|t| t.writes(pass_index)),
+            });
+            pass_index += 1;
+            p.set_pipeline(pipeline);
+            p.set_bind_group(0, globals, &[]);
+            p.set_bind_group(1, &target.bind_group, &[]);
+            p.set_bind_group(2, &self.scratch.queue_groups[(level % 2) as usize], &[(u64::from(level) * PASS_STRIDE) as u32]);
+            if indirect {
+                p.dispatch_workgroups_indirect(&self.scratch.args[(level % 2) as usize], DispatchArgsGpu::offset(level));
+            } else {
+                p.dispatch_workgroups(wx, wy, 1);
+            }
+        };
+        pass(&mut enc, "primary", &self.pipelines.primary, 0, false);
+        if let (Some(sec), Some(res)) = (&self.pipelines.secondary, &self.pipelines.resolve) {
+            for level in 1..=depth {
+                pass(&mut enc, "secondary", sec, level, true);
+            }
+            pass(&mut enc, "resolve", res, 0, false);
+        }
+        let passes = pass_index;
+        if let Some(t) = self.timer.as_mut() {
+            t.used = passes;
+            t.resolve(&mut enc);
+        }
+        let control_size = std::mem::size_of::<ControlGpu>() as u64;
+        enc.copy_buffer_to_buffer(&self.scratch.control, 0, &self.control_readback, 0, control_size);
+        let bytes = u64::from(self.width) * u64::from(self.height) * 4;
+        let target = if full { self.full_target.as_ref().expect("created above") } else { &self.target };
+        if readback {
+            enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        let cpu_ms = t0.elapsed().as_secs_f64() * 1e3;
+        self.gpu.wait()?;
+        self.stats = FrameStats {
+            kind: if full { "full" } else { "rrm" },
+            frame: self.frame,
+            primary_rays: schedule.traced_pixels(&plan),
+            cpu_ms,
+            frame_ms: t0.elapsed().as_secs_f64() * 1e3,
+            ..FrameStats::default()
+        };
+        self.stats_pending = true;
+        if readback {
+            Ok(Some(self.gpu.read_buffer(&self.staging, bytes)?))
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// One RRM frame; with `readback`, the persistent buffer as RGBA8 rows.
+    pub fn step(&mut self, readback: bool) -> Result<Option<Vec<u8>>> {
+        let out = self.render(false, readback)?;
+        self.frame += 1;
+        Ok(out)
+    }
+
+    /// A full refresh of the current state into a separate buffer; the RRM state is untouched.
+    pub fn render_full(&mut self) -> Result<Vec<u8>> {
+        Ok(self.render(true, true)?.expect("readback requested"))
+    }
+
+    /// The frame index at which each pixel was last traced by `step()`, `NEVER` if not yet.
+    pub fn last_refresh(&mut self) -> Result<Vec<u32>> {
+        let bytes = u64::from(self.width) * u64::from(self.height) * 4;
+        let mut enc = self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("last_refresh") });
+        enc.copy_buffer_to_buffer(&self.target.last, 0, &self.staging, 0, bytes);
+        self.gpu.queue.submit([enc.finish()]);
+        Ok(bytemuck::pod_collect_to_vec(&self.gpu.read_buffer(&self.staging, bytes)?))
+    }
+
+    /// Statistics of the last frame; reads the GPU counters and timestamps on first use.
+    pub fn stats(&mut self) -> Result<FrameStats> {
+        if self.stats_pending {
+            let size = std::mem::size_of::<ControlGpu>() as u64;
+            let c: ControlGpu = bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
+            let depth = self.features.max_depth as usize;
+            self.stats.secondary_rays = c.count[1..=depth.min(MAX_LEVELS - 1)].iter().map(|&x| u64::from(x)).collect();
+            self.stats.dropped_rays = u64::from(c.dropped);
+            if let Some(t) = &self.timer {
+                let ms = t.read_ms(&self.gpu)?;
+                let mut names = vec!["primary".to_string()];
+                names.extend((1..=depth).map(|d| format!("secondary{d}")));
+                if depth > 0 {
+                    names.push("resolve".into());
+                }
+                self.stats.gpu_ms = names.into_iter().zip(ms).collect();
+            }
+            self.stats_pending = false;
+        }
+        Ok(self.stats.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dispatch_dims;
+
+    #[test]
+    fn dispatch_splits_only_past_the_limit() {
+        assert_eq!(dispatch_dims(100, 65535), (100, 1));
+        let (x, y) = dispatch_dims(200_000, 65535);
+        assert!(x <= 65535 && x * y >= 200_000 && y == 4);
+    }
+}

@@ -1,0 +1,371 @@
+//! The refresh schedule: the foveal rectangle from the gaze and the display geometry, the cycle
+//! groups of the periphery, and the refresh order inside a group.
+
+use crate::error::{invalid, Result};
+
+/// Physical display the image is shown on, full screen. Pixels per degree follow from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Display {
+    pub width_m: f32,
+    pub height_m: f32,
+    pub distance_m: f32,
+}
+
+impl Display {
+    /// A 16:9 screen of the given diagonal, viewed from `distance_m`.
+    pub fn from_diagonal(diagonal_in: f32, distance_m: f32) -> Self {
+        let d = diagonal_in * 0.0254 / (16.0f32.hypot(9.0));
+        Display {
+            width_m: 16.0 * d,
+            height_m: 9.0 * d,
+            distance_m,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        for (what, v) in [
+            ("screen width", self.width_m),
+            ("screen height", self.height_m),
+            ("viewing distance", self.distance_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(format!("{what} must be finite and > 0 m, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Display {
+    /// The paper's setup: a 24-inch 16:9 monitor viewed from 0.6 m.
+    fn default() -> Self {
+        Display::from_diagonal(24.0, 0.6)
+    }
+}
+
+/// The order in which the blocks of a cycle group are refreshed, one per frame.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RefreshOrder {
+    /// Row by row, left to right.
+    Horizontal,
+    /// Row by row, alternating direction, so consecutive blocks are neighbours.
+    Serpentine,
+    /// A fixed pseudo-random permutation.
+    Scattered,
+    /// A user permutation of `0..N` (cell index = row * group width + column).
+    Custom(Vec<u32>),
+}
+
+impl RefreshOrder {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "horizontal" => Ok(RefreshOrder::Horizontal),
+            "serpentine" => Ok(RefreshOrder::Serpentine),
+            "scattered" => Ok(RefreshOrder::Scattered),
+            _ => Err(invalid(format!(
+                "unknown refresh order '{s}'; use 'horizontal', 'serpentine', 'scattered' or a permutation"
+            ))),
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            RefreshOrder::Horizontal => "horizontal",
+            RefreshOrder::Serpentine => "serpentine",
+            RefreshOrder::Scattered => "scattered",
+            RefreshOrder::Custom(_) => "custom",
+        }
+    }
+
+    /// Cell index traced at each phase k = 0..gw*gh.
+    fn cells(&self, gw: u32, gh: u32) -> Result<Vec<u32>> {
+        let n = gw * gh;
+        Ok(match self {
+            RefreshOrder::Horizontal => (0..n).collect(),
+            RefreshOrder::Serpentine => (0..n)
+                .map(|k| {
+                    let (row, col) = (k / gw, k % gw);
+                    row * gw + if row % 2 == 0 { col } else { gw - 1 - col }
+                })
+                .collect(),
+            RefreshOrder::Scattered => {
+                // Fisher-Yates with a fixed LCG: the same permutation on every run and device.
+                let mut p: Vec<u32> = (0..n).collect();
+                let mut state: u64 = 0x9E37_79B9_7F4A_7C15 ^ u64::from(n);
+                for i in (1..p.len()).rev() {
+                    state = state
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1_442_695_040_888_963_407);
+                    let j = ((state >> 33) % (i as u64 + 1)) as usize;
+                    p.swap(i, j);
+                }
+                p
+            }
+            RefreshOrder::Custom(p) => {
+                let mut seen = vec![false; n as usize];
+                if p.len() != n as usize
+                    || !p.iter().all(|&c| c < n && !std::mem::replace(&mut seen[c as usize], true))
+                {
+                    return Err(invalid(format!(
+                        "a custom order must be a permutation of 0..{n} (the group has {gw} x {gh} blocks), got {p:?}"
+                    )));
+                }
+                p.clone()
+            }
+        })
+    }
+}
+
+/// Everything `configure()` can change between frames.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleConfig {
+    /// Pixel block (work unit) in pixels: the unit the schedule refreshes.
+    pub block: (u32, u32),
+    /// Cycle group in blocks; N = gw * gh. (1, 1) is full refresh.
+    pub group: (u32, u32),
+    pub order: RefreshOrder,
+    /// Foveal radius in degrees of visual angle; 0 for no fovea.
+    pub fovea_deg: f32,
+    pub display: Display,
+}
+
+impl Default for ScheduleConfig {
+    fn default() -> Self {
+        ScheduleConfig {
+            block: (2, 2),
+            group: (3, 4),
+            order: RefreshOrder::Serpentine,
+            fovea_deg: 5.0,
+            display: Display::default(),
+        }
+    }
+}
+
+impl ScheduleConfig {
+    /// Full refresh: every block every frame, no fovea. The same pipeline as RRM.
+    pub fn full(block: (u32, u32)) -> Self {
+        ScheduleConfig {
+            block,
+            group: (1, 1),
+            order: RefreshOrder::Horizontal,
+            fovea_deg: 0.0,
+            display: Display::default(),
+        }
+    }
+}
+
+/// A validated configuration for one image size, with everything derived from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    pub width: u32,
+    pub height: u32,
+    pub config: ScheduleConfig,
+    pub blocks: (u32, u32),
+    pub groups: (u32, u32),
+    /// Foveal rectangle size in blocks.
+    pub fovea_blocks: (u32, u32),
+    /// Foveal half extent in pixels (x, y).
+    pub fovea_radius_px: (f32, f32),
+    cells: Vec<u32>,
+}
+
+/// Where the schedule puts one frame's work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FramePlan {
+    pub fovea_origin: (i32, i32),
+    pub cell: (u32, u32),
+}
+
+impl Schedule {
+    pub fn new(width: u32, height: u32, config: ScheduleConfig) -> Result<Self> {
+        if width == 0 || height == 0 {
+            return Err(invalid(format!(
+                "width and height must be > 0, got {width} x {height}"
+            )));
+        }
+        let (bw, bh) = config.block;
+        let (gw, gh) = config.group;
+        if bw == 0 || bh == 0 || bw * bh > 64 {
+            return Err(invalid(format!(
+                "block must be at least 1 x 1 and at most 64 pixels, got {bw} x {bh}"
+            )));
+        }
+        if gw == 0 || gh == 0 {
+            return Err(invalid(format!(
+                "group must be at least 1 x 1 blocks (N = gw * gh >= 1), got {gw} x {gh}"
+            )));
+        }
+        if gw * gh > 4096 {
+            return Err(invalid(format!("N = gw * gh must be <= 4096, got {}", gw * gh)));
+        }
+        if !(config.fovea_deg.is_finite() && (0.0..60.0).contains(&config.fovea_deg)) {
+            return Err(invalid(format!(
+                "fovea_deg must be in [0, 60), got {}",
+                config.fovea_deg
+            )));
+        }
+        config.display.validate()?;
+        let cells = config.order.cells(gw, gh)?;
+        let blocks = (width.div_ceil(bw), height.div_ceil(bh));
+        let groups = (blocks.0.div_ceil(gw), blocks.1.div_ceil(gh));
+        let d = &config.display;
+        let extent = d.distance_m * config.fovea_deg.to_radians().tan();
+        let radius = (
+            extent * width as f32 / d.width_m,
+            extent * height as f32 / d.height_m,
+        );
+        // One block more than the diameter, so the rectangle covers the radius around any gaze
+        // position whatever its alignment to the block grid.
+        let fovea_blocks = if config.fovea_deg > 0.0 {
+            (
+                (2.0 * radius.0 / bw as f32).ceil() as u32 + 1,
+                (2.0 * radius.1 / bh as f32).ceil() as u32 + 1,
+            )
+        } else {
+            (0, 0)
+        };
+        Ok(Schedule {
+            width,
+            height,
+            config,
+            blocks,
+            groups,
+            fovea_blocks,
+            fovea_radius_px: radius,
+            cells,
+        })
+    }
+
+    /// Frames per peripheral refresh cycle.
+    pub fn n(&self) -> u32 {
+        self.config.group.0 * self.config.group.1
+    }
+
+    /// Invocations of the primary and resolve dispatches: foveal units, then one unit per group.
+    pub fn invocations(&self) -> u64 {
+        let per_block = u64::from(self.config.block.0 * self.config.block.1);
+        let units = u64::from(self.fovea_blocks.0) * u64::from(self.fovea_blocks.1)
+            + u64::from(self.groups.0) * u64::from(self.groups.1);
+        units * per_block
+    }
+
+    pub fn plan(&self, gaze: (f32, f32), frame: u64) -> FramePlan {
+        let (bw, bh) = self.config.block;
+        let (fw, fh) = self.fovea_blocks;
+        // Clamped so a gaze far off screen cannot overflow; the fovea then lies off screen.
+        let ox = ((gaze.0 - self.fovea_radius_px.0) / bw as f32).floor();
+        let oy = ((gaze.1 - self.fovea_radius_px.1) / bh as f32).floor();
+        let ox = ox.clamp(-(fw as f32) - 1.0, self.blocks.0 as f32 + 1.0) as i32;
+        let oy = oy.clamp(-(fh as f32) - 1.0, self.blocks.1 as f32 + 1.0) as i32;
+        let c = self.cells[(frame % u64::from(self.n())) as usize];
+        let gw = self.config.group.0;
+        FramePlan {
+            fovea_origin: (ox, oy),
+            cell: (c % gw, c / gw),
+        }
+    }
+
+    /// Whether block (bx, by) is inside the frame's foveal rectangle.
+    pub fn in_fovea(&self, plan: &FramePlan, bx: i64, by: i64) -> bool {
+        let rx = bx - i64::from(plan.fovea_origin.0);
+        let ry = by - i64::from(plan.fovea_origin.1);
+        rx >= 0 && ry >= 0 && rx < i64::from(self.fovea_blocks.0) && ry < i64::from(self.fovea_blocks.1)
+    }
+
+    /// Pixels the frame traces: the on-screen foveal pixels plus this frame's block of every
+    /// group outside the fovea. Used for ray counts in the stats.
+    pub fn traced_pixels(&self, plan: &FramePlan) -> u64 {
+        let (bw, bh) = self.config.block;
+        let (gw, gh) = self.config.group;
+        let block_px = |bx: i64, by: i64| -> u64 {
+            let w = (i64::from(self.width) - bx * i64::from(bw)).clamp(0, i64::from(bw));
+            let h = (i64::from(self.height) - by * i64::from(bh)).clamp(0, i64::from(bh));
+            (w * h) as u64
+        };
+        let on_screen = |bx: i64, by: i64| {
+            bx >= 0 && by >= 0 && bx < i64::from(self.blocks.0) && by < i64::from(self.blocks.1)
+        };
+        let mut total = 0;
+        for fy in 0..i64::from(self.fovea_blocks.1) {
+            for fx in 0..i64::from(self.fovea_blocks.0) {
+                let (bx, by) = (
+                    i64::from(plan.fovea_origin.0) + fx,
+                    i64::from(plan.fovea_origin.1) + fy,
+                );
+                if on_screen(bx, by) {
+                    total += block_px(bx, by);
+                }
+            }
+        }
+        for gy in 0..i64::from(self.groups.1) {
+            for gx in 0..i64::from(self.groups.0) {
+                let bx = gx * i64::from(gw) + i64::from(plan.cell.0);
+                let by = gy * i64::from(gh) + i64::from(plan.cell.1);
+                if on_screen(bx, by) && !self.in_fovea(plan, bx, by) {
+                    total += block_px(bx, by);
+                }
+            }
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_order_is_a_permutation() {
+        for order in [
+            RefreshOrder::Horizontal,
+            RefreshOrder::Serpentine,
+            RefreshOrder::Scattered,
+        ] {
+            for (gw, gh) in [(1, 1), (3, 4), (11, 12), (7, 1)] {
+                let mut c = order.cells(gw, gh).unwrap();
+                c.sort();
+                assert_eq!(c, (0..gw * gh).collect::<Vec<_>>(), "{order:?} {gw}x{gh}");
+            }
+        }
+    }
+
+    #[test]
+    fn serpentine_steps_to_neighbours() {
+        let c = RefreshOrder::Serpentine.cells(3, 4).unwrap();
+        for k in 1..c.len() {
+            let (a, b) = (c[k - 1], c[k]);
+            let d = (a as i32 % 3 - b as i32 % 3).abs() + (a as i32 / 3 - b as i32 / 3).abs();
+            assert_eq!(d, 1, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn custom_order_must_be_a_permutation() {
+        assert!(RefreshOrder::Custom(vec![0, 1, 1]).cells(3, 1).is_err());
+        assert!(RefreshOrder::Custom(vec![0, 1]).cells(3, 1).is_err());
+        assert_eq!(RefreshOrder::Custom(vec![2, 0, 1]).cells(3, 1).unwrap(), vec![2, 0, 1]);
+    }
+
+    #[test]
+    fn default_fovea_is_five_degrees_on_a_24_inch_screen() {
+        let s = Schedule::new(1920, 1080, ScheduleConfig::default()).unwrap();
+        // 0.6 m * tan(5 deg) = 52.5 mm; a 24" 16:9 screen is 531 mm wide over 1920 pixels.
+        assert!((s.fovea_radius_px.0 - 189.7).abs() < 0.5, "{:?}", s.fovea_radius_px);
+        assert!((s.fovea_radius_px.1 - 189.7).abs() < 0.5, "{:?}", s.fovea_radius_px);
+    }
+
+    #[test]
+    fn bad_configs_are_rejected() {
+        let bad = |f: &dyn Fn(&mut ScheduleConfig)| {
+            let mut c = ScheduleConfig::default();
+            f(&mut c);
+            Schedule::new(64, 64, c).is_err()
+        };
+        assert!(bad(&|c| c.group = (0, 4)));
+        assert!(bad(&|c| c.block = (0, 1)));
+        assert!(bad(&|c| c.fovea_deg = f32::NAN));
+        assert!(bad(&|c| c.fovea_deg = -1.0));
+        assert!(bad(&|c| c.display.distance_m = 0.0));
+        assert!(Schedule::new(0, 64, ScheduleConfig::default()).is_err());
+    }
+}

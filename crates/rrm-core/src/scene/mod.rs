@@ -1,0 +1,301 @@
+//! The scene model: camera, spheres, finite planes, materials, one point light and a sky.
+
+mod builtin;
+
+pub use builtin::whitted;
+
+use crate::error::{check_finite, invalid, Result};
+use glam::Vec3;
+
+/// Pinhole camera; `fov_deg` is the vertical field of view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    pub fov_deg: f32,
+}
+
+/// The camera's image plane for a `width` x `height` image: the direction from the eye to the
+/// top-left corner and the steps per pixel right (`du`) and down (`dv`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImagePlane {
+    pub corner: Vec3,
+    pub du: Vec3,
+    pub dv: Vec3,
+}
+
+impl Camera {
+    pub fn validate(&self) -> Result<()> {
+        check_finite("camera eye", &self.eye.to_array())?;
+        check_finite("camera target", &self.target.to_array())?;
+        check_finite("camera up", &self.up.to_array())?;
+        if !(self.fov_deg > 0.0 && self.fov_deg < 180.0) {
+            return Err(invalid(format!(
+                "fov_deg must be in (0, 180), got {}",
+                self.fov_deg
+            )));
+        }
+        let w = self.target - self.eye;
+        if w.length() <= 1e-6 * (1.0 + self.eye.length()) {
+            return Err(invalid("camera eye and target must differ"));
+        }
+        if w.normalize().cross(self.up).length() < 1e-6 {
+            return Err(invalid(
+                "camera up must not be parallel to the view direction",
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn image_plane(&self, width: u32, height: u32) -> ImagePlane {
+        let w = (self.target - self.eye).normalize();
+        let u = w.cross(self.up).normalize();
+        let v = u.cross(w);
+        let half_h = (self.fov_deg.to_radians() * 0.5).tan();
+        let half_w = half_h * width as f32 / height as f32;
+        ImagePlane {
+            corner: w - u * half_w + v * half_h,
+            du: u * (2.0 * half_w / width as f32),
+            dv: -v * (2.0 * half_h / height as f32),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    pub albedo: Vec3,
+    /// Second colour and square size of a checkerboard in world x/z; `None` for a plain colour.
+    pub checker: Option<(Vec3, f32)>,
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    /// Weight of the mirror reflection.
+    pub reflectivity: f32,
+    /// Weight of the light that passes the surface, split by Schlick's Fresnel term.
+    pub transparency: f32,
+    pub ior: f32,
+}
+
+impl Material {
+    pub fn diffuse(albedo: Vec3) -> Self {
+        Material {
+            albedo,
+            checker: None,
+            ambient: 0.1,
+            diffuse: 0.9,
+            specular: 0.0,
+            shininess: 1.0,
+            reflectivity: 0.0,
+            transparency: 0.0,
+            ior: 1.0,
+        }
+    }
+
+    fn validate(&self, i: usize) -> Result<()> {
+        let mut v = vec![
+            self.ambient,
+            self.diffuse,
+            self.specular,
+            self.shininess,
+            self.reflectivity,
+            self.transparency,
+            self.ior,
+        ];
+        v.extend(self.albedo.to_array());
+        if let Some((c, s)) = self.checker {
+            v.extend(c.to_array());
+            v.push(s);
+            if s <= 0.0 {
+                return Err(invalid(format!("material {i}: checker size must be > 0")));
+            }
+        }
+        check_finite(&format!("material {i}"), &v)?;
+        if self.transparency > 0.0 && self.ior <= 0.0 {
+            return Err(invalid(format!("material {i}: ior must be > 0")));
+        }
+        if self.reflectivity + self.transparency > 1.0 + 1e-6 {
+            return Err(invalid(format!(
+                "material {i}: reflectivity + transparency must be <= 1"
+            )));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sphere {
+    pub name: String,
+    pub center: Vec3,
+    pub radius: f32,
+    pub material: usize,
+}
+
+/// A finite rectangle: `origin + a*u + b*v` with `|a| <= half_extent.0`, `|b| <= half_extent.1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plane {
+    pub name: String,
+    pub origin: Vec3,
+    pub u: Vec3,
+    pub v: Vec3,
+    pub half_extent: (f32, f32),
+    pub material: usize,
+}
+
+impl Plane {
+    pub fn normal(&self) -> Vec3 {
+        self.u.cross(self.v).normalize()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    pub position: Vec3,
+    pub color: Vec3,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub spheres: Vec<Sphere>,
+    pub planes: Vec<Plane>,
+    pub materials: Vec<Material>,
+    pub light: Light,
+    pub sky_top: Vec3,
+    pub sky_horizon: Vec3,
+    /// Secondary ray levels traced after the primary pass; 0 is primary rays and shadows only.
+    pub max_depth: u32,
+    pub shadows: bool,
+}
+
+/// What a scene needs from the pipeline; each pipeline is compiled for exactly this.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Features {
+    pub max_depth: u32,
+    pub num_spheres: u32,
+    pub num_planes: u32,
+    pub has_reflection: bool,
+    pub has_refraction: bool,
+    pub shadows: bool,
+}
+
+pub const MAX_SPHERES: usize = 16;
+pub const MAX_PLANES: usize = 4;
+pub const MAX_MATERIALS: usize = 16;
+/// Secondary levels the control buffer has counters for (level 0 is the primary pass).
+pub const MAX_DEPTH: u32 = 15;
+
+/// What an object move touches: a sphere's centre or radius, or a plane's origin.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ObjectUpdate {
+    pub center: Option<Vec3>,
+    pub radius: Option<f32>,
+}
+
+impl Scene {
+    pub fn features(&self) -> Features {
+        let used = |f: &dyn Fn(&Material) -> bool| {
+            self.spheres
+                .iter()
+                .map(|s| s.material)
+                .chain(self.planes.iter().map(|p| p.material))
+                .any(|m| f(&self.materials[m]))
+        };
+        let depth = self.max_depth;
+        Features {
+            max_depth: depth,
+            num_spheres: self.spheres.len() as u32,
+            num_planes: self.planes.len() as u32,
+            has_reflection: depth > 0 && used(&|m| m.reflectivity > 0.0 || m.transparency > 0.0),
+            has_refraction: depth > 0 && used(&|m| m.transparency > 0.0),
+            shadows: self.shadows,
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.camera.validate()?;
+        if self.spheres.len() > MAX_SPHERES {
+            return Err(invalid(format!("at most {MAX_SPHERES} spheres")));
+        }
+        if self.planes.len() > MAX_PLANES {
+            return Err(invalid(format!("at most {MAX_PLANES} planes")));
+        }
+        if self.materials.len() > MAX_MATERIALS {
+            return Err(invalid(format!("at most {MAX_MATERIALS} materials")));
+        }
+        if self.max_depth > MAX_DEPTH {
+            return Err(invalid(format!(
+                "depth must be in 0..={MAX_DEPTH}, got {}",
+                self.max_depth
+            )));
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            m.validate(i)?;
+        }
+        let nm = self.materials.len();
+        for s in &self.spheres {
+            check_finite(&format!("sphere '{}' centre", s.name), &s.center.to_array())?;
+            if !(s.radius.is_finite() && s.radius > 0.0) {
+                return Err(invalid(format!(
+                    "sphere '{}': radius must be finite and > 0, got {}",
+                    s.name, s.radius
+                )));
+            }
+            if s.material >= nm {
+                return Err(invalid(format!("sphere '{}': no material {}", s.name, s.material)));
+            }
+        }
+        for p in &self.planes {
+            check_finite(&format!("plane '{}'", p.name), &[p.origin, p.u, p.v].map(|v| v.to_array()).concat())?;
+            if p.material >= nm {
+                return Err(invalid(format!("plane '{}': no material {}", p.name, p.material)));
+            }
+        }
+        check_finite("light", &[self.light.position, self.light.color].map(|v| v.to_array()).concat())?;
+        Ok(())
+    }
+
+    /// Names of the movable objects, spheres first.
+    pub fn object_names(&self) -> Vec<String> {
+        self.spheres
+            .iter()
+            .map(|s| s.name.clone())
+            .chain(self.planes.iter().map(|p| p.name.clone()))
+            .collect()
+    }
+
+    /// Moves or resizes a named object; the scene is left unchanged if the update is invalid.
+    pub fn update_object(&mut self, name: &str, up: ObjectUpdate) -> Result<()> {
+        if let Some(c) = up.center {
+            check_finite("center", &c.to_array())?;
+        }
+        if let Some(r) = up.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(invalid(format!("radius must be finite and > 0, got {r}")));
+            }
+        }
+        if let Some(s) = self.spheres.iter_mut().find(|s| s.name == name) {
+            if let Some(c) = up.center {
+                s.center = c;
+            }
+            if let Some(r) = up.radius {
+                s.radius = r;
+            }
+            return Ok(());
+        }
+        if let Some(p) = self.planes.iter_mut().find(|p| p.name == name) {
+            if up.radius.is_some() {
+                return Err(invalid(format!("'{name}' is a plane: it has no radius")));
+            }
+            if let Some(c) = up.center {
+                p.origin = c;
+            }
+            return Ok(());
+        }
+        Err(invalid(format!(
+            "no object named '{name}'; the scene has {:?}",
+            self.object_names()
+        )))
+    }
+}

@@ -1,0 +1,114 @@
+// Shared declarations for every pass. The Rust mirrors live in crates/rrm-core/src/gpu/types.rs;
+// a test checks these offsets against them through naga.
+
+// Scene features: each pipeline is specialised to its scene (crates/rrm-core/src/gpu/pipelines.rs),
+// so a scene without refraction or with depth 0 compiles none of that code.
+override MAX_DEPTH: u32 = 0u;
+override NUM_SPHERES: u32 = 0u;
+override NUM_PLANES: u32 = 0u;
+override HAS_REFLECTION: bool = false;
+override HAS_REFRACTION: bool = false;
+override SHADOWS: bool = true;
+
+const MAX_SPHERES: u32 = 16u;
+const MAX_PLANES: u32 = 4u;
+const MAX_MATERIALS: u32 = 16u;
+const MAX_LEVELS: u32 = 16u;
+// Invocations per workgroup in every pass; the host divides dispatch sizes by the same number.
+const WG: u32 = 64u;
+// Secondary rays add their colour into a per-pixel fixed-point accumulator: integer atomics are
+// order-independent, so a pixel's colour never depends on the order the GPU ran its rays in.
+const FIXED_SCALE: f32 = 65536.0;
+const FIXED_MAX: f32 = 1024.0;
+// Child rays weaker than this are not traced (the same cut-off in the CPU reference).
+const MIN_WEIGHT: f32 = 0.001;
+
+// One frame's schedule and camera (uniform, 144 bytes).
+struct Frame {
+    eye: vec4<f32>,            // xyz camera position
+    corner: vec4<f32>,         // xyz direction from the eye to the top-left corner of the image plane
+    du: vec4<f32>,             // xyz image-plane step per pixel to the right
+    dv: vec4<f32>,             // xyz image-plane step per pixel downwards
+    size: vec2<u32>,           // image width, height in pixels
+    block: vec2<u32>,          // pixel block (work unit) width, height in pixels
+    blocks: vec2<u32>,         // blocks across, down the image
+    group: vec2<u32>,          // cycle group width, height in blocks (N = x * y)
+    groups: vec2<u32>,         // cycle groups across, down the image
+    cell: vec2<u32>,           // block inside every cycle group traced this frame
+    fovea_origin: vec2<i32>,   // top-left block of the foveal rectangle (may be off screen)
+    fovea_size: vec2<u32>,     // foveal rectangle in blocks; 0 x 0 for none
+    frame: u32,                // frame index written to last_refresh
+    queue_capacity: u32,       // rays each secondary queue holds
+    _pad: vec2<u32>,
+}
+
+struct Sphere {
+    center_radius: vec4<f32>,  // xyz centre, w radius
+    material: vec4<u32>,       // x material index
+}
+
+// A finite rectangle: origin + a*u + b*v with |a| <= u.w and |b| <= v.w.
+struct Plane {
+    origin: vec4<f32>,         // xyz centre
+    normal: vec4<f32>,         // xyz unit normal
+    u: vec4<f32>,              // xyz unit tangent, w half extent along it
+    v: vec4<f32>,              // xyz unit tangent, w half extent along it
+    material: vec4<u32>,       // x material index
+}
+
+struct Material {
+    albedo: vec4<f32>,         // rgb colour; w checker square size (0: plain)
+    albedo2: vec4<f32>,        // rgb second checker colour
+    coef: vec4<f32>,           // x ambient, y diffuse, z specular, w shininess
+    optics: vec4<f32>,         // x mirror reflectivity, y transparency, z index of refraction
+}
+
+// Scene constants (uniform, 1920 bytes).
+struct Scene {
+    light_pos: vec4<f32>,      // xyz point light position
+    light_color: vec4<f32>,    // rgb intensity
+    sky_top: vec4<f32>,        // rgb sky colour straight up
+    sky_horizon: vec4<f32>,    // rgb sky colour at the horizon
+    spheres: array<Sphere, MAX_SPHERES>,
+    planes: array<Plane, MAX_PLANES>,
+    materials: array<Material, MAX_MATERIALS>,
+}
+
+// A queued secondary ray (40 bytes, scalars only so the array packs tightly).
+struct Ray {
+    ox: f32, oy: f32, oz: f32,
+    dx: f32, dy: f32, dz: f32,
+    wr: f32, wg: f32, wb: f32, // throughput: the weight of this ray's colour in its pixel
+    pixel: u32,                // row-major pixel index
+}
+
+// Ray counters, shared by all passes of a frame.
+struct Control {
+    count: array<atomic<u32>, MAX_LEVELS>,    // [d]: rays queued for secondary level d
+    dropped: atomic<u32>,                     // rays lost to a full queue
+    _pad0: u32, _pad1: u32, _pad2: u32,
+}
+
+// Indirect dispatch arguments, [3d..3d+3] = workgroups x, y, z for level d. Two of these
+// alternate by level: a pass cannot bind as storage the buffer it was dispatched from.
+struct DispatchArgs {
+    args: array<atomic<u32>, 48>,
+}
+
+struct PassInfo {
+    level: u32,                // the secondary level this pass traces
+    _pad0: u32, _pad1: u32, _pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> scene: Scene;
+
+@group(1) @binding(0) var<storage, read_write> pixels: array<u32>;         // persistent RGBA8, never cleared
+@group(1) @binding(1) var<storage, read_write> last_refresh: array<u32>;   // frame each pixel was last traced
+@group(1) @binding(2) var<storage, read_write> accum: array<atomic<u32>>;  // 3 fixed-point channels per pixel
+
+@group(2) @binding(0) var<storage, read_write> ray_in: array<Ray>;
+@group(2) @binding(1) var<storage, read_write> ray_out: array<Ray>;
+@group(2) @binding(2) var<storage, read_write> control: Control;
+@group(2) @binding(3) var<uniform> pass_info: PassInfo;
+@group(2) @binding(4) var<storage, read_write> next_args: DispatchArgs;  // arguments for level + 1
