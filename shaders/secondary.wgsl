@@ -1,7 +1,7 @@
 // Secondary pass for one level: exactly one invocation per queued ray (indirect dispatch sized by
 // the previous pass), adding its colour into the pixel's accumulator and queueing its children.
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let level = pass_info.level;
     let n = min(atomicLoad(&control.count[level]), frame.queue_capacity);

@@ -2,28 +2,40 @@
 // are implicit in the index (foveal blocks first, then one block per cycle group), so nothing is
 // rebuilt when the gaze moves or the phase advances: only the Frame uniform changes.
 
+// a / b and a % b for a < 2^24. CPU backends (lavapipe) have no vector integer divide and
+// scalarise it per lane; the f32 quotient is within one of the true one and is corrected.
+fn div_u(a: u32, b: u32) -> u32 {
+    var q = u32(f32(a) / f32(b));
+    if (q * b > a) {
+        q -= 1u;
+    } else if ((q + 1u) * b <= a) {
+        q += 1u;
+    }
+    return q;
+}
+
 fn linear_id(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WG + lid;
 }
 
-// False when the invocation owns no pixel: padding, off screen, or a peripheral block that lies
-// inside the fovea (the foveal units trace it this frame already).
-fn scheduled_pixel(inv: u32, out_px: ptr<function, vec2<u32>>) -> bool {
-    let per_block = frame.block.x * frame.block.y;
-    let unit = inv / per_block;
-    let sub = inv % per_block;
+// The block (work unit) an invocation of the primary or resolve dispatch traces this frame:
+// foveal units first, then one unit per cycle group. False when it owns none: padding, off
+// screen, or a peripheral block inside the fovea (the foveal units trace it this frame already).
+// One invocation traces a whole block: on CPU backends each invocation has a fixed cost that a
+// one-pixel work unit pays per pixel.
+fn scheduled_block(inv: u32, out_b: ptr<function, vec2<u32>>) -> bool {
     let n_fovea = frame.fovea_size.x * frame.fovea_size.y;
     var b: vec2<i32>;
-    if (unit < n_fovea) {
-        let f = vec2<u32>(unit % frame.fovea_size.x, unit / frame.fovea_size.x);
-        b = frame.fovea_origin + vec2<i32>(f);
+    if (inv < n_fovea) {
+        let fy = div_u(inv, frame.fovea_size.x);
+        b = frame.fovea_origin + vec2<i32>(vec2<u32>(inv - fy * frame.fovea_size.x, fy));
     } else {
-        let g = unit - n_fovea;
+        let g = inv - n_fovea;
         if (g >= frame.groups.x * frame.groups.y) {
             return false;
         }
-        let gxy = vec2<u32>(g % frame.groups.x, g / frame.groups.x);
-        b = vec2<i32>(gxy * frame.group + frame.cell);
+        let gy = div_u(g, frame.groups.x);
+        b = vec2<i32>(vec2<u32>(g - gy * frame.groups.x, gy) * frame.group + frame.cell);
         let rel = b - frame.fovea_origin;
         if (all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size))) {
             return false;
@@ -32,12 +44,16 @@ fn scheduled_pixel(inv: u32, out_px: ptr<function, vec2<u32>>) -> bool {
     if (any(b < vec2<i32>(0)) || any(b >= vec2<i32>(frame.blocks))) {
         return false;
     }
-    let p = vec2<u32>(b) * frame.block + vec2<u32>(sub % frame.block.x, sub / frame.block.x);
-    if (any(p >= frame.size)) {
-        return false;
-    }
-    *out_px = p;
+    *out_b = vec2<u32>(b);
     return true;
+}
+
+// Pixel k of block b (row-major inside the block); false where the block overhangs the image.
+fn block_pixel(b: vec2<u32>, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
+    let ky = div_u(k, frame.block.x);
+    let p = b * frame.block + vec2<u32>(k - ky * frame.block.x, ky);
+    *out_px = p;
+    return all(p < frame.size);
 }
 
 fn camera_ray(px: vec2<u32>) -> vec3<f32> {

@@ -1,1 +1,16 @@
+//! The thin PyO3 layer over rrm-core: one file per topic, one error mapping.
 
+mod errors;
+mod renderer;
+mod scene;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("DeviceError", m.py().get_type::<errors::DeviceError>())?;
+    m.add_class::<scene::PyScene>()?;
+    m.add_class::<renderer::PyRenderer>()?;
+    m.add_function(wrap_pyfunction!(renderer::adapters, m)?)?;
+    Ok(())
+}

@@ -3,7 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-pub const WG: u32 = 64;
+pub const WG: u32 = 1024;
 pub const MAX_SPHERES: usize = crate::scene::MAX_SPHERES;
 pub const MAX_PLANES: usize = crate::scene::MAX_PLANES;
 pub const MAX_MATERIALS: usize = crate::scene::MAX_MATERIALS;

@@ -241,12 +241,11 @@ impl Schedule {
         self.config.group.0 * self.config.group.1
     }
 
-    /// Invocations of the primary and resolve dispatches: foveal units, then one unit per group.
+    /// Invocations of the primary and resolve dispatches, one per work unit: the foveal
+    /// blocks, then one block per cycle group.
     pub fn invocations(&self) -> u64 {
-        let per_block = u64::from(self.config.block.0 * self.config.block.1);
-        let units = u64::from(self.fovea_blocks.0) * u64::from(self.fovea_blocks.1)
-            + u64::from(self.groups.0) * u64::from(self.groups.1);
-        units * per_block
+        u64::from(self.fovea_blocks.0) * u64::from(self.fovea_blocks.1)
+            + u64::from(self.groups.0) * u64::from(self.groups.1)
     }
 
     pub fn plan(&self, gaze: (f32, f32), frame: u64) -> FramePlan {

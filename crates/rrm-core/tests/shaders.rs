@@ -1,0 +1,253 @@
+//! Shader checks that need no GPU: every assembled pass parses and validates under naga, and the
+//! WGSL structs in shaders/common/types.wgsl have the byte layout of their `#[repr(C)]` Rust
+//! mirrors in `rrm_core::gpu::types`.
+
+use std::mem::{offset_of, size_of};
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use rrm_core::gpu::shaders::{self, Pass};
+use rrm_core::gpu::types::{
+    ControlGpu, DispatchArgsGpu, FrameGpu, MaterialGpu, PassInfoGpu, PlaneGpu, RayGpu, SceneGpu,
+    SphereGpu, WG,
+};
+
+/// What wgpu hands naga for the device `rrm_core::gpu::Gpu` opens on plain Vulkan: the only
+/// feature it requests (TIMESTAMP_QUERY) maps to no naga capability, and the downlevel flags of a
+/// compliant device give MULTISAMPLED_SHADING | CUBE_ARRAY_TEXTURES, which is exactly
+/// `Capabilities::default()`. (Vulkan may add SHADER_FLOAT16_IN_FLOAT32; the shaders need none of
+/// it, so leaving it out only makes the check stricter.)
+fn device_capabilities() -> Capabilities {
+    Capabilities::default()
+}
+
+fn parse(what: &str, src: &str) -> naga::Module {
+    naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{what}: WGSL parse error:\n{}", e.emit_to_string(src)))
+}
+
+#[test]
+fn every_pass_parses_and_validates() {
+    for pass in Pass::ALL {
+        let name = pass.name();
+        let src = shaders::source(pass);
+        let module = parse(name, &src);
+        // `validate` (not `validate_resolved`): the overrides are left for pipeline creation to fill.
+        Validator::new(ValidationFlags::all(), device_capabilities())
+            .validate(&module)
+            .unwrap_or_else(|e| {
+                panic!("{name}: naga validation error:\n{}", e.emit_to_string(&src))
+            });
+
+        let entry_points: Vec<&str> = module
+            .entry_points
+            .iter()
+            .map(|ep| ep.name.as_str())
+            .collect();
+        let ep = module
+            .entry_points
+            .iter()
+            .find(|ep| ep.name == "main")
+            .unwrap_or_else(|| {
+                panic!("{name}: no entry point named \"main\" (found {entry_points:?})")
+            });
+        assert_eq!(
+            ep.stage,
+            naga::ShaderStage::Compute,
+            "{name}: entry point \"main\" is not a compute shader"
+        );
+        // `@workgroup_size(WG)` names a `const`, which the WGSL frontend evaluates while parsing:
+        // the size is in `workgroup_size` and no override expression is left behind.
+        assert!(
+            ep.workgroup_size_overrides.is_none(),
+            "{name}: workgroup size depends on an override; it must be the const WG"
+        );
+        assert_eq!(
+            ep.workgroup_size,
+            [WG, 1, 1],
+            "{name}: workgroup size differs from rrm_core::gpu::types::WG"
+        );
+    }
+}
+
+/// One WGSL struct and where each of its members lives in the Rust mirror: (WGSL member name,
+/// byte offset in the Rust struct), in WGSL declaration order.
+struct Mirror {
+    wgsl: &'static str,
+    rust: &'static str,
+    rust_size: usize,
+    members: Vec<(&'static str, usize)>,
+}
+
+fn mirrors() -> Vec<Mirror> {
+    const F32: usize = size_of::<f32>();
+    const U32: usize = size_of::<u32>();
+    vec![
+        Mirror {
+            wgsl: "Frame",
+            rust: "FrameGpu",
+            rust_size: size_of::<FrameGpu>(),
+            members: vec![
+                ("eye", offset_of!(FrameGpu, eye)),
+                ("corner", offset_of!(FrameGpu, corner)),
+                ("du", offset_of!(FrameGpu, du)),
+                ("dv", offset_of!(FrameGpu, dv)),
+                ("size", offset_of!(FrameGpu, size)),
+                ("block", offset_of!(FrameGpu, block)),
+                ("blocks", offset_of!(FrameGpu, blocks)),
+                ("group", offset_of!(FrameGpu, group)),
+                ("groups", offset_of!(FrameGpu, groups)),
+                ("cell", offset_of!(FrameGpu, cell)),
+                ("fovea_origin", offset_of!(FrameGpu, fovea_origin)),
+                ("fovea_size", offset_of!(FrameGpu, fovea_size)),
+                ("frame", offset_of!(FrameGpu, frame)),
+                ("queue_capacity", offset_of!(FrameGpu, queue_capacity)),
+                ("_pad", offset_of!(FrameGpu, _pad)),
+            ],
+        },
+        Mirror {
+            wgsl: "Sphere",
+            rust: "SphereGpu",
+            rust_size: size_of::<SphereGpu>(),
+            members: vec![
+                ("center_radius", offset_of!(SphereGpu, center_radius)),
+                ("material", offset_of!(SphereGpu, material)),
+            ],
+        },
+        Mirror {
+            wgsl: "Plane",
+            rust: "PlaneGpu",
+            rust_size: size_of::<PlaneGpu>(),
+            members: vec![
+                ("origin", offset_of!(PlaneGpu, origin)),
+                ("normal", offset_of!(PlaneGpu, normal)),
+                ("u", offset_of!(PlaneGpu, u)),
+                ("v", offset_of!(PlaneGpu, v)),
+                ("material", offset_of!(PlaneGpu, material)),
+            ],
+        },
+        Mirror {
+            wgsl: "Material",
+            rust: "MaterialGpu",
+            rust_size: size_of::<MaterialGpu>(),
+            members: vec![
+                ("albedo", offset_of!(MaterialGpu, albedo)),
+                ("albedo2", offset_of!(MaterialGpu, albedo2)),
+                ("coef", offset_of!(MaterialGpu, coef)),
+                ("optics", offset_of!(MaterialGpu, optics)),
+            ],
+        },
+        Mirror {
+            wgsl: "Scene",
+            rust: "SceneGpu",
+            rust_size: size_of::<SceneGpu>(),
+            members: vec![
+                ("light_pos", offset_of!(SceneGpu, light_pos)),
+                ("light_color", offset_of!(SceneGpu, light_color)),
+                ("sky_top", offset_of!(SceneGpu, sky_top)),
+                ("sky_horizon", offset_of!(SceneGpu, sky_horizon)),
+                ("spheres", offset_of!(SceneGpu, spheres)),
+                ("planes", offset_of!(SceneGpu, planes)),
+                ("materials", offset_of!(SceneGpu, materials)),
+            ],
+        },
+        Mirror {
+            wgsl: "Ray",
+            rust: "RayGpu",
+            rust_size: size_of::<RayGpu>(),
+            members: vec![
+                ("ox", offset_of!(RayGpu, o)),
+                ("oy", offset_of!(RayGpu, o) + F32),
+                ("oz", offset_of!(RayGpu, o) + 2 * F32),
+                ("dx", offset_of!(RayGpu, d)),
+                ("dy", offset_of!(RayGpu, d) + F32),
+                ("dz", offset_of!(RayGpu, d) + 2 * F32),
+                ("wr", offset_of!(RayGpu, w)),
+                ("wg", offset_of!(RayGpu, w) + F32),
+                ("wb", offset_of!(RayGpu, w) + 2 * F32),
+                ("pixel", offset_of!(RayGpu, pixel)),
+            ],
+        },
+        Mirror {
+            wgsl: "Control",
+            rust: "ControlGpu",
+            rust_size: size_of::<ControlGpu>(),
+            members: vec![
+                ("count", offset_of!(ControlGpu, count)),
+                ("dropped", offset_of!(ControlGpu, dropped)),
+                ("_pad0", offset_of!(ControlGpu, _pad)),
+                ("_pad1", offset_of!(ControlGpu, _pad) + U32),
+                ("_pad2", offset_of!(ControlGpu, _pad) + 2 * U32),
+            ],
+        },
+        Mirror {
+            wgsl: "DispatchArgs",
+            rust: "DispatchArgsGpu",
+            rust_size: size_of::<DispatchArgsGpu>(),
+            members: vec![("args", offset_of!(DispatchArgsGpu, args))],
+        },
+        Mirror {
+            wgsl: "PassInfo",
+            rust: "PassInfoGpu",
+            rust_size: size_of::<PassInfoGpu>(),
+            members: vec![
+                ("level", offset_of!(PassInfoGpu, level)),
+                ("_pad0", offset_of!(PassInfoGpu, _pad)),
+                ("_pad1", offset_of!(PassInfoGpu, _pad) + U32),
+                ("_pad2", offset_of!(PassInfoGpu, _pad) + 2 * U32),
+            ],
+        },
+    ]
+}
+
+#[test]
+fn gpu_struct_layouts_match_rust_mirrors() {
+    let src = shaders::common_source();
+    let module = parse("common", &src);
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .unwrap_or_else(|e| panic!("common: naga layout error: {e:?}"));
+
+    for m in mirrors() {
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, ty)| ty.name.as_deref() == Some(m.wgsl))
+            .unwrap_or_else(|| panic!("struct {}: not declared in the common WGSL", m.wgsl));
+        let naga::TypeInner::Struct { ref members, span } = ty.inner else {
+            panic!("{}: not a WGSL struct", m.wgsl);
+        };
+
+        let size = layouter[handle].size;
+        assert_eq!(
+            size, span,
+            "struct {}: naga's layout and struct span disagree",
+            m.wgsl
+        );
+        assert_eq!(
+            size as usize, m.rust_size,
+            "struct {}: WGSL size {size} bytes, Rust {} is {} bytes",
+            m.wgsl, m.rust, m.rust_size
+        );
+
+        let wgsl_names: Vec<&str> = members
+            .iter()
+            .map(|mem| mem.name.as_deref().unwrap_or("<unnamed>"))
+            .collect();
+        let table_names: Vec<&str> = m.members.iter().map(|&(name, _)| name).collect();
+        assert_eq!(
+            wgsl_names, table_names,
+            "struct {}: the WGSL members differ from the ones this test maps onto {} \
+             (a member was added, removed, renamed or reordered on one side)",
+            m.wgsl, m.rust
+        );
+
+        for (mem, &(name, rust_offset)) in members.iter().zip(&m.members) {
+            assert_eq!(
+                mem.offset as usize, rust_offset,
+                "struct {}, member {name}: WGSL offset {}, Rust {} offset {rust_offset}",
+                m.wgsl, mem.offset, m.rust
+            );
+        }
+    }
+}

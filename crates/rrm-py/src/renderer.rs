@@ -1,0 +1,257 @@
+use crate::errors::{floats, to_py, vec3};
+use crate::scene::PyScene;
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rrm_core::render::NEVER;
+use rrm_core::rrm::Display;
+use rrm_core::scene::{Camera, ObjectUpdate};
+use rrm_core::{RefreshOrder, Renderer};
+
+/// Every Vulkan adapter: a list of dicts with name, backend, device_type, driver.
+#[pyfunction]
+pub fn adapters(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    py.detach(rrm_core::gpu::adapters)
+        .into_iter()
+        .map(|a| {
+            let d = PyDict::new(py);
+            d.set_item("name", a.name)?;
+            d.set_item("backend", a.backend)?;
+            d.set_item("device_type", a.device_type)?;
+            d.set_item("driver", a.driver)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+fn dim(what: &str, v: i64) -> PyResult<u32> {
+    if v <= 0 || v > 16384 {
+        return Err(PyValueError::new_err(format!("{what} must be in 1..=16384, got {v}")));
+    }
+    Ok(v as u32)
+}
+
+fn pair(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
+    let v: (i64, i64) = obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!("{what} must be a pair of integers (x, y)"))
+    })?;
+    if v.0 <= 0 || v.1 <= 0 || v.0 > 4096 || v.1 > 4096 {
+        return Err(PyValueError::new_err(format!(
+            "{what} must be positive integers (x, y >= 1); got {v:?}"
+        )));
+    }
+    Ok((v.0 as u32, v.1 as u32))
+}
+
+/// The renderer: a scene, an image size and an adapter. Frames are stepped with `step()`.
+#[pyclass(name = "Renderer", module = "rrm._core")]
+pub struct PyRenderer {
+    inner: Renderer,
+}
+
+#[pymethods]
+impl PyRenderer {
+    #[new]
+    #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto"))]
+    fn new(py: Python<'_>, scene: PyScene, width: i64, height: i64, device: &str) -> PyResult<Self> {
+        let (w, h) = (dim("width", width)?, dim("height", height)?);
+        let device = device.to_string();
+        let inner = py.detach(move || Renderer::new(scene.inner, w, h, &device)).map_err(to_py)?;
+        Ok(PyRenderer { inner })
+    }
+
+    /// Changes any subset of the schedule between frames; nothing on the GPU is rebuilt.
+    #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
+                        screen_size_m = None, viewing_distance_m = None))]
+    fn configure(
+        &mut self,
+        group: Option<Bound<'_, PyAny>>,
+        order: Option<Bound<'_, PyAny>>,
+        fovea_deg: Option<f64>,
+        block: Option<Bound<'_, PyAny>>,
+        screen_size_m: Option<Bound<'_, PyAny>>,
+        viewing_distance_m: Option<f64>,
+    ) -> PyResult<()> {
+        let mut c = self.inner.schedule().config.clone();
+        if let Some(g) = group {
+            c.group = pair("group", &g)?;
+        }
+        if let Some(b) = block {
+            c.block = pair("block", &b)?;
+        }
+        if let Some(o) = order {
+            c.order = if let Ok(s) = o.extract::<String>() {
+                RefreshOrder::parse(&s).map_err(to_py)?
+            } else if let Ok(p) = o.extract::<Vec<u32>>() {
+                RefreshOrder::Custom(p)
+            } else {
+                return Err(PyTypeError::new_err(
+                    "order must be 'horizontal', 'serpentine', 'scattered' or a permutation of range(N)",
+                ));
+            };
+        }
+        if let Some(f) = fovea_deg {
+            c.fovea_deg = f as f32;
+        }
+        if let Some(s) = screen_size_m {
+            let v = floats("screen_size_m", &s, 2)?;
+            c.display = Display { width_m: v[0], height_m: v[1], ..c.display };
+        }
+        if let Some(d) = viewing_distance_m {
+            c.display.distance_m = d as f32;
+        }
+        self.inner.configure(c).map_err(to_py)
+    }
+
+    /// The current schedule as a dict.
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.schedule();
+        let c = &s.config;
+        let d = PyDict::new(py);
+        d.set_item("group", c.group)?;
+        d.set_item("block", c.block)?;
+        d.set_item("n", s.n())?;
+        d.set_item("order", c.order.name())?;
+        d.set_item("fovea_deg", c.fovea_deg)?;
+        d.set_item("fovea_radius_px", s.fovea_radius_px)?;
+        d.set_item("fovea_blocks", s.fovea_blocks)?;
+        d.set_item("screen_size_m", (c.display.width_m, c.display.height_m))?;
+        d.set_item("viewing_distance_m", c.display.distance_m)?;
+        Ok(d)
+    }
+
+    /// Gaze in image pixels, top-left origin; off-screen positions are allowed.
+    fn set_gaze(&mut self, x: f64, y: f64) -> PyResult<()> {
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(PyValueError::new_err(format!("gaze must be finite, got ({x}, {y})")));
+        }
+        self.inner.set_gaze(x as f32, y as f32).map_err(to_py)
+    }
+
+    #[getter]
+    fn gaze(&self) -> (f32, f32) {
+        self.inner.gaze()
+    }
+
+    #[pyo3(signature = (eye, target, up = None, fov_deg = 45.0))]
+    fn set_camera(
+        &mut self,
+        eye: Bound<'_, PyAny>,
+        target: Bound<'_, PyAny>,
+        up: Option<Bound<'_, PyAny>>,
+        fov_deg: f64,
+    ) -> PyResult<()> {
+        let up = match up {
+            Some(u) => vec3("up", &u)?,
+            None => glam::Vec3::Y,
+        };
+        let cam = Camera { eye: vec3("eye", &eye)?, target: vec3("target", &target)?, up, fov_deg: fov_deg as f32 };
+        self.inner.set_camera(cam).map_err(to_py)
+    }
+
+    /// Moves (`center`) or resizes (`radius`) a named object from the next frame on.
+    #[pyo3(signature = (name, *, center = None, radius = None))]
+    fn set_object(&mut self, name: &str, center: Option<Bound<'_, PyAny>>, radius: Option<f64>) -> PyResult<()> {
+        let center = center.map(|c| vec3("center", &c)).transpose()?;
+        let update = ObjectUpdate { center, radius: radius.map(|r| r as f32) };
+        self.inner.update_object(name, update).map_err(to_py)
+    }
+
+    #[getter]
+    fn objects(&self) -> Vec<String> {
+        self.inner.scene().object_names()
+    }
+
+    /// One RRM frame. Returns the persistent buffer as an (H, W, 4) uint8 array, or None
+    /// without `readback` (the frame is still complete on the GPU when this returns).
+    #[pyo3(signature = (readback = true))]
+    fn step<'py>(&mut self, py: Python<'py>, readback: bool) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
+        let inner = &mut self.inner;
+        let out = py.detach(|| inner.step(readback)).map_err(to_py)?;
+        out.map(|v| self.image(py, v)).transpose()
+    }
+
+    /// A full refresh of the current state, (H, W, 4) uint8; the RRM state is untouched.
+    fn render_full<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let inner = &mut self.inner;
+        let v = py.detach(|| inner.render_full()).map_err(to_py)?;
+        self.image(py, v)
+    }
+
+    /// (H, W) int64: the frame index at which each pixel was last traced, -1 for never.
+    fn last_refresh<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let inner = &mut self.inner;
+        let v = py.detach(|| inner.last_refresh()).map_err(to_py)?;
+        let v: Vec<i64> = v.into_iter().map(|f| if f == NEVER { -1 } else { i64::from(f) }).collect();
+        let (w, h) = self.inner.size();
+        PyArray1::from_vec(py, v).reshape([h as usize, w as usize])
+    }
+
+    /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
+    fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let inner = &mut self.inner;
+        let s = py.detach(|| inner.stats()).map_err(to_py)?;
+        let d = PyDict::new(py);
+        d.set_item("adapter", &self.inner.adapter().name)?;
+        d.set_item("kind", s.kind)?;
+        d.set_item("frame", s.frame)?;
+        let mut rays = vec![s.primary_rays];
+        rays.extend(&s.secondary_rays);
+        d.set_item("rays", rays)?;
+        d.set_item("dropped_rays", s.dropped_rays)?;
+        let ms = PyDict::new(py);
+        for (name, v) in &s.gpu_ms {
+            ms.set_item(name, v)?;
+        }
+        d.set_item("gpu_ms", ms)?;
+        d.set_item("cpu_ms", s.cpu_ms)?;
+        d.set_item("frame_ms", s.frame_ms)?;
+        d.set_item("queue_capacity", self.inner.queue_capacity())?;
+        Ok(d)
+    }
+
+    #[getter]
+    fn width(&self) -> u32 {
+        self.inner.size().0
+    }
+    #[getter]
+    fn height(&self) -> u32 {
+        self.inner.size().1
+    }
+    /// Index of the next RRM frame.
+    #[getter]
+    fn frame(&self) -> u64 {
+        self.inner.frame()
+    }
+    #[getter]
+    fn adapter(&self) -> String {
+        self.inner.adapter().name.clone()
+    }
+    #[getter]
+    fn depth(&self) -> u32 {
+        self.inner.features().max_depth
+    }
+
+    fn __repr__(&self) -> String {
+        let (w, h) = self.inner.size();
+        let s = self.inner.schedule();
+        format!(
+            "Renderer({w}x{h}, N={} ({}x{}), order={}, fovea={} deg, adapter='{}')",
+            s.n(),
+            s.config.group.0,
+            s.config.group.1,
+            s.config.order.name(),
+            s.config.fovea_deg,
+            self.inner.adapter().name
+        )
+    }
+}
+
+impl PyRenderer {
+    fn image<'py>(&self, py: Python<'py>, v: Vec<u8>) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let (w, h) = self.inner.size();
+        PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
+    }
+}

@@ -1,0 +1,17 @@
+"""rrm: Refresh Rate Modulation, a gaze-contingent ray tracer on wgpu compute.
+
+The foveal region around the gaze is re-traced every frame; the periphery once every N frames,
+from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & Bailey, 2014).
+
+    import rrm
+    r = rrm.Renderer(rrm.scenes.whitted(depth=3), width=1920, height=1080)
+    r.configure(group=(3, 4), order="serpentine", fovea_deg=5.0)
+    r.set_gaze(960.0, 540.0)
+    img = r.step()          # (H, W, 4) uint8
+"""
+
+from . import scenes
+from ._core import DeviceError, Renderer, Scene, adapters
+
+__all__ = ["DeviceError", "Renderer", "Scene", "adapters", "scenes"]
+__version__ = "0.1.0"

@@ -1,0 +1,134 @@
+"""Frame-rate benchmark with the paper's method: the frame time averaged over foveal positions on
+a grid covering the screen, full refresh and RRM measured side by side in one run."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._core import Renderer
+from .scenes import whitted
+
+PAPER_SPEEDUP = {0: 3.2, 3: 6.3}
+
+
+@dataclass
+class BenchRow:
+    depth: int
+    full_ms: float
+    rrm_ms: float
+    full_rays: float
+    rrm_rays: float
+    cpu_ms: float
+
+    @property
+    def speedup(self) -> float:
+        return self.full_ms / self.rrm_ms
+
+    @property
+    def ideal(self) -> float:
+        return self.full_rays / self.rrm_rays
+
+    @property
+    def efficiency(self) -> float:
+        return self.speedup / self.ideal
+
+
+def gaze_grid(width: int, height: int, nx: int, ny: int) -> list[tuple[float, float]]:
+    """Centres of an nx x ny grid of cells covering the screen."""
+    xs = (np.arange(nx) + 0.5) * width / nx
+    ys = (np.arange(ny) + 0.5) * height / ny
+    return [(float(x), float(y)) for y in ys for x in xs]
+
+
+def _frames(r: Renderer, gazes: list[tuple[float, float]], frames: int) -> tuple[float, float, float]:
+    """Mean wall ms per frame, mean primary rays and mean CPU ms over `frames` at each gaze."""
+    times, rays, cpu = [], [], []
+    for gx, gy in gazes:
+        r.set_gaze(gx, gy)
+        for _ in range(frames):
+            t = time.perf_counter()
+            r.step(readback=False)  # returns once the GPU has finished the frame
+            times.append(time.perf_counter() - t)
+            s = r.stats()
+            rays.append(s["rays"][0])
+            cpu.append(s["cpu_ms"])
+    return 1e3 * float(np.mean(times)), float(np.mean(rays)), float(np.mean(cpu))
+
+
+def bench_depth(
+    depth: int,
+    width: int,
+    height: int,
+    group: tuple[int, int],
+    order: str,
+    fovea_deg: float,
+    grid: tuple[int, int],
+    device: str,
+    block: tuple[int, int] | None = None,
+    full_frames: int = 2,
+    log=None,
+) -> tuple[BenchRow, str]:
+    r = Renderer(whitted(depth), width, height, device=device)
+    if block is not None:
+        r.configure(block=block)
+    gazes = gaze_grid(width, height, *grid)
+    n = group[0] * group[1]
+    # Warm up both schedules: the first dispatches compile the pipelines in the driver.
+    r.configure(group=(1, 1), order="horizontal", fovea_deg=fovea_deg)
+    r.step(readback=False)
+    r.configure(group=group, order=order, fovea_deg=fovea_deg)
+    r.step(readback=False)
+    if log:
+        log(f"  depth {depth}: full refresh at {len(gazes)} foveal positions ...")
+    r.configure(group=(1, 1), order="horizontal")
+    full_ms, full_rays, _ = _frames(r, gazes, full_frames)
+    if log:
+        log(f"  depth {depth}: RRM, one cycle of N={n} frames at each position ...")
+    r.configure(group=group, order=order)
+    rrm_ms, rrm_rays, cpu_ms = _frames(r, gazes, n)
+    return BenchRow(depth, full_ms, rrm_ms, full_rays, rrm_rays, cpu_ms), r.adapter
+
+
+def run_bench(
+    width: int = 1920,
+    height: int = 1080,
+    depths: tuple[int, ...] = (0, 3),
+    group: tuple[int, int] = (3, 4),
+    order: str = "serpentine",
+    fovea_deg: float = 5.0,
+    grid: tuple[int, int] = (4, 3),
+    device: str = "auto",
+    block: tuple[int, int] | None = None,
+    out=sys.stdout,
+) -> list[BenchRow]:
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    rows, adapter = [], "?"
+    for d in depths:
+        row, adapter = bench_depth(d, width, height, group, order, fovea_deg, grid, device, block, log=log)
+        rows.append(row)
+    n = group[0] * group[1]
+    print(
+        f"rrm bench: whitted scene, {width}x{height}, N={n} ({group[0]}x{group[1]}, {order}), "
+        f"fovea {fovea_deg} deg, {grid[0]}x{grid[1]} foveal positions\nadapter: {adapter}",
+        file=out,
+    )
+    print(
+        f"{'depth':>5} {'full ms':>9} {'rrm ms':>8} {'speedup':>8} {'ideal':>7} "
+        f"{'efficiency':>10} {'cpu ms':>7} {'paper':>6}",
+        file=out,
+    )
+    for row in rows:
+        paper = PAPER_SPEEDUP.get(row.depth)
+        print(
+            f"{row.depth:>5} {row.full_ms:>9.1f} {row.rrm_ms:>8.2f} {row.speedup:>7.2f}x "
+            f"{row.ideal:>6.2f}x {row.efficiency:>10.2f} {row.cpu_ms:>7.3f} "
+            f"{(f'{paper}x' if paper else '-'):>6}",
+            file=out,
+        )
+    return rows

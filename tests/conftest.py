@@ -1,0 +1,60 @@
+import math
+
+import numpy as np
+import pytest
+
+import rrm
+
+# Small images keep the suite fast on lavapipe; the schedule logic is size-independent.
+W, H = 160, 96
+
+
+@pytest.fixture(scope="session")
+def device() -> str:
+    return "auto"
+
+
+def make(depth: int = 3, w: int = W, h: int = H, **cfg) -> rrm.Renderer:
+    r = rrm.Renderer(rrm.scenes.whitted(depth), w, h, device="auto")
+    if cfg:
+        r.configure(**cfg)
+    return r
+
+
+def fovea_blocks(r: rrm.Renderer) -> np.ndarray:
+    """Boolean (blocks_y, blocks_x) map of the blocks the foveal rectangle covers, computed here
+    from the configuration (the radius in pixels), independently of the renderer's schedule."""
+    c = r.config
+    bw, bh = c["block"]
+    rx, ry = c["fovea_radius_px"]
+    bx_n, by_n = math.ceil(r.width / bw), math.ceil(r.height / bh)
+    gx, gy = r.gaze
+    m = np.zeros((by_n, bx_n), dtype=bool)
+    if c["fovea_deg"] == 0:
+        return m
+    # The rectangle spans [g - r, g + r]; it is block-aligned, so it covers every block that
+    # overlaps that span, plus at most one extra block on the far side.
+    x0 = math.floor((gx - rx) / bw)
+    y0 = math.floor((gy - ry) / bh)
+    nx = math.ceil(2 * rx / bw) + 1
+    ny = math.ceil(2 * ry / bh) + 1
+    xs = np.arange(x0, x0 + nx)
+    ys = np.arange(y0, y0 + ny)
+    xs = xs[(xs >= 0) & (xs < bx_n)]
+    ys = ys[(ys >= 0) & (ys < by_n)]
+    if len(xs) and len(ys):
+        m[np.ix_(ys, xs)] = True
+    return m
+
+
+def block_map(r: rrm.Renderer, refreshed: np.ndarray) -> np.ndarray:
+    """(blocks_y, blocks_x) map of blocks refreshed; fails unless each block is all or nothing."""
+    bw, bh = r.config["block"]
+    bx_n, by_n = math.ceil(r.width / bw), math.ceil(r.height / bh)
+    pad = np.zeros((by_n * bh, bx_n * bw), dtype=np.int8) - 1
+    pad[: r.height, : r.width] = refreshed
+    blocks = pad.reshape(by_n, bh, bx_n, bw).transpose(0, 2, 1, 3).reshape(by_n, bx_n, -1)
+    on_any = (blocks == 1).any(-1)
+    off_any = (blocks == 0).any(-1)
+    assert not (on_any & off_any).any(), "a block was refreshed only in part"
+    return on_any
