@@ -2,7 +2,6 @@ import math
 
 import numpy as np
 import pytest
-
 import rrm
 
 # Small images keep the suite fast on lavapipe; the schedule logic is size-independent.

@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
-from conftest import H, W, make
-
 import rrm
+from conftest import H, W, make
 
 
 def test_step_returns_rgba_and_none_without_readback():

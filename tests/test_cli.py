@@ -4,7 +4,6 @@ import struct
 import zlib
 
 import numpy as np
-
 from rrm.cli import main
 from rrm.png import write_png
 
@@ -33,7 +32,10 @@ def test_bench_prints_the_table(capsys):
 
 
 def test_demo_writes_images_and_resolves(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path), "--size", "128x72", "--frames", "24", "--no-bench"]) == 0
+    assert (
+        main(["demo", "--out", str(tmp_path), "--size", "128x72", "--frames", "24", "--no-bench"])
+        == 0
+    )
     for name in ["rrm_moving", "full_moving", "rrm_moving_fovea", "rrm_still", "full_still"]:
         assert (tmp_path / f"{name}.png").stat().st_size > 100
     assert "RRM == full render: True" in capsys.readouterr().out

@@ -68,7 +68,9 @@ def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group):
             assert np.array_equal(periph, expect & ~fov), f"frame {f}: missing peripheral blocks"
             seen_cells.add((cx, cy))
         # Nothing else was traced: refreshed pixels are exactly fovea + periphery blocks.
-        assert not (refreshed & ~np.kron(blocks, np.ones(r.config["block"][::-1], bool))[:H, :W]).any()
+        assert not (
+            refreshed & ~np.kron(blocks, np.ones(r.config["block"][::-1], bool))[:H, :W]
+        ).any()
         stats = r.stats()
         assert stats["rays"][0] == int(refreshed.sum()), "stats' primary rays != pixels traced"
     assert len(seen_cells) == n or group == (1, 1), f"cells visited over 2N frames: {seen_cells}"

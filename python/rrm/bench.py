@@ -44,7 +44,9 @@ def gaze_grid(width: int, height: int, nx: int, ny: int) -> list[tuple[float, fl
     return [(float(x), float(y)) for y in ys for x in xs]
 
 
-def _frames(r: Renderer, gazes: list[tuple[float, float]], frames: int) -> tuple[float, float, float]:
+def _frames(
+    r: Renderer, gazes: list[tuple[float, float]], frames: int
+) -> tuple[float, float, float]:
     """Mean wall ms per frame, mean primary rays and mean CPU ms over `frames` at each gaze."""
     times, rays, cpu = [], [], []
     for gx, gy in gazes:
@@ -110,7 +112,9 @@ def run_bench(
 
     rows, adapter = [], "?"
     for d in depths:
-        row, adapter = bench_depth(d, width, height, group, order, fovea_deg, grid, device, block, log=log)
+        row, adapter = bench_depth(
+            d, width, height, group, order, fovea_deg, grid, device, block, log=log
+        )
         rows.append(row)
     n = group[0] * group[1]
     print(

@@ -48,7 +48,15 @@ def main(argv: list[str] | None = None) -> int:
 
             depths = tuple(int(x) for x in a.depth.split(","))
             run_bench(
-                a.size[0], a.size[1], depths, a.group, a.order, a.fovea_deg, a.grid, a.device, a.block
+                a.size[0],
+                a.size[1],
+                depths,
+                a.group,
+                a.order,
+                a.fovea_deg,
+                a.grid,
+                a.device,
+                a.block,
             )
         else:
             from . import adapters

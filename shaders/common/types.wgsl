@@ -15,7 +15,7 @@ const MAX_PLANES: u32 = 4u;
 const MAX_MATERIALS: u32 = 16u;
 const MAX_LEVELS: u32 = 16u;
 // Invocations per workgroup in every pass; the host divides dispatch sizes by the same number.
-const WG: u32 = 1024u;
+const WG: u32 = 64u;
 // Secondary rays add their colour into a per-pixel fixed-point accumulator: integer atomics are
 // order-independent, so a pixel's colour never depends on the order the GPU ran its rays in.
 const FIXED_SCALE: f32 = 65536.0;

@@ -7,7 +7,12 @@ fn diff(a: &[u8], b: &[u8]) -> (usize, u8) {
     let mut bad = 0;
     let mut max = 0;
     for (pa, pb) in a.chunks(4).zip(b.chunks(4)) {
-        let d = pa.iter().zip(pb).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+        let d = pa
+            .iter()
+            .zip(pb)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap();
         max = max.max(d);
         if d > 1 {
             bad += 1;
@@ -29,11 +34,19 @@ fn check(depth: u32) {
     // differ by more only where such an ulp flips a discrete decision: a ray grazing a
     // silhouette, a shadow edge or a checker border. Those are rare: at most 0.2% of pixels.
     let limit = (w * h) as usize / 500;
-    assert!(bad <= limit, "depth {depth}: {bad} pixels differ by > 1 (limit {limit}), max {max}");
+    assert!(
+        bad <= limit,
+        "depth {depth}: {bad} pixels differ by > 1 (limit {limit}), max {max}"
+    );
     assert_eq!(stats.dropped_rays, 0);
     assert_eq!(stats.secondary_rays.len(), depth as usize);
     for (level, (g, c)) in stats.secondary_rays.iter().zip(&cpu.rays).enumerate() {
-        assert_eq!(g, c, "depth {depth}: secondary level {} rays: GPU {g}, CPU {c}", level + 1);
+        assert_eq!(
+            g,
+            c,
+            "depth {depth}: secondary level {} rays: GPU {g}, CPU {c}",
+            level + 1
+        );
     }
     if depth > 0 {
         assert!(cpu.rays[0] > 0, "the scene must produce secondary rays");

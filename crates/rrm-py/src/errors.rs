@@ -20,7 +20,9 @@ pub fn floats(what: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f32>
     let v: Vec<f64> = obj.extract().map_err(|_| {
         PyTypeError::new_err(format!(
             "{what} must be a sequence of {n} numbers, got {}",
-            obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into())
+            obj.repr()
+                .map(|r| r.to_string())
+                .unwrap_or_else(|_| "?".into())
         ))
     })?;
     if v.len() != n {
@@ -30,7 +32,9 @@ pub fn floats(what: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f32>
         )));
     }
     if v.iter().any(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!("{what} must be finite, got {v:?}")));
+        return Err(PyValueError::new_err(format!(
+            "{what} must be finite, got {v:?}"
+        )));
     }
     Ok(v.into_iter().map(|x| x as f32).collect())
 }

@@ -27,15 +27,17 @@ pub fn adapters(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
 
 fn dim(what: &str, v: i64) -> PyResult<u32> {
     if v <= 0 || v > 16384 {
-        return Err(PyValueError::new_err(format!("{what} must be in 1..=16384, got {v}")));
+        return Err(PyValueError::new_err(format!(
+            "{what} must be in 1..=16384, got {v}"
+        )));
     }
     Ok(v as u32)
 }
 
 fn pair(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
-    let v: (i64, i64) = obj.extract().map_err(|_| {
-        PyTypeError::new_err(format!("{what} must be a pair of integers (x, y)"))
-    })?;
+    let v: (i64, i64) = obj
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("{what} must be a pair of integers (x, y)")))?;
     if v.0 <= 0 || v.1 <= 0 || v.0 > 4096 || v.1 > 4096 {
         return Err(PyValueError::new_err(format!(
             "{what} must be positive integers (x, y >= 1); got {v:?}"
@@ -54,10 +56,18 @@ pub struct PyRenderer {
 impl PyRenderer {
     #[new]
     #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto"))]
-    fn new(py: Python<'_>, scene: PyScene, width: i64, height: i64, device: &str) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        scene: PyScene,
+        width: i64,
+        height: i64,
+        device: &str,
+    ) -> PyResult<Self> {
         let (w, h) = (dim("width", width)?, dim("height", height)?);
         let device = device.to_string();
-        let inner = py.detach(move || Renderer::new(scene.inner, w, h, &device)).map_err(to_py)?;
+        let inner = py
+            .detach(move || Renderer::new(scene.inner, w, h, &device))
+            .map_err(to_py)?;
         Ok(PyRenderer { inner })
     }
 
@@ -96,7 +106,11 @@ impl PyRenderer {
         }
         if let Some(s) = screen_size_m {
             let v = floats("screen_size_m", &s, 2)?;
-            c.display = Display { width_m: v[0], height_m: v[1], ..c.display };
+            c.display = Display {
+                width_m: v[0],
+                height_m: v[1],
+                ..c.display
+            };
         }
         if let Some(d) = viewing_distance_m {
             c.display.distance_m = d as f32;
@@ -125,7 +139,9 @@ impl PyRenderer {
     /// Gaze in image pixels, top-left origin; off-screen positions are allowed.
     fn set_gaze(&mut self, x: f64, y: f64) -> PyResult<()> {
         if !(x.is_finite() && y.is_finite()) {
-            return Err(PyValueError::new_err(format!("gaze must be finite, got ({x}, {y})")));
+            return Err(PyValueError::new_err(format!(
+                "gaze must be finite, got ({x}, {y})"
+            )));
         }
         self.inner.set_gaze(x as f32, y as f32).map_err(to_py)
     }
@@ -147,15 +163,28 @@ impl PyRenderer {
             Some(u) => vec3("up", &u)?,
             None => glam::Vec3::Y,
         };
-        let cam = Camera { eye: vec3("eye", &eye)?, target: vec3("target", &target)?, up, fov_deg: fov_deg as f32 };
+        let cam = Camera {
+            eye: vec3("eye", &eye)?,
+            target: vec3("target", &target)?,
+            up,
+            fov_deg: fov_deg as f32,
+        };
         self.inner.set_camera(cam).map_err(to_py)
     }
 
     /// Moves (`center`) or resizes (`radius`) a named object from the next frame on.
     #[pyo3(signature = (name, *, center = None, radius = None))]
-    fn set_object(&mut self, name: &str, center: Option<Bound<'_, PyAny>>, radius: Option<f64>) -> PyResult<()> {
+    fn set_object(
+        &mut self,
+        name: &str,
+        center: Option<Bound<'_, PyAny>>,
+        radius: Option<f64>,
+    ) -> PyResult<()> {
         let center = center.map(|c| vec3("center", &c)).transpose()?;
-        let update = ObjectUpdate { center, radius: radius.map(|r| r as f32) };
+        let update = ObjectUpdate {
+            center,
+            radius: radius.map(|r| r as f32),
+        };
         self.inner.update_object(name, update).map_err(to_py)
     }
 
@@ -167,7 +196,11 @@ impl PyRenderer {
     /// One RRM frame. Returns the persistent buffer as an (H, W, 4) uint8 array, or None
     /// without `readback` (the frame is still complete on the GPU when this returns).
     #[pyo3(signature = (readback = true))]
-    fn step<'py>(&mut self, py: Python<'py>, readback: bool) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        readback: bool,
+    ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
         let inner = &mut self.inner;
         let out = py.detach(|| inner.step(readback)).map_err(to_py)?;
         out.map(|v| self.image(py, v)).transpose()
@@ -184,7 +217,10 @@ impl PyRenderer {
     fn last_refresh<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let inner = &mut self.inner;
         let v = py.detach(|| inner.last_refresh()).map_err(to_py)?;
-        let v: Vec<i64> = v.into_iter().map(|f| if f == NEVER { -1 } else { i64::from(f) }).collect();
+        let v: Vec<i64> = v
+            .into_iter()
+            .map(|f| if f == NEVER { -1 } else { i64::from(f) })
+            .collect();
         let (w, h) = self.inner.size();
         PyArray1::from_vec(py, v).reshape([h as usize, w as usize])
     }

@@ -17,9 +17,13 @@ impl PyScene {
     fn whitted(depth: i64) -> PyResult<Self> {
         let max = i64::from(scene::MAX_DEPTH);
         if !(0..=max).contains(&depth) {
-            return Err(PyValueError::new_err(format!("depth must be in 0..={max}, got {depth}")));
+            return Err(PyValueError::new_err(format!(
+                "depth must be in 0..={max}, got {depth}"
+            )));
         }
-        Ok(PyScene { inner: scene::whitted(depth as u32) })
+        Ok(PyScene {
+            inner: scene::whitted(depth as u32),
+        })
     }
 
     #[getter]

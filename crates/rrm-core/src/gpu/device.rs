@@ -41,7 +41,8 @@ fn instance() -> wgpu::Instance {
     // Indirect-dispatch validation adds a pass before every indirect dispatch; our producers
     // never count more workgroups than the queue holds, so it is off unless asked for.
     if std::env::var_os("WGPU_VALIDATION_INDIRECT_CALL").is_none() {
-        desc.flags.remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
+        desc.flags
+            .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
     }
     wgpu::Instance::new(desc)
 }
@@ -69,7 +70,9 @@ fn pick(all: Vec<wgpu::Adapter>, selector: &str) -> Result<wgpu::Adapter> {
         ));
     }
     let is_cpu = |a: &wgpu::Adapter| a.get_info().device_type == wgpu::DeviceType::Cpu;
-    let env = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
+    let env = std::env::var("WGPU_ADAPTER_NAME")
+        .ok()
+        .filter(|s| !s.is_empty());
     let sel = match (selector, env.as_deref()) {
         ("auto", Some(name)) => name.to_string(),
         _ => selector.to_string(),

@@ -61,10 +61,17 @@ impl Pipelines {
                 entries,
             })
         };
-        let globals = layout("globals", &[entry(0, uniform(false)), entry(1, uniform(false))]);
+        let globals = layout(
+            "globals",
+            &[entry(0, uniform(false)), entry(1, uniform(false))],
+        );
         let targets = layout(
             "targets",
-            &[entry(0, storage()), entry(1, storage()), entry(2, storage())],
+            &[
+                entry(0, storage()),
+                entry(1, storage()),
+                entry(2, storage()),
+            ],
         );
         let queues = layout(
             "queues",
@@ -110,8 +117,16 @@ impl Pipelines {
         let deep = features.max_depth > 0;
         Ok(Pipelines {
             primary: make(Pass::Primary)?,
-            secondary: if deep { Some(make(Pass::Secondary)?) } else { None },
-            resolve: if deep { Some(make(Pass::Resolve)?) } else { None },
+            secondary: if deep {
+                Some(make(Pass::Secondary)?)
+            } else {
+                None
+            },
+            resolve: if deep {
+                Some(make(Pass::Resolve)?)
+            } else {
+                None
+            },
             globals,
             targets,
             queues,

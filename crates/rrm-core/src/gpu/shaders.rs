@@ -2,10 +2,22 @@
 //! pass's own file.
 
 const COMMON: [(&str, &str); 4] = [
-    ("common/types.wgsl", include_str!("../../../../shaders/common/types.wgsl")),
-    ("common/schedule.wgsl", include_str!("../../../../shaders/common/schedule.wgsl")),
-    ("common/intersect.wgsl", include_str!("../../../../shaders/common/intersect.wgsl")),
-    ("common/shade.wgsl", include_str!("../../../../shaders/common/shade.wgsl")),
+    (
+        "common/types.wgsl",
+        include_str!("../../../../shaders/common/types.wgsl"),
+    ),
+    (
+        "common/schedule.wgsl",
+        include_str!("../../../../shaders/common/schedule.wgsl"),
+    ),
+    (
+        "common/intersect.wgsl",
+        include_str!("../../../../shaders/common/intersect.wgsl"),
+    ),
+    (
+        "common/shade.wgsl",
+        include_str!("../../../../shaders/common/shade.wgsl"),
+    ),
 ];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,9 +32,18 @@ impl Pass {
 
     pub fn file(self) -> (&'static str, &'static str) {
         match self {
-            Pass::Primary => ("primary.wgsl", include_str!("../../../../shaders/primary.wgsl")),
-            Pass::Secondary => ("secondary.wgsl", include_str!("../../../../shaders/secondary.wgsl")),
-            Pass::Resolve => ("resolve.wgsl", include_str!("../../../../shaders/resolve.wgsl")),
+            Pass::Primary => (
+                "primary.wgsl",
+                include_str!("../../../../shaders/primary.wgsl"),
+            ),
+            Pass::Secondary => (
+                "secondary.wgsl",
+                include_str!("../../../../shaders/secondary.wgsl"),
+            ),
+            Pass::Resolve => (
+                "resolve.wgsl",
+                include_str!("../../../../shaders/resolve.wgsl"),
+            ),
         }
     }
 
@@ -37,7 +58,10 @@ impl Pass {
 
 /// The common declarations alone (what the layout test reflects).
 pub fn common_source() -> String {
-    COMMON.iter().map(|(name, src)| format!("// ---- {name}\n{src}\n")).collect()
+    COMMON
+        .iter()
+        .map(|(name, src)| format!("// ---- {name}\n{src}\n"))
+        .collect()
 }
 
 /// The full WGSL source of one pass.

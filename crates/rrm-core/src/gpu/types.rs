@@ -1,9 +1,9 @@
 //! `#[repr(C)]` Pod mirrors of the WGSL structs in shaders/common/types.wgsl. Field comments say
-//! the same on both sides; `tests/layout.rs` checks every offset against what naga reflects.
+//! the same on both sides; `tests/shaders.rs` checks every offset against what naga reflects.
 
 use bytemuck::{Pod, Zeroable};
 
-pub const WG: u32 = 1024;
+pub const WG: u32 = 64;
 pub const MAX_SPHERES: usize = crate::scene::MAX_SPHERES;
 pub const MAX_PLANES: usize = crate::scene::MAX_PLANES;
 pub const MAX_MATERIALS: usize = crate::scene::MAX_MATERIALS;
@@ -16,19 +16,19 @@ pub const MIN_WEIGHT: f32 = 0.001;
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct FrameGpu {
     pub eye: [f32; 4],          // xyz camera position
-    pub corner: [f32; 4],       // xyz direction from the eye to the top-left corner of the image plane
-    pub du: [f32; 4],           // xyz image-plane step per pixel to the right
-    pub dv: [f32; 4],           // xyz image-plane step per pixel downwards
-    pub size: [u32; 2],         // image width, height in pixels
-    pub block: [u32; 2],        // pixel block (work unit) width, height in pixels
-    pub blocks: [u32; 2],       // blocks across, down the image
-    pub group: [u32; 2],        // cycle group width, height in blocks (N = x * y)
-    pub groups: [u32; 2],       // cycle groups across, down the image
-    pub cell: [u32; 2],         // block inside every cycle group traced this frame
+    pub corner: [f32; 4], // xyz direction from the eye to the top-left corner of the image plane
+    pub du: [f32; 4],     // xyz image-plane step per pixel to the right
+    pub dv: [f32; 4],     // xyz image-plane step per pixel downwards
+    pub size: [u32; 2],   // image width, height in pixels
+    pub block: [u32; 2],  // pixel block (work unit) width, height in pixels
+    pub blocks: [u32; 2], // blocks across, down the image
+    pub group: [u32; 2],  // cycle group width, height in blocks (N = x * y)
+    pub groups: [u32; 2], // cycle groups across, down the image
+    pub cell: [u32; 2],   // block inside every cycle group traced this frame
     pub fovea_origin: [i32; 2], // top-left block of the foveal rectangle (may be off screen)
-    pub fovea_size: [u32; 2],   // foveal rectangle in blocks; 0 x 0 for none
-    pub frame: u32,             // frame index written to last_refresh
-    pub queue_capacity: u32,    // rays each secondary queue holds
+    pub fovea_size: [u32; 2], // foveal rectangle in blocks; 0 x 0 for none
+    pub frame: u32,       // frame index written to last_refresh
+    pub queue_capacity: u32, // rays each secondary queue holds
     pub _pad: [u32; 2],
 }
 

@@ -52,7 +52,9 @@ fn intersect_plane(o: Vec3, d: Vec3, p: &crate::scene::Plane) -> Option<f32> {
         return None;
     }
     let q = o + t * d - p.origin;
-    if q.dot(p.u.normalize()).abs() > p.half_extent.0 || q.dot(p.v.normalize()).abs() > p.half_extent.1 {
+    if q.dot(p.u.normalize()).abs() > p.half_extent.0
+        || q.dot(p.v.normalize()).abs() > p.half_extent.1
+    {
         return None;
     }
     Some(t)
@@ -62,7 +64,9 @@ fn intersect_plane(o: Vec3, d: Vec3, p: &crate::scene::Plane) -> Option<f32> {
 pub fn offset_ray(p: Vec3, n: Vec3) -> Vec3 {
     let f = |p: f32, n: f32| {
         let of = (256.0 * n) as i32;
-        let pi = f32::from_bits((p.to_bits() as i32).wrapping_add(if p < 0.0 { -of } else { of }) as u32);
+        let pi = f32::from_bits(
+            (p.to_bits() as i32).wrapping_add(if p < 0.0 { -of } else { of }) as u32,
+        );
         if p.abs() < 1.0 / 32.0 {
             p + n / 65536.0
         } else {
@@ -74,7 +78,11 @@ pub fn offset_ray(p: Vec3, n: Vec3) -> Vec3 {
 
 pub fn encode_channel(c: f32) -> u8 {
     let x = c.clamp(0.0, 1.0);
-    let e = if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
+    let e = if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    };
     (0.5 + 255.0 * e.clamp(0.0, 1.0)).floor() as u8
 }
 
@@ -93,14 +101,22 @@ impl Tracer<'_> {
         for sp in &self.s.spheres {
             if let Some(t) = intersect_sphere(o, d, sp.center, sp.radius) {
                 if best.as_ref().is_none_or(|b| t < b.t) {
-                    best = Some(Hit { t, normal: (o + t * d - sp.center) / sp.radius, material: sp.material });
+                    best = Some(Hit {
+                        t,
+                        normal: (o + t * d - sp.center) / sp.radius,
+                        material: sp.material,
+                    });
                 }
             }
         }
         for p in &self.s.planes {
             if let Some(t) = intersect_plane(o, d, p) {
                 if best.as_ref().is_none_or(|b| t < b.t) {
-                    best = Some(Hit { t, normal: p.normal(), material: p.material });
+                    best = Some(Hit {
+                        t,
+                        normal: p.normal(),
+                        material: p.material,
+                    });
                 }
             }
         }
@@ -140,7 +156,11 @@ impl Tracer<'_> {
         let l = to_light / dist;
         let ndl = n.dot(l);
         if ndl > 0.0 {
-            let vis = if self.s.shadows { self.transmittance(offset_ray(p, n), l, dist) } else { 1.0 };
+            let vis = if self.s.shadows {
+                self.transmittance(offset_ray(p, n), l, dist)
+            } else {
+                1.0
+            };
             let r = 2.0 * ndl * n - l;
             let x = r.dot(-d);
             let spec = m.specular * if x <= 0.0 { 0.0 } else { x.powf(m.shininess) };
@@ -202,7 +222,10 @@ impl Tracer<'_> {
 /// Full-refresh image of `scene` and the secondary ray counts the GPU should report.
 pub fn render(scene: &Scene, width: u32, height: u32) -> Reference {
     let ip = scene.camera.image_plane(width, height);
-    let mut t = Tracer { s: scene, rays: vec![0; scene.max_depth as usize] };
+    let mut t = Tracer {
+        s: scene,
+        rays: vec![0; scene.max_depth as usize],
+    };
     let mut rgba = Vec::with_capacity((width * height * 4) as usize);
     for y in 0..height {
         for x in 0..width {

@@ -19,7 +19,12 @@ pub const NEVER: u32 = u32::MAX;
 /// Dynamic-offset stride of the per-level PassInfo uniforms.
 pub const PASS_STRIDE: u64 = 256;
 
-pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64, extra: wgpu::BufferUsages) -> Result<wgpu::Buffer> {
+pub fn storage_buffer(
+    gpu: &Gpu,
+    label: &str,
+    size: u64,
+    extra: wgpu::BufferUsages,
+) -> Result<wgpu::Buffer> {
     let max = gpu.limits.max_storage_buffer_binding_size;
     if size > max {
         return Err(Error::InvalidArgument(format!(
@@ -37,7 +42,12 @@ pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64, extra: wgpu::BufferUsag
 }
 
 impl Target {
-    pub fn new(gpu: &Gpu, layout: &wgpu::BindGroupLayout, pixels_n: u64, accum: &wgpu::Buffer) -> Result<Target> {
+    pub fn new(
+        gpu: &Gpu,
+        layout: &wgpu::BindGroupLayout,
+        pixels_n: u64,
+        accum: &wgpu::Buffer,
+    ) -> Result<Target> {
         let pixels = storage_buffer(
             gpu,
             "pixels",
@@ -45,21 +55,36 @@ impl Target {
             wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
         )?;
         // Starts all NEVER; the buffers are never cleared afterwards.
-        let last = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("last_refresh"),
-            contents: &vec![0xFF; (pixels_n * 4) as usize],
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        });
+        let last = gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("last_refresh"),
+                contents: &vec![0xFF; (pixels_n * 4) as usize],
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            });
         let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("targets"),
             layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: pixels.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: last.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: accum.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: pixels.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: last.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: accum.as_entire_binding(),
+                },
             ],
         });
-        Ok(Target { pixels, last, bind_group })
+        Ok(Target {
+            pixels,
+            last,
+            bind_group,
+        })
     }
 }
 
@@ -79,7 +104,12 @@ pub struct Scratch {
 }
 
 impl Scratch {
-    pub fn new(gpu: &Gpu, layout: &wgpu::BindGroupLayout, pixels_n: u64, depth: u32) -> Result<Scratch> {
+    pub fn new(
+        gpu: &Gpu,
+        layout: &wgpu::BindGroupLayout,
+        pixels_n: u64,
+        depth: u32,
+    ) -> Result<Scratch> {
         let ray = std::mem::size_of::<RayGpu>() as u64;
         // One ray per pixel per level is ample for Whitted scenes; the cap keeps a queue inside one
         // storage binding and its indirect dispatch inside the workgroup-count limit.
@@ -91,44 +121,70 @@ impl Scratch {
                 .min(u64::from(gpu.limits.max_compute_workgroups_per_dimension) * u64::from(WG))
         };
         let accum_bytes = if depth == 0 { 4 } else { pixels_n * 12 };
-        let accum = storage_buffer(gpu, "accumulators", accum_bytes, wgpu::BufferUsages::empty())?;
+        let accum = storage_buffer(
+            gpu,
+            "accumulators",
+            accum_bytes,
+            wgpu::BufferUsages::empty(),
+        )?;
         let queue = |label| storage_buffer(gpu, label, capacity * ray, wgpu::BufferUsages::empty());
         let queues = [queue("ray queue 0")?, queue("ray queue 1")?];
         let control = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("control"),
             size: std::mem::size_of::<ControlGpu>() as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         let args_buffer = |label| {
             gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: std::mem::size_of::<DispatchArgsGpu>() as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::INDIRECT
+                    | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
-        let args = [args_buffer("dispatch args 0"), args_buffer("dispatch args 1")];
+        let args = [
+            args_buffer("dispatch args 0"),
+            args_buffer("dispatch args 1"),
+        ];
         let levels = crate::gpu::types::MAX_LEVELS as u64;
         let mut info = vec![0u8; (PASS_STRIDE * levels) as usize];
         for d in 0..levels {
-            let p = PassInfoGpu { level: d as u32, _pad: [0; 3] };
+            let p = PassInfoGpu {
+                level: d as u32,
+                _pad: [0; 3],
+            };
             let at = (d * PASS_STRIDE) as usize;
             info[at..at + 16].copy_from_slice(bytemuck::bytes_of(&p));
         }
-        let pass_info = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("pass info"),
-            contents: &info,
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let pass_info = gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("pass info"),
+                contents: &info,
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
         let group = |input: &wgpu::Buffer, output: &wgpu::Buffer, next_args: &wgpu::Buffer| {
             gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("queues"),
                 layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 2, resource: control.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: input.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: output.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: control.as_entire_binding(),
+                    },
                     wgpu::BindGroupEntry {
                         binding: 3,
                         resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -137,7 +193,10 @@ impl Scratch {
                             size: wgpu::BufferSize::new(16),
                         }),
                     },
-                    wgpu::BindGroupEntry { binding: 4, resource: next_args.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: next_args.as_entire_binding(),
+                    },
                 ],
             })
         };

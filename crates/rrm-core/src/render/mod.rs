@@ -9,8 +9,8 @@ use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEV
 use crate::gpu::Gpu;
 use crate::rrm::{FramePlan, Schedule, ScheduleConfig};
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
-use bytemuck::Zeroable;
 use buffers::{readback_buffer, Scratch, Target, PASS_STRIDE};
+use bytemuck::Zeroable;
 use std::time::Instant;
 use timing::Timer;
 
@@ -98,15 +98,25 @@ impl Renderer {
                 label: Some("globals"),
                 layout: &pipelines.globals,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: fb.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: scene_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: fb.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: scene_buf.as_entire_binding(),
+                    },
                 ],
             })
         };
         let globals = globals_for(&frame_buf);
         let full_globals = globals_for(&full_frame_buf);
         let staging = readback_buffer(&gpu, "image readback", pixels_n * 4);
-        let control_readback = readback_buffer(&gpu, "control readback", std::mem::size_of::<ControlGpu>() as u64);
+        let control_readback = readback_buffer(
+            &gpu,
+            "control readback",
+            std::mem::size_of::<ControlGpu>() as u64,
+        );
         let timer = Timer::new(&gpu, features.max_depth + 2);
         gpu.take_error()?;
         Ok(Renderer {
@@ -217,11 +227,17 @@ impl Renderer {
         if self.scene_dirty {
             self.scene.validate()?;
             let s = SceneGpu::from_scene(&self.scene);
-            self.gpu.queue.write_buffer(&self.scene_buf, 0, bytemuck::bytes_of(&s));
+            self.gpu
+                .queue
+                .write_buffer(&self.scene_buf, 0, bytemuck::bytes_of(&s));
             self.scene_dirty = false;
         }
         let schedule = if full {
-            Schedule::new(self.width, self.height, ScheduleConfig::full(self.schedule.config.block))?
+            Schedule::new(
+                self.width,
+                self.height,
+                ScheduleConfig::full(self.schedule.config.block),
+            )?
         } else {
             self.schedule.clone()
         };
@@ -229,28 +245,53 @@ impl Renderer {
         let fu = self.frame_uniform(&schedule, &plan, self.frame);
         if full && self.full_target.is_none() {
             let n = u64::from(self.width) * u64::from(self.height);
-            self.full_target = Some(Target::new(&self.gpu, &self.pipelines.targets, n, &self.scratch.accum)?);
+            self.full_target = Some(Target::new(
+                &self.gpu,
+                &self.pipelines.targets,
+                n,
+                &self.scratch.accum,
+            )?);
         }
         let (frame_buf, globals, target) = if full {
-            (&self.full_frame_buf, &self.full_globals, self.full_target.as_ref().expect("created above"))
+            (
+                &self.full_frame_buf,
+                &self.full_globals,
+                self.full_target.as_ref().expect("created above"),
+            )
         } else {
             (&self.frame_buf, &self.globals, &self.target)
         };
         let q = &self.gpu.queue;
         q.write_buffer(frame_buf, 0, bytemuck::bytes_of(&fu));
-        q.write_buffer(&self.scratch.control, 0, bytemuck::bytes_of(&ControlGpu::zeroed()));
+        q.write_buffer(
+            &self.scratch.control,
+            0,
+            bytemuck::bytes_of(&ControlGpu::zeroed()),
+        );
         for a in &self.scratch.args {
             q.write_buffer(a, 0, bytemuck::bytes_of(&DispatchArgsGpu::reset()));
         }
 
-        let mut enc = self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
         let workgroups = u32::try_from(schedule.invocations().div_ceil(u64::from(WG)))
             .map_err(|_| invalid("image too large to dispatch"))?;
-        let (wx, wy) = dispatch_dims(workgroups, self.gpu.limits.max_compute_workgroups_per_dimension);
+        let (wx, wy) = dispatch_dims(
+            workgroups,
+            self.gpu.limits.max_compute_workgroups_per_dimension,
+        );
         let depth = self.features.max_depth;
         let mut pass_index = 0u32;
         let timer = self.timer.as_ref();
-        let mut pass = |enc: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::ComputePipeline, level: u32, indirect: bool| {
+        let mut pass = |enc: &mut wgpu::CommandEncoder,
+                        label: &str,
+                        pipeline: &wgpu::ComputePipeline,
+                        level: u32,
+                        indirect: bool| {
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
                 timestamp_writes: timer.and_then(|t| t.writes(pass_index)),
@@ -259,9 +300,16 @@ impl Renderer {
             p.set_pipeline(pipeline);
             p.set_bind_group(0, globals, &[]);
             p.set_bind_group(1, &target.bind_group, &[]);
-            p.set_bind_group(2, &self.scratch.queue_groups[(level % 2) as usize], &[(u64::from(level) * PASS_STRIDE) as u32]);
+            p.set_bind_group(
+                2,
+                &self.scratch.queue_groups[(level % 2) as usize],
+                &[(u64::from(level) * PASS_STRIDE) as u32],
+            );
             if indirect {
-                p.dispatch_workgroups_indirect(&self.scratch.args[(level % 2) as usize], DispatchArgsGpu::offset(level));
+                p.dispatch_workgroups_indirect(
+                    &self.scratch.args[(level % 2) as usize],
+                    DispatchArgsGpu::offset(level),
+                );
             } else {
                 p.dispatch_workgroups(wx, wy, 1);
             }
@@ -279,9 +327,19 @@ impl Renderer {
             t.resolve(&mut enc);
         }
         let control_size = std::mem::size_of::<ControlGpu>() as u64;
-        enc.copy_buffer_to_buffer(&self.scratch.control, 0, &self.control_readback, 0, control_size);
+        enc.copy_buffer_to_buffer(
+            &self.scratch.control,
+            0,
+            &self.control_readback,
+            0,
+            control_size,
+        );
         let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-        let target = if full { self.full_target.as_ref().expect("created above") } else { &self.target };
+        let target = if full {
+            self.full_target.as_ref().expect("created above")
+        } else {
+            &self.target
+        };
         if readback {
             enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
         }
@@ -319,19 +377,30 @@ impl Renderer {
     /// The frame index at which each pixel was last traced by `step()`, `NEVER` if not yet.
     pub fn last_refresh(&mut self) -> Result<Vec<u32>> {
         let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-        let mut enc = self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("last_refresh") });
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("last_refresh"),
+            });
         enc.copy_buffer_to_buffer(&self.target.last, 0, &self.staging, 0, bytes);
         self.gpu.queue.submit([enc.finish()]);
-        Ok(bytemuck::pod_collect_to_vec(&self.gpu.read_buffer(&self.staging, bytes)?))
+        Ok(bytemuck::pod_collect_to_vec(
+            &self.gpu.read_buffer(&self.staging, bytes)?,
+        ))
     }
 
     /// Statistics of the last frame; reads the GPU counters and timestamps on first use.
     pub fn stats(&mut self) -> Result<FrameStats> {
         if self.stats_pending {
             let size = std::mem::size_of::<ControlGpu>() as u64;
-            let c: ControlGpu = bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
+            let c: ControlGpu =
+                bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
             let depth = self.features.max_depth as usize;
-            self.stats.secondary_rays = c.count[1..=depth.min(MAX_LEVELS - 1)].iter().map(|&x| u64::from(x)).collect();
+            self.stats.secondary_rays = c.count[1..=depth.min(MAX_LEVELS - 1)]
+                .iter()
+                .map(|&x| u64::from(x))
+                .collect();
             self.stats.dropped_rays = u64::from(c.dropped);
             if let Some(t) = &self.timer {
                 let ms = t.read_ms(&self.gpu)?;

@@ -104,7 +104,9 @@ impl RefreshOrder {
             RefreshOrder::Custom(p) => {
                 let mut seen = vec![false; n as usize];
                 if p.len() != n as usize
-                    || !p.iter().all(|&c| c < n && !std::mem::replace(&mut seen[c as usize], true))
+                    || !p
+                        .iter()
+                        .all(|&c| c < n && !std::mem::replace(&mut seen[c as usize], true))
                 {
                     return Err(invalid(format!(
                         "a custom order must be a permutation of 0..{n} (the group has {gw} x {gh} blocks), got {p:?}"
@@ -196,7 +198,10 @@ impl Schedule {
             )));
         }
         if gw * gh > 4096 {
-            return Err(invalid(format!("N = gw * gh must be <= 4096, got {}", gw * gh)));
+            return Err(invalid(format!(
+                "N = gw * gh must be <= 4096, got {}",
+                gw * gh
+            )));
         }
         if !(config.fovea_deg.is_finite() && (0.0..60.0).contains(&config.fovea_deg)) {
             return Err(invalid(format!(
@@ -268,7 +273,10 @@ impl Schedule {
     pub fn in_fovea(&self, plan: &FramePlan, bx: i64, by: i64) -> bool {
         let rx = bx - i64::from(plan.fovea_origin.0);
         let ry = by - i64::from(plan.fovea_origin.1);
-        rx >= 0 && ry >= 0 && rx < i64::from(self.fovea_blocks.0) && ry < i64::from(self.fovea_blocks.1)
+        rx >= 0
+            && ry >= 0
+            && rx < i64::from(self.fovea_blocks.0)
+            && ry < i64::from(self.fovea_blocks.1)
     }
 
     /// Pixels the frame traces: the on-screen foveal pixels plus this frame's block of every
@@ -342,15 +350,26 @@ mod tests {
     fn custom_order_must_be_a_permutation() {
         assert!(RefreshOrder::Custom(vec![0, 1, 1]).cells(3, 1).is_err());
         assert!(RefreshOrder::Custom(vec![0, 1]).cells(3, 1).is_err());
-        assert_eq!(RefreshOrder::Custom(vec![2, 0, 1]).cells(3, 1).unwrap(), vec![2, 0, 1]);
+        assert_eq!(
+            RefreshOrder::Custom(vec![2, 0, 1]).cells(3, 1).unwrap(),
+            vec![2, 0, 1]
+        );
     }
 
     #[test]
     fn default_fovea_is_five_degrees_on_a_24_inch_screen() {
         let s = Schedule::new(1920, 1080, ScheduleConfig::default()).unwrap();
         // 0.6 m * tan(5 deg) = 52.5 mm; a 24" 16:9 screen is 531 mm wide over 1920 pixels.
-        assert!((s.fovea_radius_px.0 - 189.7).abs() < 0.5, "{:?}", s.fovea_radius_px);
-        assert!((s.fovea_radius_px.1 - 189.7).abs() < 0.5, "{:?}", s.fovea_radius_px);
+        assert!(
+            (s.fovea_radius_px.0 - 189.7).abs() < 0.5,
+            "{:?}",
+            s.fovea_radius_px
+        );
+        assert!(
+            (s.fovea_radius_px.1 - 189.7).abs() < 0.5,
+            "{:?}",
+            s.fovea_radius_px
+        );
     }
 
     #[test]

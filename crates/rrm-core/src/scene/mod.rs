@@ -243,16 +243,30 @@ impl Scene {
                 )));
             }
             if s.material >= nm {
-                return Err(invalid(format!("sphere '{}': no material {}", s.name, s.material)));
+                return Err(invalid(format!(
+                    "sphere '{}': no material {}",
+                    s.name, s.material
+                )));
             }
         }
         for p in &self.planes {
-            check_finite(&format!("plane '{}'", p.name), &[p.origin, p.u, p.v].map(|v| v.to_array()).concat())?;
+            check_finite(
+                &format!("plane '{}'", p.name),
+                &[p.origin, p.u, p.v].map(|v| v.to_array()).concat(),
+            )?;
             if p.material >= nm {
-                return Err(invalid(format!("plane '{}': no material {}", p.name, p.material)));
+                return Err(invalid(format!(
+                    "plane '{}': no material {}",
+                    p.name, p.material
+                )));
             }
         }
-        check_finite("light", &[self.light.position, self.light.color].map(|v| v.to_array()).concat())?;
+        check_finite(
+            "light",
+            &[self.light.position, self.light.color]
+                .map(|v| v.to_array())
+                .concat(),
+        )?;
         Ok(())
     }
 
