@@ -32,7 +32,9 @@ fn frames(c: &mut Criterion) {
         let full = ScheduleConfig::full(rrm.block);
         let g = gazes(w, h);
         let mut group = c.benchmark_group(format!("whitted_d{depth}_{w}x{h}"));
-        group.sample_size(10).measurement_time(Duration::from_secs(4));
+        group
+            .sample_size(10)
+            .measurement_time(Duration::from_secs(4));
         let mut mean = [0.0f64; 2];
         for (k, (name, cfg)) in [("full", &full), ("rrm_n12", &rrm)].into_iter().enumerate() {
             r.configure(cfg.clone()).expect("configure");
