@@ -44,21 +44,14 @@ def gaze_grid(width: int, height: int, nx: int, ny: int) -> list[tuple[float, fl
     return [(float(x), float(y)) for y in ys for x in xs]
 
 
-def _frames(
-    r: Renderer, gazes: list[tuple[float, float]], frames: int
-) -> tuple[float, float, float]:
-    """Mean wall ms per frame, mean primary rays and mean CPU ms over `frames` at each gaze."""
-    times, rays, cpu = [], [], []
-    for gx, gy in gazes:
-        r.set_gaze(gx, gy)
-        for _ in range(frames):
-            t = time.perf_counter()
-            r.step(readback=False)  # returns once the GPU has finished the frame
-            times.append(time.perf_counter() - t)
-            s = r.stats()
-            rays.append(s["rays"][0])
-            cpu.append(s["cpu_ms"])
-    return 1e3 * float(np.mean(times)), float(np.mean(rays)), float(np.mean(cpu))
+def _time_frames(r: Renderer, frames: int, times: list, rays: list, cpu: list) -> None:
+    for _ in range(frames):
+        t = time.perf_counter()
+        r.step(readback=False)  # returns once the GPU has finished the frame
+        times.append(time.perf_counter() - t)
+        s = r.stats()
+        rays.append(s["rays"][0])
+        cpu.append(s["cpu_ms"])
 
 
 def bench_depth(
@@ -75,24 +68,30 @@ def bench_depth(
     log=None,
 ) -> tuple[BenchRow, str]:
     r = Renderer(whitted(depth), width, height, device=device)
+    r.configure(fovea_deg=fovea_deg, order=order)
     if block is not None:
         r.configure(block=block)
-    gazes = gaze_grid(width, height, *grid)
     n = group[0] * group[1]
     # Warm up both schedules: the first dispatches compile the pipelines in the driver.
-    r.configure(group=(1, 1), order="horizontal", fovea_deg=fovea_deg)
-    r.step(readback=False)
-    r.configure(group=group, order=order, fovea_deg=fovea_deg)
-    r.step(readback=False)
+    for g in ((1, 1), group):
+        r.configure(group=g)
+        r.step(readback=False)
     if log:
-        log(f"  depth {depth}: full refresh at {len(gazes)} foveal positions ...")
-    r.configure(group=(1, 1), order="horizontal")
-    full_ms, full_rays, _ = _frames(r, gazes, full_frames)
-    if log:
-        log(f"  depth {depth}: RRM, one cycle of N={n} frames at each position ...")
-    r.configure(group=group, order=order)
-    rrm_ms, rrm_rays, cpu_ms = _frames(r, gazes, n)
-    return BenchRow(depth, full_ms, rrm_ms, full_rays, rrm_rays, cpu_ms), r.adapter
+        log(
+            f"  depth {depth}: full refresh and RRM (N={n}) at {grid[0]}x{grid[1]} foveal positions"
+        )
+    full: tuple[list, list, list] = ([], [], [])
+    rrm: tuple[list, list, list] = ([], [], [])
+    # Interleaved per foveal position, so drift in the machine's speed affects both alike.
+    for gx, gy in gaze_grid(width, height, *grid):
+        r.set_gaze(gx, gy)
+        r.configure(group=(1, 1))
+        _time_frames(r, full_frames, *full)
+        r.configure(group=group)
+        _time_frames(r, n, *rrm)  # one full cycle
+    mean = [float(np.mean(x)) for x in (*full, *rrm)]
+    row = BenchRow(depth, 1e3 * mean[0], 1e3 * mean[3], mean[1], mean[4], mean[5])
+    return row, r.adapter
 
 
 def run_bench(
