@@ -92,6 +92,7 @@ fn to_fixed(c: f32) -> u32 {
 
 struct Tracer<'a> {
     s: &'a Scene,
+    features: crate::scene::Features,
     rays: Vec<u64>,
 }
 
@@ -180,7 +181,7 @@ impl Tracer<'_> {
         let n = if inside { -h.normal } else { h.normal };
         let m = self.s.materials[h.material];
         let c = self.local(p, n, d, &m);
-        let f = self.s.features();
+        let f = self.features;
         if level < self.s.max_depth {
             let mut kr = m.reflectivity;
             let mut children = Vec::new();
@@ -224,6 +225,7 @@ pub fn render(scene: &Scene, width: u32, height: u32) -> Reference {
     let ip = scene.camera.image_plane(width, height);
     let mut t = Tracer {
         s: scene,
+        features: scene.features(),
         rays: vec![0; scene.max_depth as usize],
     };
     let mut rgba = Vec::with_capacity((width * height * 4) as usize);

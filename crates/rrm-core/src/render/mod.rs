@@ -57,8 +57,8 @@ pub struct Renderer {
     control_readback: wgpu::Buffer,
     timer: Option<Timer>,
     stats: FrameStats,
-    /// Whether `stats.secondary_rays` and `gpu_ms` still need reading from the GPU.
-    stats_pending: bool,
+    /// The last frame's schedule and plan while its counters and timestamps are still unread.
+    stats_pending: Option<(Schedule, FramePlan)>,
 }
 
 fn uniform_buffer(gpu: &Gpu, label: &str, size: usize) -> wgpu::Buffer {
@@ -142,7 +142,7 @@ impl Renderer {
             control_readback,
             timer,
             stats: FrameStats::default(),
-            stats_pending: false,
+            stats_pending: None,
         })
     }
 
@@ -349,12 +349,11 @@ impl Renderer {
         self.stats = FrameStats {
             kind: if full { "full" } else { "rrm" },
             frame: self.frame,
-            primary_rays: schedule.traced_pixels(&plan),
             cpu_ms,
             frame_ms: t0.elapsed().as_secs_f64() * 1e3,
             ..FrameStats::default()
         };
-        self.stats_pending = true;
+        self.stats_pending = Some((schedule, plan));
         if readback {
             Ok(Some(self.gpu.read_buffer(&self.staging, bytes)?))
         } else {
@@ -392,7 +391,8 @@ impl Renderer {
 
     /// Statistics of the last frame; reads the GPU counters and timestamps on first use.
     pub fn stats(&mut self) -> Result<FrameStats> {
-        if self.stats_pending {
+        if let Some((schedule, plan)) = self.stats_pending.take() {
+            self.stats.primary_rays = schedule.traced_pixels(&plan);
             let size = std::mem::size_of::<ControlGpu>() as u64;
             let c: ControlGpu =
                 bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
@@ -411,7 +411,6 @@ impl Renderer {
                 }
                 self.stats.gpu_ms = names.into_iter().zip(ms).collect();
             }
-            self.stats_pending = false;
         }
         Ok(self.stats.clone())
     }
