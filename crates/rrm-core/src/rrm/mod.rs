@@ -185,6 +185,12 @@ impl Schedule {
                 "width and height must be > 0, got {width} x {height}"
             )));
         }
+        // The GPU schedule divides invocation indices in f32 (schedule.wgsl, div_u): exact below 2^24.
+        if u64::from(width) * u64::from(height) > 1 << 24 {
+            return Err(invalid(format!(
+                "at most 16,777,216 pixels (4096 x 4096) per image, got {width} x {height}"
+            )));
+        }
         let (bw, bh) = config.block;
         let (gw, gh) = config.group;
         if bw == 0 || bh == 0 || bw * bh > 64 {
@@ -385,5 +391,7 @@ mod tests {
         assert!(bad(&|c| c.fovea_deg = -1.0));
         assert!(bad(&|c| c.display.distance_m = 0.0));
         assert!(Schedule::new(0, 64, ScheduleConfig::default()).is_err());
+        assert!(Schedule::new(4097, 4096, ScheduleConfig::default()).is_err());
+        assert!(Schedule::new(4096, 4096, ScheduleConfig::default()).is_ok());
     }
 }
