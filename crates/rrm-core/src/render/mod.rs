@@ -335,11 +335,6 @@ impl Renderer {
             control_size,
         );
         let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-        let target = if full {
-            self.full_target.as_ref().expect("created above")
-        } else {
-            &self.target
-        };
         if readback {
             enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
         }
