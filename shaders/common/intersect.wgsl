@@ -76,6 +76,16 @@ fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {
             h.normal = scene.planes[i].normal.xyz;
         }
     }
+    if (HAS_MESH) {
+        let mh = mesh_intersect(o, d, select(BIG, h.t, h.hit), false);
+        if (mh.tri != NO_PRIM) {
+            let tr = bvh_tris[mh.tri];
+            h.hit = true;
+            h.t = mh.t;
+            h.material = tr.material;
+            h.normal = tri_normal(tr);
+        }
+    }
     return h;
 }
 
@@ -93,6 +103,13 @@ fn shadow_transmittance(o: vec3<f32>, d: vec3<f32>, dist: f32) -> f32 {
         let t = intersect_plane(o, d, scene.planes[i]);
         if (t > 0.0 && t < dist) {
             vis *= scene.materials[scene.planes[i].material.x].optics.y;
+        }
+    }
+    // A mesh shadows as one surface: any hit passes its material's transparency once.
+    if (HAS_MESH && vis > 0.0) {
+        let mh = mesh_intersect(o, d, dist, true);
+        if (mh.tri != NO_PRIM) {
+            vis *= scene.materials[bvh_tris[mh.tri].material].optics.y;
         }
     }
     return vis;

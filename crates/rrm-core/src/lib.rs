@@ -2,8 +2,11 @@
 //! Bailey, GRAPP 2014). The fovea is traced every frame, the periphery once every N frames, and a
 //! persistent GPU pixel buffer keeps the stale pixels.
 
+pub mod bvh;
 pub mod error;
 pub mod gpu;
+pub mod mesh;
+pub mod query;
 pub mod reference;
 pub mod render;
 pub mod rrm;

@@ -7,8 +7,8 @@ use std::mem::{offset_of, size_of};
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use rrm_core::gpu::shaders::{self, Pass};
 use rrm_core::gpu::types::{
-    ControlGpu, DispatchArgsGpu, FrameGpu, MaterialGpu, PassInfoGpu, PlaneGpu, RayGpu, SceneGpu,
-    SphereGpu, WG,
+    ControlGpu, DispatchArgsGpu, FrameGpu, MaterialGpu, NodeGpu, PassInfoGpu, PlaneGpu, QueryGpu,
+    QueryHitGpu, QueryRayGpu, RayGpu, SceneGpu, SphereGpu, TriGpu, WG,
 };
 
 /// What wgpu hands naga for the device `rrm_core::gpu::Gpu` opens on plain Vulkan: the only
@@ -186,6 +186,63 @@ fn mirrors() -> Vec<Mirror> {
             members: vec![("args", offset_of!(DispatchArgsGpu, args))],
         },
         Mirror {
+            wgsl: "BvhNode",
+            rust: "NodeGpu",
+            rust_size: size_of::<NodeGpu>(),
+            members: vec![
+                ("lo", offset_of!(NodeGpu, lo)),
+                ("escape", offset_of!(NodeGpu, escape)),
+                ("hi", offset_of!(NodeGpu, hi)),
+                ("packed", offset_of!(NodeGpu, packed)),
+            ],
+        },
+        Mirror {
+            wgsl: "Tri",
+            rust: "TriGpu",
+            rust_size: size_of::<TriGpu>(),
+            members: vec![
+                ("v0", offset_of!(TriGpu, v0)),
+                ("prim", offset_of!(TriGpu, prim)),
+                ("v1", offset_of!(TriGpu, v1)),
+                ("material", offset_of!(TriGpu, material)),
+                ("v2", offset_of!(TriGpu, v2)),
+                ("_pad", offset_of!(TriGpu, _pad)),
+            ],
+        },
+        Mirror {
+            wgsl: "QueryRay",
+            rust: "QueryRayGpu",
+            rust_size: size_of::<QueryRayGpu>(),
+            members: vec![
+                ("o", offset_of!(QueryRayGpu, o)),
+                ("tmax", offset_of!(QueryRayGpu, tmax)),
+                ("d", offset_of!(QueryRayGpu, d)),
+                ("_pad", offset_of!(QueryRayGpu, _pad)),
+            ],
+        },
+        Mirror {
+            wgsl: "QueryHit",
+            rust: "QueryHitGpu",
+            rust_size: size_of::<QueryHitGpu>(),
+            members: vec![
+                ("t", offset_of!(QueryHitGpu, t)),
+                ("prim", offset_of!(QueryHitGpu, prim)),
+                ("u", offset_of!(QueryHitGpu, u)),
+                ("v", offset_of!(QueryHitGpu, v)),
+            ],
+        },
+        Mirror {
+            wgsl: "Query",
+            rust: "QueryGpu",
+            rust_size: size_of::<QueryGpu>(),
+            members: vec![
+                ("count", offset_of!(QueryGpu, count)),
+                ("row", offset_of!(QueryGpu, row)),
+                ("_pad0", offset_of!(QueryGpu, _pad)),
+                ("_pad1", offset_of!(QueryGpu, _pad) + U32),
+            ],
+        },
+        Mirror {
             wgsl: "PassInfo",
             rust: "PassInfoGpu",
             rust_size: size_of::<PassInfoGpu>(),
@@ -201,19 +258,35 @@ fn mirrors() -> Vec<Mirror> {
 
 #[test]
 fn gpu_struct_layouts_match_rust_mirrors() {
-    let src = shaders::common_source();
-    let module = parse("common", &src);
-    let mut layouter = naga::proc::Layouter::default();
-    layouter
-        .update(module.to_ctx())
-        .unwrap_or_else(|e| panic!("common: naga layout error: {e:?}"));
+    // The renderer's common declarations, and the ray-query pass (mesh.wgsl + trace.wgsl).
+    let modules: Vec<(naga::Module, naga::proc::Layouter)> =
+        [shaders::common_source(), shaders::source(Pass::Trace)]
+            .iter()
+            .map(|src| {
+                let module = parse("common", src);
+                let mut layouter = naga::proc::Layouter::default();
+                layouter
+                    .update(module.to_ctx())
+                    .unwrap_or_else(|e| panic!("naga layout error: {e:?}"));
+                (module, layouter)
+            })
+            .collect();
 
     for m in mirrors() {
+        let (module, layouter) = modules
+            .iter()
+            .find(|(module, _)| {
+                module
+                    .types
+                    .iter()
+                    .any(|(_, ty)| ty.name.as_deref() == Some(m.wgsl))
+            })
+            .unwrap_or_else(|| panic!("struct {}: not declared in the WGSL", m.wgsl));
         let (handle, ty) = module
             .types
             .iter()
             .find(|(_, ty)| ty.name.as_deref() == Some(m.wgsl))
-            .unwrap_or_else(|| panic!("struct {}: not declared in the common WGSL", m.wgsl));
+            .expect("found above");
         let naga::TypeInner::Struct { ref members, span } = ty.inner else {
             panic!("{}: not a WGSL struct", m.wgsl);
         };

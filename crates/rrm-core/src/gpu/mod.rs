@@ -1,6 +1,7 @@
 //! wgpu plumbing: adapter selection, the Pod mirrors of GPU structs, shader assembly, pipelines.
 
 mod device;
+pub mod mesh;
 pub mod pipelines;
 pub mod shaders;
 pub mod types;

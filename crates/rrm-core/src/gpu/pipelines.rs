@@ -9,6 +9,7 @@ pub struct Pipelines {
     pub globals: wgpu::BindGroupLayout,
     pub targets: wgpu::BindGroupLayout,
     pub queues: wgpu::BindGroupLayout,
+    pub mesh: wgpu::BindGroupLayout,
     pub primary: wgpu::ComputePipeline,
     /// None when the scene has depth 0: no secondary code is even compiled.
     pub secondary: Option<wgpu::ComputePipeline>,
@@ -33,10 +34,64 @@ fn uniform(dynamic: bool) -> wgpu::BindingType {
 }
 
 fn storage() -> wgpu::BindingType {
+    storage_rw(false)
+}
+
+pub(crate) fn storage_rw(read_only: bool) -> wgpu::BindingType {
     wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Storage { read_only: false },
+        ty: wgpu::BufferBindingType::Storage { read_only },
         has_dynamic_offset: false,
         min_binding_size: None,
+    }
+}
+
+/// Group 3: the BVH nodes and triangles (shaders/common/mesh.wgsl).
+pub fn mesh_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("mesh"),
+        entries: &[entry(0, storage_rw(true)), entry(1, storage_rw(true))],
+    })
+}
+
+/// The override constants of mesh.wgsl.
+pub fn mesh_constants(f: &Features) -> Vec<(&'static str, f64)> {
+    let b = |x: bool| if x { 1.0 } else { 0.0 };
+    vec![
+        ("HAS_MESH", b(f.has_mesh)),
+        ("MESH_STACKLESS", b(f.mesh_stackless)),
+        ("MESH_SPHERES", b(f.mesh_spheres)),
+    ]
+}
+
+/// Compiles one pass's pipeline, turning validation errors into `Error::Device`.
+pub fn compute_pipeline(
+    device: &wgpu::Device,
+    pass: Pass,
+    layout: &wgpu::PipelineLayout,
+    consts: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(pass.name()),
+        source: wgpu::ShaderSource::Wgsl(Cow::Owned(source(pass))),
+    });
+    let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(pass.name()),
+        layout: Some(layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: consts,
+            zero_initialize_workgroup_memory: false,
+        },
+        cache: None,
+    });
+    match pollster::block_on(scope.pop()) {
+        None => Ok(p),
+        Some(e) => Err(Error::Device(format!(
+            "building the {} pipeline failed: {e}",
+            pass.name()
+        ))),
     }
 }
 
@@ -50,6 +105,9 @@ pub fn constants(f: &Features) -> Vec<(&'static str, f64)> {
         ("HAS_REFLECTION", b(f.has_reflection)),
         ("HAS_REFRACTION", b(f.has_refraction)),
         ("SHADOWS", b(f.shadows)),
+        ("HAS_MESH", b(f.has_mesh)),
+        ("MESH_STACKLESS", b(f.mesh_stackless)),
+        ("MESH_SPHERES", b(f.mesh_spheres)),
     ]
 }
 
@@ -83,37 +141,14 @@ impl Pipelines {
                 entry(4, storage()),
             ],
         );
+        let mesh = mesh_layout(device);
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("rrm"),
-            bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues)],
+            bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues), Some(&mesh)],
             immediate_size: 0,
         });
         let consts = constants(features);
-        let make = |pass: Pass| -> Result<wgpu::ComputePipeline> {
-            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(pass.name()),
-                source: wgpu::ShaderSource::Wgsl(Cow::Owned(source(pass))),
-            });
-            let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(pass.name()),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &consts,
-                    zero_initialize_workgroup_memory: false,
-                },
-                cache: None,
-            });
-            match pollster::block_on(scope.pop()) {
-                None => Ok(p),
-                Some(e) => Err(Error::Device(format!(
-                    "building the {} pipeline failed: {e}",
-                    pass.name()
-                ))),
-            }
-        };
+        let make = |pass: Pass| compute_pipeline(device, pass, &pl, &consts);
         let deep = features.max_depth > 0;
         Ok(Pipelines {
             primary: make(Pass::Primary)?,
@@ -130,6 +165,7 @@ impl Pipelines {
             globals,
             targets,
             queues,
+            mesh,
         })
     }
 }

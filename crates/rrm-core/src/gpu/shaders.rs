@@ -1,7 +1,12 @@
 //! WGSL assembly: WGSL has no includes, so each pass is the shared common/ files followed by the
 //! pass's own file.
 
-const COMMON: [(&str, &str); 4] = [
+const MESH: (&str, &str) = (
+    "common/mesh.wgsl",
+    include_str!("../../../../shaders/common/mesh.wgsl"),
+);
+
+const COMMON: [(&str, &str); 5] = [
     (
         "common/types.wgsl",
         include_str!("../../../../shaders/common/types.wgsl"),
@@ -10,6 +15,7 @@ const COMMON: [(&str, &str); 4] = [
         "common/schedule.wgsl",
         include_str!("../../../../shaders/common/schedule.wgsl"),
     ),
+    MESH,
     (
         "common/intersect.wgsl",
         include_str!("../../../../shaders/common/intersect.wgsl"),
@@ -25,10 +31,12 @@ pub enum Pass {
     Primary,
     Secondary,
     Resolve,
+    /// Ray queries against a mesh (`rrm.trace`): mesh.wgsl alone, without the renderer's state.
+    Trace,
 }
 
 impl Pass {
-    pub const ALL: [Pass; 3] = [Pass::Primary, Pass::Secondary, Pass::Resolve];
+    pub const ALL: [Pass; 4] = [Pass::Primary, Pass::Secondary, Pass::Resolve, Pass::Trace];
 
     pub fn file(self) -> (&'static str, &'static str) {
         match self {
@@ -44,6 +52,7 @@ impl Pass {
                 "resolve.wgsl",
                 include_str!("../../../../shaders/resolve.wgsl"),
             ),
+            Pass::Trace => ("trace.wgsl", include_str!("../../../../shaders/trace.wgsl")),
         }
     }
 
@@ -52,6 +61,7 @@ impl Pass {
             Pass::Primary => "primary",
             Pass::Secondary => "secondary",
             Pass::Resolve => "resolve",
+            Pass::Trace => "trace",
         }
     }
 }
@@ -67,5 +77,9 @@ pub fn common_source() -> String {
 /// The full WGSL source of one pass.
 pub fn source(pass: Pass) -> String {
     let (name, src) = pass.file();
-    format!("{}// ---- {name}\n{src}", common_source())
+    let common = match pass {
+        Pass::Trace => format!("// ---- {}\n{}\n", MESH.0, MESH.1),
+        _ => common_source(),
+    };
+    format!("{common}// ---- {name}\n{src}")
 }

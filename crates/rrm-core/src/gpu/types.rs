@@ -160,3 +160,63 @@ impl SceneGpu {
         g
     }
 }
+
+/// A flattened BVH node (32 bytes), depth-first: the left child of an inner node is the next node.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct NodeGpu {
+    pub lo: [f32; 3], // box min corner, or the bounding sphere's centre
+    pub escape: u32,  // the node after this subtree (stackless traversal goes there on a miss)
+    pub hi: [f32; 3], // box max corner, or x: the bounding sphere's radius
+    pub packed: u32,  // leaf: first triangle << 4 | count (1..=15); inner: right child << 4
+}
+
+/// A triangle in BVH order (48 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct TriGpu {
+    pub v0: [f32; 3],
+    pub prim: u32, // index of the face in its mesh, as ray queries report it
+    pub v1: [f32; 3],
+    pub material: u32, // material index
+    pub v2: [f32; 3],
+    pub _pad: u32,
+}
+
+/// A ray query (32 bytes), shaders/trace.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct QueryRayGpu {
+    pub o: [f32; 3],
+    pub tmax: f32, // along the given direction, as the caller measures t
+    pub d: [f32; 3],
+    pub _pad: u32,
+}
+
+/// A ray query's answer (16 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct QueryHitGpu {
+    pub t: f32,    // along the given direction; -1 for a miss (the host turns it into inf)
+    pub prim: u32, // face index, NO_PRIM for a miss
+    pub u: f32,    // barycentric weight of v1
+    pub v: f32,    // barycentric weight of v2
+}
+
+/// A ray-query batch (uniform, 16 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct QueryGpu {
+    pub count: u32, // rays in this batch
+    pub row: u32,   // invocations per row of the 2D dispatch
+    pub _pad: [u32; 2],
+}
+
+pub const NO_PRIM: u32 = u32::MAX;
+pub const QUERY_WG: u32 = 64;
+
+const _: () = assert!(std::mem::size_of::<QueryRayGpu>() == 32);
+const _: () = assert!(std::mem::size_of::<QueryHitGpu>() == 16);
+const _: () = assert!(std::mem::size_of::<QueryGpu>() == 16);
+const _: () = assert!(std::mem::size_of::<NodeGpu>() == 32);
+const _: () = assert!(std::mem::size_of::<TriGpu>() == 48);

@@ -1,6 +1,7 @@
 //! CPU reference renderer: the test oracle for the GPU, never the product path. It follows the
 //! WGSL in shaders/ step by step in f32, recursing where the GPU queues rays.
 
+use crate::bvh::traverse::{brute_force, BIG};
 use crate::gpu::types::{FIXED_MAX, FIXED_SCALE, MIN_WEIGHT};
 use crate::scene::{Material, Scene};
 use glam::Vec3;
@@ -94,6 +95,12 @@ struct Tracer<'a> {
     s: &'a Scene,
     features: crate::scene::Features,
     rays: Vec<u64>,
+    /// All meshes as one, tested triangle by triangle (no BVH: this is the BVH's oracle).
+    mesh: Option<(std::sync::Arc<crate::mesh::Mesh>, Vec<u32>)>,
+}
+
+fn tri_normal(t: [Vec3; 3]) -> Vec3 {
+    (t[1] - t[0]).cross(t[2] - t[0]).normalize()
 }
 
 impl Tracer<'_> {
@@ -121,6 +128,16 @@ impl Tracer<'_> {
                 }
             }
         }
+        if let Some((m, mats)) = &self.mesh {
+            let limit = best.as_ref().map_or(BIG, |b| b.t);
+            if let Some(h) = brute_force(m, o, d, limit) {
+                best = Some(Hit {
+                    t: h.t,
+                    normal: tri_normal(m.triangle(h.prim as usize)),
+                    material: mats[h.prim as usize] as usize,
+                });
+            }
+        }
         best
     }
 
@@ -134,6 +151,15 @@ impl Tracer<'_> {
         for p in &self.s.planes {
             if intersect_plane(o, d, p).is_some_and(|t| t < dist) {
                 vis *= self.s.materials[p.material].transparency;
+            }
+        }
+        // A mesh shadows as one surface (as on the GPU, where this is an any-hit query: the
+        // two agree for opaque meshes).
+        if let Some((m, mats)) = &self.mesh {
+            if vis > 0.0 {
+                if let Some(h) = brute_force(m, o, d, dist) {
+                    vis *= self.s.materials[mats[h.prim as usize] as usize].transparency;
+                }
             }
         }
         vis
@@ -227,6 +253,7 @@ pub fn render(scene: &Scene, width: u32, height: u32) -> Reference {
         s: scene,
         features: scene.features(),
         rays: vec![0; scene.max_depth as usize],
+        mesh: scene.combined_mesh(),
     };
     let mut rgba = Vec::with_capacity((width * height * 4) as usize);
     for y in 0..height {

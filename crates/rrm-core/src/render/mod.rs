@@ -3,7 +3,10 @@
 mod buffers;
 mod timing;
 
+use crate::bvh::cache::{self, CacheOutcome};
+use crate::bvh::BuildStats;
 use crate::error::{check_finite, invalid, Result};
+use crate::gpu::mesh::GpuBvh;
 use crate::gpu::pipelines::Pipelines;
 use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEVELS, WG};
 use crate::gpu::Gpu;
@@ -34,8 +37,21 @@ pub struct FrameStats {
     pub frame_ms: f64,
 }
 
+/// How the scene's BVH was obtained.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BvhInfo {
+    pub stats: BuildStats,
+    pub cache: CacheOutcome,
+    /// Time to load or build it in this process.
+    pub ms: f64,
+    /// Bytes of the GPU buffers.
+    pub gpu_bytes: u64,
+}
+
 pub struct Renderer {
     gpu: Gpu,
+    mesh: GpuBvh,
+    bvh_info: Option<BvhInfo>,
     scene: Scene,
     features: Features,
     pipelines: Pipelines,
@@ -85,8 +101,23 @@ impl Renderer {
         scene.validate()?;
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
         let gpu = Gpu::open(device)?;
-        let features = scene.features();
+        let features = scene.features_for(gpu.default_traversal());
         let pipelines = Pipelines::new(&gpu.device, &features)?;
+        let (mesh, bvh_info) = match scene.combined_mesh() {
+            None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
+            Some((m, materials)) => {
+                let (bvh, outcome, ms) =
+                    cache::load_or_build(&m, scene.bvh, cache::default_dir().as_deref())?;
+                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials))?;
+                let info = BvhInfo {
+                    stats: bvh.stats,
+                    cache: outcome,
+                    ms,
+                    gpu_bytes: g.bytes,
+                };
+                (g, Some(info))
+            }
+        };
         let pixels_n = u64::from(width) * u64::from(height);
         let scratch = Scratch::new(&gpu, &pipelines.queues, pixels_n, features.max_depth)?;
         let target = Target::new(&gpu, &pipelines.targets, pixels_n, &scratch.accum)?;
@@ -122,6 +153,8 @@ impl Renderer {
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
             gpu,
+            mesh,
+            bvh_info,
             scene,
             features,
             pipelines,
@@ -157,6 +190,10 @@ impl Renderer {
     }
     pub fn features(&self) -> Features {
         self.features
+    }
+    /// The scene's BVH, where it has meshes.
+    pub fn bvh_info(&self) -> Option<&BvhInfo> {
+        self.bvh_info.as_ref()
     }
     pub fn schedule(&self) -> &Schedule {
         &self.schedule
@@ -300,6 +337,7 @@ impl Renderer {
             p.set_pipeline(pipeline);
             p.set_bind_group(0, globals, &[]);
             p.set_bind_group(1, &target.bind_group, &[]);
+            p.set_bind_group(3, &self.mesh.bind_group, &[]);
             p.set_bind_group(
                 2,
                 &self.scratch.queue_groups[(level % 2) as usize],

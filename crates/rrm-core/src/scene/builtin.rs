@@ -1,7 +1,10 @@
 //! Built-in scenes.
 
-use super::{Camera, Light, Material, Plane, Scene, Sphere};
+use super::{Camera, Light, Material, MeshObject, Plane, Scene, Sphere};
+use crate::bvh::BuildParams;
+use crate::mesh::Mesh;
 use glam::Vec3;
+use std::sync::Arc;
 
 /// The classic Whitted scene (the paper's Fig. 11a/b): a red and yellow checkerboard floor, a
 /// mirror sphere behind a glass sphere, one point light with hard shadows, and a sky.
@@ -58,6 +61,7 @@ pub fn whitted(depth: u32) -> Scene {
             half_extent: (12.0, 12.0),
             material: 0,
         }],
+        meshes: vec![],
         materials: vec![floor, mirror, glass],
         light: Light {
             position: Vec3::new(4.0, 7.0, 4.0),
@@ -67,5 +71,102 @@ pub fn whitted(depth: u32) -> Scene {
         sky_horizon: Vec3::new(0.75, 0.85, 1.0),
         max_depth: depth,
         shadows: true,
+        bvh: BuildParams::default(),
+        traversal: None,
     }
+}
+
+fn checker_floor() -> Material {
+    Material {
+        checker: Some((Vec3::new(0.78, 0.78, 0.74), 0.25)),
+        ..Material::diffuse(Vec3::new(0.32, 0.36, 0.42))
+    }
+}
+
+/// Scales and moves a mesh so that it stands on y = 0, centred on the y axis, `height` tall.
+fn stand(mesh: &Mesh, height: f32) -> Mesh {
+    let (lo, hi) = mesh.bounds();
+    let s = height / (hi.y - lo.y).max(f32::MIN_POSITIVE);
+    let c = Vec3::new((lo.x + hi.x) * 0.5, lo.y, (lo.z + hi.z) * 0.5);
+    let v = mesh
+        .vertices()
+        .iter()
+        .map(|&p| ((p - c) * s).to_array())
+        .collect();
+    Mesh::new(v, mesh.faces().to_vec()).expect("scaling keeps a valid mesh valid")
+}
+
+/// The paper's Fig. 11c: a mesh (the Stanford bunny) on a textured floor, one light, primary
+/// rays and shadows (depth 0). The mesh is scaled to 1 unit tall and centred in view.
+pub fn mesh_floor(mesh: &Mesh) -> Scene {
+    let body = Material {
+        specular: 0.25,
+        shininess: 30.0,
+        ..Material::diffuse(Vec3::new(0.85, 0.75, 0.62))
+    };
+    Scene {
+        camera: Camera {
+            eye: Vec3::new(0.0, 0.75, 2.6),
+            target: Vec3::new(0.0, 0.45, 0.0),
+            up: Vec3::Y,
+            fov_deg: 40.0,
+        },
+        spheres: vec![],
+        planes: vec![Plane {
+            name: "floor".into(),
+            origin: Vec3::ZERO,
+            u: Vec3::Z,
+            v: Vec3::X,
+            half_extent: (8.0, 8.0),
+            material: 0,
+        }],
+        meshes: vec![MeshObject {
+            name: "mesh".into(),
+            mesh: Arc::new(stand(mesh, 1.0)),
+            material: 1,
+        }],
+        materials: vec![checker_floor(), body],
+        light: Light {
+            position: Vec3::new(2.5, 4.0, 3.0),
+            color: Vec3::splat(1.0),
+        },
+        sky_top: Vec3::new(0.15, 0.35, 0.8),
+        sky_horizon: Vec3::new(0.75, 0.85, 1.0),
+        max_depth: 0,
+        shadows: true,
+        bvh: BuildParams::default(),
+        traversal: None,
+    }
+}
+
+/// A mesh beside a mirror sphere, so secondary rays hit the mesh: depth `depth` (at least 1).
+pub fn mesh_mirror(mesh: &Mesh, depth: u32) -> Scene {
+    let mut s = mesh_floor(mesh);
+    s.meshes[0].mesh = Arc::new({
+        let m = &s.meshes[0].mesh;
+        let v = m
+            .vertices()
+            .iter()
+            .map(|&p| (p + Vec3::new(0.55, 0.0, 0.2)).to_array())
+            .collect();
+        Mesh::new(v, m.faces().to_vec()).expect("a moved mesh stays valid")
+    });
+    s.materials.push(Material {
+        albedo: Vec3::splat(0.9),
+        ambient: 0.02,
+        diffuse: 0.08,
+        specular: 0.6,
+        shininess: 60.0,
+        reflectivity: 0.85,
+        ..Material::diffuse(Vec3::ONE)
+    });
+    s.spheres.push(Sphere {
+        name: "mirror".into(),
+        center: Vec3::new(-0.6, 0.55, -0.3),
+        radius: 0.55,
+        material: 2,
+    });
+    s.camera.eye = Vec3::new(0.3, 0.9, 2.9);
+    s.max_depth = depth.max(1);
+    s
 }

@@ -1,11 +1,15 @@
-//! The scene model: camera, spheres, finite planes, materials, one point light and a sky.
+//! The scene model: camera, spheres, finite planes, triangle meshes, materials, one point light
+//! and a sky.
 
 mod builtin;
 
-pub use builtin::whitted;
+pub use builtin::{mesh_floor, mesh_mirror, whitted};
 
+use crate::bvh::{Bounds, BuildParams, Traversal};
 use crate::error::{check_finite, invalid, Result};
+use crate::mesh::Mesh;
 use glam::Vec3;
+use std::sync::Arc;
 
 /// Pinhole camera; `fov_deg` is the vertical field of view.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,6 +153,14 @@ impl Plane {
     }
 }
 
+/// A static triangle mesh in world coordinates with one material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshObject {
+    pub name: String,
+    pub mesh: Arc<Mesh>,
+    pub material: usize,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Light {
     pub position: Vec3,
@@ -160,6 +172,8 @@ pub struct Scene {
     pub camera: Camera,
     pub spheres: Vec<Sphere>,
     pub planes: Vec<Plane>,
+    /// Meshes share one BVH over all their triangles.
+    pub meshes: Vec<MeshObject>,
     pub materials: Vec<Material>,
     pub light: Light,
     pub sky_top: Vec3,
@@ -167,10 +181,14 @@ pub struct Scene {
     /// Secondary ray levels traced after the primary pass; 0 is primary rays and shadows only.
     pub max_depth: u32,
     pub shadows: bool,
+    /// How the meshes' BVH is built.
+    pub bvh: BuildParams,
+    /// How the GPU walks it; None picks the faster for the device kind.
+    pub traversal: Option<Traversal>,
 }
 
 /// What a scene needs from the pipeline; each pipeline is compiled for exactly this.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Features {
     pub max_depth: u32,
     pub num_spheres: u32,
@@ -178,6 +196,9 @@ pub struct Features {
     pub has_reflection: bool,
     pub has_refraction: bool,
     pub shadows: bool,
+    pub has_mesh: bool,
+    pub mesh_stackless: bool,
+    pub mesh_spheres: bool,
 }
 
 pub const MAX_SPHERES: usize = 16;
@@ -200,6 +221,7 @@ impl Scene {
                 .iter()
                 .map(|s| s.material)
                 .chain(self.planes.iter().map(|p| p.material))
+                .chain(self.meshes.iter().map(|m| m.material))
                 .any(|m| f(&self.materials[m]))
         };
         let depth = self.max_depth;
@@ -210,6 +232,37 @@ impl Scene {
             has_reflection: depth > 0 && used(&|m| m.reflectivity > 0.0 || m.transparency > 0.0),
             has_refraction: depth > 0 && used(&|m| m.transparency > 0.0),
             shadows: self.shadows,
+            has_mesh: !self.meshes.is_empty(),
+            mesh_stackless: !self.meshes.is_empty()
+                && self.traversal.unwrap_or(Traversal::Stack) == Traversal::Stackless,
+            mesh_spheres: !self.meshes.is_empty() && self.bvh.bounds == Bounds::Sphere,
+        }
+    }
+
+    /// The features with the traversal resolved for a device kind when the scene leaves it open.
+    pub fn features_for(&self, default: Traversal) -> Features {
+        let mut f = self.features();
+        f.mesh_stackless = f.has_mesh && self.traversal.unwrap_or(default) == Traversal::Stackless;
+        f
+    }
+
+    /// All meshes as one (the BVH's input) and each triangle's material.
+    pub fn combined_mesh(&self) -> Option<(Arc<Mesh>, Vec<u32>)> {
+        match self.meshes.as_slice() {
+            [] => None,
+            [m] => Some((
+                m.mesh.clone(),
+                vec![m.material as u32; m.mesh.triangle_count()],
+            )),
+            ms => {
+                let parts: Vec<&Mesh> = ms.iter().map(|m| m.mesh.as_ref()).collect();
+                let (mesh, _) = Mesh::concat(&parts);
+                let mats = ms
+                    .iter()
+                    .flat_map(|m| std::iter::repeat_n(m.material as u32, m.mesh.triangle_count()))
+                    .collect();
+                Some((Arc::new(mesh), mats))
+            }
         }
     }
 
@@ -261,6 +314,15 @@ impl Scene {
                 )));
             }
         }
+        for m in &self.meshes {
+            if m.material >= nm {
+                return Err(invalid(format!(
+                    "mesh '{}': no material {}",
+                    m.name, m.material
+                )));
+            }
+        }
+        self.bvh.validate()?;
         check_finite(
             "light",
             &[self.light.position, self.light.color]
@@ -270,7 +332,7 @@ impl Scene {
         Ok(())
     }
 
-    /// Names of the movable objects, spheres first.
+    /// Names of the movable objects, spheres first (meshes are static).
     pub fn object_names(&self) -> Vec<String> {
         self.spheres
             .iter()
@@ -306,6 +368,11 @@ impl Scene {
                 p.origin = c;
             }
             return Ok(());
+        }
+        if self.meshes.iter().any(|m| m.name == name) {
+            return Err(invalid(format!(
+                "'{name}' is a mesh: meshes are static (their BVH is built once)"
+            )));
         }
         Err(invalid(format!(
             "no object named '{name}'; the scene has {:?}",

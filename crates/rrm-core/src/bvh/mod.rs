@@ -1,0 +1,224 @@
+//! Bounding volume hierarchies over triangle meshes: a binned SAH build, the depth-first layout
+//! with escape indices the GPU traverses, an on-disk cache, and a CPU traversal for tests.
+
+mod build;
+pub mod cache;
+pub mod traverse;
+
+use crate::error::{invalid, Result};
+pub use crate::gpu::types::{NodeGpu, TriGpu};
+use crate::mesh::Mesh;
+
+/// Bits of `NodeGpu::packed` that hold a leaf's triangle count.
+pub const LEAF_COUNT_BITS: u32 = 4;
+pub const MAX_LEAF_SIZE: u32 = (1 << LEAF_COUNT_BITS) - 1;
+pub const MAX_BINS: usize = 64;
+
+/// What bounds each node: boxes, or the bounding spheres the paper's framework used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Bounds {
+    Aabb,
+    Sphere,
+}
+
+/// How the GPU walks the tree: an ordered stack (nearer child first), or stackless through the
+/// escape indices (the paper's layout).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Traversal {
+    Stack,
+    Stackless,
+}
+
+impl Bounds {
+    pub fn parse(s: &str) -> Result<Bounds> {
+        match s {
+            "aabb" | "box" => Ok(Bounds::Aabb),
+            "sphere" => Ok(Bounds::Sphere),
+            _ => Err(invalid(format!(
+                "bounds must be 'aabb' or 'sphere', got '{s}'"
+            ))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Bounds::Aabb => "aabb",
+            Bounds::Sphere => "sphere",
+        }
+    }
+}
+
+impl Traversal {
+    pub fn parse(s: &str) -> Result<Traversal> {
+        match s {
+            "stack" => Ok(Traversal::Stack),
+            "stackless" | "escape" => Ok(Traversal::Stackless),
+            _ => Err(invalid(format!(
+                "traversal must be 'stack' or 'stackless', got '{s}'"
+            ))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Traversal::Stack => "stack",
+            Traversal::Stackless => "stackless",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct BuildParams {
+    /// Most triangles in a leaf (1..=15); the SAH may stop earlier.
+    pub leaf_size: u32,
+    pub bounds: Bounds,
+    /// SAH bins per axis (2..=64).
+    pub bins: u32,
+}
+
+impl Default for BuildParams {
+    fn default() -> Self {
+        BuildParams {
+            leaf_size: 4,
+            bounds: Bounds::Aabb,
+            bins: 16,
+        }
+    }
+}
+
+impl BuildParams {
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=MAX_LEAF_SIZE).contains(&self.leaf_size) {
+            return Err(invalid(format!(
+                "leaf_size must be in 1..={MAX_LEAF_SIZE}, got {}",
+                self.leaf_size
+            )));
+        }
+        if !(2..=MAX_BINS as u32).contains(&self.bins) {
+            return Err(invalid(format!(
+                "bins must be in 2..={MAX_BINS}, got {}",
+                self.bins
+            )));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BuildStats {
+    pub build_ms: f64,
+    /// (sum of inner-node areas + sum of leaf area x triangles) / root area, C_trav = C_int = 1,
+    /// with box areas whatever the node bounds.
+    pub sah_cost: f64,
+    pub nodes: u32,
+    pub leaves: u32,
+    pub max_depth: u32,
+    pub triangles: u32,
+}
+
+/// A flattened BVH: nodes in depth-first order and the triangles in leaf order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bvh {
+    pub nodes: Vec<NodeGpu>,
+    pub tris: Vec<TriGpu>,
+    pub params: BuildParams,
+    pub stats: BuildStats,
+}
+
+impl Bvh {
+    pub fn build(mesh: &Mesh, params: BuildParams) -> Result<Bvh> {
+        params.validate()?;
+        let (nodes, tris, stats) = build::build(mesh, params);
+        Ok(Bvh {
+            nodes,
+            tris,
+            params,
+            stats,
+        })
+    }
+
+    /// Bytes the GPU buffers take.
+    pub fn gpu_bytes(&self) -> u64 {
+        (self.nodes.len() * std::mem::size_of::<NodeGpu>()
+            + self.tris.len() * std::mem::size_of::<TriGpu>()) as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::icosphere;
+
+    fn check_structure(b: &Bvh) {
+        let n = b.nodes.len() as u32;
+        assert_eq!(b.nodes[0].escape, n, "the root's escape is the end");
+        let mut seen = vec![0u32; b.tris.len()];
+        for (i, node) in b.nodes.iter().enumerate() {
+            let count = node.packed & MAX_LEAF_SIZE;
+            let first = node.packed >> LEAF_COUNT_BITS;
+            assert!(node.escape > i as u32 && node.escape <= n);
+            if count > 0 {
+                assert!(count <= b.params.leaf_size);
+                assert_eq!(node.escape, i as u32 + 1, "a leaf's subtree is itself");
+                for t in first..first + count {
+                    seen[t as usize] += 1;
+                }
+            } else {
+                // The right child starts where the left child's subtree ends.
+                assert_eq!(first, b.nodes[i + 1].escape);
+                assert_eq!(b.nodes[first as usize].escape, node.escape);
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1), "every triangle in one leaf");
+    }
+
+    #[test]
+    fn builds_a_valid_depth_first_tree() {
+        for bounds in [Bounds::Aabb, Bounds::Sphere] {
+            for leaf_size in [1, 4, 15] {
+                let b = Bvh::build(
+                    &icosphere(3),
+                    BuildParams {
+                        leaf_size,
+                        bounds,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                check_structure(&b);
+                assert_eq!(b.stats.nodes, b.nodes.len() as u32);
+                assert_eq!(b.stats.nodes, 2 * b.stats.leaves - 1);
+                assert!(b.stats.sah_cost > 1.0 && b.stats.sah_cost < 200.0);
+            }
+        }
+    }
+
+    #[test]
+    fn coincident_centroids_still_respect_the_leaf_size() {
+        // 40 copies of one triangle: no SAH split separates them.
+        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let m = Mesh::new(v, vec![[0, 1, 2]; 40]).unwrap();
+        let b = Bvh::build(&m, BuildParams::default()).unwrap();
+        check_structure(&b);
+        assert!(b.stats.max_depth < 64);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let m = icosphere(0);
+        for p in [
+            BuildParams {
+                leaf_size: 0,
+                ..Default::default()
+            },
+            BuildParams {
+                leaf_size: 16,
+                ..Default::default()
+            },
+            BuildParams {
+                bins: 1,
+                ..Default::default()
+            },
+        ] {
+            assert!(Bvh::build(&m, p).is_err());
+        }
+    }
+}

@@ -1,0 +1,348 @@
+//! Ray queries against a mesh on the GPU (`rrm.trace`): closest hit, face index and barycentrics
+//! for millions of rays, in batches that fit the device's limits. The CPU versions here are the
+//! tests' oracles.
+
+use crate::bvh::{traverse, Bvh, Traversal};
+use crate::error::{invalid, Error, Result};
+use crate::gpu::mesh::GpuBvh;
+use crate::gpu::pipelines::{compute_pipeline, mesh_constants, mesh_layout, storage_rw};
+use crate::gpu::shaders::Pass;
+use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM, QUERY_WG};
+use crate::gpu::Gpu;
+use crate::mesh::Mesh;
+use crate::scene::Features;
+use glam::Vec3;
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+/// Stands for "no limit" on the GPU, which must never see an infinity.
+const FAR: f32 = 1e30;
+/// Rays per GPU batch at most (48 bytes each in flight).
+const MAX_BATCH: u64 = 1 << 22;
+
+/// One answer per ray; misses have `t` = inf and `prim` = `NO_PRIM`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Hits {
+    pub t: Vec<f32>,
+    pub prim: Vec<u32>,
+    pub u: Vec<f32>,
+    pub v: Vec<f32>,
+}
+
+impl Hits {
+    fn with_capacity(n: usize) -> Hits {
+        Hits {
+            t: Vec::with_capacity(n),
+            prim: Vec::with_capacity(n),
+            u: Vec::with_capacity(n),
+            v: Vec::with_capacity(n),
+        }
+    }
+    fn push(&mut self, h: Option<(f32, u32, f32, f32)>) {
+        let (t, p, u, v) = h.unwrap_or((f32::INFINITY, NO_PRIM, 0.0, 0.0));
+        self.t.push(t);
+        self.prim.push(p);
+        self.u.push(u);
+        self.v.push(v);
+    }
+}
+
+/// Validated rays: finite origins, finite non-zero directions, tmax > 0 (inf allowed).
+pub struct Rays<'a> {
+    pub origins: &'a [[f32; 3]],
+    pub directions: &'a [[f32; 3]],
+    /// One value for all rays, or one per ray; None for no limit.
+    pub tmax: Option<&'a [f32]>,
+}
+
+impl Rays<'_> {
+    pub fn validate(&self) -> Result<()> {
+        let n = self.origins.len();
+        if self.directions.len() != n {
+            return Err(invalid(format!(
+                "origins has {n} rays but directions has {}",
+                self.directions.len()
+            )));
+        }
+        if let Some(t) = self.tmax {
+            if t.len() != 1 && t.len() != n {
+                return Err(invalid(format!(
+                    "tmax must be one value or one per ray ({n}), got {}",
+                    t.len()
+                )));
+            }
+            if let Some(i) = t.iter().position(|x| !(*x > 0.0)) {
+                return Err(invalid(format!("tmax[{i}] = {} must be > 0", t[i])));
+            }
+        }
+        if let Some(i) = self
+            .origins
+            .iter()
+            .position(|o| !o.iter().all(|c| c.is_finite()))
+        {
+            return Err(invalid(format!(
+                "origin {i} is not finite: {:?}",
+                self.origins[i]
+            )));
+        }
+        for (i, d) in self.directions.iter().enumerate() {
+            let l = Vec3::from(*d).length();
+            if !(l.is_finite() && l > 1e-30) {
+                return Err(invalid(format!(
+                    "direction {i} must be finite and non-zero, got {d:?}"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn tmax(&self, i: usize) -> f32 {
+        match self.tmax {
+            None => f32::INFINITY,
+            Some(t) if t.len() == 1 => t[0],
+            Some(t) => t[i],
+        }
+    }
+
+    /// The ray as the GPU gets it: tmax capped so that tmax * |d| stays finite.
+    fn gpu(&self, i: usize) -> QueryRayGpu {
+        let d = self.directions[i];
+        let len = Vec3::from(d).length();
+        QueryRayGpu {
+            o: self.origins[i],
+            tmax: self.tmax(i).min(FAR / len.max(1.0)),
+            d,
+            _pad: 0,
+        }
+    }
+}
+
+/// The CPU oracle: the same normalisation as shaders/trace.wgsl, then `Bvh::intersect`, or
+/// every triangle when `bvh` is None.
+pub fn trace_cpu(mesh: &Mesh, bvh: Option<&Bvh>, rays: &Rays) -> Result<Hits> {
+    rays.validate()?;
+    let mut out = Hits::with_capacity(rays.origins.len());
+    for i in 0..rays.origins.len() {
+        let r = rays.gpu(i);
+        let d = Vec3::from(r.d);
+        let len = d.length();
+        let (o, du, tmax) = (Vec3::from(r.o), d / len, r.tmax * len);
+        let h = match bvh {
+            Some(b) => b.intersect(o, du, tmax),
+            None => traverse::brute_force(mesh, o, du, tmax),
+        };
+        out.push(h.map(|h| (h.t / len, h.prim, h.u, h.v)));
+    }
+    Ok(out)
+}
+
+/// The GPU side of ray queries: one device and a pipeline per traversal and bounds.
+pub struct Tracer {
+    pub gpu: Gpu,
+    pub mesh_layout: wgpu::BindGroupLayout,
+    query_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<(bool, bool), wgpu::ComputePipeline>>,
+}
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
+}
+
+impl Tracer {
+    pub fn new(device: &str) -> Result<Tracer> {
+        let gpu = Gpu::open(device)?;
+        let mesh_layout = mesh_layout(&gpu.device);
+        let query_layout = gpu
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("query"),
+                entries: &[
+                    entry(0, storage_rw(true)),
+                    entry(1, storage_rw(false)),
+                    entry(
+                        2,
+                        wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                    ),
+                ],
+            });
+        let layout = gpu
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("trace"),
+                bind_group_layouts: &[Some(&query_layout), None, None, Some(&mesh_layout)],
+                immediate_size: 0,
+            });
+        Ok(Tracer {
+            gpu,
+            mesh_layout,
+            query_layout,
+            layout,
+            pipelines: Mutex::new(HashMap::new()),
+        })
+    }
+
+    pub fn upload(&self, bvh: &Bvh) -> Result<GpuBvh> {
+        let g = GpuBvh::upload(&self.gpu, &self.mesh_layout, bvh, None)?;
+        self.gpu.take_error()?;
+        Ok(g)
+    }
+
+    fn pipeline(&self, stackless: bool, spheres: bool) -> Result<wgpu::ComputePipeline> {
+        let mut cache = self.pipelines.lock().expect("pipeline cache");
+        if let Some(p) = cache.get(&(stackless, spheres)) {
+            return Ok(p.clone());
+        }
+        let f = Features {
+            has_mesh: true,
+            mesh_stackless: stackless,
+            mesh_spheres: spheres,
+            ..Features::default()
+        };
+        let p = compute_pipeline(
+            &self.gpu.device,
+            Pass::Trace,
+            &self.layout,
+            &mesh_constants(&f),
+        )?;
+        cache.insert((stackless, spheres), p.clone());
+        Ok(p)
+    }
+
+    /// Closest hits of `rays` against `gpu_bvh` (uploaded from `bvh`).
+    pub fn trace(
+        &self,
+        bvh: &Bvh,
+        gpu_bvh: &GpuBvh,
+        traversal: Option<Traversal>,
+        rays: &Rays,
+    ) -> Result<Hits> {
+        rays.validate()?;
+        let traversal = traversal.unwrap_or_else(|| self.gpu.default_traversal());
+        let pipeline = self.pipeline(
+            traversal == Traversal::Stackless,
+            bvh.params.bounds == crate::bvh::Bounds::Sphere,
+        )?;
+        let n = rays.origins.len();
+        let mut out = Hits::with_capacity(n);
+        if n == 0 {
+            return Ok(out);
+        }
+        let ray_size = std::mem::size_of::<QueryRayGpu>() as u64;
+        let hit_size = std::mem::size_of::<QueryHitGpu>() as u64;
+        let batch = MAX_BATCH
+            .min(self.gpu.limits.max_storage_buffer_binding_size / ray_size)
+            .min(n as u64) as usize;
+        let dev = &self.gpu.device;
+        let buffer = |label, size: u64, usage| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        let rays_buf = buffer(
+            "query rays",
+            batch as u64 * ray_size,
+            U::STORAGE | U::COPY_DST,
+        );
+        let hits_buf = buffer(
+            "query hits",
+            batch as u64 * hit_size,
+            U::STORAGE | U::COPY_SRC,
+        );
+        let staging = buffer(
+            "query readback",
+            batch as u64 * hit_size,
+            U::MAP_READ | U::COPY_DST,
+        );
+        let uniform = buffer(
+            "query",
+            std::mem::size_of::<QueryGpu>() as u64,
+            U::UNIFORM | U::COPY_DST,
+        );
+        let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("query"),
+            layout: &self.query_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: rays_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: hits_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: uniform.as_entire_binding(),
+                },
+            ],
+        });
+        let max_dim = self.gpu.limits.max_compute_workgroups_per_dimension;
+        let mut start = 0;
+        let mut staged: Vec<QueryRayGpu> = Vec::with_capacity(batch);
+        while start < n {
+            let m = batch.min(n - start);
+            staged.clear();
+            staged.extend((start..start + m).map(|i| rays.gpu(i)));
+            let groups = (m as u32).div_ceil(QUERY_WG);
+            let wx = groups.min(max_dim);
+            let wy = groups.div_ceil(wx);
+            let q = QueryGpu {
+                count: m as u32,
+                row: wx * QUERY_WG,
+                _pad: [0; 2],
+            };
+            self.gpu
+                .queue
+                .write_buffer(&rays_buf, 0, bytemuck::cast_slice(&staged));
+            self.gpu
+                .queue
+                .write_buffer(&uniform, 0, bytemuck::bytes_of(&q));
+            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("trace"),
+            });
+            {
+                let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("trace"),
+                    timestamp_writes: None,
+                });
+                p.set_pipeline(&pipeline);
+                p.set_bind_group(0, &bind_group, &[]);
+                p.set_bind_group(3, &gpu_bvh.bind_group, &[]);
+                p.dispatch_workgroups(wx, wy, 1);
+            }
+            let bytes = m as u64 * hit_size;
+            enc.copy_buffer_to_buffer(&hits_buf, 0, &staging, 0, bytes);
+            self.gpu.queue.submit([enc.finish()]);
+            let raw: Vec<QueryHitGpu> =
+                bytemuck::pod_collect_to_vec(&self.gpu.read_buffer(&staging, bytes)?);
+            for h in raw {
+                out.push((h.prim != NO_PRIM).then_some((h.t, h.prim, h.u, h.v)));
+            }
+            start += m;
+        }
+        if out
+            .prim
+            .iter()
+            .any(|&p| p != NO_PRIM && p >= bvh.stats.triangles)
+        {
+            return Err(Error::Device(
+                "the GPU returned a face index past the mesh: a corrupted result".into(),
+            ));
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,334 @@
+//! Meshes on the GPU: ray queries against the CPU oracle, watertightness from inside closed
+//! meshes, self-intersection of spawned rays at every scale, and mesh frames against the
+//! brute-force CPU reference.
+
+use glam::Vec3;
+use rrm_core::bvh::{Bounds, BuildParams, Bvh, Traversal};
+use rrm_core::gpu::types::NO_PRIM;
+use rrm_core::mesh::{icosphere, Mesh};
+use rrm_core::query::{trace_cpu, Rays, Tracer};
+use rrm_core::reference::offset_ray;
+use std::sync::OnceLock;
+
+fn tracer() -> &'static Tracer {
+    static T: OnceLock<Tracer> = OnceLock::new();
+    T.get_or_init(|| Tracer::new("auto").expect("a Vulkan adapter (lavapipe) is needed"))
+}
+
+/// Seeded xorshift: the same rays on every run.
+struct Rng(u64);
+impl Rng {
+    fn f32(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = Vec3::new(self.f32(), self.f32(), self.f32()) * 2.0 - 1.0;
+            let l = v.length_squared();
+            if l > 1e-4 && l <= 1.0 {
+                return v / l.sqrt();
+            }
+        }
+    }
+}
+
+const COMBOS: [(Traversal, Bounds); 4] = [
+    (Traversal::Stack, Bounds::Aabb),
+    (Traversal::Stackless, Bounds::Aabb),
+    (Traversal::Stack, Bounds::Sphere),
+    (Traversal::Stackless, Bounds::Sphere),
+];
+
+fn build(m: &Mesh, bounds: Bounds) -> Bvh {
+    Bvh::build(
+        m,
+        BuildParams {
+            bounds,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// An icosphere with every vertex moved radially by up to 10%: closed, but with no symmetry
+/// that could hide a crack.
+fn perturbed_icosphere(levels: u32, seed: u64) -> Mesh {
+    let ico = icosphere(levels);
+    let mut rng = Rng(seed | 1);
+    let v = ico
+        .vertices()
+        .iter()
+        .map(|&p| (p * (0.9 + 0.2 * rng.f32())).to_array())
+        .collect();
+    Mesh::new(v, ico.faces().to_vec()).unwrap()
+}
+
+#[test]
+fn gpu_queries_match_the_cpu_oracle() {
+    let m = perturbed_icosphere(4, 3);
+    let mut rng = Rng(11);
+    let n = 50_000;
+    let origins: Vec<[f32; 3]> = (0..n).map(|_| (rng.unit() * 3.0).to_array()).collect();
+    // Aim roughly at the sphere, directions deliberately not unit length.
+    let dirs: Vec<[f32; 3]> = origins
+        .iter()
+        .map(|o| ((rng.unit() * 0.8 - Vec3::from(*o)) * (0.1 + 4.0 * rng.f32())).to_array())
+        .collect();
+    let rays = Rays {
+        origins: &origins,
+        directions: &dirs,
+        tmax: None,
+    };
+    let oracle = trace_cpu(&m, None, &rays).unwrap();
+    let hits = oracle.prim.iter().filter(|&&p| p != NO_PRIM).count();
+    assert!(hits > n / 2, "most rays should hit: {hits}");
+    for (traversal, bounds) in COMBOS {
+        let bvh = build(&m, bounds);
+        let cpu = trace_cpu(&m, Some(&bvh), &rays).unwrap();
+        assert_eq!(cpu, oracle, "CPU BVH ({bounds:?}) differs from brute force");
+        let g = tracer().upload(&bvh).unwrap();
+        let gpu = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
+        let mut differ = 0;
+        for i in 0..n {
+            if gpu.prim[i] != oracle.prim[i] {
+                differ += 1;
+                continue;
+            }
+            if oracle.prim[i] != NO_PRIM {
+                // GPU division and sqrt may be a few ulps off (WGSL allows 2.5 ulp): 1e-5 relative.
+                let rel = (gpu.t[i] - oracle.t[i]).abs() / oracle.t[i];
+                assert!(rel < 1e-5, "ray {i}: t {} vs {}", gpu.t[i], oracle.t[i]);
+                assert!((gpu.u[i] - oracle.u[i]).abs() < 1e-4);
+                assert!((gpu.v[i] - oracle.v[i]).abs() < 1e-4);
+            } else {
+                assert!(gpu.t[i].is_infinite());
+            }
+        }
+        // A ray through a shared edge may pick either face when the GPU's t rounds differently:
+        // at most 1 in 10^4.
+        assert!(
+            differ * 10_000 <= n,
+            "{traversal:?}/{bounds:?}: {differ} of {n} rays hit another face"
+        );
+    }
+}
+
+#[test]
+fn no_ray_escapes_a_closed_mesh() {
+    // Rays from inside, a third aimed exactly at vertices, a third at the midpoints of shared
+    // edges, a third random: 1.2M rays per traversal and bounds.
+    let m = perturbed_icosphere(3, 5);
+    let mut rng = Rng(17);
+    let verts = m.vertices();
+    let faces = m.faces();
+    let n = 1_200_000;
+    let mut origins = Vec::with_capacity(n);
+    let mut dirs = Vec::with_capacity(n);
+    for i in 0..n {
+        let o = rng.unit() * (0.85 * rng.f32());
+        let target = match i % 3 {
+            0 => verts[(rng.f32() * verts.len() as f32) as usize % verts.len()],
+            1 => {
+                let f = faces[(rng.f32() * faces.len() as f32) as usize % faces.len()];
+                let k = i % 3;
+                (verts[f[k] as usize] + verts[f[(k + 1) % 3] as usize]) * 0.5
+            }
+            _ => o + rng.unit(),
+        };
+        origins.push(o.to_array());
+        dirs.push((target - o).to_array());
+    }
+    let rays = Rays {
+        origins: &origins,
+        directions: &dirs,
+        tmax: None,
+    };
+    for (traversal, bounds) in COMBOS {
+        let bvh = build(&m, bounds);
+        let g = tracer().upload(&bvh).unwrap();
+        let hits = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
+        let escaped = hits.prim.iter().filter(|&&p| p == NO_PRIM).count();
+        assert_eq!(
+            escaped, 0,
+            "{traversal:?}/{bounds:?}: {escaped} of {n} rays escaped"
+        );
+    }
+}
+
+#[test]
+fn axis_parallel_rays_in_box_faces_and_flat_triangles() {
+    // A flat quad in the plane z = 0 (its BVH boxes have zero thickness), hit head on along z,
+    // and rays along x lying exactly in y = 0, the plane of a box face of the tilted pair below.
+    let v = vec![
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+        // A quad in y = 0 from x = 2 to 3: rays along x in that plane graze it (no hit), while
+        // the box around it must not cull the wall behind it.
+        [2.0, 0.0, -1.0],
+        [3.0, 0.0, -1.0],
+        [3.0, 0.0, 1.0],
+        [2.0, 0.0, 1.0],
+        // A wall at x = 5.
+        [5.0, -1.0, -1.0],
+        [5.0, 1.0, -1.0],
+        [5.0, 1.0, 1.0],
+        [5.0, -1.0, 1.0],
+    ];
+    let f = vec![
+        [0, 1, 2],
+        [0, 2, 3],
+        [4, 5, 6],
+        [4, 6, 7],
+        [8, 9, 10],
+        [8, 10, 11],
+    ];
+    let m = Mesh::new(v, f).unwrap();
+    let mut origins = vec![];
+    let mut dirs = vec![];
+    for i in 0..101 {
+        let a = -1.0 + i as f32 * 0.02;
+        origins.push([a, a * 0.5, -3.0]);
+        dirs.push([0.0, 0.0, 1.0]); // onto the flat quad, edges and diagonal included
+        origins.push([1.5, 0.0, a * 0.9]);
+        dirs.push([1.0, 0.0, 0.0]); // in the plane y = 0, to the wall
+    }
+    let rays = Rays {
+        origins: &origins,
+        directions: &dirs,
+        tmax: None,
+    };
+    for (traversal, bounds) in COMBOS {
+        let bvh = build(&m, bounds);
+        let g = tracer().upload(&bvh).unwrap();
+        let hits = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
+        for i in 0..rays.origins.len() {
+            let want = if i % 2 == 0 { [0, 1] } else { [4, 5] };
+            assert!(
+                want.contains(&hits.prim[i]),
+                "{traversal:?}/{bounds:?}: ray {i} from {:?} hit {} (t {})",
+                origins[i],
+                hits.prim[i],
+                hits.t[i]
+            );
+            let t = if i % 2 == 0 { 3.0 } else { 3.5 };
+            assert!((hits.t[i] - t).abs() < 1e-5, "ray {i}: t {}", hits.t[i]);
+        }
+    }
+}
+
+#[test]
+fn spawned_rays_never_rehit_their_surface_at_any_scale() {
+    // Hit points from the GPU, Wachter-Binder offsets, then rays into the hemisphere the
+    // offset points to: none may hit the face it left, at scales 2^-8 .. 2^8.
+    let base = perturbed_icosphere(3, 9);
+    let mut rng = Rng(23);
+    for e in (-8..=8).step_by(2) {
+        let s = (e as f32).exp2();
+        let v = base
+            .vertices()
+            .iter()
+            .map(|&p| (p * s + Vec3::new(3.0, -2.0, 1.0) * s).to_array())
+            .collect();
+        let m = Mesh::new(v, base.faces().to_vec()).unwrap();
+        let bvh = build(&m, Bounds::Aabb);
+        let g = tracer().upload(&bvh).unwrap();
+        let center = Vec3::new(3.0, -2.0, 1.0) * s;
+        let n = 20_000;
+        let (mut o, mut d) = (vec![], vec![]);
+        for _ in 0..n {
+            let from = center + rng.unit() * 4.0 * s;
+            o.push(from.to_array());
+            d.push((center + rng.unit() * 0.5 * s - from).to_array());
+        }
+        let first = tracer()
+            .trace(
+                &bvh,
+                &g,
+                None,
+                &Rays {
+                    origins: &o,
+                    directions: &d,
+                    tmax: None,
+                },
+            )
+            .unwrap();
+        let (mut o2, mut d2, mut src) = (vec![], vec![], vec![]);
+        for i in 0..n {
+            let prim = first.prim[i];
+            if prim == NO_PRIM {
+                continue;
+            }
+            let [a, b, c] = m.triangle(prim as usize);
+            let p = a * (1.0 - first.u[i] - first.v[i]) + b * first.u[i] + c * first.v[i];
+            let mut nrm = (b - a).cross(c - a).normalize();
+            for outward in [true, false] {
+                if !outward {
+                    nrm = -nrm; // the refraction side
+                }
+                let mut dir = rng.unit();
+                if dir.dot(nrm) < 0.0 {
+                    dir = -dir;
+                }
+                o2.push(offset_ray(p, nrm).to_array());
+                d2.push(dir.to_array());
+                src.push(prim);
+            }
+        }
+        assert!(src.len() > n, "enough hits at scale 2^{e}");
+        let second = tracer()
+            .trace(
+                &bvh,
+                &g,
+                None,
+                &Rays {
+                    origins: &o2,
+                    directions: &d2,
+                    tmax: None,
+                },
+            )
+            .unwrap();
+        let rehit = (0..src.len()).filter(|&i| second.prim[i] == src[i]).count();
+        assert_eq!(
+            rehit,
+            0,
+            "scale 2^{e}: {rehit} of {} rays re-hit their face",
+            src.len()
+        );
+    }
+}
+
+#[test]
+fn bad_rays_are_rejected() {
+    let m = icosphere(1);
+    let bvh = build(&m, Bounds::Aabb);
+    let g = tracer().upload(&bvh).unwrap();
+    let o = [[0.0f32; 3]];
+    for (d, tmax) in [
+        ([0.0f32, 0.0, 0.0], None),
+        ([f32::NAN, 1.0, 0.0], None),
+        ([1.0, 0.0, 0.0], Some([0.0f32].as_slice())),
+        ([1.0, 0.0, 0.0], Some([f32::NAN].as_slice())),
+    ] {
+        let r = Rays {
+            origins: &o,
+            directions: &[d],
+            tmax,
+        };
+        assert!(
+            tracer().trace(&bvh, &g, None, &r).is_err(),
+            "{d:?} {tmax:?}"
+        );
+    }
+    let bad_o = [[f32::INFINITY, 0.0, 0.0]];
+    let r = Rays {
+        origins: &bad_o,
+        directions: &[[1.0, 0.0, 0.0]],
+        tmax: None,
+    };
+    assert!(tracer().trace(&bvh, &g, None, &r).is_err());
+}

@@ -1,0 +1,274 @@
+// Triangle meshes: the flattened BVH (crates/rrm-core/src/bvh), its traversal and the watertight
+// ray/triangle test. The CPU reference in bvh/traverse.rs follows this file step by step.
+// Self-contained, so the ray-query pass can use it without the renderer's declarations.
+
+override HAS_MESH: bool = false;
+// Stackless traversal through escape indices (the paper's) instead of the ordered stack.
+override MESH_STACKLESS: bool = false;
+// Bounding spheres (the paper's) instead of boxes.
+override MESH_SPHERES: bool = false;
+
+// A node, 32 bytes, depth-first: the left child of an inner node is the next node.
+struct BvhNode {
+    lo: vec3<f32>,   // box min corner, or the bounding sphere's centre
+    escape: u32,     // the node after this subtree (stackless traversal goes there on a miss)
+    hi: vec3<f32>,   // box max corner, or x: the bounding sphere's radius
+    packed: u32,     // leaf: first triangle << 4 | count (1..=15); inner: right child << 4
+}
+
+struct Tri {
+    v0: vec3<f32>,
+    prim: u32,       // index of the face in its mesh, as ray queries report it
+    v1: vec3<f32>,
+    material: u32,   // material index
+    v2: vec3<f32>,
+    _pad: u32,
+}
+
+@group(3) @binding(0) var<storage, read> bvh_nodes: array<BvhNode>;
+@group(3) @binding(1) var<storage, read> bvh_tris: array<Tri>;
+
+const LEAF_COUNT_BITS: u32 = 4u;
+const LEAF_COUNT_MASK: u32 = 15u;
+const STACK_SIZE: u32 = 64u;
+const NO_PRIM: u32 = 0xffffffffu;
+// Robust slab test (Ize 2013): the far distance is scaled by 1 + 2 gamma(3).
+const SLAB_SCALE: f32 = 1.00000036;
+const MIN_DIR: f32 = 1e-20;
+const BIG: f32 = 1e30;
+// Edge functions this small against their products may carry a wrong sign: recomputed exactly.
+const EDGE_REL: f32 = 2.384185791015625e-7; // 2^-22
+const TMAX_SLACK: f32 = 1.000001;
+
+struct MeshRay {
+    o: vec3<f32>,
+    d: vec3<f32>,
+    inv: vec3<f32>,
+    par: vec3<bool>,     // axes with |d| < MIN_DIR
+    any_par: bool,
+    k: vec3<u32>,        // kx, ky, kz of the watertight test
+    s: vec3<f32>,        // Sx, Sy, Sz
+}
+
+struct MeshHit {
+    t: f32,
+    u: f32,
+    v: f32,
+    tri: u32,            // index into bvh_tris, NO_PRIM for a miss
+    prim: u32,
+}
+
+fn safe_rcp(x: f32) -> f32 {
+    return 1.0 / select(x, select(MIN_DIR, -MIN_DIR, x < 0.0), abs(x) < MIN_DIR);
+}
+
+fn mesh_ray(o: vec3<f32>, d: vec3<f32>) -> MeshRay {
+    var r: MeshRay;
+    r.o = o;
+    r.d = d;
+    r.inv = vec3<f32>(safe_rcp(d.x), safe_rcp(d.y), safe_rcp(d.z));
+    let a = abs(d);
+    r.par = a < vec3<f32>(MIN_DIR);
+    r.any_par = any(r.par);
+    var kz = 2u;
+    if (a.x > a.y) {
+        if (a.x > a.z) { kz = 0u; }
+    } else if (a.y > a.z) {
+        kz = 1u;
+    }
+    var kx = (kz + 1u) % 3u;
+    var ky = (kx + 1u) % 3u;
+    if (d[kz] < 0.0) {
+        let t = kx;
+        kx = ky;
+        ky = t;
+    }
+    r.k = vec3<u32>(kx, ky, kz);
+    let sz = 1.0 / d[kz];
+    r.s = vec3<f32>(d[kx] * sz, d[ky] * sz, sz);
+    return r;
+}
+
+// a*b - c*d with the exact sign (Kahan's algorithm on fused multiply-adds).
+fn diff_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let cd = c * d;
+    let err = fma(-c, d, cd);
+    let dop = fma(a, b, -cd);
+    return dop + err;
+}
+
+fn edge(ax: f32, ay: f32, bx: f32, by: f32) -> f32 {
+    let e = ax * by - ay * bx;
+    if (abs(e) <= EDGE_REL * (abs(ax * by) + abs(ay * bx))) {
+        return diff_of_products(ax, by, ay, bx);
+    }
+    return e;
+}
+
+// Watertight ray/triangle test (Woop, Benthin and Wald 2013), both sides. Returns (t, u, v) with
+// t > 0, or t = -1 for a miss. The cut-off at tmax is loose: callers compare t exactly.
+fn hit_triangle(r: MeshRay, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, tmax: f32) -> vec3<f32> {
+    let miss = vec3<f32>(-1.0, 0.0, 0.0);
+    let a = v0 - r.o;
+    let b = v1 - r.o;
+    let c = v2 - r.o;
+    let ax = a[r.k.x] - r.s.x * a[r.k.z];
+    let ay = a[r.k.y] - r.s.y * a[r.k.z];
+    let bx = b[r.k.x] - r.s.x * b[r.k.z];
+    let by = b[r.k.y] - r.s.y * b[r.k.z];
+    let cx = c[r.k.x] - r.s.x * c[r.k.z];
+    let cy = c[r.k.y] - r.s.y * c[r.k.z];
+    let u = edge(cx, cy, bx, by);
+    let v = edge(ax, ay, cx, cy);
+    let w = edge(bx, by, ax, ay);
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) {
+        return miss;
+    }
+    let det = u + v + w;
+    if (det == 0.0) {
+        return miss;
+    }
+    let ts = r.s.z * (u * a[r.k.z] + v * b[r.k.z] + w * c[r.k.z]);
+    if (ts * sign(det) <= 0.0 || abs(ts) > tmax * TMAX_SLACK * abs(det)) {
+        return miss;
+    }
+    let inv = 1.0 / det;
+    return vec3<f32>(ts * inv, v * inv, w * inv);
+}
+
+// Entry distance into a node's bounds within [0, tmax], or -1.
+fn hit_node(r: MeshRay, n: BvhNode, tmax: f32) -> f32 {
+    if (MESH_SPHERES) {
+        let rad = n.hi.x;
+        let f = r.o - n.lo;
+        let b = -dot(f, r.d);
+        let l = f + b * r.d;
+        let re = rad + 4e-7 * (abs(b) + rad);
+        let disc = re * re - dot(l, l);
+        if (disc < 0.0) {
+            return -1.0;
+        }
+        let s = sqrt(disc);
+        if (b + s >= 0.0 && b - s <= tmax) {
+            return max(b - s, 0.0);
+        }
+        return -1.0;
+    }
+    let t0 = (n.lo - r.o) * r.inv;
+    let t1 = (n.hi - r.o) * r.inv;
+    var near = min(t0, t1);
+    var far = max(t0, t1);
+    if (r.any_par) {
+        // A parallel axis: inside its slab (faces included) for the whole ray, or never.
+        let inside = r.par & (r.o >= n.lo) & (r.o <= n.hi);
+        near = select(near, vec3<f32>(-BIG), inside);
+        far = select(far, vec3<f32>(BIG), inside);
+    }
+    let tn = max(max(near.x, near.y), max(near.z, 0.0));
+    let tf = min(min(far.x, far.y) * SLAB_SCALE, min(far.z * SLAB_SCALE, tmax));
+    return select(-1.0, tn, tn <= tf);
+}
+
+// Ties at equal distance go to the lower face index: the answer never depends on traversal order.
+fn better(t: f32, prim: u32, tmax: f32, best: MeshHit) -> bool {
+    return t > 0.0 && t < tmax && (best.tri == NO_PRIM || t < best.t || (t == best.t && prim < best.prim));
+}
+
+fn test_leaf(r: MeshRay, n: BvhNode, tmax: f32, any_hit: bool, best: ptr<function, MeshHit>) -> bool {
+    let first = n.packed >> LEAF_COUNT_BITS;
+    let end = first + (n.packed & LEAF_COUNT_MASK);
+    for (var i = first; i < end; i++) {
+        let tr = bvh_tris[i];
+        let lim = select(tmax, (*best).t, (*best).tri != NO_PRIM);
+        let h = hit_triangle(r, tr.v0, tr.v1, tr.v2, lim);
+        if (better(h.x, tr.prim, tmax, *best)) {
+            *best = MeshHit(h.x, h.y, h.z, i, tr.prim);
+            if (any_hit) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+// Closest (or with any_hit, any) hit with 0 < t < tmax. d need not be unit length for boxes;
+// bounding spheres need a unit d.
+fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshHit {
+    var best = MeshHit(tmax, 0.0, 0.0, NO_PRIM, NO_PRIM);
+    if (!HAS_MESH) {
+        return best;
+    }
+    let r = mesh_ray(o, d);
+    if (MESH_STACKLESS) {
+        let end = bvh_nodes[0].escape;
+        var i = 0u;
+        while (i < end) {
+            let n = bvh_nodes[i];
+            if (hit_node(r, n, select(tmax, best.t, best.tri != NO_PRIM)) < 0.0) {
+                i = n.escape;
+            } else if ((n.packed & LEAF_COUNT_MASK) != 0u) {
+                if (test_leaf(r, n, tmax, any_hit, &best)) {
+                    return best;
+                }
+                i = n.escape;
+            } else {
+                i = i + 1u;
+            }
+        }
+        return best;
+    }
+    if (hit_node(r, bvh_nodes[0], tmax) < 0.0) {
+        return best;
+    }
+    // Far children still to visit and the distance at which each is entered.
+    var stack_node: array<u32, STACK_SIZE>;
+    var stack_t: array<f32, STACK_SIZE>;
+    var sp = 0u;
+    var i = 0u;
+    loop {
+        let n = bvh_nodes[i];
+        var next = NO_PRIM;
+        if ((n.packed & LEAF_COUNT_MASK) != 0u) {
+            if (test_leaf(r, n, tmax, any_hit, &best)) {
+                return best;
+            }
+        } else {
+            let lim = select(tmax, best.t, best.tri != NO_PRIM);
+            let l = i + 1u;
+            let rr = n.packed >> LEAF_COUNT_BITS;
+            let tl = hit_node(r, bvh_nodes[l], lim);
+            let tr = hit_node(r, bvh_nodes[rr], lim);
+            if (tl >= 0.0 && tr >= 0.0) {
+                let near_right = tr < tl;
+                next = select(l, rr, near_right);
+                stack_node[sp] = select(rr, l, near_right);
+                stack_t[sp] = max(tl, tr);
+                sp++;
+            } else if (tl >= 0.0) {
+                next = l;
+            } else if (tr >= 0.0) {
+                next = rr;
+            }
+        }
+        if (next == NO_PRIM) {
+            // Pop, skipping nodes that start strictly beyond the closest hit (ties are kept).
+            loop {
+                if (sp == 0u) {
+                    return best;
+                }
+                sp--;
+                if (best.tri == NO_PRIM || stack_t[sp] <= best.t) {
+                    next = stack_node[sp];
+                    break;
+                }
+            }
+        }
+        i = next;
+    }
+    return best;
+}
+
+// Geometric unit normal of a triangle (v0, v1, v2 counter-clockwise seen from outside).
+fn tri_normal(tr: Tri) -> vec3<f32> {
+    return normalize(cross(tr.v1 - tr.v0, tr.v2 - tr.v0));
+}

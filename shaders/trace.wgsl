@@ -1,0 +1,45 @@
+// Ray queries (`rrm.trace`): one invocation per ray, closest hit against the mesh's BVH.
+// Directions need not be unit length: they are normalised here and t is scaled back.
+
+struct QueryRay {
+    o: vec3<f32>,
+    tmax: f32,        // along the given direction, as the caller measures t
+    d: vec3<f32>,
+    _pad: u32,
+}
+
+struct QueryHit {
+    t: f32,           // along the given direction; -1 for a miss (the host turns it into inf)
+    prim: u32,        // face index, NO_PRIM for a miss
+    u: f32,           // barycentric weight of v1
+    v: f32,           // barycentric weight of v2
+}
+
+struct Query {
+    count: u32,       // rays in this batch
+    row: u32,         // invocations per row of the 2D dispatch
+    _pad0: u32,
+    _pad1: u32,
+}
+
+const QUERY_WG: u32 = 64u;
+
+@group(0) @binding(0) var<storage, read> q_rays: array<QueryRay>;
+@group(0) @binding(1) var<storage, read_write> q_hits: array<QueryHit>;
+@group(0) @binding(2) var<uniform> query: Query;
+
+@compute @workgroup_size(QUERY_WG)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.y * query.row + gid.x;
+    if (i >= query.count) {
+        return;
+    }
+    let r = q_rays[i];
+    let len = length(r.d);
+    let h = mesh_intersect(r.o, r.d / len, r.tmax * len, false);
+    if (h.tri == NO_PRIM) {
+        q_hits[i] = QueryHit(-1.0, NO_PRIM, 0.0, 0.0);
+    } else {
+        q_hits[i] = QueryHit(h.t / len, h.prim, h.u, h.v);
+    }
+}
