@@ -62,3 +62,57 @@ fn full_render_matches_reference_depth0() {
 fn full_render_matches_reference_depth3() {
     check(3);
 }
+
+/// The 5,000-triangle bunny the paper used (../shared/models, outside the repository).
+fn bunny_5k() -> rrm_core::mesh::Mesh {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/models/stanford-bunny-5k.obj");
+    rrm_core::mesh::obj::load(&path)
+        .unwrap_or_else(|e| panic!("the test mesh {} is needed: {e}", path.display()))
+}
+
+/// Mesh frames: the GPU's BVH traversal (every traversal and bounds) against the reference's
+/// brute force over every triangle, on every pixel.
+fn check_mesh(s: scene::Scene, what: &str) {
+    let (w, h) = (192, 108);
+    let cpu = reference::render(&s, w, h);
+    for traversal in [
+        rrm_core::bvh::Traversal::Stack,
+        rrm_core::bvh::Traversal::Stackless,
+    ] {
+        for bounds in [rrm_core::bvh::Bounds::Aabb, rrm_core::bvh::Bounds::Sphere] {
+            let mut s = s.clone();
+            s.traversal = Some(traversal);
+            s.bvh.bounds = bounds;
+            let mut r = Renderer::new(s, w, h, "auto").expect("renderer");
+            let gpu = r.render_full().expect("render");
+            let (bad, max) = diff(&gpu, &cpu.rgba);
+            // The tolerance of `check`, for the same reasons (an ulp can flip a silhouette or a
+            // shadow edge); ties between faces cannot add to it, since both sides break them
+            // towards the lower face index.
+            let limit = (w * h) as usize / 500;
+            assert!(
+                bad <= limit,
+                "{what} {traversal:?}/{bounds:?}: {bad} pixels differ by > 1 (limit {limit}), max {max}"
+            );
+            let stats = r.stats().expect("stats");
+            for (g, c) in stats.secondary_rays.iter().zip(&cpu.rays) {
+                // Secondary rays start on grazing hits too, so an ulp may add or remove one.
+                assert!(
+                    g.abs_diff(*c) * 1000 <= *c,
+                    "{what}: {g} vs {c} secondary rays"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn bunny_frame_matches_brute_force_reference() {
+    check_mesh(scene::mesh_floor(&bunny_5k()), "bunny");
+}
+
+#[test]
+fn mesh_in_a_mirror_matches_brute_force_reference() {
+    check_mesh(scene::mesh_mirror(&bunny_5k(), 2), "mirror");
+}

@@ -1,6 +1,8 @@
 //! Triangle meshes: validated geometry. Degenerate triangles are dropped and counted here, so the
 //! BVH and the traversal never see a zero-area triangle.
 
+pub mod obj;
+
 use crate::error::{invalid, Result};
 use glam::Vec3;
 
