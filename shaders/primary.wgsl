@@ -6,6 +6,7 @@
 fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
+    mesh_lane = lid;
     var b: vec2<u32>;
     if (!scheduled_block(linear_id(wid, nwg, lid), &b)) {
         return;

@@ -2,7 +2,9 @@
 // the previous pass), adding its colour into the pixel's accumulator and queueing its children.
 
 @compute @workgroup_size(WG)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn main(@builtin(global_invocation_id) gid: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    mesh_lane = lid;
     let level = pass_info.level;
     let n = min(atomicLoad(&control.count[level]), frame.queue_capacity);
     if (gid.x >= n) {

@@ -29,7 +29,9 @@ const QUERY_WG: u32 = 64u;
 @group(0) @binding(2) var<uniform> query: Query;
 
 @compute @workgroup_size(QUERY_WG)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn main(@builtin(global_invocation_id) gid: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    mesh_lane = lid;
     let i = gid.y * query.row + gid.x;
     if (i >= query.count) {
         return;

@@ -11,7 +11,18 @@ from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & B
 """
 
 from . import scenes
-from ._core import DeviceError, Renderer, Scene, adapters
+from ._core import DeviceError, Mesh, Renderer, Scene, adapters, trace, trace_reference
+from .mesh import load_mesh
 
-__all__ = ["DeviceError", "Renderer", "Scene", "adapters", "scenes"]
+__all__ = [
+    "DeviceError",
+    "Mesh",
+    "Renderer",
+    "Scene",
+    "adapters",
+    "load_mesh",
+    "scenes",
+    "trace",
+    "trace_reference",
+]
 __version__ = "0.1.0"

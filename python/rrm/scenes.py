@@ -1,6 +1,15 @@
 """Built-in scenes."""
 
-from ._core import Scene
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ._core import Mesh, Scene
+
+# The test meshes live beside the repository (../shared/models), never inside it.
+_MODELS_ENV = "RRM_MODELS"
+BUNNY_FILES = {5000: "stanford-bunny-5k.obj", 69451: "stanford-bunny.obj"}
 
 
 def whitted(depth: int = 3) -> Scene:
@@ -13,4 +22,57 @@ def whitted(depth: int = 3) -> Scene:
     return Scene.whitted(depth)
 
 
-__all__ = ["whitted"]
+def models_dir() -> Path:
+    """Where the bundled test meshes are looked for: ``$RRM_MODELS``, else ``../shared/models``
+    beside the repository (or beside the current directory)."""
+    env = os.environ.get(_MODELS_ENV)
+    if env:
+        return Path(env)
+    repo = Path(__file__).resolve().parents[2]
+    for base in (repo, Path.cwd()):
+        d = base.parent / "shared" / "models"
+        if d.is_dir():
+            return d
+    return repo.parent / "shared" / "models"
+
+
+def bunny_mesh(path: str | os.PathLike | None = None, triangles: int = 5000) -> Mesh:
+    """The Stanford bunny as an :class:`rrm.Mesh`: 5,000 triangles (the paper's) or 69,451."""
+    from .mesh import load_mesh
+
+    if path is None:
+        if triangles not in BUNNY_FILES:
+            raise ValueError(
+                f"triangles must be one of {sorted(BUNNY_FILES)} (the bundled bunnies), "
+                f"got {triangles}; pass path= for another model"
+            )
+        path = models_dir() / BUNNY_FILES[triangles]
+        if not Path(path).is_file():
+            raise FileNotFoundError(
+                f"the bunny model is not at {path}; pass path= or set ${_MODELS_ENV}"
+            )
+    return load_mesh(path)
+
+
+def bunny(path: str | os.PathLike | None = None, triangles: int = 5000) -> Scene:
+    """The paper's Fig. 11c: the Stanford bunny on a textured floor, primary rays and shadows.
+
+    ``path`` defaults to the 5,000-triangle bunny in ``models_dir()``; ``triangles=69451``
+    picks the full-resolution bunny.
+    """
+    return Scene.mesh_floor(bunny_mesh(path, triangles))
+
+
+def bunny_mirror(
+    path: str | os.PathLike | None = None, triangles: int = 5000, depth: int = 2
+) -> Scene:
+    """The bunny beside a mirror sphere: secondary rays hit the mesh."""
+    return Scene.mesh_mirror(bunny_mesh(path, triangles), depth)
+
+
+def mesh(m: Mesh) -> Scene:
+    """Any mesh on the textured floor, scaled to stand 1 unit tall."""
+    return Scene.mesh_floor(m)
+
+
+__all__ = ["BUNNY_FILES", "bunny", "bunny_mesh", "bunny_mirror", "mesh", "models_dir", "whitted"]

@@ -31,6 +31,13 @@ struct Tri {
 const LEAF_COUNT_BITS: u32 = 4u;
 const LEAF_COUNT_MASK: u32 = 15u;
 const STACK_SIZE: u32 = 64u;
+// The traversal stack lives in workgroup memory, one slice per invocation: a function-local
+// array would be zero-filled on every call (WGSL initialises every var), which cost more than
+// the traversal itself on lavapipe. 64 invocations x 64 entries x 4 bytes = 16 KiB, the
+// default workgroup storage limit. Every entry point that traces meshes sets `mesh_lane`.
+const STACK_LANES: u32 = 64u;
+var<workgroup> mesh_stack: array<u32, 4096>;
+var<private> mesh_lane: u32;
 const NO_PRIM: u32 = 0xffffffffu;
 // Robust slab test (Ize 2013): the far distance is scaled by 1 + 2 gamma(3).
 const SLAB_SCALE: f32 = 1.00000036;
@@ -46,8 +53,12 @@ struct MeshRay {
     inv: vec3<f32>,
     par: vec3<bool>,     // axes with |d| < MIN_DIR
     any_par: bool,
-    k: vec3<u32>,        // kx, ky, kz of the watertight test
-    s: vec3<f32>,        // Sx, Sy, Sz
+    // The watertight test's axes: kz is the largest |d| component and (kx, ky, kz) a cyclic
+    // rotation of (x, y, z), so that rotating a vector is two selects, never a run-time index
+    // (slow on SIMD CPUs). Woop et al. also swap kx and ky when d[kz] < 0 to keep the winding;
+    // without culling the swap only flips the signs of U, V, W and det together, so it is left out.
+    kz: u32,
+    s: vec3<f32>,        // Sx, Sy, Sz of the shear
 }
 
 struct MeshHit {
@@ -56,6 +67,11 @@ struct MeshHit {
     v: f32,
     tri: u32,            // index into bvh_tris, NO_PRIM for a miss
     prim: u32,
+}
+
+// (v[kx], v[ky], v[kz]) with kx = kz + 1, ky = kz + 2 (mod 3).
+fn rotate(v: vec3<f32>, kz: u32) -> vec3<f32> {
+    return select(select(v.yzx, v.zxy, kz == 1u), v, kz == 2u);
 }
 
 fn safe_rcp(x: f32) -> f32 {
@@ -76,16 +92,10 @@ fn mesh_ray(o: vec3<f32>, d: vec3<f32>) -> MeshRay {
     } else if (a.y > a.z) {
         kz = 1u;
     }
-    var kx = (kz + 1u) % 3u;
-    var ky = (kx + 1u) % 3u;
-    if (d[kz] < 0.0) {
-        let t = kx;
-        kx = ky;
-        ky = t;
-    }
-    r.k = vec3<u32>(kx, ky, kz);
-    let sz = 1.0 / d[kz];
-    r.s = vec3<f32>(d[kx] * sz, d[ky] * sz, sz);
+    r.kz = kz;
+    let dr = rotate(d, kz);
+    let sz = 1.0 / dr.z;
+    r.s = vec3<f32>(dr.x * sz, dr.y * sz, sz);
     return r;
 }
 
@@ -109,15 +119,15 @@ fn edge(ax: f32, ay: f32, bx: f32, by: f32) -> f32 {
 // t > 0, or t = -1 for a miss. The cut-off at tmax is loose: callers compare t exactly.
 fn hit_triangle(r: MeshRay, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, tmax: f32) -> vec3<f32> {
     let miss = vec3<f32>(-1.0, 0.0, 0.0);
-    let a = v0 - r.o;
-    let b = v1 - r.o;
-    let c = v2 - r.o;
-    let ax = a[r.k.x] - r.s.x * a[r.k.z];
-    let ay = a[r.k.y] - r.s.y * a[r.k.z];
-    let bx = b[r.k.x] - r.s.x * b[r.k.z];
-    let by = b[r.k.y] - r.s.y * b[r.k.z];
-    let cx = c[r.k.x] - r.s.x * c[r.k.z];
-    let cy = c[r.k.y] - r.s.y * c[r.k.z];
+    let a = rotate(v0 - r.o, r.kz);
+    let b = rotate(v1 - r.o, r.kz);
+    let c = rotate(v2 - r.o, r.kz);
+    let ax = a.x - r.s.x * a.z;
+    let ay = a.y - r.s.y * a.z;
+    let bx = b.x - r.s.x * b.z;
+    let by = b.y - r.s.y * b.z;
+    let cx = c.x - r.s.x * c.z;
+    let cy = c.y - r.s.y * c.z;
     let u = edge(cx, cy, bx, by);
     let v = edge(ax, ay, cx, cy);
     let w = edge(bx, by, ax, ay);
@@ -128,7 +138,7 @@ fn hit_triangle(r: MeshRay, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, tmax: f
     if (det == 0.0) {
         return miss;
     }
-    let ts = r.s.z * (u * a[r.k.z] + v * b[r.k.z] + w * c[r.k.z]);
+    let ts = r.s.z * (u * a.z + v * b.z + w * c.z);
     if (ts * sign(det) <= 0.0 || abs(ts) > tmax * TMAX_SLACK * abs(det)) {
         return miss;
     }
@@ -220,9 +230,8 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
     if (hit_node(r, bvh_nodes[0], tmax) < 0.0) {
         return best;
     }
-    // Far children still to visit and the distance at which each is entered.
-    var stack_node: array<u32, STACK_SIZE>;
-    var stack_t: array<f32, STACK_SIZE>;
+    // Far children still to visit, in this invocation's slice of the workgroup stack.
+    let base = (mesh_lane % STACK_LANES) * STACK_SIZE;
     var sp = 0u;
     var i = 0u;
     loop {
@@ -241,8 +250,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
             if (tl >= 0.0 && tr >= 0.0) {
                 let near_right = tr < tl;
                 next = select(l, rr, near_right);
-                stack_node[sp] = select(rr, l, near_right);
-                stack_t[sp] = max(tl, tr);
+                mesh_stack[base + sp] = select(rr, l, near_right);
                 sp++;
             } else if (tl >= 0.0) {
                 next = l;
@@ -251,14 +259,16 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
             }
         }
         if (next == NO_PRIM) {
-            // Pop, skipping nodes that start strictly beyond the closest hit (ties are kept).
+            // Pop, skipping nodes that start strictly beyond the closest hit (ties are kept):
+            // their bounds are tested again rather than stored, which keeps the stack small.
             loop {
                 if (sp == 0u) {
                     return best;
                 }
                 sp--;
-                if (best.tri == NO_PRIM || stack_t[sp] <= best.t) {
-                    next = stack_node[sp];
+                let k = mesh_stack[base + sp];
+                if (best.tri == NO_PRIM || hit_node(r, bvh_nodes[k], best.t) >= 0.0) {
+                    next = k;
                     break;
                 }
             }

@@ -1,6 +1,7 @@
 //! The thin PyO3 layer over rrm-core: one file per topic, one error mapping.
 
 mod errors;
+mod mesh;
 mod renderer;
 mod scene;
 
@@ -11,6 +12,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DeviceError", m.py().get_type::<errors::DeviceError>())?;
     m.add_class::<scene::PyScene>()?;
     m.add_class::<renderer::PyRenderer>()?;
+    m.add_class::<mesh::PyMesh>()?;
+    m.add_function(wrap_pyfunction!(mesh::trace, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::trace_reference, m)?)?;
     m.add_function(wrap_pyfunction!(renderer::adapters, m)?)?;
     Ok(())
 }

@@ -1,3 +1,4 @@
+use crate::mesh::PyMesh;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rrm_core::scene::{self, Scene};
@@ -26,6 +27,60 @@ impl PyScene {
         })
     }
 
+    /// The paper's Fig. 11c: `mesh` (scaled to stand 1 unit tall) on a checkered floor, depth 0.
+    #[staticmethod]
+    fn mesh_floor(mesh: &PyMesh) -> Self {
+        let mut s = scene::mesh_floor(&mesh.inner);
+        s.bvh = mesh.params();
+        PyScene { inner: s }
+    }
+
+    /// `mesh` beside a mirror sphere, so secondary rays hit it; `depth` >= 1.
+    #[staticmethod]
+    #[pyo3(signature = (mesh, depth = 2))]
+    fn mesh_mirror(mesh: &PyMesh, depth: i64) -> PyResult<Self> {
+        let max = i64::from(scene::MAX_DEPTH);
+        if !(1..=max).contains(&depth) {
+            return Err(PyValueError::new_err(format!(
+                "depth must be in 1..={max}, got {depth}"
+            )));
+        }
+        let mut s = scene::mesh_mirror(&mesh.inner, depth as u32);
+        s.bvh = mesh.params();
+        Ok(PyScene { inner: s })
+    }
+
+    /// A copy with other mesh settings: `traversal` "stack" | "stackless" (None: the device's
+    /// default), and the BVH's `bounds` "aabb" | "sphere", `leaf_size` and `bins`.
+    #[pyo3(signature = (*, traversal = None, bounds = None, leaf_size = None, bins = None))]
+    fn with_mesh_options(
+        &self,
+        traversal: Option<&str>,
+        bounds: Option<&str>,
+        leaf_size: Option<i64>,
+        bins: Option<i64>,
+    ) -> PyResult<Self> {
+        let mut s = self.inner.clone();
+        s.traversal = crate::mesh::traversal(traversal)?;
+        let p = s.bvh;
+        s.bvh = crate::mesh::build_params(
+            leaf_size.unwrap_or(i64::from(p.leaf_size)),
+            bounds.unwrap_or(p.bounds.name()),
+            bins.unwrap_or(i64::from(p.bins)),
+        )?;
+        Ok(PyScene { inner: s })
+    }
+
+    /// Triangles over all meshes.
+    #[getter]
+    fn triangles(&self) -> usize {
+        self.inner
+            .meshes
+            .iter()
+            .map(|m| m.mesh.triangle_count())
+            .sum()
+    }
+
     #[getter]
     fn depth(&self) -> u32 {
         self.inner.max_depth
@@ -45,9 +100,10 @@ impl PyScene {
 
     fn __repr__(&self) -> String {
         format!(
-            "Scene(spheres={}, planes={}, depth={})",
+            "Scene(spheres={}, planes={}, meshes={}, depth={})",
             self.inner.spheres.len(),
             self.inner.planes.len(),
+            self.inner.meshes.len(),
             self.inner.max_depth
         )
     }

@@ -87,11 +87,10 @@ impl Ray {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if d[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
+        // No swap of kx and ky when d[kz] < 0 (Woop et al. swap to keep the winding): without
+        // culling it only flips the signs of U, V, W and det together. As in mesh.wgsl.
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
         let sz = 1.0 / d[kz];
         let par = [a.x < MIN_DIR, a.y < MIN_DIR, a.z < MIN_DIR];
         Ray {

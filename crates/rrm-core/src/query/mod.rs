@@ -143,6 +143,18 @@ pub struct Tracer {
     query_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pipelines: Mutex<HashMap<(bool, bool), wgpu::ComputePipeline>>,
+    /// Batch buffers, kept between calls: allocating (and zero-filling) them each time cost a
+    /// third of a 1080p query on lavapipe.
+    buffers: Mutex<Option<QueryBuffers>>,
+}
+
+struct QueryBuffers {
+    capacity: usize,
+    rays: wgpu::Buffer,
+    hits: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    uniform: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
 }
 
 fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
@@ -188,7 +200,58 @@ impl Tracer {
             query_layout,
             layout,
             pipelines: Mutex::new(HashMap::new()),
+            buffers: Mutex::new(None),
         })
+    }
+
+    fn make_buffers(&self, capacity: usize) -> QueryBuffers {
+        use wgpu::BufferUsages as U;
+        let dev = &self.gpu.device;
+        let buffer = |label, size: u64, usage| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let ray_size = std::mem::size_of::<QueryRayGpu>() as u64;
+        let hit_size = std::mem::size_of::<QueryHitGpu>() as u64;
+        let cap = capacity as u64;
+        let rays = buffer("query rays", cap * ray_size, U::STORAGE | U::COPY_DST);
+        let hits = buffer("query hits", cap * hit_size, U::STORAGE | U::COPY_SRC);
+        let staging = buffer("query readback", cap * hit_size, U::MAP_READ | U::COPY_DST);
+        let uniform = buffer(
+            "query",
+            std::mem::size_of::<QueryGpu>() as u64,
+            U::UNIFORM | U::COPY_DST,
+        );
+        let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("query"),
+            layout: &self.query_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: rays.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: hits.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: uniform.as_entire_binding(),
+                },
+            ],
+        });
+        QueryBuffers {
+            capacity,
+            rays,
+            hits,
+            staging,
+            uniform,
+            bind_group,
+        }
     }
 
     pub fn upload(&self, bvh: &Bvh) -> Result<GpuBvh> {
@@ -242,54 +305,11 @@ impl Tracer {
         let batch = MAX_BATCH
             .min(self.gpu.limits.max_storage_buffer_binding_size / ray_size)
             .min(n as u64) as usize;
-        let dev = &self.gpu.device;
-        let buffer = |label, size: u64, usage| {
-            dev.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        use wgpu::BufferUsages as U;
-        let rays_buf = buffer(
-            "query rays",
-            batch as u64 * ray_size,
-            U::STORAGE | U::COPY_DST,
-        );
-        let hits_buf = buffer(
-            "query hits",
-            batch as u64 * hit_size,
-            U::STORAGE | U::COPY_SRC,
-        );
-        let staging = buffer(
-            "query readback",
-            batch as u64 * hit_size,
-            U::MAP_READ | U::COPY_DST,
-        );
-        let uniform = buffer(
-            "query",
-            std::mem::size_of::<QueryGpu>() as u64,
-            U::UNIFORM | U::COPY_DST,
-        );
-        let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("query"),
-            layout: &self.query_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: rays_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: hits_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: uniform.as_entire_binding(),
-                },
-            ],
-        });
+        let mut cached = self.buffers.lock().expect("query buffers");
+        if cached.as_ref().is_none_or(|b| b.capacity < batch) {
+            *cached = Some(self.make_buffers(batch));
+        }
+        let bufs = cached.as_ref().expect("made above");
         let max_dim = self.gpu.limits.max_compute_workgroups_per_dimension;
         let mut start = 0;
         let mut staged: Vec<QueryRayGpu> = Vec::with_capacity(batch);
@@ -307,28 +327,31 @@ impl Tracer {
             };
             self.gpu
                 .queue
-                .write_buffer(&rays_buf, 0, bytemuck::cast_slice(&staged));
+                .write_buffer(&bufs.rays, 0, bytemuck::cast_slice(&staged));
             self.gpu
                 .queue
-                .write_buffer(&uniform, 0, bytemuck::bytes_of(&q));
-            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("trace"),
-            });
+                .write_buffer(&bufs.uniform, 0, bytemuck::bytes_of(&q));
+            let mut enc = self
+                .gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("trace"),
+                });
             {
                 let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("trace"),
                     timestamp_writes: None,
                 });
                 p.set_pipeline(&pipeline);
-                p.set_bind_group(0, &bind_group, &[]);
+                p.set_bind_group(0, &bufs.bind_group, &[]);
                 p.set_bind_group(3, &gpu_bvh.bind_group, &[]);
                 p.dispatch_workgroups(wx, wy, 1);
             }
             let bytes = m as u64 * hit_size;
-            enc.copy_buffer_to_buffer(&hits_buf, 0, &staging, 0, bytes);
+            enc.copy_buffer_to_buffer(&bufs.hits, 0, &bufs.staging, 0, bytes);
             self.gpu.queue.submit([enc.finish()]);
             let raw: Vec<QueryHitGpu> =
-                bytemuck::pod_collect_to_vec(&self.gpu.read_buffer(&staging, bytes)?);
+                bytemuck::pod_collect_to_vec(&self.gpu.read_buffer(&bufs.staging, bytes)?);
             for h in raw {
                 out.push((h.prim != NO_PRIM).then_some((h.t, h.prim, h.u, h.v)));
             }

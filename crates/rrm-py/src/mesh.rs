@@ -1,0 +1,414 @@
+//! Meshes, their BVH and ray queries (`rrm.Mesh`, `rrm.trace`).
+
+use crate::errors::to_py;
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rrm_core::bvh::cache::{self, CacheOutcome};
+use rrm_core::bvh::{Bounds, BuildParams, Bvh, Traversal};
+use rrm_core::gpu::mesh::GpuBvh;
+use rrm_core::gpu::types::NO_PRIM;
+use rrm_core::mesh::Mesh;
+use rrm_core::query::{trace_cpu, Hits, Rays, Tracer};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+struct Built {
+    bvh: Arc<Bvh>,
+    cache: CacheOutcome,
+    ms: f64,
+}
+
+/// A validated triangle mesh. Degenerate faces are dropped (counted in `dropped`).
+#[pyclass(name = "Mesh", module = "rrm._core", frozen)]
+pub struct PyMesh {
+    pub inner: Arc<Mesh>,
+    params: Mutex<BuildParams>,
+    built: Mutex<Option<Built>>,
+    /// Uploaded BVHs, per device selector.
+    uploaded: Mutex<HashMap<String, Arc<GpuBvh>>>,
+}
+
+fn kind(obj: &Bound<'_, PyAny>) -> String {
+    obj.getattr("dtype")
+        .and_then(|d| d.str().map(|s| s.to_string()))
+        .unwrap_or_else(|_| {
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        })
+}
+
+/// An (n, 3) float32 or float64 array as rows of f32.
+pub fn points(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; 3]>> {
+    let rows = |shape: &[usize]| -> PyResult<()> {
+        if shape.len() != 2 || shape[1] != 3 {
+            return Err(PyValueError::new_err(format!(
+                "{what} must have shape (n, 3), got {shape:?}"
+            )));
+        }
+        Ok(())
+    };
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f32>>() {
+        rows(a.shape())?;
+        if let Ok(flat) = a.as_slice() {
+            // C-contiguous: one copy, no per-row work.
+            return Ok(bytemuck::cast_slice::<f32, [f32; 3]>(flat).to_vec());
+        }
+        return Ok(a
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|r| [r[0], r[1], r[2]])
+            .collect());
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
+        rows(a.shape())?;
+        return Ok(a
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|r| [r[0] as f32, r[1] as f32, r[2] as f32])
+            .collect());
+    }
+    if obj.hasattr("shape")? {
+        let shape: Vec<usize> = obj.getattr("shape")?.extract().unwrap_or_default();
+        if shape.len() != 2 || shape[1] != 3 {
+            return Err(PyValueError::new_err(format!(
+                "{what} must have shape (n, 3), got {shape:?}"
+            )));
+        }
+    }
+    Err(PyTypeError::new_err(format!(
+        "{what} must be a float32 or float64 numpy array of shape (n, 3), got {}",
+        kind(obj)
+    )))
+}
+
+fn faces(obj: &Bound<'_, PyAny>) -> PyResult<Vec<[u32; 3]>> {
+    fn conv<T: Copy + TryInto<u32> + std::fmt::Display>(
+        a: numpy::ndarray::ArrayView2<'_, T>,
+    ) -> PyResult<Vec<[u32; 3]>> {
+        if a.shape()[1] != 3 {
+            return Err(PyValueError::new_err(format!(
+                "faces must have shape (m, 3) (triangles), got {:?}",
+                a.shape()
+            )));
+        }
+        a.rows()
+            .into_iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut f = [0u32; 3];
+                for k in 0..3 {
+                    f[k] = r[k].try_into().map_err(|_| {
+                        PyValueError::new_err(format!(
+                            "face {i} has a negative or huge index {}",
+                            r[k]
+                        ))
+                    })?;
+                }
+                Ok(f)
+            })
+            .collect()
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, i64>>() {
+        return conv(a.as_array());
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, i32>>() {
+        return conv(a.as_array());
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, u32>>() {
+        return conv(a.as_array());
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, u64>>() {
+        return conv(a.as_array());
+    }
+    Err(PyTypeError::new_err(format!(
+        "faces must be an integer numpy array of shape (m, 3), got {}",
+        kind(obj)
+    )))
+}
+
+pub fn build_params(leaf_size: i64, bounds: &str, bins: i64) -> PyResult<BuildParams> {
+    let p = BuildParams {
+        leaf_size: u32::try_from(leaf_size).unwrap_or(0),
+        bounds: Bounds::parse(bounds).map_err(to_py)?,
+        bins: u32::try_from(bins).unwrap_or(0),
+    };
+    p.validate().map_err(to_py)?;
+    Ok(p)
+}
+
+pub fn traversal(t: Option<&str>) -> PyResult<Option<Traversal>> {
+    t.map(|s| Traversal::parse(s).map_err(to_py)).transpose()
+}
+
+fn tracer(device: &str) -> PyResult<Arc<Tracer>> {
+    static TRACERS: OnceLock<Mutex<HashMap<String, Arc<Tracer>>>> = OnceLock::new();
+    let mut m = TRACERS
+        .get_or_init(Default::default)
+        .lock()
+        .expect("tracers");
+    if let Some(t) = m.get(device) {
+        return Ok(t.clone());
+    }
+    let t = Arc::new(Tracer::new(device).map_err(to_py)?);
+    m.insert(device.to_string(), t.clone());
+    Ok(t)
+}
+
+impl PyMesh {
+    pub fn params(&self) -> BuildParams {
+        *self.params.lock().expect("params")
+    }
+
+    /// The BVH for the current parameters, built or loaded from the cache on first use.
+    fn bvh(&self, use_cache: bool) -> rrm_core::Result<Arc<Bvh>> {
+        let p = self.params();
+        let mut b = self.built.lock().expect("bvh");
+        if let Some(built) = b.as_ref() {
+            if built.bvh.params == p {
+                return Ok(built.bvh.clone());
+            }
+        }
+        let dir = if use_cache {
+            cache::default_dir()
+        } else {
+            None
+        };
+        let (bvh, outcome, ms) = cache::load_or_build(&self.inner, p, dir.as_deref())?;
+        let bvh = Arc::new(bvh);
+        *b = Some(Built {
+            bvh: bvh.clone(),
+            cache: outcome,
+            ms,
+        });
+        Ok(bvh)
+    }
+
+    fn stats_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let b = self.built.lock().expect("bvh");
+        let built = b.as_ref().expect("built before");
+        let s = built.bvh.stats;
+        let d = PyDict::new(py);
+        d.set_item("build_ms", s.build_ms)?;
+        d.set_item("sah_cost", s.sah_cost)?;
+        d.set_item("nodes", s.nodes)?;
+        d.set_item("leaves", s.leaves)?;
+        d.set_item("max_depth", s.max_depth)?;
+        d.set_item("triangles", s.triangles)?;
+        d.set_item("leaf_size", built.bvh.params.leaf_size)?;
+        d.set_item("bounds", built.bvh.params.bounds.name())?;
+        d.set_item("bins", built.bvh.params.bins)?;
+        d.set_item("bytes", built.bvh.gpu_bytes())?;
+        d.set_item("cache", built.cache.describe())?;
+        d.set_item("load_ms", built.ms)?;
+        Ok(d)
+    }
+
+    fn uploaded(&self, t: &Tracer, device: &str, bvh: &Bvh) -> PyResult<Arc<GpuBvh>> {
+        let key = format!("{device}/{:?}", bvh.params);
+        let mut m = self.uploaded.lock().expect("uploads");
+        if let Some(g) = m.get(&key) {
+            return Ok(g.clone());
+        }
+        let g = Arc::new(t.upload(bvh).map_err(to_py)?);
+        m.insert(key, g.clone());
+        Ok(g)
+    }
+}
+
+#[pymethods]
+impl PyMesh {
+    /// `vertices`: (n, 3) float32/float64; `faces`: (m, 3) integer indices into `vertices`.
+    #[new]
+    fn new(
+        py: Python<'_>,
+        vertices: &Bound<'_, PyAny>,
+        faces: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let v = points("vertices", vertices)?;
+        let f = self::faces(faces)?;
+        let m = py.detach(|| Mesh::new(v, f)).map_err(to_py)?;
+        Ok(PyMesh {
+            inner: Arc::new(m),
+            params: Mutex::new(BuildParams::default()),
+            built: Mutex::new(None),
+            uploaded: Mutex::new(HashMap::new()),
+        })
+    }
+
+    #[getter]
+    fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let rows: Vec<Vec<f32>> = self
+            .inner
+            .vertices()
+            .iter()
+            .map(|v| v.to_array().to_vec())
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// The kept faces (degenerate ones dropped); `prim` in ray queries indexes these.
+    #[getter]
+    fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
+        let rows: Vec<Vec<u32>> = self.inner.faces().iter().map(|f| f.to_vec()).collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    #[getter]
+    fn triangle_count(&self) -> usize {
+        self.inner.triangle_count()
+    }
+
+    /// Faces dropped as degenerate (repeated vertices or zero area).
+    #[getter]
+    fn dropped(&self) -> usize {
+        self.inner.dropped()
+    }
+
+    /// (min corner, max corner) of the faces' vertices.
+    #[getter]
+    fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+        let (lo, hi) = self.inner.bounds();
+        (lo.to_array(), hi.to_array())
+    }
+
+    /// Builds the BVH (binned SAH) with these parameters, or loads it from the cache; returns
+    /// `build_stats()`. Later scenes and ray queries of this mesh use the same parameters.
+    #[pyo3(signature = (leaf_size = 4, bounds = "aabb", bins = 16, cache = true))]
+    fn build<'py>(
+        &self,
+        py: Python<'py>,
+        leaf_size: i64,
+        bounds: &str,
+        bins: i64,
+        cache: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let p = build_params(leaf_size, bounds, bins)?;
+        *self.params.lock().expect("params") = p;
+        *self.built.lock().expect("bvh") = None;
+        py.detach(|| self.bvh(cache)).map_err(to_py)?;
+        self.stats_dict(py)
+    }
+
+    /// build_ms, sah_cost, nodes, leaves, max_depth, triangles, bytes, cache, load_ms.
+    fn build_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        py.detach(|| self.bvh(true)).map_err(to_py)?;
+        self.stats_dict(py)
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.triangle_count()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Mesh(vertices={}, triangles={}, dropped={})",
+            self.inner.vertices().len(),
+            self.inner.triangle_count(),
+            self.inner.dropped()
+        )
+    }
+}
+
+fn tmax_values(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f32>>> {
+    let Some(obj) = obj else { return Ok(None) };
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if let Ok(x) = obj.extract::<f64>() {
+        return Ok(Some(vec![x as f32]));
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f32>>() {
+        return Ok(Some(a.as_array().to_vec()));
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        return Ok(Some(a.as_array().iter().map(|&x| x as f32).collect()));
+    }
+    Err(PyTypeError::new_err(format!(
+        "tmax must be None, a number or a 1-D float array, got {}",
+        kind(obj)
+    )))
+}
+
+fn hits_dict<'py>(py: Python<'py>, h: Hits) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let prim: Vec<i64> = h
+        .prim
+        .iter()
+        .map(|&p| if p == NO_PRIM { -1 } else { i64::from(p) })
+        .collect();
+    d.set_item("t", PyArray1::from_vec(py, h.t))?;
+    d.set_item("prim", PyArray1::from_vec(py, prim))?;
+    d.set_item("u", PyArray1::from_vec(py, h.u))?;
+    d.set_item("v", PyArray1::from_vec(py, h.v))?;
+    Ok(d)
+}
+
+/// Closest hits of rays against `mesh` on the GPU: a dict of numpy arrays `t` (inf for a
+/// miss), `prim` (face index, -1 for a miss), `u`, `v` (barycentrics of the face's 2nd and 3rd
+/// vertex). Directions need not be unit length; t is measured along them.
+#[pyfunction]
+#[pyo3(signature = (mesh, origins, directions, tmax = None, *, device = "auto", traversal = None))]
+pub fn trace<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    origins: &Bound<'py, PyAny>,
+    directions: &Bound<'py, PyAny>,
+    tmax: Option<&Bound<'py, PyAny>>,
+    device: &str,
+    traversal: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let o = points("origins", origins)?;
+    let d = points("directions", directions)?;
+    let t = tmax_values(tmax)?;
+    let trav = self::traversal(traversal)?;
+    let rays = Rays {
+        origins: &o,
+        directions: &d,
+        tmax: t.as_deref(),
+    };
+    rays.validate().map_err(to_py)?;
+    let tr = py.detach(|| tracer(device))?;
+    let bvh = py.detach(|| mesh.bvh(true)).map_err(to_py)?;
+    let g = mesh.uploaded(&tr, device, &bvh)?;
+    let hits = py
+        .detach(|| tr.trace(&bvh, &g, trav, &rays))
+        .map_err(to_py)?;
+    hits_dict(py, hits)
+}
+
+/// `trace` on the CPU (the tests' oracle): the BVH's CPU traversal, or every triangle with
+/// `brute_force=True`.
+#[pyfunction]
+#[pyo3(signature = (mesh, origins, directions, tmax = None, *, brute_force = false))]
+pub fn trace_reference<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    origins: &Bound<'py, PyAny>,
+    directions: &Bound<'py, PyAny>,
+    tmax: Option<&Bound<'py, PyAny>>,
+    brute_force: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let o = points("origins", origins)?;
+    let d = points("directions", directions)?;
+    let t = tmax_values(tmax)?;
+    let rays = Rays {
+        origins: &o,
+        directions: &d,
+        tmax: t.as_deref(),
+    };
+    let bvh = if brute_force {
+        None
+    } else {
+        Some(py.detach(|| mesh.bvh(true)).map_err(to_py)?)
+    };
+    let hits = py
+        .detach(|| trace_cpu(&mesh.inner, bvh.as_deref(), &rays))
+        .map_err(to_py)?;
+    hits_dict(py, hits)
+}
