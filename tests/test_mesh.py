@@ -1,0 +1,272 @@
+"""Meshes: loading, validation, the BVH and its cache, GPU ray queries against the CPU oracle,
+and the mesh scenes under RRM."""
+
+import numpy as np
+import pytest
+import rrm
+import trimesh
+
+MODELS = rrm.scenes.models_dir()
+
+
+def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
+    s = trimesh.creation.icosphere(subdivisions=subdiv, radius=radius)
+    return rrm.Mesh(s.vertices, s.faces)
+
+
+def model(name: str):
+    p = MODELS / name
+    assert p.is_file(), f"test model missing: {p} (the shared models folder beside the repo)"
+    return p
+
+
+# ---- loading -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("ext", [".obj", ".ply", ".stl", ".off", ".glb"])
+def test_load_mesh_reads_every_format(tmp_path, ext):
+    s = trimesh.creation.icosphere(subdivisions=2)
+    path = tmp_path / f"sphere{ext}"
+    s.export(path)
+    m = rrm.load_mesh(path)
+    assert m.triangle_count == len(s.faces) == 320
+    # STL stores unshared vertices; every format keeps the geometry.
+    np.testing.assert_allclose(m.bounds[0], s.bounds[0], atol=1e-6)
+    np.testing.assert_allclose(m.bounds[1], s.bounds[1], atol=1e-6)
+
+
+def test_quads_are_triangulated():
+    m = rrm.load_mesh(model("suzanne.obj"))
+    # suzanne.obj: 468 quads and 32 triangles.
+    assert m.triangle_count == 468 * 2 + 32
+
+
+def test_coincident_vertices_make_a_degenerate_face():
+    # Distinct indices, same position: zero area, dropped like a repeated index.
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0]], dtype=np.float32)
+    m = rrm.Mesh(v, np.array([[0, 1, 2], [0, 1, 3]]))
+    assert (m.triangle_count, m.dropped) == (1, 1)
+
+
+def test_load_mesh_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no mesh file"):
+        rrm.load_mesh(tmp_path / "missing.obj")
+    bad = tmp_path / "x.xyz"
+    bad.write_text("1 2 3\n")
+    with pytest.raises(ValueError, match="unsupported mesh format"):
+        rrm.load_mesh(bad)
+    junk = tmp_path / "junk.ply"
+    junk.write_bytes(b"\x00\x01 not a ply file")
+    with pytest.raises(ValueError):
+        rrm.load_mesh(junk)
+
+
+# ---- validation --------------------------------------------------------------------------
+
+TRI_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+TRI_F = np.array([[0, 1, 2]], dtype=np.int64)
+
+
+@pytest.mark.parametrize(
+    ("vertices", "faces", "exc", "msg"),
+    [
+        (np.array([[0, 0, np.nan], [1, 0, 0], [0, 1, 0]]), TRI_F, ValueError, "vertex 0"),
+        (np.array([[0, 0, 0], [np.inf, 0, 0], [0, 1, 0]]), TRI_F, ValueError, "vertex 1"),
+        (TRI_V, np.array([[0, 1, 3]]), ValueError, "face 0"),
+        (TRI_V, np.array([[0, -1, 2]]), ValueError, "negative"),
+        (np.zeros((0, 3), np.float32), TRI_F, ValueError, "no vertices"),
+        (TRI_V, np.zeros((0, 3), np.int64), ValueError, "no faces"),
+        (TRI_V[:, :2].copy(), TRI_F, ValueError, r"shape \(n, 3\)"),
+        (TRI_V, np.array([[0, 1]]), ValueError, r"shape \(m, 3\)"),
+        (TRI_V.astype(np.int32), TRI_F, TypeError, "float32 or float64"),
+        (TRI_V, TRI_F.astype(np.float32), TypeError, "integer"),
+        ([[0, 0, 0]], TRI_F, TypeError, "numpy array"),
+        (TRI_V, np.array([[0, 0, 1]]), ValueError, "degenerate"),
+    ],
+)
+def test_bad_meshes_raise_clear_errors(vertices, faces, exc, msg):
+    with pytest.raises(exc, match=msg):
+        rrm.Mesh(vertices, faces)
+
+
+def test_degenerate_triangles_are_dropped():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]], dtype=np.float64)
+    f = np.array([[0, 1, 2], [0, 1, 3], [1, 1, 2]])
+    m = rrm.Mesh(v, f)
+    assert (m.triangle_count, m.dropped) == (1, 2)
+    assert m.faces.tolist() == [[0, 1, 2]]
+
+
+# ---- BVH and cache -----------------------------------------------------------------------
+
+
+def test_build_stats_and_options(monkeypatch, tmp_path):
+    monkeypatch.setenv("RRM_CACHE_DIR", str(tmp_path))
+    m = icosphere(4)
+    s = m.build_stats()
+    for k in ("build_ms", "sah_cost", "nodes", "leaves", "max_depth", "bytes", "cache"):
+        assert k in s
+    assert s["nodes"] == 2 * s["leaves"] - 1
+    assert s["triangles"] == 5120
+    assert 1.0 < s["sah_cost"] < 100.0
+    one = m.build(leaf_size=1, bounds="sphere")
+    assert one["bounds"] == "sphere" and one["leaf_size"] == 1
+    assert one["leaves"] >= 5120 / 1
+    with pytest.raises(ValueError, match="leaf_size"):
+        m.build(leaf_size=16)
+    with pytest.raises(ValueError, match="bounds"):
+        m.build(bounds="obb")
+
+
+def test_cache_hit_and_rebuild_after_corruption(monkeypatch, tmp_path):
+    monkeypatch.setenv("RRM_CACHE_DIR", str(tmp_path))
+    a = icosphere(3)
+    assert a.build()["cache"] == "built"
+    b = icosphere(3)
+    assert b.build()["cache"] == "hit"
+    (f,) = list(tmp_path.glob("bvh-*.bin"))
+    data = bytearray(f.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    f.write_bytes(bytes(data))
+    c = icosphere(3)
+    s = c.build()
+    assert s["cache"].startswith("rebuilt") and "corrupt" in s["cache"], s["cache"]
+    f.write_bytes(f.read_bytes()[:100])
+    assert "truncated" in icosphere(3).build()["cache"]
+    assert icosphere(3).build()["cache"] == "hit"
+    assert icosphere(3).build(cache=False)["cache"] == "disabled"
+
+
+# ---- ray queries -------------------------------------------------------------------------
+
+
+def random_rays(n, seed=0, spread=3.0):
+    rng = np.random.default_rng(seed)
+    o = rng.normal(size=(n, 3))
+    o = o / np.linalg.norm(o, axis=1, keepdims=True) * spread
+    d = rng.normal(size=(n, 3)) * (0.15 * spread) - o  # towards the centre, with scatter
+    d *= rng.uniform(0.1, 5.0, size=(n, 1))  # not unit length
+    return o, d
+
+
+@pytest.mark.parametrize("traversal", ["stack", "stackless"])
+@pytest.mark.parametrize("bounds", ["aabb", "sphere"])
+# The teapot has sliver triangles; the bunny is the paper's mesh.
+@pytest.mark.parametrize("name", ["stanford-bunny-5k.obj", "teapot.obj"])
+def test_trace_matches_the_brute_force_oracle(traversal, bounds, name):
+    m = rrm.load_mesh(model(name))
+    m.build(bounds=bounds)
+    lo, hi = (np.array(x) for x in m.bounds)
+    o, d = random_rays(20_000, spread=float(np.linalg.norm(hi - lo)))
+    o += (lo + hi) / 2
+    gpu = rrm.trace(m, o, d, traversal=traversal)
+    cpu = rrm.trace_reference(m, o, d, brute_force=True)
+    assert set(gpu) == {"t", "prim", "u", "v"}
+    assert gpu["t"].shape == (20_000,) and gpu["prim"].dtype == np.int64
+    hit = cpu["prim"] >= 0
+    assert hit.mean() > 0.2
+    same = gpu["prim"] == cpu["prim"]
+    # A ray through a shared edge may pick the other face when the GPU's t rounds one ulp
+    # differently: at most 1 in 10^4 rays.
+    assert (~same).sum() <= 2, np.flatnonzero(~same)
+    both = same & hit
+    # WGSL allows 2.5 ulp for division and sqrt: 1e-5 relative on t, 1e-4 on barycentrics.
+    np.testing.assert_allclose(gpu["t"][both], cpu["t"][both], rtol=1e-5)
+    np.testing.assert_allclose(gpu["u"][both], cpu["u"][both], atol=1e-4)
+    assert np.all(np.isinf(gpu["t"][~hit & same]))
+    assert np.all(gpu["prim"][~hit & same] == -1)
+    # Hit points lie on their faces.
+    v, f = m.vertices, m.faces
+    p = o[both] + gpu["t"][both, None] * d[both]
+    tri = v[f[gpu["prim"][both]]]
+    u, w = gpu["u"][both, None], gpu["v"][both, None]
+    q = tri[:, 0] * (1 - u - w) + tri[:, 1] * u + tri[:, 2] * w
+    np.testing.assert_allclose(p, q, atol=1e-4)
+
+
+def test_tmax_limits_hits():
+    m = icosphere(2)
+    o = np.array([[0, 0, -5.0], [0, 0, -5.0], [0, 0, -5.0]])
+    d = np.array([[0, 0, 2.0], [0, 0, 2.0], [0, 0, 2.0]])  # |d| = 2: the sphere is at t ~ 2
+    h = rrm.trace(m, o, d, tmax=np.array([1.9, 2.1, np.inf]))
+    assert h["prim"].tolist()[0] == -1 and h["prim"][1] >= 0 and h["prim"][2] >= 0
+    assert abs(h["t"][1] - 2.0) < 0.01
+    assert rrm.trace(m, o, d, tmax=1.0)["prim"].tolist() == [-1, -1, -1]
+
+
+def test_trace_bad_input():
+    m = icosphere(1)
+    o = np.zeros((2, 3), np.float32)
+    d = np.ones((2, 3), np.float32)
+    with pytest.raises(ValueError, match="directions has 3"):
+        rrm.trace(m, o, np.ones((3, 3)))
+    with pytest.raises(ValueError, match="direction 1"):
+        rrm.trace(m, o, np.array([[1, 0, 0], [0, 0, 0]], np.float32))
+    with pytest.raises(ValueError, match="origin 0"):
+        rrm.trace(m, np.array([[np.nan, 0, 0], [0, 0, 0]]), d)
+    with pytest.raises(ValueError, match="tmax"):
+        rrm.trace(m, o, d, tmax=-1.0)
+    with pytest.raises(ValueError, match="one per ray"):
+        rrm.trace(m, o, d, tmax=np.ones(5))
+    with pytest.raises(TypeError, match="float32 or float64"):
+        rrm.trace(m, o.astype(np.int64), d)
+    with pytest.raises(ValueError, match="traversal"):
+        rrm.trace(m, o, d, traversal="bfs")
+    # Nothing was broken: a good call still works.
+    assert rrm.trace(m, o - 3, d)["prim"].min() >= 0
+
+
+def test_millions_of_rays_in_one_call_are_batched():
+    # 4.5M rays: more than one 4M-ray batch.
+    m = icosphere(1)
+    n = 4_500_000
+    o = np.zeros((n, 3), np.float32)
+    o[:, 2] = -3.0
+    o[:, 0] = np.linspace(-1.5, 1.5, n, dtype=np.float32)
+    d = np.zeros((n, 3), np.float32)
+    d[:, 2] = 1.0
+    h = rrm.trace(m, o, d)
+    assert h["t"].shape == (n,)
+    # Exactly the rays with |x| inside the mesh's silhouette at y = 0 hit; check both batches.
+    idx = np.r_[0:1000, n // 2 - 500 : n // 2 + 500, n - 1000 : n]
+    ref = rrm.trace_reference(m, o[idx], d[idx])
+    np.testing.assert_array_equal(h["prim"][idx] >= 0, ref["prim"] >= 0)
+    assert h["prim"][n // 2] >= 0 and h["prim"][0] == -1 and h["prim"][-1] == -1
+
+
+# ---- scenes ------------------------------------------------------------------------------
+
+
+def test_bunny_scene_defaults_and_errors(tmp_path):
+    s = rrm.scenes.bunny()
+    assert s.triangles == 5000 and s.depth == 0
+    with pytest.raises(FileNotFoundError, match="no mesh file"):
+        rrm.scenes.bunny(path=tmp_path / "bunny.obj")
+    with pytest.raises(ValueError, match="triangles must be one of"):
+        rrm.scenes.bunny(triangles=1234)
+    with pytest.raises(ValueError, match="static"):
+        rrm.Renderer(s, 64, 48).set_object("mesh", center=(0, 0, 0))
+
+
+@pytest.mark.parametrize("make_scene", [rrm.scenes.bunny, rrm.scenes.bunny_mirror])
+def test_rrm_on_mesh_scenes_converges_to_full_refresh(make_scene):
+    scene = make_scene()
+    r = rrm.Renderer(scene, 160, 96)
+    r.configure(group=(3, 2), fovea_deg=3.0)
+    r.set_gaze(50.0, 40.0)
+    for _ in range(6):
+        img = r.step()
+    # Integer fixed-point accumulation makes the order of rays irrelevant: exactly equal.
+    np.testing.assert_array_equal(img, r.render_full())
+    lr = r.last_refresh()
+    assert lr.min() >= 0, "every pixel refreshed within N frames"
+
+
+@pytest.mark.parametrize("traversal", ["stack", "stackless"])
+@pytest.mark.parametrize("bounds", ["aabb", "sphere"])
+def test_every_traversal_renders_the_same_frame(traversal, bounds):
+    base = rrm.Renderer(rrm.scenes.bunny_mirror(), 96, 64).render_full()
+    s = rrm.scenes.bunny_mirror().with_mesh_options(traversal=traversal, bounds=bounds)
+    img = rrm.Renderer(s, 96, 64).render_full()
+    # Same closest hits whatever the traversal: identical images.
+    np.testing.assert_array_equal(img, base)
