@@ -35,6 +35,17 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--grid", type=_pair, default=(4, 3), help="foveal positions NXxNY")
     b.add_argument("--device", default="auto")
 
+    bm = sub.add_parser("bench-mesh", help="BVH build and ray throughput on meshes vs Embree")
+    bm.add_argument(
+        "--size", type=_pair, default=(1920, 1080), help="image WxH (default 1920x1080)"
+    )
+    bm.add_argument(
+        "--triangles", default="69451,500000,2000000", help="comma-separated mesh sizes"
+    )
+    bm.add_argument("--repeats", type=int, default=3)
+    bm.add_argument("--no-embree", action="store_true", help="skip the Embree comparison")
+    bm.add_argument("--device", default="auto")
+
     sub.add_parser("adapters", help="list the Vulkan adapters")
 
     a = p.parse_args(argv)
@@ -57,6 +68,17 @@ def main(argv: list[str] | None = None) -> int:
                 a.grid,
                 a.device,
                 a.block,
+            )
+        elif a.cmd == "bench-mesh":
+            from .bench_mesh import run_bench_mesh
+
+            run_bench_mesh(
+                a.size[0],
+                a.size[1],
+                tuple(int(x) for x in a.triangles.split(",")),
+                a.device,
+                a.repeats,
+                embree=not a.no_embree,
             )
         else:
             from . import adapters
