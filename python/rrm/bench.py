@@ -9,10 +9,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._core import Renderer
-from .scenes import whitted
+from . import scenes
+from ._core import Renderer, Scene
 
-PAPER_SPEEDUP = {0: 3.2, 3: 6.3}
+# The paper's speedups at N = 12, 1080p: (scene, depth) -> speedup.
+PAPER_SPEEDUP = {("whitted", 0): 3.2, ("whitted", 3): 6.3, ("bunny", 0): 2.8}
+SCENES = ("whitted", "bunny", "bunny-mirror")
+
+
+def make_scene(name: str, depth: int) -> Scene:
+    """A bench scene by name: the Whitted scene at `depth`, the 5k bunny (depth 0), or the
+    bunny beside a mirror sphere at `depth` (at least 1)."""
+    if name == "whitted":
+        return scenes.whitted(depth)
+    if name == "bunny":
+        if depth != 0:
+            raise ValueError("the bunny scene has no secondary rays: use --depth 0")
+        return scenes.bunny()
+    if name == "bunny-mirror":
+        return scenes.bunny_mirror(depth=max(depth, 1))
+    raise ValueError(f"unknown scene '{name}'; choose from {', '.join(SCENES)}")
 
 
 @dataclass
@@ -66,8 +82,9 @@ def bench_depth(
     block: tuple[int, int] | None = None,
     full_frames: int = 2,
     log=None,
+    scene: str = "whitted",
 ) -> tuple[BenchRow, str]:
-    r = Renderer(whitted(depth), width, height, device=device)
+    r = Renderer(make_scene(scene, depth), width, height, device=device)
     r.configure(fovea_deg=fovea_deg, order=order)
     if block is not None:
         r.configure(block=block)
@@ -105,6 +122,7 @@ def run_bench(
     device: str = "auto",
     block: tuple[int, int] | None = None,
     out=sys.stdout,
+    scene: str = "whitted",
 ) -> list[BenchRow]:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
@@ -112,12 +130,12 @@ def run_bench(
     rows, adapter = [], "?"
     for d in depths:
         row, adapter = bench_depth(
-            d, width, height, group, order, fovea_deg, grid, device, block, log=log
+            d, width, height, group, order, fovea_deg, grid, device, block, log=log, scene=scene
         )
         rows.append(row)
     n = group[0] * group[1]
     print(
-        f"rrm bench: whitted scene, {width}x{height}, N={n} ({group[0]}x{group[1]}, {order}), "
+        f"rrm bench: {scene} scene, {width}x{height}, N={n} ({group[0]}x{group[1]}, {order}), "
         f"fovea {fovea_deg} deg, {grid[0]}x{grid[1]} foveal positions\nadapter: {adapter}",
         file=out,
     )
@@ -127,7 +145,7 @@ def run_bench(
         file=out,
     )
     for row in rows:
-        paper = PAPER_SPEEDUP.get(row.depth)
+        paper = PAPER_SPEEDUP.get((scene, row.depth))
         print(
             f"{row.depth:>5} {row.full_ms:>9.1f} {row.rrm_ms:>8.2f} {row.speedup:>7.2f}x "
             f"{row.ideal:>6.2f}x {row.efficiency:>10.2f} {row.cpu_ms:>7.3f} "

@@ -66,6 +66,35 @@ impl Builder<'_> {
         (b, c)
     }
 
+    /// Moves the triangles whose centroid bins below `split` on `axis` to the front; returns
+    /// how many there are and the (box, centroid) bounds of both sides, found in the same pass.
+    fn partition(
+        &mut self,
+        start: usize,
+        end: usize,
+        axis: usize,
+        lo: f32,
+        k: f32,
+        split: usize,
+    ) -> (usize, [Aabb; 4]) {
+        let mut s = [Aabb::EMPTY; 4];
+        let mut m = start;
+        for i in start..end {
+            let t = self.idx[i] as usize;
+            let c = self.centroids[t];
+            let side = if (((c[axis] - lo) * k) as usize) < split {
+                self.idx.swap(i, m);
+                m += 1;
+                0
+            } else {
+                2
+            };
+            s[side].grow(&self.boxes[t]);
+            s[side + 1].grow_point(c);
+        }
+        (m - start, s)
+    }
+
     /// Best SAH split over all three axes: (cost, axis, bin boundary), or None if the
     /// centroids coincide.
     fn best_split(&self, start: usize, end: usize, cb: &Aabb) -> Option<(f32, usize, usize)> {
@@ -81,6 +110,7 @@ impl Builder<'_> {
                 b: Aabb::EMPTY,
                 n: 0,
             }; MAX_BINS];
+            let bins = &mut bins[..nb];
             for &i in &self.idx[start..end] {
                 let j =
                     (((self.centroids[i as usize][axis] - cb.lo[axis]) * k) as usize).min(nb - 1);
@@ -115,9 +145,9 @@ impl Builder<'_> {
         best
     }
 
-    /// Emits the subtree over idx[start..end]; returns its root's index.
-    fn build(&mut self, start: usize, end: usize, depth: u32) -> usize {
-        let (b, cb) = self.range_bounds(start, end);
+    /// Emits the subtree over idx[start..end], whose box and centroid bounds are `b` and `cb`;
+    /// returns its root's index.
+    fn build(&mut self, start: usize, end: usize, depth: u32, b: Aabb, cb: Aabb) -> usize {
         let n = end - start;
         let me = self.nodes.len();
         self.nodes.push(NodeGpu::default());
@@ -131,12 +161,9 @@ impl Builder<'_> {
                 if n > leaf_max || split_cost < n as f32 {
                     let nb = self.params.bins as f32;
                     let k = nb * (1.0 - 1e-6) / (cb.hi[axis] - cb.lo[axis]);
-                    let (lo, c) = (cb.lo[axis], &self.centroids);
-                    let m = partition(&mut self.idx[start..end], |i| {
-                        (((c[i as usize][axis] - lo) * k) as usize) < split
-                    });
+                    let (m, bounds) = self.partition(start, end, axis, cb.lo[axis], k, split);
                     if m > 0 && m < n {
-                        mid = Some(start + m);
+                        mid = Some((start + m, bounds));
                     }
                 }
             }
@@ -155,7 +182,9 @@ impl Builder<'_> {
             self.idx[start..end].select_nth_unstable_by(n / 2, |&a, &bb| {
                 c[a as usize][axis].total_cmp(&c[bb as usize][axis])
             });
-            mid = Some(start + n / 2);
+            let m = start + n / 2;
+            let (l, r) = (self.range_bounds(start, m), self.range_bounds(m, end));
+            mid = Some((m, [l.0, l.1, r.0, r.1]));
         }
         let (lo, hi) = self.node_bounds(&b, start, end);
         match mid {
@@ -169,10 +198,10 @@ impl Builder<'_> {
                     packed: ((start as u32) << LEAF_COUNT_BITS) | n as u32,
                 };
             }
-            Some(m) => {
+            Some((m, [lb, lcb, rb, rcb])) => {
                 self.inner_area += f64::from(b.half_area());
-                self.build(start, m, depth + 1);
-                let right = self.build(m, end, depth + 1);
+                self.build(start, m, depth + 1, lb, lcb);
+                let right = self.build(m, end, depth + 1, rb, rcb);
                 self.nodes[me] = NodeGpu {
                     lo,
                     escape: 0,
@@ -207,18 +236,6 @@ impl Builder<'_> {
     }
 }
 
-/// Moves the elements for which `pred` holds to the front; returns how many there are.
-fn partition(v: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
-    let mut m = 0;
-    for i in 0..v.len() {
-        if pred(v[i]) {
-            v.swap(i, m);
-            m += 1;
-        }
-    }
-    m
-}
-
 pub fn build(mesh: &Mesh, params: BuildParams) -> (Vec<NodeGpu>, Vec<TriGpu>, BuildStats) {
     let t0 = Instant::now();
     let n = mesh.triangle_count();
@@ -245,8 +262,9 @@ pub fn build(mesh: &Mesh, params: BuildParams) -> (Vec<NodeGpu>, Vec<TriGpu>, Bu
         inner_area: 0.0,
         leaf_area: 0.0,
     };
-    bld.build(0, n, 0);
-    let root_area = f64::from(bld.range_bounds(0, n).0.half_area()).max(f64::MIN_POSITIVE);
+    let (rb, rcb) = bld.range_bounds(0, n);
+    bld.build(0, n, 0, rb, rcb);
+    let root_area = f64::from(rb.half_area()).max(f64::MIN_POSITIVE);
     let tris = bld
         .idx
         .iter()

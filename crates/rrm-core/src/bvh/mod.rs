@@ -12,7 +12,7 @@ use crate::mesh::Mesh;
 /// Bits of `NodeGpu::packed` that hold a leaf's triangle count.
 pub const LEAF_COUNT_BITS: u32 = 4;
 pub const MAX_LEAF_SIZE: u32 = (1 << LEAF_COUNT_BITS) - 1;
-pub const MAX_BINS: usize = 64;
+pub const MAX_BINS: usize = 32;
 
 /// What bounds each node: boxes, or the bounding spheres the paper's framework used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -70,7 +70,7 @@ pub struct BuildParams {
     /// Most triangles in a leaf (1..=15); the SAH may stop earlier.
     pub leaf_size: u32,
     pub bounds: Bounds,
-    /// SAH bins per axis (2..=64).
+    /// SAH bins per axis (2..=32).
     pub bins: u32,
 }
 
