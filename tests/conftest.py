@@ -13,8 +13,12 @@ def device() -> str:
     return "auto"
 
 
-def make(depth: int = 3, w: int = W, h: int = H, **cfg) -> rrm.Renderer:
-    r = rrm.Renderer(rrm.scenes.whitted(depth), w, h, device="auto")
+def make(depth: int = 3, w: int = W, h: int = H, scene: str = "whitted", **cfg) -> rrm.Renderer:
+    """A small renderer of a bench scene: "whitted", "bunny" (a mesh, depth 0) or
+    "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles)."""
+    from rrm.bench import make_scene
+
+    r = rrm.Renderer(make_scene(scene, depth), w, h, device="auto")
     if cfg:
         r.configure(**cfg)
     return r

@@ -22,9 +22,11 @@ GAZES = [
 
 
 @pytest.mark.parametrize("order", ORDERS)
-@pytest.mark.parametrize("depth", [0, 3])
-def test_still_scene_converges_to_full_render(order, depth):
-    r = make(depth, group=(3, 4), order=order)
+@pytest.mark.parametrize(
+    ("scene", "depth"), [("whitted", 0), ("whitted", 3), ("bunny", 0), ("bunny-mirror", 3)]
+)
+def test_still_scene_converges_to_full_render(order, scene, depth):
+    r = make(depth, group=(3, 4), order=order, scene=scene)
     n = r.config["n"]
     for gx, gy in GAZES:
         r.set_gaze(gx, gy)
@@ -37,8 +39,9 @@ def test_still_scene_converges_to_full_render(order, depth):
 
 @pytest.mark.parametrize("order", ORDERS)
 @pytest.mark.parametrize("group", [(3, 4), (2, 2), (5, 1)])
-def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group):
-    r = make(0, group=group, order=order)
+@pytest.mark.parametrize("scene", ["whitted", "bunny"])
+def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group, scene):
+    r = make(0, group=group, order=order, scene=scene)
     gw, gh = group
     n = gw * gh
     seen_cells = set()
@@ -77,13 +80,17 @@ def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group):
 
 
 @pytest.mark.parametrize("order", ORDERS)
-def test_moving_camera_refreshes_every_pixel_every_n_frames(order):
-    r = make(3, group=(3, 4), order=order)
+@pytest.mark.parametrize(
+    ("scene", "obj", "center"),
+    [("whitted", "glass", (0.85, 0.8, 1.0)), ("bunny-mirror", "mirror", (-0.6, 0.55, -0.3))],
+)
+def test_moving_camera_refreshes_every_pixel_every_n_frames(order, scene, obj, center):
+    r = make(3, group=(3, 4), order=order, scene=scene)
     n = r.config["n"]
     for f in range(3 * n):
         a = 0.05 * f
         r.set_camera(eye=(5.5 * math.sin(a), 1.6, 5.5 * math.cos(a)), target=(0, 0.9, 0))
-        r.set_object("glass", center=(0.85 + 0.02 * f, 0.8, 1.0))
+        r.set_object(obj, center=(center[0] + 0.02 * f, center[1], center[2]))
         r.set_gaze((37 * f) % W, (23 * f) % H)
         r.step(readback=False)
         if f >= n - 1:
