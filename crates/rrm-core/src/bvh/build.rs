@@ -96,32 +96,40 @@ impl Builder<'_> {
     }
 
     /// Best SAH split over all three axes: (cost, axis, bin boundary), or None if the
-    /// centroids coincide.
+    /// centroids coincide. All three axes are binned in one pass over the triangles.
     fn best_split(&self, start: usize, end: usize, cb: &Aabb) -> Option<(f32, usize, usize)> {
         let nb = self.params.bins as usize;
         let ext = cb.hi - cb.lo;
+        let k = Vec3A::select(
+            ext.cmpgt(Vec3A::ZERO),
+            Vec3A::splat(nb as f32 * (1.0 - 1e-6)) / ext,
+            Vec3A::ZERO,
+        );
+        let empty = Bin {
+            b: Aabb::EMPTY,
+            n: 0,
+        };
+        let mut bins = [[empty; MAX_BINS]; 3];
+        let last = (nb - 1) as f32;
+        for &i in &self.idx[start..end] {
+            let (c, b) = (self.centroids[i as usize], &self.boxes[i as usize]);
+            let j = ((c - cb.lo) * k).min(Vec3A::splat(last));
+            for axis in 0..3 {
+                let bin = &mut bins[axis][j[axis] as usize];
+                bin.b.grow(b);
+                bin.n += 1;
+            }
+        }
         let mut best: Option<(f32, usize, usize)> = None;
-        for axis in 0..3 {
+        for (axis, bins) in bins.iter().enumerate() {
             if ext[axis] <= 0.0 {
                 continue;
             }
-            let k = nb as f32 * (1.0 - 1e-6) / ext[axis];
-            let mut bins = [Bin {
-                b: Aabb::EMPTY,
-                n: 0,
-            }; MAX_BINS];
-            let bins = &mut bins[..nb];
-            for &i in &self.idx[start..end] {
-                let j =
-                    (((self.centroids[i as usize][axis] - cb.lo[axis]) * k) as usize).min(nb - 1);
-                bins[j].b.grow(&self.boxes[i as usize]);
-                bins[j].n += 1;
-            }
             // Sweep from the right for the right-side areas, then from the left.
             let mut right = [0.0f32; MAX_BINS];
+            let mut right_n = [0u32; MAX_BINS];
             let mut acc = Aabb::EMPTY;
             let mut n = 0u32;
-            let mut right_n = [0u32; MAX_BINS];
             for j in (1..nb).rev() {
                 acc.grow(&bins[j].b);
                 n += bins[j].n;
