@@ -23,7 +23,10 @@ test: build
 
 bench: build
 	$(VPY) -m rrm bench
+	$(VPY) -m rrm bench --scene bunny
+	$(VPY) -m rrm bench-mesh
 	cargo bench -p rrm-core --bench frame
+	cargo bench -p rrm-core --bench bvh
 
 vulkan:
 	@if ! ls /usr/share/vulkan/icd.d/*.json >/dev/null 2>&1; then \
