@@ -234,8 +234,9 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
     let base = (mesh_lane % STACK_LANES) * STACK_SIZE;
     var sp = 0u;
     var i = 0u;
+    // The node being visited is carried from its parent's bounds test, not loaded again.
+    var n = bvh_nodes[0];
     loop {
-        let n = bvh_nodes[i];
         var next = NO_PRIM;
         if ((n.packed & LEAF_COUNT_MASK) != 0u) {
             if (test_leaf(r, n, tmax, any_hit, &best)) {
@@ -245,17 +246,27 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
             let lim = select(tmax, best.t, best.tri != NO_PRIM);
             let l = i + 1u;
             let rr = n.packed >> LEAF_COUNT_BITS;
-            let tl = hit_node(r, bvh_nodes[l], lim);
-            let tr = hit_node(r, bvh_nodes[rr], lim);
+            let nl = bvh_nodes[l];
+            let nr = bvh_nodes[rr];
+            let tl = hit_node(r, nl, lim);
+            let tr = hit_node(r, nr, lim);
             if (tl >= 0.0 && tr >= 0.0) {
                 let near_right = tr < tl;
-                next = select(l, rr, near_right);
+                if (near_right) {
+                    next = rr;
+                    n = nr;
+                } else {
+                    next = l;
+                    n = nl;
+                }
                 mesh_stack[base + sp] = select(rr, l, near_right);
                 sp++;
             } else if (tl >= 0.0) {
                 next = l;
+                n = nl;
             } else if (tr >= 0.0) {
                 next = rr;
+                n = nr;
             }
         }
         if (next == NO_PRIM) {
@@ -267,7 +278,8 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
                 }
                 sp--;
                 let k = mesh_stack[base + sp];
-                if (best.tri == NO_PRIM || hit_node(r, bvh_nodes[k], best.t) >= 0.0) {
+                n = bvh_nodes[k];
+                if (best.tri == NO_PRIM || hit_node(r, n, best.t) >= 0.0) {
                     next = k;
                     break;
                 }
