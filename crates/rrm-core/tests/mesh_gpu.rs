@@ -206,12 +206,11 @@ fn axis_parallel_rays_in_box_faces_and_flat_triangles() {
         let bvh = build(&m, bounds);
         let g = tracer().upload(&bvh).unwrap();
         let hits = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
-        for i in 0..rays.origins.len() {
+        for (i, o) in origins.iter().enumerate() {
             let want = if i % 2 == 0 { [0, 1] } else { [4, 5] };
             assert!(
                 want.contains(&hits.prim[i]),
-                "{traversal:?}/{bounds:?}: ray {i} from {:?} hit {} (t {})",
-                origins[i],
+                "{traversal:?}/{bounds:?}: ray {i} from {o:?} hit {} (t {})",
                 hits.prim[i],
                 hits.t[i]
             );

@@ -7,7 +7,7 @@ use glam::Vec3;
 
 /// gamma(3) of Pharr et al. with u = 2^-24: the robust slab test of Ize (2013) scales the far
 /// distance by 1 + 2 gamma(3) to absorb the rounding of the box distances.
-pub const SLAB_SCALE: f32 = 1.000_000_36;
+pub const SLAB_SCALE: f32 = 1.0 + 3.0 * f32::EPSILON; // the f32 just above 1 + 2 gamma(3)
 /// Direction components smaller than this are replaced by it (with their sign) before the
 /// reciprocal, so no infinity and no 0 * inf ever reaches the slab test. Such an axis is
 /// "parallel": its slab holds the whole ray when the origin lies in it, box faces included.

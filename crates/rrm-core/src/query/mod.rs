@@ -71,7 +71,7 @@ impl Rays<'_> {
                     t.len()
                 )));
             }
-            if let Some(i) = t.iter().position(|x| !(*x > 0.0)) {
+            if let Some(i) = t.iter().position(|x| x.is_nan() || *x <= 0.0) {
                 return Err(invalid(format!("tmax[{i}] = {} must be > 0", t[i])));
             }
         }
