@@ -10,8 +10,8 @@ from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & B
     img = r.step()          # (H, W, 4) uint8
 """
 
-from . import scenes
+from . import gaze, scenes
 from ._core import DeviceError, Renderer, Scene, adapters
 
-__all__ = ["DeviceError", "Renderer", "Scene", "adapters", "scenes"]
+__all__ = ["DeviceError", "Renderer", "Scene", "adapters", "gaze", "scenes"]
 __version__ = "0.1.0"

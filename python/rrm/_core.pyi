@@ -7,6 +7,28 @@ class DeviceError(RuntimeError): ...
 
 def adapters() -> list[dict[str, str]]: ...
 
+# Gaze (wrapped by rrm.gaze)
+def gaze_synthetic_trace(
+    duration_s: float,
+    rate_hz: float,
+    size_px: tuple[float, float],
+    screen_size_m: tuple[float, float],
+    viewing_distance_m: float,
+    seed: int,
+    blinks_per_min: float,
+) -> dict[str, npt.NDArray[np.generic]]: ...
+def gaze_load_trace(path: str) -> dict[str, npt.NDArray[np.generic]]: ...
+def gaze_remap(
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    src_size_px: tuple[float, float],
+    src_screen_m: tuple[float, float],
+    src_distance_m: float,
+    dst_size_px: tuple[float, float],
+    dst_screen_m: tuple[float, float],
+    dst_distance_m: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+
 class Scene:
     @staticmethod
     def whitted(depth: int = 3) -> Scene: ...

@@ -3,6 +3,7 @@
 //! persistent GPU pixel buffer keeps the stale pixels.
 
 pub mod error;
+pub mod gaze;
 pub mod gpu;
 pub mod reference;
 pub mod render;

@@ -1,6 +1,7 @@
 //! The thin PyO3 layer over rrm-core: one file per topic, one error mapping.
 
 mod errors;
+mod gaze;
 mod renderer;
 mod scene;
 
@@ -12,5 +13,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::PyScene>()?;
     m.add_class::<renderer::PyRenderer>()?;
     m.add_function(wrap_pyfunction!(renderer::adapters, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_synthetic_trace, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_load_trace, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_remap, m)?)?;
     Ok(())
 }

@@ -22,7 +22,7 @@ impl Display {
         }
     }
 
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         for (what, v) in [
             ("screen width", self.width_m),
             ("screen height", self.height_m),
