@@ -1,9 +1,154 @@
-//! Gaze input: samples, sources (UDP, replay, pushed from Python), parsers for the wire formats
-//! and HID reports, the filter stage between a source and the renderer, and coordinate mapping.
+//! Gaze input: samples, sources (UDP, replay, HID reports and samples pushed from Python), the
+//! wire-format parsers, the filter stage between a source and the renderer, and coordinate
+//! mapping.
+//!
+//! Every source owns a [`Feed`]: its receiver thread parses input, checks it (`feed.rs`),
+//! filters it (`filter.rs`), maps it to render pixels (`map.rs`) and publishes the newest
+//! sample into a lock-free slot (`slot.rs`). The renderer reads that slot with
+//! [`Feed::latest`], which never blocks and never waits for the receiver thread.
 
+pub mod feed;
+pub mod filter;
+pub mod hid;
 pub mod map;
+pub mod native;
 pub mod replay;
+pub mod slot;
+pub mod smi;
 pub mod synthetic;
+pub mod udp;
 
+use std::sync::{Arc, OnceLock};
+use std::time::Instant;
+
+pub use feed::{Checks, Config, Feed, StatsSnapshot};
+pub use filter::{FilterConfig, OneEuro};
 pub use map::{Mapping, Screen};
-pub use replay::Trace;
+pub use replay::{ReplaySource, Trace};
+pub use udp::{Format, UdpSource};
+
+/// One measurement as a parser delivers it, in the tracker's units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Raw {
+    /// Tracker clock, microseconds.
+    pub t_us: u64,
+    pub x: f64,
+    pub y: f64,
+    pub valid: bool,
+    /// x and y are fractions of the tracker screen rather than tracker units.
+    pub normalised: bool,
+    /// Sequence number, for formats that carry one.
+    pub seq: Option<u32>,
+}
+
+/// The newest sample of a source, as the renderer sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Tracker clock of the newest accepted sample, microseconds.
+    pub t_us: u64,
+    /// Filtered gaze in render pixels: the newest valid position, held through invalid samples
+    /// and staleness; NaN before the first valid sample.
+    pub x: f64,
+    pub y: f64,
+    /// Unfiltered gaze of the newest valid sample, render pixels.
+    pub raw_x: f64,
+    pub raw_y: f64,
+    /// Whether the newest accepted sample was valid (false during a blink or lost track).
+    pub valid: bool,
+    /// No valid sample arrived within the staleness timeout.
+    pub stale: bool,
+    /// The saccade detector's state at the newest valid sample.
+    pub saccade: bool,
+    pub seq: Option<u32>,
+    /// [`clock_ns`] when the newest sample's input was read from the wire or file.
+    pub arrival_ns: u64,
+    /// [`clock_ns`] when it was published to the renderer.
+    pub available_ns: u64,
+}
+
+impl Sample {
+    /// Whether x and y hold a position (a valid sample has arrived at some point).
+    pub fn has_position(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+}
+
+/// Why an input was dropped. Every drop is counted under its reason.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Drop {
+    Empty,
+    Truncated,
+    Oversized,
+    BadMagic,
+    BadVersion,
+    BadFlags,
+    NonFinite,
+    OutOfRange,
+    BadTimestamp,
+    Duplicate,
+    OutOfOrder,
+    Garbage,
+}
+
+impl Drop {
+    pub const ALL: [Drop; 12] = [
+        Drop::Empty,
+        Drop::Truncated,
+        Drop::Oversized,
+        Drop::BadMagic,
+        Drop::BadVersion,
+        Drop::BadFlags,
+        Drop::NonFinite,
+        Drop::OutOfRange,
+        Drop::BadTimestamp,
+        Drop::Duplicate,
+        Drop::OutOfOrder,
+        Drop::Garbage,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Drop::Empty => "empty",
+            Drop::Truncated => "truncated",
+            Drop::Oversized => "oversized",
+            Drop::BadMagic => "bad_magic",
+            Drop::BadVersion => "bad_version",
+            Drop::BadFlags => "bad_flags",
+            Drop::NonFinite => "non_finite",
+            Drop::OutOfRange => "out_of_range",
+            Drop::BadTimestamp => "bad_timestamp",
+            Drop::Duplicate => "duplicate",
+            Drop::OutOfOrder => "out_of_order",
+            Drop::Garbage => "garbage",
+        }
+    }
+
+    fn index(self) -> usize {
+        Drop::ALL.iter().position(|&d| d == self).unwrap_or(0)
+    }
+}
+
+/// What a parser makes of one unit of input (a datagram, a text line, a HID report).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Parsed {
+    Sample(Raw),
+    /// Well-formed input that carries no sample (other `ET_` lines, other HID reports).
+    Ignored,
+    Dropped(Drop),
+}
+
+/// Nanoseconds on a monotonic clock shared by every source in the process (and exposed to
+/// Python), so arrival and availability times can be compared across threads.
+pub fn clock_ns() -> u64 {
+    static BASE: OnceLock<Instant> = OnceLock::new();
+    BASE.get_or_init(Instant::now).elapsed().as_nanos() as u64
+}
+
+/// Anything that delivers gaze: it owns a feed the renderer can read without blocking.
+pub trait Source: Send {
+    fn feed(&self) -> &Arc<Feed>;
+
+    fn latest(&self) -> Option<Sample> {
+        self.feed().latest()
+    }
+}

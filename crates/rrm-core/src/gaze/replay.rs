@@ -5,7 +5,13 @@
 //! `y`, and optionally `valid` (0/1 or true/false); other columns are ignored. Coordinates are in
 //! the file's own units. A row whose x or y is empty or not finite is an invalid sample.
 
+use super::feed::{Checks, Config, Feed};
+use super::{clock_ns, Parsed, Raw, Source};
 use crate::error::{invalid, Result};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// A gaze trace: timestamps in microseconds, positions, validity. Columns have equal lengths.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -154,6 +160,121 @@ impl Trace {
     }
 }
 
+/// Replays a trace on a background thread at `speed` times real time, through a feed like any
+/// live source. The thread waits on a condition variable between samples, so closing it is
+/// immediate.
+pub struct ReplaySource {
+    feed: Arc<Feed>,
+    stop: Arc<(Mutex<bool>, Condvar)>,
+    done: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl ReplaySource {
+    pub fn start(trace: Trace, speed: f64, looped: bool, config: Config) -> Result<Self> {
+        if !(speed.is_finite() && speed > 0.0 && speed <= 1e6) {
+            return Err(invalid(format!("speed must be in (0, 1e6], got {speed}")));
+        }
+        if trace.is_empty() {
+            return Err(invalid("the trace has no samples to replay"));
+        }
+        // Replayed timestamps follow the file, not the wall clock, at any speed.
+        let feed = Arc::new(Feed::new(config, Checks { clock: false })?);
+        let stop = Arc::new((Mutex::new(false), Condvar::new()));
+        let done = Arc::new(AtomicBool::new(false));
+        let thread = {
+            let (feed, stop, done) = (feed.clone(), stop.clone(), done.clone());
+            std::thread::Builder::new()
+                .name("rrm-gaze-replay".into())
+                .spawn(move || {
+                    if play(&trace, speed, looped, &feed, &stop) {
+                        done.store(true, Ordering::Release);
+                    }
+                })
+                .map_err(|e| invalid(format!("cannot start the replay thread: {e}")))?
+        };
+        Ok(ReplaySource {
+            feed,
+            stop,
+            done,
+            thread: Some(thread),
+        })
+    }
+
+    /// The whole trace has been played (never, when looping).
+    pub fn done(&self) -> bool {
+        self.done.load(Ordering::Acquire)
+    }
+
+    pub fn close(&mut self) {
+        let Some(t) = self.thread.take() else { return };
+        let (lock, cv) = &*self.stop;
+        *lock.lock().unwrap_or_else(|e| e.into_inner()) = true;
+        cv.notify_all();
+        let _ = t.join();
+    }
+}
+
+impl Source for ReplaySource {
+    fn feed(&self) -> &Arc<Feed> {
+        &self.feed
+    }
+}
+
+impl Drop for ReplaySource {
+    fn drop(&mut self) {
+        self.close();
+    }
+}
+
+/// Plays the trace; false if stopped before the end.
+fn play(tr: &Trace, speed: f64, looped: bool, feed: &Feed, stop: &(Mutex<bool>, Condvar)) -> bool {
+    let (lock, cv) = stop;
+    let t0 = tr.t_us[0];
+    // One loop lasts the trace plus one median sample interval, so timestamps keep increasing.
+    let step = if tr.len() > 1 {
+        (tr.t_us[tr.len() - 1] - t0) / (tr.len() as i64 - 1)
+    } else {
+        1000
+    };
+    let period = tr.t_us[tr.len() - 1] - t0 + step.max(1);
+    let start = Instant::now();
+    for lap in 0u64.. {
+        for i in 0..tr.len() {
+            let rel_us = (tr.t_us[i] - t0) + lap as i64 * period;
+            let due = start + Duration::from_secs_f64(rel_us as f64 * 1e-6 / speed);
+            let mut stopped = lock.lock().unwrap_or_else(|e| e.into_inner());
+            loop {
+                if *stopped {
+                    return false;
+                }
+                let now = Instant::now();
+                if now >= due {
+                    break;
+                }
+                stopped = cv
+                    .wait_timeout(stopped, due - now)
+                    .unwrap_or_else(|e| e.into_inner())
+                    .0;
+            }
+            drop(stopped);
+            let raw = Raw {
+                t_us: rel_us.max(0) as u64,
+                x: tr.x[i],
+                y: tr.y[i],
+                valid: tr.valid[i],
+                normalised: false,
+                seq: None,
+            };
+            feed.ingest(Parsed::Sample(raw), clock_ns());
+        }
+        if !looped {
+            return true;
+        }
+    }
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,5 +305,29 @@ mod tests {
         assert!(e("t_ms,x,y\n1,2,q\n").contains("column y"));
         assert!(e("t_ms,x,y,valid\n1,2,3,maybe\n").contains("valid must be"));
         assert!(e("t_s,x,y\n1e300,2,3\n").contains("plausible"));
+    }
+
+    #[test]
+    fn replays_in_order_then_finishes() {
+        let mut t = Trace::default();
+        for i in 0..50 {
+            t.push(1_000 * i, 100.0 + i as f64, 50.0, true);
+        }
+        let src = ReplaySource::start(t.clone(), 10.0, false, Config::default()).unwrap();
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while !src.done() {
+            assert!(Instant::now() < deadline, "replay did not finish");
+            std::thread::yield_now();
+        }
+        let st = src.feed().stats();
+        assert_eq!((st.received, st.accepted), (50, 50));
+        let s = src.latest().unwrap();
+        assert_eq!((s.t_us, s.raw_x), (49_000, 149.0));
+        assert!(ReplaySource::start(t.clone(), 0.0, false, Config::default()).is_err());
+        assert!(ReplaySource::start(Trace::default(), 1.0, false, Config::default()).is_err());
+        // Closing a looping replay returns at once.
+        let mut l = ReplaySource::start(t, 1.0, true, Config::default()).unwrap();
+        l.close();
+        assert!(!l.done());
     }
 }

@@ -1,0 +1,237 @@
+//! A UDP gaze receiver on a background thread.
+//!
+//! The thread owns the socket and does nothing but read, parse and publish, so a flood costs
+//! one datagram's work per datagram and no memory: only the newest sample is kept. It stops
+//! when the source is dropped: the stop flag is set and an empty datagram wakes the blocked
+//! read at once; a 50 ms read timeout bounds the wait if that wake-up is lost.
+
+use super::feed::{Checks, Config, Feed};
+use super::{clock_ns, native, smi, Source};
+use crate::error::{invalid, Result};
+use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// The wire format a UDP source expects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// The 32-byte binary datagram of `native.rs`.
+    Native,
+    /// SMI iView X `ET_SPL` text lines (`smi.rs`).
+    Smi,
+}
+
+impl Format {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "native" => Ok(Format::Native),
+            "smi" => Ok(Format::Smi),
+            _ => Err(invalid(format!(
+                "unknown gaze format '{s}'; use 'native' or 'smi'"
+            ))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Native => "native",
+            Format::Smi => "smi",
+        }
+    }
+}
+
+/// Largest UDP payload; reading into a buffer this size never cuts a datagram short, so an
+/// oversized one is seen whole and counted as such.
+const BUF: usize = 65_536;
+const READ_TIMEOUT: Duration = Duration::from_millis(50);
+
+pub struct UdpSource {
+    feed: Arc<Feed>,
+    format: Format,
+    local: SocketAddr,
+    socket: Arc<UdpSocket>,
+    tracker: Option<SocketAddr>,
+    stop: Arc<AtomicBool>,
+    socket_errors: Arc<AtomicU64>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl UdpSource {
+    /// Binds `bind` (port 0 picks a free one) and starts receiving. For SMI, `tracker` is the
+    /// iView X command address: `ET_STR` is sent there now and `ET_EST` on close.
+    pub fn start(
+        bind: SocketAddr,
+        format: Format,
+        tracker: Option<SocketAddr>,
+        config: Config,
+    ) -> Result<Self> {
+        let feed = Arc::new(Feed::new(config, Checks { clock: true })?);
+        let socket =
+            UdpSocket::bind(bind).map_err(|e| invalid(format!("cannot bind UDP {bind}: {e}")))?;
+        socket
+            .set_read_timeout(Some(READ_TIMEOUT))
+            .map_err(|e| invalid(format!("cannot set a read timeout on UDP {bind}: {e}")))?;
+        let local = socket
+            .local_addr()
+            .map_err(|e| invalid(format!("cannot read the bound address: {e}")))?;
+        let socket = Arc::new(socket);
+        let stop = Arc::new(AtomicBool::new(false));
+        let socket_errors = Arc::new(AtomicU64::new(0));
+        let thread = {
+            let (feed, socket, stop, errors) = (
+                feed.clone(),
+                socket.clone(),
+                stop.clone(),
+                socket_errors.clone(),
+            );
+            std::thread::Builder::new()
+                .name(format!("rrm-gaze-udp-{}", local.port()))
+                .spawn(move || receive(&socket, format, &feed, &stop, &errors))
+                .map_err(|e| invalid(format!("cannot start the gaze receiver thread: {e}")))?
+        };
+        let src = UdpSource {
+            feed,
+            format,
+            local,
+            socket,
+            tracker,
+            stop,
+            socket_errors,
+            thread: Some(thread),
+        };
+        if format == Format::Smi {
+            if let Some(t) = tracker {
+                src.socket.send_to(smi::START, t).map_err(|e| {
+                    invalid(format!("cannot send ET_STR to the tracker at {t}: {e}"))
+                })?;
+            }
+        }
+        Ok(src)
+    }
+
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local
+    }
+
+    pub fn format(&self) -> Format {
+        self.format
+    }
+
+    /// Read errors other than timeouts (the thread carries on after each).
+    pub fn socket_errors(&self) -> u64 {
+        self.socket_errors.load(Ordering::Relaxed)
+    }
+
+    pub fn is_running(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+
+    /// Stops the receiver (sending `ET_EST` to an SMI tracker first) and joins it. Idempotent.
+    pub fn close(&mut self) {
+        let Some(thread) = self.thread.take() else {
+            return;
+        };
+        if self.format == Format::Smi {
+            if let Some(t) = self.tracker {
+                // Best effort: the tracker may be gone already.
+                let _ = self.socket.send_to(smi::STOP, t);
+            }
+        }
+        self.stop.store(true, Ordering::SeqCst);
+        let wake_ip: IpAddr = match self.local.ip() {
+            ip if !ip.is_unspecified() => ip,
+            IpAddr::V4(_) => Ipv4Addr::LOCALHOST.into(),
+            IpAddr::V6(_) => Ipv6Addr::LOCALHOST.into(),
+        };
+        let _ = self
+            .socket
+            .send_to(&[], SocketAddr::new(wake_ip, self.local.port()));
+        let _ = thread.join();
+    }
+}
+
+impl Source for UdpSource {
+    fn feed(&self) -> &Arc<Feed> {
+        &self.feed
+    }
+}
+
+impl Drop for UdpSource {
+    fn drop(&mut self) {
+        self.close();
+    }
+}
+
+fn receive(socket: &UdpSocket, format: Format, feed: &Feed, stop: &AtomicBool, errors: &AtomicU64) {
+    let mut buf = vec![0u8; BUF];
+    while !stop.load(Ordering::Relaxed) {
+        match socket.recv_from(&mut buf) {
+            Ok((n, _)) => {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let arrival = clock_ns();
+                let d = &buf[..n];
+                match format {
+                    Format::Native => {
+                        feed.ingest(native::parse(d), arrival);
+                    }
+                    Format::Smi => smi::parse_datagram(d, |p| {
+                        feed.ingest(p, arrival);
+                    }),
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            Err(_) => {
+                // E.g. ECONNREFUSED after an ICMP error for ET_STR: count it, back off briefly so a
+                // persistent error cannot spin the core, and keep receiving.
+                errors.fetch_add(1, Ordering::Relaxed);
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Instant;
+
+    fn wait_for(what: &str, mut f: impl FnMut() -> bool) {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while !f() {
+            assert!(Instant::now() < deadline, "timed out waiting for {what}");
+            std::thread::yield_now();
+        }
+    }
+
+    #[test]
+    fn receives_and_closes_promptly() {
+        let mut src = UdpSource::start(
+            "127.0.0.1:0".parse().unwrap(),
+            Format::Native,
+            None,
+            Config::default(),
+        )
+        .unwrap();
+        let tx = UdpSocket::bind("127.0.0.1:0").unwrap();
+        tx.send_to(
+            &native::encode(1, 10, 100.0, 200.0, true, false),
+            src.local_addr(),
+        )
+        .unwrap();
+        wait_for("a sample", || src.latest().is_some());
+        let s = src.latest().unwrap();
+        assert_eq!((s.raw_x, s.raw_y, s.seq), (100.0, 200.0, Some(1)));
+        let t = Instant::now();
+        src.close();
+        assert!(!src.is_running());
+        // Woken by the empty datagram, not the 50 ms timeout (generous for a loaded machine).
+        assert!(t.elapsed() < Duration::from_secs(2));
+    }
+}
