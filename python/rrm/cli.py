@@ -1,4 +1,4 @@
-"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm adapters`."""
+"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm adapters`, `rrm gaze send|bench`."""
 
 from __future__ import annotations
 
@@ -37,6 +37,25 @@ def main(argv: list[str] | None = None) -> int:
 
     sub.add_parser("adapters", help="list the Vulkan adapters")
 
+    g = sub.add_parser("gaze", help="gaze tools: stream a trace over UDP, latency bench")
+    gsub = g.add_subparsers(dest="gaze_cmd", required=True)
+    gs = gsub.add_parser("send", help="stream gaze over UDP (native datagrams or SMI ET_SPL lines)")
+    gs.add_argument("--format", choices=("native", "smi"), default="native")
+    gs.add_argument("--port", type=int, required=True)
+    gs.add_argument("--host", default="127.0.0.1")
+    src = gs.add_mutually_exclusive_group()
+    src.add_argument("--trace", help="CSV trace (t_ms|t_us|t_s, x, y[, valid]) sent at its timing")
+    src.add_argument("--synthetic", action="store_true", help="synthetic fixations (default)")
+    gs.add_argument("--rate", type=float, default=1000.0, help="synthetic sample rate, Hz")
+    gs.add_argument("--duration", type=float, default=None, help="seconds (synthetic default 10)")
+    gs.add_argument("--size", type=_pair, default=(1920, 1080), help="synthetic screen WxH px")
+    gs.add_argument("--seed", type=int, default=0)
+    gb = gsub.add_parser("bench", help="latency: datagram -> sample, sample -> frame")
+    gb.add_argument("--n", type=int, default=5000, help="datagrams for the arrival latency")
+    gb.add_argument("--size", type=_pair, default=(320, 180), help="render WxH for frame latency")
+    gb.add_argument("--jumps", type=int, default=100)
+    gb.add_argument("--device", default="auto")
+
     a = p.parse_args(argv)
     try:
         if a.cmd == "demo":
@@ -58,12 +77,31 @@ def main(argv: list[str] | None = None) -> int:
                 a.device,
                 a.block,
             )
+        elif a.cmd == "gaze":
+            if a.gaze_cmd == "send":
+                from .gaze_send import run_send
+
+                run_send(
+                    a.format,
+                    a.port,
+                    a.host,
+                    a.trace,
+                    a.rate,
+                    a.duration,
+                    a.size[0],
+                    a.size[1],
+                    a.seed,
+                )
+            else:
+                from .gaze_bench import run_gaze_bench
+
+                run_gaze_bench(a.n, a.size, a.jumps, a.device)
         else:
             from . import adapters
 
             for ad in adapters():
                 print(f"{ad['name']}  [{ad['device_type']}, {ad['backend']}, {ad['driver']}]")
-    except (ValueError, RuntimeError) as e:
+    except (ValueError, RuntimeError, OSError) as e:
         print(f"rrm {a.cmd}: error: {e}", file=sys.stderr)
         return 2
     return 0

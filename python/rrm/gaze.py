@@ -1,9 +1,33 @@
-"""Gaze input: traces, mapping between screens, and (later in this module) live sources.
+"""Gaze input: live sources (UDP, HID, replay), the filter stage, mapping, and traces.
+
+Sources run a receiver on a background thread; ``src.latest()`` returns the newest filtered
+sample (render pixels) without blocking, ``src.stats()`` counts what arrived and what was dropped
+and why. ``Renderer.attach_gaze(src)`` makes every ``step()`` follow it.
+
+    import rrm, rrm.gaze
+    m = rrm.gaze.Mapping(tracker_size=(1920, 1080), render_size=(960, 540))
+    src = rrm.gaze.UdpSource(port=0, format="native", mapping=m)
+    r = rrm.Renderer(rrm.scenes.whitted(3), 960, 540)
+    r.attach_gaze(src)        # then: rrm gaze send --port <src.port> --synthetic
+    r.step()
+
+The native datagram is 32 bytes, little-endian:
+
+    offset size field
+         0    4 magic b"RRMG"
+         4    2 version u16 = 1
+         6    2 flags u16: bit 0 valid, bit 1 coordinates normalised to [0, 1]; others zero
+         8    4 sequence u32, +1 per datagram (wraps; older or equal ones are dropped)
+        12    4 reserved u32 (send 0)
+        16    8 timestamp u64, microseconds on the tracker's clock
+        24    4 x f32, tracker pixels (or a fraction of the screen width if normalised)
+        28    4 y f32, likewise; top-left origin, y down
+
+i.e. ``struct.pack("<4sHHIIQff", b"RRMG", 1, flags, seq, 0, t_us, x, y)``.
 
 A trace is a dict of equal-length numpy arrays: ``t_us`` (int64 microseconds), ``x`` and ``y``
 (float64 pixels, top-left origin, y down) and ``valid`` (bool).
 
-    import rrm.gaze
     tr = rrm.gaze.synthetic_trace(2.0, 1000.0, width=1920, height=1080)
     rec = rrm.gaze.load_trace("../shared/gaze/freeview-1000hz-576x304.csv")
     rec = rrm.gaze.map_trace(rec, src_size_px=(576, 304), src_screen_m=(0.475, 0.2506),
@@ -13,17 +37,45 @@ A trace is a dict of equal-length numpy arrays: ``t_us`` (int64 microseconds), `
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from . import _core
+from ._core import FilterConfig, Mapping, OneEuroFilter, PushSource, ReplaySource, Sample, Source
+from ._core import UdpSource as UdpSource
 
 # The renderer's default display: a 24-inch 16:9 screen viewed from 0.6 m (rrm.rrm.Display).
 DEFAULT_SCREEN_M = (0.5313, 0.2989)
 DEFAULT_DISTANCE_M = 0.6
 
-__all__ = ["load_trace", "map_trace", "synthetic_trace"]
+# HID usage page "Eye and Head Trackers" (HUTRR74) and its Eye Tracker usage.
+HID_USAGE_PAGE = 0x12
+HID_USAGE_EYE_TRACKER = 0x01
+
+__all__ = [
+    "FilterConfig",
+    "HidSource",
+    "Mapping",
+    "OneEuroFilter",
+    "PushSource",
+    "ReplaySource",
+    "Sample",
+    "Source",
+    "UdpSource",
+    "clock_ns",
+    "hid_devices",
+    "load_trace",
+    "map_trace",
+    "native_datagram",
+    "parse_hid_report",
+    "synthetic_trace",
+]
+
+clock_ns = _core.gaze_clock_ns
+native_datagram = _core.gaze_native_datagram
 
 
 def _pair(what: str, v: Sequence[float]) -> tuple[float, float]:
@@ -108,3 +160,128 @@ def map_trace(
     out = {k: np.array(a, copy=True) for k, a in trace.items()}
     out["x"], out["y"] = u, v
     return out
+
+
+def parse_hid_report(descriptor: bytes, report: bytes) -> dict[str, Any]:
+    """Parses a HID Tracking Data input report by the device's report descriptor (usage page
+    0x12). Returns ``timestamp_us``, ``gaze_x``, ``gaze_y`` (device units: micrometres from the
+    screen's top-left), ``timestamp`` (raw), ``report_id`` and ``valid`` (values within their
+    logical range). Raises ValueError for a descriptor without such a report, another report id,
+    or a short report."""
+    return _core.gaze_parse_hid_report(bytes(descriptor), bytes(report))
+
+
+def _hidapi() -> Any:
+    """The hidapi module, hidraw backend first (it sees every hidraw node, virtual ones too)."""
+    try:
+        import hidraw as hid  # type: ignore[import-not-found]
+    except ImportError:
+        try:
+            import hid  # type: ignore[import-not-found,no-redef]
+        except ImportError:
+            raise ImportError(
+                "HID eye trackers need the hidapi package: pip install hidapi"
+            ) from None
+    return hid
+
+
+def hid_devices() -> list[dict[str, Any]]:
+    """HID devices on usage page 0x12 (Eye and Head Trackers), as hidapi describes them
+    (``path``, ``vendor_id``, ``product_id``, ``product_string``, ``usage_page``, ``usage``...)."""
+    hid = _hidapi()
+    return [d for d in hid.enumerate() if d.get("usage_page") == HID_USAGE_PAGE]
+
+
+class HidSource:
+    """A HID eye tracker read with hidapi on a background thread. Reports are parsed in Rust by
+    the device's report descriptor (read from the device unless ``descriptor`` is given) and go
+    through the same checks and filter as every source. Gaze is in micrometres on the tracker's
+    screen, so the default mapping takes ``screen_size_m`` as the tracker screen and renders it
+    at ``render_size`` pixels."""
+
+    def __init__(
+        self,
+        path: bytes | str,
+        *,
+        descriptor: bytes | None = None,
+        mapping: Mapping | None = None,
+        render_size: Sequence[int] = (1920, 1080),
+        filter: FilterConfig | None = None,
+        stale_ms: float = 100.0,
+        screen_size_m: Sequence[float] = DEFAULT_SCREEN_M,
+        viewing_distance_m: float = DEFAULT_DISTANCE_M,
+    ) -> None:
+        hid = _hidapi()
+        self.path = path.encode() if isinstance(path, str) else bytes(path)
+        dev = hid.device()
+        try:
+            dev.open_path(self.path)
+        except OSError as e:
+            raise ValueError(f"cannot open HID device {self.path!r}: {e}") from None
+        try:
+            if descriptor is None:
+                descriptor = bytes(dev.get_report_descriptor())
+            sw, sh = _pair("screen_size_m", screen_size_m)
+            if mapping is None:
+                mapping = Mapping(tracker_size=(sw * 1e6, sh * 1e6), render_size=tuple(render_size))
+            self._source = PushSource(
+                descriptor=bytes(descriptor),
+                mapping=mapping,
+                filter=filter,
+                stale_ms=stale_ms,
+                screen_size_m=(sw, sh),
+                viewing_distance_m=viewing_distance_m,
+            )
+        except BaseException:
+            dev.close()
+            raise
+        self._dev = dev
+        self._stop = threading.Event()
+        self.read_errors = 0
+        self._thread = threading.Thread(target=self._run, name="rrm-gaze-hid", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                data = self._dev.read(4096, 50)  # 50 ms timeout: close() is noticed promptly
+            except (OSError, ValueError):
+                self.read_errors += 1
+                if self._stop.wait(0.01):  # back off; a device that went away keeps failing
+                    return
+                continue
+            if data:
+                self._source.push_report(bytes(data))
+
+    def latest(self) -> Sample | None:
+        return self._source.latest()
+
+    def stats(self) -> dict[str, Any]:
+        s = self._source.stats()
+        s["read_errors"] = self.read_errors
+        return s
+
+    @property
+    def stale(self) -> bool:
+        return self._source.stale
+
+    @property
+    def mapping(self) -> Mapping:
+        return self._source.mapping
+
+    def close(self) -> None:
+        if not self._stop.is_set():
+            self._stop.set()
+            self._thread.join()
+            self._dev.close()
+
+    def __enter__(self) -> HidSource:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        stop = getattr(self, "_stop", None)
+        if stop is not None:
+            self.close()

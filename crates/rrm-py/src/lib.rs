@@ -16,5 +16,17 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gaze::gaze_synthetic_trace, m)?)?;
     m.add_function(wrap_pyfunction!(gaze::gaze_load_trace, m)?)?;
     m.add_function(wrap_pyfunction!(gaze::gaze_remap, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_parse_hid_report, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_hid_example, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_native_datagram, m)?)?;
+    m.add_function(wrap_pyfunction!(gaze::gaze_clock_ns, m)?)?;
+    m.add_class::<gaze::PySample>()?;
+    m.add_class::<gaze::PyMapping>()?;
+    m.add_class::<gaze::PyFilterConfig>()?;
+    m.add_class::<gaze::PyOneEuro>()?;
+    m.add_class::<gaze::PySource>()?;
+    m.add_class::<gaze::PyUdpSource>()?;
+    m.add_class::<gaze::PyReplaySource>()?;
+    m.add_class::<gaze::PyPushSource>()?;
     Ok(())
 }
