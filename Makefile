@@ -35,7 +35,7 @@ vulkan:
 $(VENV)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
-	$(VPY) -m pip install -q "maturin>=1.7,<2" "numpy>=1.24" "pytest>=8" "pytest-benchmark>=4" "ruff>=0.6"
+	$(VPY) -m pip install -q "maturin>=1.7,<2" "numpy>=1.24" "pytest>=8" "pytest-benchmark>=4" "ruff>=0.6" "hidapi>=0.14"
 	touch $@
 
 setup: vulkan $(VENV)/.installed
