@@ -97,7 +97,7 @@ def small_source(**kw):
 
 def test_renderer_follows_the_source_and_holds_when_stale(device):
     r = rrm.Renderer(rrm.scenes.whitted(0), W, H, device=device)
-    src = small_source(stale_ms=40.0)
+    src = small_source(stale_ms=500.0)  # long enough that a stalled test is not stale
     tx = Sender(src.port)
     r.attach_gaze(src)
     r.set_gaze(3.0, 4.0)

@@ -44,8 +44,16 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._core import FilterConfig, Mapping, OneEuroFilter, PushSource, ReplaySource, Sample, Source
-from ._core import UdpSource as UdpSource
+from ._core import (
+    FilterConfig,
+    Mapping,
+    OneEuroFilter,
+    PushSource,
+    ReplaySource,
+    Sample,
+    Source,
+    UdpSource,
+)
 
 # The renderer's default display: a 24-inch 16:9 screen viewed from 0.6 m (rrm.rrm.Display).
 DEFAULT_SCREEN_M = (0.5313, 0.2989)

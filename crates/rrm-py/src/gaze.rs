@@ -110,7 +110,6 @@ use rrm_core::gaze::{
     clock_ns, native, Checks, Config, Feed, FilterConfig, Format, Mapping, OneEuro, Parsed, Raw,
     ReplaySource, Sample, UdpSource,
 };
-use std::net::ToSocketAddrs;
 use std::sync::{Arc, Mutex};
 
 /// The newest gaze sample of a source (render pixels; see rrm.gaze).
@@ -475,12 +474,18 @@ impl PySource {
     }
 }
 
+/// An IP address (or "localhost") and port; host names are not looked up, so a bad one fails at
+/// once instead of waiting on DNS.
 fn resolve(host: &str, port: u16) -> PyResult<std::net::SocketAddr> {
-    (host, port)
-        .to_socket_addrs()
-        .ok()
-        .and_then(|mut a| a.next())
-        .ok_or_else(|| PyValueError::new_err(format!("cannot resolve host '{host}'")))
+    let ip: std::net::IpAddr = match host {
+        "localhost" => std::net::Ipv4Addr::LOCALHOST.into(),
+        h => h.parse().map_err(|_| {
+            PyValueError::new_err(format!(
+                "host must be an IP address such as 127.0.0.1, 0.0.0.0 or ::1, got '{h}'"
+            ))
+        })?,
+    };
+    Ok(std::net::SocketAddr::new(ip, port))
 }
 
 fn port(what: &str, p: i64) -> PyResult<u16> {
@@ -657,7 +662,7 @@ impl PyPushSource {
             seq,
         };
         let parsed = if valid && !(x.is_finite() && y.is_finite()) {
-            Parsed::Dropped(rrm_core::gaze::Drop::NonFinite)
+            Parsed::Dropped(rrm_core::gaze::DropReason::NonFinite)
         } else {
             Parsed::Sample(raw)
         };
@@ -710,7 +715,7 @@ pub fn gaze_parse_hid_report<'py>(
                 d.tracking.as_ref().map_or(0, |t| t.report_id)
             )))
         }
-        Err(rrm_core::gaze::Drop::Garbage) => {
+        Err(rrm_core::gaze::DropReason::Garbage) => {
             return Err(PyValueError::new_err(
                 "the descriptor has no Tracking Data report with a Sensor Timestamp and a Gaze Point (usage page 0x12)",
             ))

@@ -16,7 +16,7 @@
 use super::filter::{FilterConfig, GazeFilter};
 use super::map::{Mapping, Screen};
 use super::slot::Slot;
-use super::{clock_ns, Drop, Parsed, Raw, Sample};
+use super::{clock_ns, DropReason, Parsed, Raw, Sample};
 use crate::error::{invalid, Result};
 use crate::rrm::Display;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -78,7 +78,7 @@ struct Counters {
     invalid: AtomicU64,
     lost: AtomicU64,
     saccades: AtomicU64,
-    dropped: [AtomicU64; Drop::ALL.len()],
+    dropped: [AtomicU64; DropReason::ALL.len()],
     /// Last accepted sequence number + 1; 0 for none.
     last_seq: AtomicU64,
 }
@@ -190,7 +190,7 @@ impl Feed {
             invalid: ld(&c.invalid),
             lost: ld(&c.lost),
             saccades: ld(&c.saccades),
-            dropped: Drop::ALL
+            dropped: DropReason::ALL
                 .iter()
                 .map(|d| (d.name(), ld(&c.dropped[d.index()])))
                 .collect(),
@@ -202,7 +202,7 @@ impl Feed {
         }
     }
 
-    fn drop_input(&self, why: Drop, detail: impl FnOnce() -> String) {
+    fn drop_input(&self, why: DropReason, detail: impl FnOnce() -> String) {
         self.counters.dropped[why.index()].fetch_add(1, Ordering::Relaxed);
         if let Ok(mut g) = self.last_drop.lock() {
             *g = Some(format!("{}: {}", why.name(), detail()));
@@ -212,6 +212,16 @@ impl Feed {
     /// Takes one parsed unit of input that was read at `arrival_ns` (`clock_ns`). Returns
     /// whether a sample was accepted.
     pub fn ingest(&self, parsed: Parsed, arrival_ns: u64) -> bool {
+        self.ingest_from(parsed, arrival_ns, || "rejected by the parser".into())
+    }
+
+    /// `ingest`, with `origin` describing the input in the drop message (size, sender).
+    pub fn ingest_from(
+        &self,
+        parsed: Parsed,
+        arrival_ns: u64,
+        origin: impl FnOnce() -> String,
+    ) -> bool {
         self.counters.received.fetch_add(1, Ordering::Relaxed);
         let raw = match parsed {
             Parsed::Sample(r) => r,
@@ -220,7 +230,7 @@ impl Feed {
                 return false;
             }
             Parsed::Dropped(why) => {
-                self.drop_input(why, || "rejected by the parser".into());
+                self.drop_input(why, origin);
                 return false;
             }
         };
@@ -243,18 +253,21 @@ impl Feed {
         st: &State,
         r: &Raw,
         arrival_ns: u64,
-    ) -> std::result::Result<(), (Drop, String)> {
+    ) -> std::result::Result<(), (DropReason, String)> {
         if r.t_us >= MAX_T_US {
-            return Err((Drop::BadTimestamp, format!("timestamp {} us", r.t_us)));
+            return Err((DropReason::BadTimestamp, format!("timestamp {} us", r.t_us)));
         }
         if r.valid {
             if !(r.x.is_finite() && r.y.is_finite()) {
-                return Err((Drop::NonFinite, format!("position ({}, {})", r.x, r.y)));
+                return Err((
+                    DropReason::NonFinite,
+                    format!("position ({}, {})", r.x, r.y),
+                ));
             }
             let (tx, ty) = self.config.mapping.to_tracker(r.x, r.y, r.normalised);
             if !self.config.mapping.in_range(tx, ty) {
                 return Err((
-                    Drop::OutOfRange,
+                    DropReason::OutOfRange,
                     format!("position ({tx}, {ty}) in tracker units"),
                 ));
             }
@@ -267,27 +280,27 @@ impl Feed {
         if let (Some(s), Some(last)) = (r.seq, st.last_seq) {
             let d = s.wrapping_sub(last) as i32;
             if d == 0 {
-                return Err((Drop::Duplicate, format!("sequence {s}")));
+                return Err((DropReason::Duplicate, format!("sequence {s}")));
             }
             if d < 0 {
-                return Err((Drop::OutOfOrder, format!("sequence {s} after {last}")));
+                return Err((DropReason::OutOfOrder, format!("sequence {s} after {last}")));
             }
         }
         let last_t = st.last_t.unwrap_or(0);
         if r.seq.is_none() && r.t_us == last_t {
-            return Err((Drop::Duplicate, format!("timestamp {} us", r.t_us)));
+            return Err((DropReason::Duplicate, format!("timestamp {} us", r.t_us)));
         }
         if r.t_us < last_t {
             let why = if r.seq.is_none() {
-                Drop::OutOfOrder
+                DropReason::OutOfOrder
             } else {
-                Drop::BadTimestamp
+                DropReason::BadTimestamp
             };
             return Err((why, format!("timestamp {} us after {last_t} us", r.t_us)));
         }
         if self.checks.clock && r.t_us - last_t > gap_ns / 1000 + MAX_CLOCK_LEAD_US {
             return Err((
-                Drop::BadTimestamp,
+                DropReason::BadTimestamp,
                 format!(
                     "timestamp jumped {} us ahead in {} us of wall time",
                     r.t_us - last_t,

@@ -6,7 +6,7 @@
 //! 8-bit fields) and the Gaze Point (0x24), a physical collection of Position X (0x21) and
 //! Position Y (0x22), in micrometres from the top-left of the calibrated screen.
 
-use super::{Drop, Parsed, Raw};
+use super::{DropReason, Parsed, Raw};
 use crate::error::{invalid, Result};
 
 pub const PAGE_EYE_HEAD_TRACKERS: u16 = 0x12;
@@ -320,10 +320,13 @@ fn value(f: &Field, data: &[u8]) -> i64 {
 impl Descriptor {
     /// Parses an input report (with its report-id byte first when the descriptor uses ids).
     /// Reports of other ids are `Ignored`; short ones are `Truncated`.
-    pub fn parse_report(&self, report: &[u8]) -> std::result::Result<Option<TrackingData>, Drop> {
-        let t = self.tracking.as_ref().ok_or(Drop::Garbage)?;
+    pub fn parse_report(
+        &self,
+        report: &[u8],
+    ) -> std::result::Result<Option<TrackingData>, DropReason> {
+        let t = self.tracking.as_ref().ok_or(DropReason::Garbage)?;
         if report.is_empty() {
-            return Err(Drop::Empty);
+            return Err(DropReason::Empty);
         }
         let data = if self.uses_report_ids {
             if report[0] != t.report_id {
@@ -334,7 +337,7 @@ impl Descriptor {
             report
         };
         if data.len() < t.report_len {
-            return Err(Drop::Truncated);
+            return Err(DropReason::Truncated);
         }
         let mut ts = 0u64;
         let mut shift = 0;
@@ -484,9 +487,9 @@ mod tests {
             (t.timestamp_us, t.gaze_x, t.gaze_y, t.valid),
             (0x0123_4567_89AB_CDEF, 265_650, -12, true)
         );
-        assert_eq!(d.parse_report(&r[..20]), Err(Drop::Truncated));
+        assert_eq!(d.parse_report(&r[..20]), Err(DropReason::Truncated));
         assert_eq!(d.parse_report(&[0x11, 1]), Ok(None));
-        assert_eq!(d.parse_report(&[]), Err(Drop::Empty));
+        assert_eq!(d.parse_report(&[]), Err(DropReason::Empty));
     }
 
     #[test]
@@ -519,7 +522,7 @@ mod tests {
         assert!(parse_descriptor(&[0xB4]).is_err()); // Pop without Push
         let d = parse_descriptor(&[0x05, 0x01, 0x09, 0x02]).unwrap(); // a mouse page: no tracking
         assert!(d.tracking.is_none());
-        assert_eq!(d.parse_report(&[1, 2]), Err(Drop::Garbage));
+        assert_eq!(d.parse_report(&[1, 2]), Err(DropReason::Garbage));
     }
 
     /// Seeded mutations of the descriptor and of reports: never a panic.

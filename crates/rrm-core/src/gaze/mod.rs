@@ -75,7 +75,7 @@ impl Sample {
 
 /// Why an input was dropped. Every drop is counted under its reason.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Drop {
+pub enum DropReason {
     Empty,
     Truncated,
     Oversized,
@@ -90,41 +90,41 @@ pub enum Drop {
     Garbage,
 }
 
-impl Drop {
-    pub const ALL: [Drop; 12] = [
-        Drop::Empty,
-        Drop::Truncated,
-        Drop::Oversized,
-        Drop::BadMagic,
-        Drop::BadVersion,
-        Drop::BadFlags,
-        Drop::NonFinite,
-        Drop::OutOfRange,
-        Drop::BadTimestamp,
-        Drop::Duplicate,
-        Drop::OutOfOrder,
-        Drop::Garbage,
+impl DropReason {
+    pub const ALL: [DropReason; 12] = [
+        DropReason::Empty,
+        DropReason::Truncated,
+        DropReason::Oversized,
+        DropReason::BadMagic,
+        DropReason::BadVersion,
+        DropReason::BadFlags,
+        DropReason::NonFinite,
+        DropReason::OutOfRange,
+        DropReason::BadTimestamp,
+        DropReason::Duplicate,
+        DropReason::OutOfOrder,
+        DropReason::Garbage,
     ];
 
     pub fn name(self) -> &'static str {
         match self {
-            Drop::Empty => "empty",
-            Drop::Truncated => "truncated",
-            Drop::Oversized => "oversized",
-            Drop::BadMagic => "bad_magic",
-            Drop::BadVersion => "bad_version",
-            Drop::BadFlags => "bad_flags",
-            Drop::NonFinite => "non_finite",
-            Drop::OutOfRange => "out_of_range",
-            Drop::BadTimestamp => "bad_timestamp",
-            Drop::Duplicate => "duplicate",
-            Drop::OutOfOrder => "out_of_order",
-            Drop::Garbage => "garbage",
+            DropReason::Empty => "empty",
+            DropReason::Truncated => "truncated",
+            DropReason::Oversized => "oversized",
+            DropReason::BadMagic => "bad_magic",
+            DropReason::BadVersion => "bad_version",
+            DropReason::BadFlags => "bad_flags",
+            DropReason::NonFinite => "non_finite",
+            DropReason::OutOfRange => "out_of_range",
+            DropReason::BadTimestamp => "bad_timestamp",
+            DropReason::Duplicate => "duplicate",
+            DropReason::OutOfOrder => "out_of_order",
+            DropReason::Garbage => "garbage",
         }
     }
 
     fn index(self) -> usize {
-        Drop::ALL.iter().position(|&d| d == self).unwrap_or(0)
+        DropReason::ALL.iter().position(|&d| d == self).unwrap_or(0)
     }
 }
 
@@ -134,7 +134,7 @@ pub enum Parsed {
     Sample(Raw),
     /// Well-formed input that carries no sample (other `ET_` lines, other HID reports).
     Ignored,
-    Dropped(Drop),
+    Dropped(DropReason),
 }
 
 /// Nanoseconds on a monotonic clock shared by every source in the process (and exposed to

@@ -11,7 +11,7 @@
 //! |     24 |    4 | x, f32: tracker pixels, or [0, 1] of the screen if normalised |
 //! |     28 |    4 | y, f32, likewise (top-left origin, y down)                   |
 
-use super::{Drop, Parsed, Raw};
+use super::{DropReason, Parsed, Raw};
 
 pub const MAGIC: [u8; 4] = *b"RRMG";
 pub const VERSION: u16 = 1;
@@ -41,23 +41,23 @@ fn u16_at(d: &[u8], i: usize) -> u16 {
 /// anything there (trackers send NaN or zeros when the eye is lost).
 pub fn parse(d: &[u8]) -> Parsed {
     if d.is_empty() {
-        return Parsed::Dropped(Drop::Empty);
+        return Parsed::Dropped(DropReason::Empty);
     }
     if d.len() >= 4 && d[0..4] != MAGIC {
-        return Parsed::Dropped(Drop::BadMagic);
+        return Parsed::Dropped(DropReason::BadMagic);
     }
     if d.len() < LEN {
-        return Parsed::Dropped(Drop::Truncated);
+        return Parsed::Dropped(DropReason::Truncated);
     }
     if d.len() > LEN {
-        return Parsed::Dropped(Drop::Oversized);
+        return Parsed::Dropped(DropReason::Oversized);
     }
     if u16_at(d, 4) != VERSION {
-        return Parsed::Dropped(Drop::BadVersion);
+        return Parsed::Dropped(DropReason::BadVersion);
     }
     let flags = u16_at(d, 6);
     if flags & !(FLAG_VALID | FLAG_NORMALISED) != 0 {
-        return Parsed::Dropped(Drop::BadFlags);
+        return Parsed::Dropped(DropReason::BadFlags);
     }
     let seq = u32::from_le_bytes(d[8..12].try_into().unwrap_or_default());
     let t_us = u64::from_le_bytes(d[16..24].try_into().unwrap_or_default());
@@ -65,7 +65,7 @@ pub fn parse(d: &[u8]) -> Parsed {
     let y = f32::from_le_bytes(d[28..32].try_into().unwrap_or_default());
     let valid = flags & FLAG_VALID != 0;
     if valid && !(x.is_finite() && y.is_finite()) {
-        return Parsed::Dropped(Drop::NonFinite);
+        return Parsed::Dropped(DropReason::NonFinite);
     }
     Parsed::Sample(Raw {
         t_us,
@@ -111,20 +111,23 @@ mod tests {
             f(&mut v);
             parse(&v)
         };
-        assert_eq!(parse(&[]), Parsed::Dropped(Drop::Empty));
-        assert_eq!(parse(&good[..31]), Parsed::Dropped(Drop::Truncated));
-        assert_eq!(parse(&good[..3]), Parsed::Dropped(Drop::Truncated));
-        assert_eq!(with(&|v| v.push(0)), Parsed::Dropped(Drop::Oversized));
-        assert_eq!(with(&|v| v[0] = b'X'), Parsed::Dropped(Drop::BadMagic));
-        assert_eq!(with(&|v| v[4] = 2), Parsed::Dropped(Drop::BadVersion));
-        assert_eq!(with(&|v| v[6] = 4), Parsed::Dropped(Drop::BadFlags));
+        assert_eq!(parse(&[]), Parsed::Dropped(DropReason::Empty));
+        assert_eq!(parse(&good[..31]), Parsed::Dropped(DropReason::Truncated));
+        assert_eq!(parse(&good[..3]), Parsed::Dropped(DropReason::Truncated));
+        assert_eq!(with(&|v| v.push(0)), Parsed::Dropped(DropReason::Oversized));
+        assert_eq!(
+            with(&|v| v[0] = b'X'),
+            Parsed::Dropped(DropReason::BadMagic)
+        );
+        assert_eq!(with(&|v| v[4] = 2), Parsed::Dropped(DropReason::BadVersion));
+        assert_eq!(with(&|v| v[6] = 4), Parsed::Dropped(DropReason::BadFlags));
         assert_eq!(
             with(&|v| v[24..28].copy_from_slice(&f32::NAN.to_le_bytes())),
-            Parsed::Dropped(Drop::NonFinite)
+            Parsed::Dropped(DropReason::NonFinite)
         );
         assert_eq!(
             with(&|v| v[28..32].copy_from_slice(&f32::INFINITY.to_le_bytes())),
-            Parsed::Dropped(Drop::NonFinite)
+            Parsed::Dropped(DropReason::NonFinite)
         );
         // An invalid sample may carry NaN.
         assert!(matches!(

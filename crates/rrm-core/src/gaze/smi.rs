@@ -7,7 +7,7 @@
 //! no eye is invalid. Other `ET_` lines (calibration, `ET_FRM`, `ET_STR` echoes...) are
 //! well-formed but carry no sample. The timestamp is the tracker clock in microseconds.
 
-use super::{Drop, Parsed, Raw};
+use super::{DropReason, Parsed, Raw};
 
 /// Longest line accepted, bytes.
 pub const MAX_LINE: usize = 1024;
@@ -16,27 +16,27 @@ pub const MAX_LINE: usize = 1024;
 pub const START: &[u8] = b"ET_STR\n";
 pub const STOP: &[u8] = b"ET_EST\n";
 
-fn num(tok: Option<&str>) -> Result<f64, Drop> {
-    let t = tok.ok_or(Drop::Truncated)?;
-    let v: f64 = t.parse().map_err(|_| Drop::Garbage)?;
+fn num(tok: Option<&str>) -> Result<f64, DropReason> {
+    let t = tok.ok_or(DropReason::Truncated)?;
+    let v: f64 = t.parse().map_err(|_| DropReason::Garbage)?;
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Drop::NonFinite)
+        Err(DropReason::NonFinite)
     }
 }
 
 /// Parses one line (without its terminator).
 pub fn parse_line(line: &[u8]) -> Parsed {
     if line.len() > MAX_LINE {
-        return Parsed::Dropped(Drop::Oversized);
+        return Parsed::Dropped(DropReason::Oversized);
     }
     let Ok(text) = std::str::from_utf8(line) else {
-        return Parsed::Dropped(Drop::Garbage);
+        return Parsed::Dropped(DropReason::Garbage);
     };
     let mut tok = text.split_ascii_whitespace();
     let Some(head) = tok.next() else {
-        return Parsed::Dropped(Drop::Empty);
+        return Parsed::Dropped(DropReason::Empty);
     };
     if head != "ET_SPL" {
         let command = head.len() > 3
@@ -47,7 +47,7 @@ pub fn parse_line(line: &[u8]) -> Parsed {
         return if command {
             Parsed::Ignored
         } else {
-            Parsed::Dropped(Drop::Garbage)
+            Parsed::Dropped(DropReason::Garbage)
         };
     }
     match sample(&mut tok) {
@@ -56,13 +56,13 @@ pub fn parse_line(line: &[u8]) -> Parsed {
     }
 }
 
-fn sample<'a>(tok: &mut impl Iterator<Item = &'a str>) -> Result<Raw, Drop> {
-    let ts = tok.next().ok_or(Drop::Truncated)?;
+fn sample<'a>(tok: &mut impl Iterator<Item = &'a str>) -> Result<Raw, DropReason> {
+    let ts = tok.next().ok_or(DropReason::Truncated)?;
     if ts.is_empty() || ts.len() > 20 || !ts.bytes().all(|b| b.is_ascii_digit()) {
-        return Err(Drop::BadTimestamp);
+        return Err(DropReason::BadTimestamp);
     }
-    let t_us: u64 = ts.parse().map_err(|_| Drop::BadTimestamp)?;
-    let eye = tok.next().ok_or(Drop::Truncated)?;
+    let t_us: u64 = ts.parse().map_err(|_| DropReason::BadTimestamp)?;
+    let eye = tok.next().ok_or(DropReason::Truncated)?;
     let eyes: Vec<(f64, f64)> = match eye.to_ascii_lowercase().as_str() {
         "l" | "r" => {
             let x = num(tok.next())?;
@@ -73,7 +73,7 @@ fn sample<'a>(tok: &mut impl Iterator<Item = &'a str>) -> Result<Raw, Drop> {
             let (yl, yr) = (num(tok.next())?, num(tok.next())?);
             vec![(xl, yl), (xr, yr)]
         }
-        _ => return Err(Drop::Garbage),
+        _ => return Err(DropReason::Garbage),
     };
     let seen: Vec<_> = eyes
         .into_iter()
@@ -102,13 +102,13 @@ fn sample<'a>(tok: &mut impl Iterator<Item = &'a str>) -> Result<Raw, Drop> {
 /// datagram yields one `Empty` drop.
 pub fn parse_datagram(d: &[u8], mut each: impl FnMut(Parsed)) {
     if d.is_empty() {
-        each(Parsed::Dropped(Drop::Empty));
+        each(Parsed::Dropped(DropReason::Empty));
         return;
     }
     for line in d.split(|&b| b == b'\n') {
         let line = line.strip_suffix(b"\r").unwrap_or(line);
         if line.iter().all(|b| b.is_ascii_whitespace()) && !line.is_empty() {
-            each(Parsed::Dropped(Drop::Garbage));
+            each(Parsed::Dropped(DropReason::Garbage));
         } else if !line.is_empty() {
             each(parse_line(line));
         }
@@ -160,35 +160,38 @@ mod tests {
         ] {
             assert_eq!(
                 parse_line(g),
-                Parsed::Dropped(Drop::Garbage),
+                Parsed::Dropped(DropReason::Garbage),
                 "{:?}",
                 String::from_utf8_lossy(g)
             );
         }
         assert_eq!(
             parse_line(b"ET_SPL 100 b 1 2 3"),
-            Parsed::Dropped(Drop::Truncated)
+            Parsed::Dropped(DropReason::Truncated)
         );
-        assert_eq!(parse_line(b"ET_SPL"), Parsed::Dropped(Drop::Truncated));
+        assert_eq!(
+            parse_line(b"ET_SPL"),
+            Parsed::Dropped(DropReason::Truncated)
+        );
         assert_eq!(
             parse_line(b"ET_SPL 100 l nan 2"),
-            Parsed::Dropped(Drop::NonFinite)
+            Parsed::Dropped(DropReason::NonFinite)
         );
         assert_eq!(
             parse_line(b"ET_SPL 100 l 1 inf"),
-            Parsed::Dropped(Drop::NonFinite)
+            Parsed::Dropped(DropReason::NonFinite)
         );
         assert_eq!(
             parse_line(b"ET_SPL -5 l 1 2"),
-            Parsed::Dropped(Drop::BadTimestamp)
+            Parsed::Dropped(DropReason::BadTimestamp)
         );
         assert_eq!(
             parse_line(b"ET_SPL 99999999999999999999999 l 1 2"),
-            Parsed::Dropped(Drop::BadTimestamp)
+            Parsed::Dropped(DropReason::BadTimestamp)
         );
         assert_eq!(
             parse_line(&[b'A'; MAX_LINE + 1]),
-            Parsed::Dropped(Drop::Oversized)
+            Parsed::Dropped(DropReason::Oversized)
         );
     }
 
@@ -202,7 +205,7 @@ mod tests {
         assert_eq!(got[2], Parsed::Ignored);
         got.clear();
         parse_datagram(b"", |p| got.push(p));
-        assert_eq!(got, vec![Parsed::Dropped(Drop::Empty)]);
+        assert_eq!(got, vec![Parsed::Dropped(DropReason::Empty)]);
     }
 
     /// Seeded random mutations of sample lines through the parser and a feed.

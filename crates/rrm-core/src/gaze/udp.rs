@@ -167,7 +167,7 @@ fn receive(socket: &UdpSocket, format: Format, feed: &Feed, stop: &AtomicBool, e
     let mut buf = vec![0u8; BUF];
     while !stop.load(Ordering::Relaxed) {
         match socket.recv_from(&mut buf) {
-            Ok((n, _)) => {
+            Ok((n, peer)) => {
                 if stop.load(Ordering::Relaxed) {
                     break;
                 }
@@ -175,10 +175,14 @@ fn receive(socket: &UdpSocket, format: Format, feed: &Feed, stop: &AtomicBool, e
                 let d = &buf[..n];
                 match format {
                     Format::Native => {
-                        feed.ingest(native::parse(d), arrival);
+                        feed.ingest_from(native::parse(d), arrival, || {
+                            format!("{n}-byte datagram from {peer}")
+                        });
                     }
                     Format::Smi => smi::parse_datagram(d, |p| {
-                        feed.ingest(p, arrival);
+                        feed.ingest_from(p, arrival, || {
+                            format!("line in a {n}-byte datagram from {peer}")
+                        });
                     }),
                 }
             }
