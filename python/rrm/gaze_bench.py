@@ -126,4 +126,5 @@ def run_gaze_bench(
         p50, p99, mx = _pct(lat)
         print(f"| send->frame with fovea at it | {len(lat)} | {p50:.0f} | {p99:.0f} | {mx:.0f} |")
     print()
-    print(f"mean frame time {frame_ms:.2f} ms (the frame latency is bounded by about two frames)")
+    print(f"mean frame time {frame_ms:.2f} ms while measuring (the frame latency includes the")
+    print("frame in flight when the sample arrived, and the frame that then uses it)")
