@@ -10,7 +10,7 @@ from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & B
     img = r.step()          # (H, W, 4) uint8
 """
 
-from . import scenes
+from . import gaze, scenes
 from ._core import DeviceError, Mesh, Renderer, Scene, adapters, trace, trace_reference
 from .mesh import load_mesh
 
@@ -20,6 +20,7 @@ __all__ = [
     "Renderer",
     "Scene",
     "adapters",
+    "gaze",
     "load_mesh",
     "scenes",
     "trace",

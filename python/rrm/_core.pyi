@@ -1,3 +1,4 @@
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -42,6 +43,179 @@ def trace_reference(
     *,
     brute_force: bool = False,
 ) -> dict[str, np.ndarray]: ...
+# Gaze (wrapped by rrm.gaze)
+def gaze_synthetic_trace(
+    duration_s: float,
+    rate_hz: float,
+    size_px: tuple[float, float],
+    screen_size_m: tuple[float, float],
+    viewing_distance_m: float,
+    seed: int,
+    blinks_per_min: float,
+) -> dict[str, npt.NDArray[np.generic]]: ...
+def gaze_load_trace(path: str) -> dict[str, npt.NDArray[np.generic]]: ...
+def gaze_parse_hid_report(descriptor: bytes, report: bytes) -> dict[str, int | bool]: ...
+def gaze_hid_example(timestamp_us: int, gaze_x: int, gaze_y: int) -> tuple[bytes, bytes]: ...
+def gaze_native_datagram(
+    seq: int, t_us: int, x: float, y: float, valid: bool = True, normalised: bool = False
+) -> bytes: ...
+def gaze_clock_ns() -> int: ...
+
+class Sample:
+    @property
+    def x(self) -> float: ...
+    @property
+    def y(self) -> float: ...
+    @property
+    def raw_x(self) -> float: ...
+    @property
+    def raw_y(self) -> float: ...
+    @property
+    def t_us(self) -> int: ...
+    @property
+    def valid(self) -> bool: ...
+    @property
+    def stale(self) -> bool: ...
+    @property
+    def saccade(self) -> bool: ...
+    @property
+    def seq(self) -> int | None: ...
+    @property
+    def arrival_ns(self) -> int: ...
+    @property
+    def available_ns(self) -> int: ...
+
+class Mapping:
+    def __init__(
+        self,
+        tracker_size: tuple[float, float] = (1920.0, 1080.0),
+        window_offset: tuple[float, float] = (0.0, 0.0),
+        window_size: tuple[float, float] | None = None,
+        render_size: tuple[float, float] | None = None,
+    ) -> None: ...
+    @property
+    def tracker_size(self) -> tuple[float, float]: ...
+    @property
+    def window_offset(self) -> tuple[float, float]: ...
+    @property
+    def window_size(self) -> tuple[float, float]: ...
+    @property
+    def render_size(self) -> tuple[float, float]: ...
+    def to_render(self, x: float, y: float, normalised: bool = False) -> tuple[float, float]: ...
+
+class FilterConfig:
+    def __init__(
+        self,
+        *,
+        enabled: bool = True,
+        min_cutoff: float = 1.0,
+        beta: float = 0.3,
+        d_cutoff: float = 1.0,
+        saccade_deg_s: float = 100.0,
+        velocity_cutoff_hz: float = 40.0,
+        saccade_passthrough: bool = True,
+        reset_gap_ms: float = 100.0,
+    ) -> None: ...
+    def as_dict(self) -> dict[str, float | bool]: ...
+
+class OneEuroFilter:
+    def __init__(
+        self, min_cutoff: float = 1.0, beta: float = 0.3, d_cutoff: float = 1.0
+    ) -> None: ...
+    def __call__(self, t_s: float, x: float) -> float: ...
+    def filter(
+        self, t_s: npt.NDArray[np.float64], x: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]: ...
+    def reset(self) -> None: ...
+
+class Source:
+    def latest(self) -> Sample | None: ...
+    @property
+    def stale(self) -> bool: ...
+    def stats(self) -> dict[str, object]: ...
+    @property
+    def running(self) -> bool: ...
+    @property
+    def mapping(self) -> Mapping: ...
+    @property
+    def filter(self) -> FilterConfig: ...
+    def close(self) -> None: ...
+    def __enter__(self) -> Source: ...
+    def __exit__(self, *args: object) -> None: ...
+
+class UdpSource(Source):
+    def __init__(
+        self,
+        port: int = 0,
+        format: str = "native",
+        host: str = "127.0.0.1",
+        *,
+        tracker: tuple[str, int] | None = None,
+        mapping: Mapping | None = None,
+        filter: FilterConfig | None = None,
+        stale_ms: float = 100.0,
+        screen_size_m: tuple[float, float] = (0.5313, 0.2989),
+        viewing_distance_m: float = 0.6,
+    ) -> None: ...
+    @property
+    def port(self) -> int: ...
+    @property
+    def host(self) -> str: ...
+    @property
+    def format(self) -> str: ...
+
+class ReplaySource(Source):
+    def __init__(
+        self,
+        csv_path: str | os.PathLike[str],
+        speed: float = 1.0,
+        *,
+        loop: bool = False,
+        mapping: Mapping | None = None,
+        filter: FilterConfig | None = None,
+        stale_ms: float = 100.0,
+        screen_size_m: tuple[float, float] = (0.5313, 0.2989),
+        viewing_distance_m: float = 0.6,
+    ) -> None: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def done(self) -> bool: ...
+
+class PushSource(Source):
+    def __init__(
+        self,
+        *,
+        descriptor: bytes | None = None,
+        mapping: Mapping | None = None,
+        filter: FilterConfig | None = None,
+        stale_ms: float = 100.0,
+        screen_size_m: tuple[float, float] = (0.5313, 0.2989),
+        viewing_distance_m: float = 0.6,
+        check_clock: bool = True,
+    ) -> None: ...
+    def push(
+        self,
+        x: float,
+        y: float,
+        t_us: int,
+        valid: bool = True,
+        *,
+        seq: int | None = None,
+        normalised: bool = False,
+    ) -> bool: ...
+    def push_report(self, report: bytes) -> bool: ...
+
+def gaze_remap(
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    src_size_px: tuple[float, float],
+    src_screen_m: tuple[float, float],
+    src_distance_m: float,
+    dst_size_px: tuple[float, float],
+    dst_screen_m: tuple[float, float],
+    dst_distance_m: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 
 class Scene:
     @staticmethod
@@ -84,6 +258,7 @@ class Renderer:
     @property
     def config(self) -> dict[str, object]: ...
     def set_gaze(self, x: float, y: float) -> None: ...
+    def attach_gaze(self, source: object | None) -> None: ...
     @property
     def gaze(self) -> tuple[float, float]: ...
     def set_camera(

@@ -4,6 +4,7 @@
 
 pub mod bvh;
 pub mod error;
+pub mod gaze;
 pub mod gpu;
 pub mod mesh;
 pub mod query;
