@@ -30,6 +30,8 @@ class Renderer:
         block: tuple[int, int] | None = None,
         screen_size_m: tuple[float, float] | None = None,
         viewing_distance_m: float | None = None,
+        mode: str | None = None,
+        upsample: str | None = None,
     ) -> None: ...
     @property
     def config(self) -> dict[str, object]: ...

@@ -14,6 +14,11 @@ fn div_u(a: u32, b: u32) -> u32 {
     return q;
 }
 
+// Set by scheduled_block for block_pixel: whether this invocation is a peripheral unit of the
+// spatial-degradation baseline (frame.mode 1), and its cycle group.
+var<private> degraded_unit: bool;
+var<private> degraded_group: vec2<u32>;
+
 fn linear_id(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WG + lid;
 }
@@ -24,6 +29,7 @@ fn linear_id(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
 // One invocation traces a whole block: on CPU backends each invocation has a fixed cost that a
 // one-pixel work unit pays per pixel.
 fn scheduled_block(inv: u32, out_b: ptr<function, vec2<u32>>) -> bool {
+    degraded_unit = false;
     let n_fovea = frame.fovea_size.x * frame.fovea_size.y;
     var b: vec2<i32>;
     if (inv < n_fovea) {
@@ -35,7 +41,14 @@ fn scheduled_block(inv: u32, out_b: ptr<function, vec2<u32>>) -> bool {
             return false;
         }
         let gy = div_u(g, frame.groups.x);
-        b = vec2<i32>(vec2<u32>(g - gy * frame.groups.x, gy) * frame.group + frame.cell);
+        let gg = vec2<u32>(g - gy * frame.groups.x, gy);
+        if (frame.mode != 0u) {
+            degraded_unit = true;
+            degraded_group = gg;
+            *out_b = gg;
+            return true;
+        }
+        b = vec2<i32>(gg * frame.group + frame.cell);
         let rel = b - frame.fovea_origin;
         if (all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size))) {
             return false;
@@ -49,11 +62,30 @@ fn scheduled_block(inv: u32, out_b: ptr<function, vec2<u32>>) -> bool {
 }
 
 // Pixel k of block b (row-major inside the block); false where the block overhangs the image.
+// A degraded peripheral unit instead traces pixel frame.cell of each of its bw x bh cells of
+// gw x gh pixels (the same ray count as RRM), clamped into the image, unless the fovea has it.
 fn block_pixel(b: vec2<u32>, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
     let ky = div_u(k, frame.block.x);
-    let p = b * frame.block + vec2<u32>(k - ky * frame.block.x, ky);
+    let kk = vec2<u32>(k - ky * frame.block.x, ky);
+    if (degraded_unit) {
+        let origin = (degraded_group * frame.block + kk) * frame.group;
+        if (any(origin >= frame.size)) {
+            return false;
+        }
+        let p = min(origin + frame.cell, frame.size - vec2<u32>(1u));
+        *out_px = p;
+        return !in_fovea_px(p);
+    }
+    let p = b * frame.block + kk;
     *out_px = p;
     return all(p < frame.size);
+}
+
+// Whether pixel p lies in this frame's foveal rectangle (which is block-aligned).
+fn in_fovea_px(p: vec2<u32>) -> bool {
+    let b = vec2<i32>(vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y)));
+    let rel = b - frame.fovea_origin;
+    return all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size));
 }
 
 fn camera_ray(px: vec2<u32>) -> vec3<f32> {

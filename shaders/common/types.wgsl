@@ -39,7 +39,8 @@ struct Frame {
     fovea_size: vec2<u32>,     // foveal rectangle in blocks; 0 x 0 for none
     frame: u32,                // frame index written to last_refresh
     queue_capacity: u32,       // rays each secondary queue holds
-    _pad: vec2<u32>,
+    mode: u32,                 // 0 RRM; 1 spatial-degradation baseline (cell = traced pixel in each group-sized cell)
+    upsample: u32,             // baseline upsample: 0 nearest, 1 blur (tent filter)
 }
 
 struct Sphere {

@@ -101,7 +101,8 @@ fn mirrors() -> Vec<Mirror> {
                 ("fovea_size", offset_of!(FrameGpu, fovea_size)),
                 ("frame", offset_of!(FrameGpu, frame)),
                 ("queue_capacity", offset_of!(FrameGpu, queue_capacity)),
-                ("_pad", offset_of!(FrameGpu, _pad)),
+                ("mode", offset_of!(FrameGpu, mode)),
+                ("upsample", offset_of!(FrameGpu, upsample)),
             ],
         },
         Mirror {

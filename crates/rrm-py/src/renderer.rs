@@ -5,7 +5,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::render::NEVER;
-use rrm_core::rrm::Display;
+use rrm_core::rrm::{Display, Mode, Upsample};
 use rrm_core::scene::{Camera, ObjectUpdate};
 use rrm_core::{RefreshOrder, Renderer};
 
@@ -73,7 +73,8 @@ impl PyRenderer {
 
     /// Changes any subset of the schedule between frames; nothing on the GPU is rebuilt.
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
-                        screen_size_m = None, viewing_distance_m = None))]
+                        screen_size_m = None, viewing_distance_m = None, mode = None,
+                        upsample = None))]
     fn configure(
         &mut self,
         group: Option<Bound<'_, PyAny>>,
@@ -82,6 +83,8 @@ impl PyRenderer {
         block: Option<Bound<'_, PyAny>>,
         screen_size_m: Option<Bound<'_, PyAny>>,
         viewing_distance_m: Option<f64>,
+        mode: Option<&str>,
+        upsample: Option<&str>,
     ) -> PyResult<()> {
         let mut c = self.inner.schedule().config.clone();
         if let Some(g) = group {
@@ -115,6 +118,12 @@ impl PyRenderer {
         if let Some(d) = viewing_distance_m {
             c.display.distance_m = d as f32;
         }
+        if let Some(m) = mode {
+            c.mode = Mode::parse(m).map_err(to_py)?;
+        }
+        if let Some(u) = upsample {
+            c.upsample = Upsample::parse(u).map_err(to_py)?;
+        }
         self.inner.configure(c).map_err(to_py)
     }
 
@@ -133,6 +142,8 @@ impl PyRenderer {
         d.set_item("fovea_blocks", s.fovea_blocks)?;
         d.set_item("screen_size_m", (c.display.width_m, c.display.height_m))?;
         d.set_item("viewing_distance_m", c.display.distance_m)?;
+        d.set_item("mode", c.mode.name())?;
+        d.set_item("upsample", c.upsample.name())?;
         Ok(d)
     }
 

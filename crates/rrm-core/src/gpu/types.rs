@@ -29,7 +29,8 @@ pub struct FrameGpu {
     pub fovea_size: [u32; 2], // foveal rectangle in blocks; 0 x 0 for none
     pub frame: u32,       // frame index written to last_refresh
     pub queue_capacity: u32, // rays each secondary queue holds
-    pub _pad: [u32; 2],
+    pub mode: u32, // 0 RRM; 1 spatial-degradation baseline (cell = traced pixel in each group-sized cell)
+    pub upsample: u32, // baseline upsample: 0 nearest, 1 blur (tent filter)
 }
 
 #[repr(C)]

@@ -2,12 +2,13 @@
 
 mod buffers;
 mod timing;
+pub mod upsample;
 
 use crate::error::{check_finite, invalid, Result};
 use crate::gpu::pipelines::Pipelines;
 use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEVELS, WG};
 use crate::gpu::Gpu;
-use crate::rrm::{FramePlan, Schedule, ScheduleConfig};
+use crate::rrm::{FramePlan, Mode, Schedule, ScheduleConfig};
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
 use buffers::{readback_buffer, Scratch, Target, PASS_STRIDE};
 use bytemuck::Zeroable;
@@ -59,6 +60,8 @@ pub struct Renderer {
     stats: FrameStats,
     /// The last frame's schedule and plan while its counters and timestamps are still unread.
     stats_pending: Option<(Schedule, FramePlan)>,
+    /// The spatial-degradation baseline's pass, built on the first degraded frame.
+    upsample: Option<upsample::Upsample>,
 }
 
 fn uniform_buffer(gpu: &Gpu, label: &str, size: usize) -> wgpu::Buffer {
@@ -117,7 +120,8 @@ impl Renderer {
             "control readback",
             std::mem::size_of::<ControlGpu>() as u64,
         );
-        let timer = Timer::new(&gpu, features.max_depth + 2);
+        // primary, the secondary levels, resolve, upsample
+        let timer = Timer::new(&gpu, features.max_depth + 3);
         gpu.take_error()?;
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
@@ -143,6 +147,7 @@ impl Renderer {
             timer,
             stats: FrameStats::default(),
             stats_pending: None,
+            upsample: None,
         })
     }
 
@@ -217,7 +222,8 @@ impl Renderer {
             fovea_size: [schedule.fovea_blocks.0, schedule.fovea_blocks.1],
             frame: frame as u32,
             queue_capacity: self.scratch.queue_capacity,
-            _pad: [0; 2],
+            mode: c.mode.gpu(),
+            upsample: c.upsample.gpu(),
         }
     }
 
@@ -241,6 +247,11 @@ impl Renderer {
         } else {
             self.schedule.clone()
         };
+        let degraded = schedule.config.mode == Mode::Degraded;
+        if degraded && self.upsample.is_none() {
+            let up = upsample::Upsample::new(&self.gpu, &self.pipelines, &self.features)?;
+            self.upsample = Some(up);
+        }
         let plan = schedule.plan(self.gaze, self.frame);
         let fu = self.frame_uniform(&schedule, &plan, self.frame);
         if full && self.full_target.is_none() {
@@ -320,6 +331,12 @@ impl Renderer {
                 pass(&mut enc, "secondary", sec, level, true);
             }
             pass(&mut enc, "resolve", res, 0, false);
+        }
+        if let Some(up) = self.upsample.as_ref().filter(|_| degraded) {
+            let ts = self.timer.as_ref().and_then(|t| t.writes(pass_index));
+            let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+            up.encode(&mut enc, globals, &target.bind_group, &schedule, ts, max);
+            pass_index += 1;
         }
         let passes = pass_index;
         if let Some(t) = self.timer.as_mut() {
@@ -403,6 +420,9 @@ impl Renderer {
                 names.extend((1..=depth).map(|d| format!("secondary{d}")));
                 if depth > 0 {
                     names.push("resolve".into());
+                }
+                if schedule.config.mode == Mode::Degraded {
+                    names.push("upsample".into());
                 }
                 self.stats.gpu_ms = names.into_iter().zip(ms).collect();
             }

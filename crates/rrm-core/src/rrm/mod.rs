@@ -3,6 +3,9 @@
 
 use crate::error::{invalid, Result};
 
+pub mod degraded;
+pub use degraded::{Mode, Upsample};
+
 /// Physical display the image is shown on, full screen. Pixels per degree follow from it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Display {
@@ -129,6 +132,9 @@ pub struct ScheduleConfig {
     /// Foveal radius in degrees of visual angle; 0 for no fovea.
     pub fovea_deg: f32,
     pub display: Display,
+    /// RRM, or the spatial-degradation baseline with the same ray budget (degraded.rs).
+    pub mode: Mode,
+    pub upsample: Upsample,
 }
 
 impl Default for ScheduleConfig {
@@ -139,6 +145,8 @@ impl Default for ScheduleConfig {
             order: RefreshOrder::Serpentine,
             fovea_deg: 5.0,
             display: Display::default(),
+            mode: Mode::Rrm,
+            upsample: Upsample::Nearest,
         }
     }
 }
@@ -152,6 +160,8 @@ impl ScheduleConfig {
             order: RefreshOrder::Horizontal,
             fovea_deg: 0.0,
             display: Display::default(),
+            mode: Mode::Rrm,
+            upsample: Upsample::Nearest,
         }
     }
 }
@@ -271,7 +281,11 @@ impl Schedule {
         let gw = self.config.group.0;
         FramePlan {
             fovea_origin: (ox, oy),
-            cell: (c % gw, c / gw),
+            cell: match self.config.mode {
+                Mode::Rrm => (c % gw, c / gw),
+                // The phase never advances; `cell` is the traced pixel's offset in its cell.
+                Mode::Degraded => self.degraded_phase(),
+            },
         }
     }
 
@@ -288,6 +302,9 @@ impl Schedule {
     /// Pixels the frame traces: the on-screen foveal pixels plus this frame's block of every
     /// group outside the fovea. Used for ray counts in the stats.
     pub fn traced_pixels(&self, plan: &FramePlan) -> u64 {
+        if self.config.mode == Mode::Degraded {
+            return self.degraded_traced_pixels(plan);
+        }
         let (bw, bh) = self.config.block;
         let (gw, gh) = self.config.group;
         let block_px = |bx: i64, by: i64| -> u64 {
