@@ -1,4 +1,4 @@
-"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm adapters`."""
+"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm eval`, `rrm adapters`."""
 
 from __future__ import annotations
 
@@ -35,6 +35,12 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--grid", type=_pair, default=(4, 3), help="foveal positions NXxNY")
     b.add_argument("--device", default="auto")
 
+    e = sub.add_parser("eval", help="speed against error: RRM and the degraded baseline, report")
+    e.add_argument("--out", default="out/eval", help="folder for the report (default: out/eval)")
+    e.add_argument("--quick", action="store_true", help="the same pipeline, tiny (CI, < 2 min)")
+    e.add_argument("--gaze", default="synthetic", choices=("synthetic", "recorded"))
+    e.add_argument("--device", default="auto")
+
     sub.add_parser("adapters", help="list the Vulkan adapters")
 
     a = p.parse_args(argv)
@@ -58,6 +64,11 @@ def main(argv: list[str] | None = None) -> int:
                 a.device,
                 a.block,
             )
+        elif a.cmd == "eval":
+            from .eval import run
+
+            cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
+            run(a.out, a.quick, gaze=a.gaze, device=a.device, command=cmd)
         else:
             from . import adapters
 

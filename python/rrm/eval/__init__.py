@@ -1,0 +1,116 @@
+"""Speed against error: RRM and the spatial-degradation baseline on the same frames.
+
+    import rrm.eval
+    report = rrm.eval.run("out/eval", quick=True)   # -> Path of report.md
+
+`rrm eval [--quick] --out DIR` runs the same from the command line. Modules: metrics (PSNR, SSIM,
+FLIP over masks), sequences (scenes in motion, gaze per frame), baseline (the configurations, the
+equal-speedup comparison), speed (the paper's frame-rate method), sweep (the error pass),
+report (Markdown, plots, JSON/CSV).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from .baseline import GROUPS, Config, default_configs
+from .metrics import Display, fovvdp_available
+from .report import write_report
+from .sequences import default_sequences, gaze_per_frame
+from .speed import measure_speed
+from .sweep import new_renderer, render_references, run_config
+
+__all__ = ["Config", "Settings", "run"]
+
+
+@dataclass
+class Settings:
+    """What a run does. The defaults fit the 15-minute budget on the project's 2-core lavapipe
+    machine: errors at 640x360 (FLIP on every 8th moving frame), speed at 1080p."""
+
+    size: tuple[int, int] = (640, 360)
+    screen_size_m: tuple[float, float] = (0.5313, 0.2989)
+    viewing_distance_m: float = 0.6
+    moving_frames: int = 120
+    still_tail: int = 2
+    stride: int = 8
+    gaze: str = "synthetic"
+    speed_size: tuple[int, int] = (1920, 1080)
+    speed_grid: tuple[int, int] = (3, 3)
+    speed_frames: int = 3
+    quick: bool = False
+    configs: list[Config] = field(default_factory=default_configs)
+
+    @classmethod
+    def for_quick(cls) -> Settings:
+        return cls(size=(192, 108), moving_frames=16, stride=4, speed_size=(320, 180),
+                   speed_grid=(2, 1), speed_frames=2, quick=True,
+                   configs=default_configs(quick=True))  # fmt: skip
+
+
+def _stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run(
+    out: str | Path,
+    quick: bool = False,
+    *,
+    gaze: str = "synthetic",
+    device: str = "auto",
+    settings: Settings | None = None,
+    log: Callable[[str], None] | None = _stderr,
+    command: str = "rrm.eval.run",
+) -> Path:
+    """Runs the evaluation and writes `out`/report.md with its plots; returns the report's path."""
+    s = settings or (Settings.for_quick() if quick else Settings())
+    s.gaze = gaze
+    say = log or (lambda m: None)
+    t0 = time.perf_counter()
+    display = Display(s.size[0], s.size[1], tuple(s.screen_size_m), s.viewing_distance_m)
+    max_n = max(c.n for c in s.configs)
+    results, speeds, refs, adapter = [], {}, {}, "?"
+    seqs = default_sequences(s.moving_frames)
+    for seq in seqs:
+        configs = s.configs if seq is seqs[0] else _subset(s.configs)
+        say(f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
+            f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
+
+        def setup(r, seq=seq):
+            r.configure(screen_size_m=s.screen_size_m, viewing_distance_m=s.viewing_distance_m)
+            seq.apply(r, 0)
+
+        sp, adapter = measure_speed(seq.scene(), configs, *s.speed_size, s.speed_grid,
+                                    s.speed_frames, device, setup=setup, log=say)  # fmt: skip
+        for c, v in sp.items():
+            speeds[(seq.name, c)] = v
+        say(f"rrm eval: {seq.name}: references ({time.perf_counter() - t0:.0f} s)")
+        r = new_renderer(seq, display, device)
+        ref = render_references(r, seq, say)
+        refs[seq.name] = ref[seq.moving_frames - 1]
+        g = gaze_per_frame(gaze, s.moving_frames + max_n + s.still_tail, display, seq.fps)
+        for i, c in enumerate(configs):
+            t = time.perf_counter()
+            res = run_config(r, seq, c, ref, g, display, s.stride, s.still_tail)
+            results.append(res)
+            say(f"[{i + 1}/{len(configs)}] {seq.name}: {c.label}: speedup "
+                f"{sp[c].speedup:.2f}x, peripheral FLIP {res.moving_mean('flip'):.3f} "
+                f"({time.perf_counter() - t:.1f} s, total {time.perf_counter() - t0:.0f} s)")  # fmt: skip
+    meta = {**asdict(s), "configs": len(s.configs), "adapter": adapter, "quick": s.quick,
+            "ppd": display.pixels_per_degree, "fovvdp": fovvdp_available(),
+            "elapsed_s": time.perf_counter() - t0, "command": command,
+            "sequences": [q.name for q in seqs], "groups": {str(k): v for k, v in GROUPS.items()}}  # fmt: skip
+    path = write_report(Path(out), results, speeds, refs, meta)
+    say(f"rrm eval: wrote {path} ({time.perf_counter() - t0:.0f} s)")
+    return path
+
+
+def _subset(configs: list[Config]) -> list[Config]:
+    """The second sequence's configurations: 5 degrees, N in {4, 12, 48} where present."""
+    keep = [c for c in configs if c.fovea_deg == 5.0 and c.n in (4, 12, 48)]
+    keep = [c for c in keep if c.mode == "degraded" or c.order == "serpentine"]
+    return keep or configs

@@ -1,0 +1,95 @@
+"""The configurations under test and the like-for-like comparison with the spatial-degradation
+baseline (the paper's Fig. 8): the periphery traced every frame at one ray per gw x gh pixel cell
+and upsampled (`Renderer.configure(mode="degraded", upsample="nearest" | "blur")`), which traces
+the same number of rays per frame as RRM with group gw x gh."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._core import Renderer
+
+# Near-square cycle groups for the paper's range of N (gw x gh blocks; the paper's default 3x4).
+GROUPS: dict[int, tuple[int, int]] = {
+    1: (1, 1),
+    2: (1, 2),
+    4: (2, 2),
+    6: (2, 3),
+    12: (3, 4),
+    20: (4, 5),
+    48: (6, 8),
+    132: (11, 12),
+}
+ORDERS = ("serpentine", "horizontal", "scattered")
+UPSAMPLES = ("nearest", "blur")
+FOVEAE_DEG = (2.5, 5.0, 10.0)
+BLOCK = (2, 2)  # the renderer's default work unit, for every configuration
+
+
+@dataclass(frozen=True)
+class Config:
+    """One point of the sweep: RRM with an order, or the baseline with an upsample filter."""
+
+    mode: str  # "rrm" | "degraded"
+    n: int
+    fovea_deg: float = 5.0
+    order: str = "serpentine"  # RRM only
+    upsample: str = "nearest"  # baseline only
+
+    @property
+    def group(self) -> tuple[int, int]:
+        return GROUPS[self.n]
+
+    @property
+    def family(self) -> str:
+        return f"RRM {self.order}" if self.mode == "rrm" else f"baseline {self.upsample}"
+
+    @property
+    def label(self) -> str:
+        return f"{self.family}, N={self.n}, fovea {self.fovea_deg:g} deg"
+
+    def apply(self, r: Renderer) -> None:
+        kw = {"order": self.order} if self.mode == "rrm" else {"upsample": self.upsample}
+        r.configure(group=self.group, fovea_deg=self.fovea_deg, mode=self.mode, block=BLOCK, **kw)
+
+
+def default_configs(quick: bool = False) -> list[Config]:
+    """The sweep: at a 5 degree fovea every N with every order and with both baseline filters (at
+    N = 1 the orders and the filters are all the same image, so once each); at 2.5 and 10 degrees
+    N in {4, 12, 48} for RRM (serpentine) and both filters. `quick`: a few points."""
+    if quick:
+        ns = (1, 4, 12)
+        out = [Config("rrm", n) for n in ns] + [Config("degraded", n) for n in ns]
+        return out + [Config("degraded", 12, upsample="blur"), Config("rrm", 12, order="scattered")]
+    out: list[Config] = []
+    for n in GROUPS:
+        out += [Config("rrm", n, order=o) for o in (ORDERS if n > 1 else ORDERS[:1])]
+        out += [Config("degraded", n, upsample=u) for u in (UPSAMPLES if n > 1 else UPSAMPLES[:1])]
+    for f in (2.5, 10.0):
+        for n in (4, 12, 48):
+            out.append(Config("rrm", n, f))
+            out += [Config("degraded", n, f, upsample=u) for u in UPSAMPLES]
+    return out
+
+
+def at_equal_speedup(
+    speedups: np.ndarray, errors: np.ndarray, target: float
+) -> tuple[float, str] | None:
+    """The baseline's error at a measured speedup it may not have exactly: linear in
+    log(speedup) between its two nearest measured points that bracket `target`. None where the
+    baseline never reached that speedup (or only beyond its measured range)."""
+    order = np.argsort(speedups)
+    s, e = np.asarray(speedups)[order], np.asarray(errors)[order]
+    ok = np.isfinite(e)
+    s, e = s[ok], e[ok]
+    if len(s) == 0 or target < s[0] or target > s[-1]:
+        return None
+    i = int(np.searchsorted(s, target))
+    if s[i] == target or i == 0:
+        return float(e[i]), f"measured at {s[i]:.2f}x"
+    lo, hi = i - 1, i
+    w = (math.log(target) - math.log(s[lo])) / (math.log(s[hi]) - math.log(s[lo]))
+    return float(e[lo] + w * (e[hi] - e[lo])), f"interpolated between {s[lo]:.2f}x and {s[hi]:.2f}x"

@@ -1,0 +1,133 @@
+"""Evaluation sequences: a scene, its motion frame by frame, and a gaze trace sampled per frame.
+
+Frames 0 .. moving_frames - 1 move (frame i shows time i / fps); from frame moving_frames on the
+scene holds one final state (the camera and objects still, the gaze still moving), so RRM must
+resolve to the full render of that state N frames later, at frame moving_frames + N - 1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import scenes
+from .._core import Renderer, Scene
+from .metrics import Display
+
+FPS = 60.0
+MOVING_FRAMES = 120
+
+# The recorded trace in shared/ (see its README): 576x304 video pixels, shown 0.475 x 0.2506 m at
+# 0.753 m. Read from there, never copied into the repository.
+RECORDED_TRACE = (
+    Path(__file__).resolve().parents[3].parent / "shared" / "gaze" / "freeview-1000hz-576x304.csv"
+)
+RECORDED_GEOMETRY = {"src_size_px": (576, 304), "src_screen_m": (0.475, 0.2506),
+                     "src_distance_m": 0.753}  # fmt: skip
+
+
+@dataclass
+class Sequence:
+    name: str
+    scene: Callable[[], Scene]
+    # Sets the camera and objects of frame i (i >= moving_frames: the final, still state).
+    apply: Callable[[Renderer, int], None]
+    moving_frames: int = MOVING_FRAMES
+    fps: float = FPS
+
+    def state_frame(self, i: int) -> int:
+        """The frame whose scene state frame i shows (every still frame shows the same state)."""
+        return min(i, self.moving_frames)
+
+
+def _whitted_apply(r: Renderer, i: int, moving: int) -> None:
+    t = min(i, moving) / FPS  # time stops at frame `moving`
+    # The camera swings +-11.5 degrees about the scene every 4 s (at most 18 degrees/s) and bobs.
+    a = 0.20 * math.sin(2 * math.pi * t / 4.0)
+    y = 1.6 + 0.15 * math.sin(2 * math.pi * t / 2.0)
+    r.set_camera(eye=(5.5 * math.sin(a), y, 5.5 * math.cos(a)), target=(0.0, 0.9, 0.0))
+    # The glass sphere circles in front of the mirror sphere, once every 3 s.
+    w = 2 * math.pi * t / 3.0
+    r.set_object("glass", center=(0.85 + 0.7 * math.sin(w), 0.8, 1.0 + 0.5 * math.cos(w)))
+
+
+def whitted_sequence(depth: int = 3, moving_frames: int = MOVING_FRAMES) -> Sequence:
+    """The Whitted scene: camera swinging and bobbing, the glass sphere circling, then still."""
+    return Sequence(
+        name=f"whitted{depth}",
+        scene=lambda: scenes.whitted(depth),
+        apply=lambda r, i: _whitted_apply(r, i, moving_frames),
+        moving_frames=moving_frames,
+    )
+
+
+def has_bunny() -> bool:
+    """The bunny scene lands with the mesh work (issue 3); until then it is left out."""
+    return hasattr(scenes, "bunny")
+
+
+def bunny_sequence(moving_frames: int = MOVING_FRAMES) -> Sequence:
+    """The bunny scene with the camera orbiting it (a quarter turn over the moving frames)."""
+    if not has_bunny():
+        raise ValueError("rrm.scenes.bunny is not available in this build (issue 3)")
+
+    def apply(r: Renderer, i: int) -> None:
+        t = min(i, moving_frames) / FPS
+        a = 0.5 * math.pi * t / (moving_frames / FPS)
+        r.set_camera(eye=(3.0 * math.sin(a), 1.2, 3.0 * math.cos(a)), target=(0.0, 0.6, 0.0))
+
+    return Sequence(name="bunny", scene=scenes.bunny, apply=apply, moving_frames=moving_frames)
+
+
+def default_sequences(moving_frames: int = MOVING_FRAMES) -> list[Sequence]:
+    seqs = [whitted_sequence(3, moving_frames)]
+    if has_bunny():
+        seqs.append(bunny_sequence(moving_frames))
+    return seqs
+
+
+def gaze_per_frame(
+    kind: str, frames: int, display: Display, fps: float = FPS, seed: int = 0
+) -> np.ndarray:
+    """(frames, 2) gaze in render pixels at frame i's instant i / fps: the newest valid sample of
+    a 1000 Hz trace at or before it (a sample held through invalid stretches), as a renderer
+    reading the newest sample would see it. `kind`: "synthetic" (rrm.gaze.synthetic_trace, seeded)
+    or "recorded" (the shared 1000 Hz recording mapped onto the render by visual angle)."""
+    from .. import gaze
+
+    geom = {
+        "width": display.width_px,
+        "height": display.height_px,
+        "screen_size_m": display.screen_size_m,
+        "viewing_distance_m": display.viewing_distance_m,
+    }
+    duration = frames / fps + 0.01
+    if kind == "synthetic":
+        tr = gaze.synthetic_trace(duration, 1000.0, seed=seed, **geom)
+    elif kind == "recorded":
+        if not RECORDED_TRACE.exists():
+            raise ValueError(f"the recorded gaze trace is not at {RECORDED_TRACE}")
+        tr = gaze.map_trace(gaze.load_trace(RECORDED_TRACE), **RECORDED_GEOMETRY, **geom)
+        t_end = (tr["t_us"][-1] - tr["t_us"][0]) / 1e6
+        if t_end < frames / fps:
+            raise ValueError(f"the recorded trace lasts {t_end:.1f} s, {frames} frames need more")
+    else:
+        raise ValueError(f"gaze must be 'synthetic' or 'recorded', got {kind!r}")
+    return sample_trace(tr, frames, fps)
+
+
+def sample_trace(tr: dict[str, np.ndarray], frames: int, fps: float = FPS) -> np.ndarray:
+    t = np.asarray(tr["t_us"], dtype=np.int64)
+    t = t - t[0]
+    valid = np.asarray(tr.get("valid", np.ones(len(t), bool)), dtype=bool)
+    valid &= np.isfinite(tr["x"]) & np.isfinite(tr["y"])
+    if not valid.any():
+        raise ValueError("the gaze trace has no valid sample")
+    tv, xv, yv = t[valid], np.asarray(tr["x"])[valid], np.asarray(tr["y"])[valid]
+    at = np.round(np.arange(frames) * 1e6 / fps).astype(np.int64)
+    idx = np.clip(np.searchsorted(tv, at, side="right") - 1, 0, len(tv) - 1)
+    return np.stack([xv[idx], yv[idx]], axis=1)

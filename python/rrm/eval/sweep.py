@@ -1,0 +1,155 @@
+"""The error pass: each configuration renders a sequence frame by frame and every frame is compared
+with the full render of the same instant (rendered once per sequence and shared)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._core import Renderer
+from .baseline import BLOCK, Config
+from .metrics import ECC_BINS_DEG, MASKS, Display, fovea_rect_mask, frame_errors, psnr_from_mse
+from .sequences import Sequence as Seq
+
+
+@dataclass
+class ErrorResult:
+    """Per-frame errors of one configuration on one sequence. Frames 0 .. moving - 1 move, frames
+    from `moving` on are still (k = i - moving frames after the motion stopped)."""
+
+    config: Config
+    sequence: str
+    moving: int
+    mse: dict[str, np.ndarray]
+    psnr: dict[str, np.ndarray]
+    ssim: dict[str, np.ndarray]  # NaN on frames where only the cheap metrics ran
+    flip: dict[str, np.ndarray]
+    ecc_flip: np.ndarray  # (frames, bins)
+    rays: float  # mean rays traced per frame
+    snapshot: np.ndarray | None = None  # the image of the last moving frame
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def still_frames(self) -> int:
+        return len(self.mse["overall"]) - self.moving
+
+    def moving_mean(self, metric: str, region: str = "periphery") -> float:
+        """Mean over the moving frames where `metric` was computed. PSNR is that of the mean MSE
+        (so one exact frame does not make the mean infinite)."""
+        if metric == "psnr":
+            return psnr_from_mse(float(np.mean(self.mse[region][: self.moving])))
+        v = getattr(self, metric)[region][: self.moving]
+        v = v[np.isfinite(v)]
+        return float(v.mean()) if len(v) else math.nan
+
+    def still(self, metric: str, k: int, region: str = "periphery") -> float:
+        """`metric` k frames after the motion stopped (k = 0: the first still frame)."""
+        return float(getattr(self, metric)[region][self.moving + k])
+
+    def zero_after(self) -> int | None:
+        """Frames after the stop from which the image equals the full render exactly, to the end
+        of the sequence (1 = already the first still frame); None if never."""
+        m = self.mse["overall"][self.moving :]
+        nz = np.nonzero(m != 0)[0]
+        if len(nz) == 0:
+            return 1
+        k = int(nz[-1]) + 1
+        return k + 1 if k < len(m) else None
+
+    def moving_ecc_flip(self) -> np.ndarray:
+        e = self.ecc_flip[: self.moving]
+        rows = e[np.isfinite(e).any(axis=1)]
+        if not len(rows):
+            return np.full(len(ECC_BINS_DEG), np.nan)
+        with np.errstate(all="ignore"):
+            return np.nanmean(rows, axis=0)
+
+
+def render_references(r: Renderer, seq: Seq, log: Callable[[str], None] | None = None):
+    """The full render of every distinct state: frames 0 .. moving (the last one is the still
+    state), RGB uint8."""
+    refs = []
+    t0 = time.perf_counter()
+    for i in range(seq.moving_frames + 1):
+        seq.apply(r, i)
+        refs.append(np.ascontiguousarray(r.render_full()[..., :3]))
+        if log and (i % 30 == 29 or i == seq.moving_frames):
+            log(f"  references: {i + 1}/{seq.moving_frames + 1} ({time.perf_counter() - t0:.0f} s)")
+    return refs
+
+
+def run_config(
+    r: Renderer,
+    seq: Seq,
+    cfg: Config,
+    refs: Sequence[np.ndarray],
+    gaze: np.ndarray,
+    display: Display,
+    stride: int,
+    still_tail: int,
+) -> ErrorResult:
+    """Renders the sequence with `cfg` on `r`: first N frames of the first state (so the
+    persistent buffer holds a complete image, as in a running system), then the moving frames and
+    N + `still_tail` still frames. All metrics on every `stride`-th moving frame and on still
+    frames 0, N - 1 and the last; MSE and PSNR on every frame. The state is set for every frame,
+    so configurations can share one renderer."""
+    cfg.apply(r)
+    n = cfg.n
+    seq.apply(r, 0)
+    r.set_gaze(*gaze[0])
+    for _ in range(n):
+        r.step(readback=False)
+    frames = seq.moving_frames + n + still_tail
+    if len(gaze) < frames:
+        raise ValueError(f"the gaze covers {len(gaze)} frames, {frames} are needed")
+    c = r.config
+    still_full = {0, n - 1, n + still_tail - 1}
+    regions = {k: np.full(frames, np.nan) for k in MASKS}
+    out = {m: {k: v.copy() for k, v in regions.items()} for m in ("mse", "psnr", "ssim", "flip")}
+    ecc = np.full((frames, len(ECC_BINS_DEG)), np.nan)
+    rays, snapshot = [], None
+    for i in range(frames):
+        seq.apply(r, i)
+        r.set_gaze(*gaze[i])
+        g = r.gaze
+        img = r.step()
+        rays.append(r.stats()["rays"][0])
+        ref = refs[seq.state_frame(i)]
+        fovea = fovea_rect_mask(
+            r.width, r.height, g, c["fovea_radius_px"], c["fovea_blocks"], c["block"]
+        )
+        k = i - seq.moving_frames
+        full = (i % stride == stride - 1) if k < 0 else (k in still_full)
+        fe = frame_errors(ref, img, fovea, display, g, full=full)
+        for m in out:
+            for reg in MASKS:
+                out[m][reg][i] = getattr(fe, m)[reg]
+        ecc[i] = fe.ecc_flip
+        if i == seq.moving_frames - 1:
+            snapshot = np.ascontiguousarray(img[..., :3])
+    return ErrorResult(
+        config=cfg,
+        sequence=seq.name,
+        moving=seq.moving_frames,
+        mse=out["mse"],
+        psnr=out["psnr"],
+        ssim=out["ssim"],
+        flip=out["flip"],
+        ecc_flip=ecc,
+        rays=float(np.mean(rays)),
+        snapshot=snapshot,
+    )
+
+
+def new_renderer(seq: Seq, display: Display, device: str) -> Renderer:
+    r = Renderer(seq.scene(), display.width_px, display.height_px, device=device)
+    r.configure(
+        screen_size_m=display.screen_size_m,
+        viewing_distance_m=display.viewing_distance_m,
+        block=BLOCK,
+    )
+    return r
