@@ -8,7 +8,7 @@ VPY     := $(VENV)/bin/python
 # Mesa prints a warning per process without it; it has no other effect on compute.
 export XDG_RUNTIME_DIR ?= /tmp
 
-.PHONY: demo test setup vulkan build bench clean
+.PHONY: demo test setup vulkan build bench bench-py eval clean
 
 demo: build
 	$(VPY) -m rrm demo --out out
@@ -25,6 +25,14 @@ bench: build
 	$(VPY) -m rrm bench
 	cargo bench -p rrm-core --bench frame
 
+# pytest-benchmark: step() at 1080p, full refresh against RRM and the degraded baseline.
+bench-py: build
+	$(VPY) -m pytest benchmarks -q --benchmark-columns=mean,stddev,rounds
+
+# Speed against error: the report in out/eval (under 15 minutes on the 2-core lavapipe machine).
+eval: build
+	$(VPY) -m rrm eval --out out/eval
+
 vulkan:
 	@if ! ls /usr/share/vulkan/icd.d/*.json >/dev/null 2>&1; then \
 		echo "installing Mesa's Vulkan drivers (lavapipe) ..."; \
@@ -35,7 +43,8 @@ vulkan:
 $(VENV)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
-	$(VPY) -m pip install -q "maturin>=1.7,<2" "numpy>=1.24" "pytest>=8" "pytest-benchmark>=4" "ruff>=0.6"
+	$(VPY) -m pip install -q "maturin>=1.7,<2" "numpy>=1.24" "pytest>=8" "pytest-benchmark>=4" "ruff>=0.6" \
+		"flip-evaluator>=1.7" "matplotlib>=3.8"
 	touch $@
 
 setup: vulkan $(VENV)/.installed

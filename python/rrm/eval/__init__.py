@@ -30,26 +30,34 @@ __all__ = ["Config", "Settings", "run"]
 @dataclass
 class Settings:
     """What a run does. The defaults fit the 15-minute budget on the project's 2-core lavapipe
-    machine: errors at 640x360 (FLIP on every 8th moving frame), speed at 1080p."""
+    machine: errors at 640x360 (FLIP on every 10th moving frame), speed at 1080p over a 3x2 grid
+    of foveal positions."""
 
     size: tuple[int, int] = (640, 360)
     screen_size_m: tuple[float, float] = (0.5313, 0.2989)
     viewing_distance_m: float = 0.6
     moving_frames: int = 120
     still_tail: int = 2
-    stride: int = 8
+    stride: int = 10
     gaze: str = "synthetic"
     speed_size: tuple[int, int] = (1920, 1080)
-    speed_grid: tuple[int, int] = (3, 3)
-    speed_frames: int = 3
+    speed_grid: tuple[int, int] = (3, 2)
+    speed_frames: int = 2
     quick: bool = False
     configs: list[Config] = field(default_factory=default_configs)
 
     @classmethod
     def for_quick(cls) -> Settings:
-        return cls(size=(192, 108), moving_frames=16, stride=4, speed_size=(320, 180),
-                   speed_grid=(2, 1), speed_frames=2, quick=True,
-                   configs=default_configs(quick=True))  # fmt: skip
+        return cls(
+            size=(192, 108),
+            moving_frames=16,
+            stride=4,
+            speed_size=(320, 180),
+            speed_grid=(2, 1),
+            speed_frames=2,
+            quick=True,
+            configs=default_configs(quick=True),
+        )
 
 
 def _stderr(msg: str) -> None:
@@ -77,15 +85,25 @@ def run(
     seqs = default_sequences(s.moving_frames)
     for seq in seqs:
         configs = s.configs if seq is seqs[0] else _subset(s.configs)
-        say(f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
-            f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
+        say(
+            f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
+            f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)"
+        )
 
         def setup(r, seq=seq):
             r.configure(screen_size_m=s.screen_size_m, viewing_distance_m=s.viewing_distance_m)
             seq.apply(r, 0)
 
-        sp, adapter = measure_speed(seq.scene(), configs, *s.speed_size, s.speed_grid,
-                                    s.speed_frames, device, setup=setup, log=say)  # fmt: skip
+        sp, adapter = measure_speed(
+            seq.scene(),
+            configs,
+            *s.speed_size,
+            s.speed_grid,
+            s.speed_frames,
+            device,
+            setup=setup,
+            log=say,
+        )
         for c, v in sp.items():
             speeds[(seq.name, c)] = v
         say(f"rrm eval: {seq.name}: references ({time.perf_counter() - t0:.0f} s)")
@@ -97,13 +115,23 @@ def run(
             t = time.perf_counter()
             res = run_config(r, seq, c, ref, g, display, s.stride, s.still_tail)
             results.append(res)
-            say(f"[{i + 1}/{len(configs)}] {seq.name}: {c.label}: speedup "
+            say(
+                f"[{i + 1}/{len(configs)}] {seq.name}: {c.label}: speedup "
                 f"{sp[c].speedup:.2f}x, peripheral FLIP {res.moving_mean('flip'):.3f} "
-                f"({time.perf_counter() - t:.1f} s, total {time.perf_counter() - t0:.0f} s)")  # fmt: skip
-    meta = {**asdict(s), "configs": len(s.configs), "adapter": adapter, "quick": s.quick,
-            "ppd": display.pixels_per_degree, "fovvdp": fovvdp_available(),
-            "elapsed_s": time.perf_counter() - t0, "command": command,
-            "sequences": [q.name for q in seqs], "groups": {str(k): v for k, v in GROUPS.items()}}  # fmt: skip
+                f"({time.perf_counter() - t:.1f} s, total {time.perf_counter() - t0:.0f} s)"
+            )
+    meta = {
+        **asdict(s),
+        "configs": len(s.configs),
+        "adapter": adapter,
+        "quick": s.quick,
+        "ppd": display.pixels_per_degree,
+        "fovvdp": fovvdp_available(),
+        "elapsed_s": time.perf_counter() - t0,
+        "command": command,
+        "sequences": [q.name for q in seqs],
+        "groups": {str(k): v for k, v in GROUPS.items()},
+    }
     path = write_report(Path(out), results, speeds, refs, meta)
     say(f"rrm eval: wrote {path} ({time.perf_counter() - t0:.0f} s)")
     return path

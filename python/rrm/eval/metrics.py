@@ -228,7 +228,9 @@ def frame_errors(
     elif full:
         ss = {k: (1.0 if m.any() else math.nan) for k, m in masks.items()}
         fl = {k: (0.0 if m.any() else math.nan) for k, m in masks.items()}
-        ecc_flip = np.where(np.isnan(eccentricity_profile(se, display.eccentricity_deg(gaze))), np.nan, 0.0)
+        ecc_flip = np.where(
+            np.isnan(eccentricity_profile(se, display.eccentricity_deg(gaze))), np.nan, 0.0
+        )
     else:
         ss, fl = nan, dict(nan)
         ecc_flip = np.full(len(ECC_BINS_DEG), np.nan)

@@ -112,9 +112,15 @@ def _plots(out: Path, results: list[ErrorResult], rs: list[dict], seq: str) -> d
         for fov, mk in markers.items():
             pts = [r for r in sub if r["family"] == fam and r["fovea_deg"] == fov]
             if pts:
-                ax.scatter([p["speedup"] for p in pts], [p["moving_flip_periphery"] for p in pts],
-                           c=col, marker=mk, s=36 if fov == 5.0 else 22, alpha=0.85,
-                           label=f"{fam}, {fov:g} deg")  # fmt: skip
+                ax.scatter(
+                    [p["speedup"] for p in pts],
+                    [p["moving_flip_periphery"] for p in pts],
+                    c=col,
+                    marker=mk,
+                    s=36 if fov == 5.0 else 22,
+                    alpha=0.85,
+                    label=f"{fam}, {fov:g} deg",
+                )
     for fam, style in (("RRM", "-"), ("baseline", "--")):
         pts = sorted(
             (p["speedup"], p["moving_flip_periphery"])
@@ -131,8 +137,13 @@ def _plots(out: Path, results: list[ErrorResult], rs: list[dict], seq: str) -> d
             ax.plot(fx, fy, style, color="k", lw=1, alpha=0.6, label=f"{fam} Pareto front")
     for p in sub:
         if p["fovea_deg"] == 5.0 and p["family"] in ("RRM serpentine", "baseline nearest"):
-            ax.annotate(f"N={p['n']}", (p["speedup"], p["moving_flip_periphery"]), fontsize=7,
-                        xytext=(3, 3), textcoords="offset points")  # fmt: skip
+            ax.annotate(
+                f"N={p['n']}",
+                (p["speedup"], p["moving_flip_periphery"]),
+                fontsize=7,
+                xytext=(3, 3),
+                textcoords="offset points",
+            )
     ax.set_xscale("log")
     ax.set_xlabel("measured speedup over full refresh (paper's method, log scale)")
     ax.set_ylabel("peripheral FLIP, moving frames (lower is better)")
@@ -145,7 +156,9 @@ def _plots(out: Path, results: list[ErrorResult], rs: list[dict], seq: str) -> d
     plt.close(fig)
 
     # Error against eccentricity, at N = 12 (or the largest N measured below it), 5 degrees.
-    byc = {(r.config.family, r.config.n, r.config.fovea_deg): r for r in results if r.sequence == seq}
+    byc = {
+        (r.config.family, r.config.n, r.config.fovea_deg): r for r in results if r.sequence == seq
+    }
     ns = sorted({r.config.n for r in results if r.sequence == seq})
     n_show = max([n for n in ns if n <= HEADLINE_N], default=ns[-1])
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -153,8 +166,14 @@ def _plots(out: Path, results: list[ErrorResult], rs: list[dict], seq: str) -> d
         for n, ls in ((n_show, "-"), (max(ns), ":")):
             r = byc.get((fam, n, 5.0))
             if r is not None:
-                ax.plot(ECC_BINS_DEG + 1.0, r.moving_ecc_flip(), ls, marker=".",
-                        color=colors[fam], label=f"{fam}, N={n}")  # fmt: skip
+                ax.plot(
+                    ECC_BINS_DEG + 1.0,
+                    r.moving_ecc_flip(),
+                    ls,
+                    marker=".",
+                    color=colors[fam],
+                    label=f"{fam}, N={n}",
+                )
     ax.set_xlabel("eccentricity from the gaze (degrees, 2-degree bins)")
     ax.set_ylabel("mean FLIP, moving frames")
     ax.set_title(f"Error against eccentricity ({seq}, 5 degree fovea)")
@@ -167,15 +186,18 @@ def _plots(out: Path, results: list[ErrorResult], rs: list[dict], seq: str) -> d
 
     # Error over time once the motion stops.
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for fam, n in [("RRM serpentine", n) for n in ns if n > 1] + [("baseline nearest", n_show),
-                                                                   ("baseline blur", n_show)]:  # fmt: skip
+    for fam, n in [("RRM serpentine", n) for n in ns if n > 1] + [
+        ("baseline nearest", n_show),
+        ("baseline blur", n_show),
+    ]:
         r = byc.get((fam, n, 5.0))
         if r is None:
             continue
         m = r.mse["periphery"][r.moving :]
         k = np.arange(1, len(m) + 1)
-        ax.plot(k, np.sqrt(m), color=colors[fam], alpha=0.4 + 0.6 * (n == n_show),
-                label=f"{fam}, N={n}")  # fmt: skip
+        ax.plot(
+            k, np.sqrt(m), color=colors[fam], alpha=0.4 + 0.6 * (n == n_show), label=f"{fam}, N={n}"
+        )
     ax.set_xscale("log")
     ax.set_xlabel("frames since the motion stopped (1 = first still frame, log scale)")
     ax.set_ylabel("peripheral RMSE (8-bit)")
@@ -270,11 +292,29 @@ def write_report(
             r0 = cell.get("RRM serpentine") or next(iter(cell.values()), None)
             line.append(_f(r0["ideal"], 2) if r0 else "-")
             body.append(line)
-        md += [_table(["N", "RRM FLIP", "RRM speedup", "nearest FLIP", "nearest speedup",
-                       "blur FLIP", "blur speedup", "ideal"], body), ""]  # fmt: skip
-        md += ["### Equal measured speedup (5 degree fovea)", "",
-               "The baseline's peripheral FLIP at RRM's measured speedup, linear in log speedup "
-               "between the two baseline points around it.", ""]  # fmt: skip
+        md += [
+            _table(
+                [
+                    "N",
+                    "RRM FLIP",
+                    "RRM speedup",
+                    "nearest FLIP",
+                    "nearest speedup",
+                    "blur FLIP",
+                    "blur speedup",
+                    "ideal",
+                ],
+                body,
+            ),
+            "",
+        ]
+        md += [
+            "### Equal measured speedup (5 degree fovea)",
+            "",
+            "The baseline's peripheral FLIP at RRM's measured speedup, linear in log speedup "
+            "between the two baseline points around it.",
+            "",
+        ]
         body = []
         for r in sorted(sub, key=lambda r: r["n"]):
             if r["family"] != "RRM serpentine" or r["fovea_deg"] != 5.0:
@@ -282,36 +322,101 @@ def write_report(
             line = [str(r["n"]), _f(r["speedup"], 2), _f(r["moving_flip_periphery"])]
             for fam in ("baseline nearest", "baseline blur"):
                 b = [x for x in sub if x["family"] == fam and x["fovea_deg"] == 5.0]
-                got = at_equal_speedup(np.array([x["speedup"] for x in b]),
-                                       np.array([x["moving_flip_periphery"] for x in b]),
-                                       r["speedup"]) if b else None  # fmt: skip
-                line += [_f(got[0]), got[1]] if got else ["-", "out of the baseline's range"]
+                got = (
+                    at_equal_speedup(
+                        np.array([x["speedup"] for x in b]),
+                        np.array([x["moving_flip_periphery"] for x in b]),
+                        r["speedup"],
+                    )
+                    if b
+                    else None
+                )
+                line += [_f(got[0]), got[1]] if got else ["-", _out_of_range(b)]
             body.append(line)
-        md += [_table(["N", "RRM speedup", "RRM FLIP", "nearest FLIP", "nearest at",
-                       "blur FLIP", "blur at"], body), ""]  # fmt: skip
-        md += [f"![Error against eccentricity]({files['eccentricity']})", "",
-               "### Still phase", "",
-               f"![Error once the scene stops]({files['still']})", ""]  # fmt: skip
+        md += [
+            _table(
+                [
+                    "N",
+                    "RRM speedup",
+                    "RRM FLIP",
+                    "nearest FLIP",
+                    "nearest at",
+                    "blur FLIP",
+                    "blur at",
+                ],
+                body,
+            ),
+            "",
+        ]
+        md += [
+            f"![Error against eccentricity]({files['eccentricity']})",
+            "",
+            "### Still phase",
+            "",
+            f"![Error once the scene stops]({files['still']})",
+            "",
+        ]
         if snap:
-            md += ["The last moving frame: full render, RRM serpentine, baseline nearest, "
-                   f"baseline blur (N = {HEADLINE_N} or the nearest below, 5 degrees).", "",
-                   f"![frames]({snap})", ""]  # fmt: skip
+            md += [
+                "The last moving frame: full render, RRM serpentine, baseline nearest, "
+                f"baseline blur (N = {HEADLINE_N} or the nearest below, 5 degrees).",
+                "",
+                f"![frames]({snap})",
+                "",
+            ]
         md += ["### Every configuration", ""]
         body = [
-            [r["family"], str(r["n"]), r["group"], f"{r['fovea_deg']:g}", _f(r["speedup"], 2),
-             _f(r["ideal"], 2), _f(r["efficiency"], 2), _f(r["moving_flip_periphery"]),
-             _f(r["moving_flip_fovea"]), _f(r["moving_psnr_periphery"], 2),
-             _f(r["moving_ssim_periphery"]), _f(r["still_flip_periphery_at_n"]),
-             str(r["still_zero_after"]) if r["still_zero_after"] > 0 else "never"]
+            [
+                r["family"],
+                str(r["n"]),
+                r["group"],
+                f"{r['fovea_deg']:g}",
+                _f(r["speedup"], 2),
+                _f(r["ideal"], 2),
+                _f(r["efficiency"], 2),
+                _f(r["moving_flip_periphery"]),
+                _f(r["moving_flip_fovea"]),
+                _f(r["moving_psnr_periphery"], 2),
+                _f(r["moving_ssim_periphery"]),
+                _f(r["still_flip_periphery_at_n"]),
+                str(r["still_zero_after"]) if r["still_zero_after"] > 0 else "never",
+            ]
             for r in sub
-        ]  # fmt: skip
-        md += [_table(["family", "N", "group", "fovea deg", "speedup", "ideal", "efficiency",
-                       "FLIP periphery", "FLIP fovea", "PSNR periphery", "SSIM periphery",
-                       "still FLIP at N", "exact after (frames)"], body), ""]  # fmt: skip
+        ]
+        md += [
+            _table(
+                [
+                    "family",
+                    "N",
+                    "group",
+                    "fovea deg",
+                    "speedup",
+                    "ideal",
+                    "efficiency",
+                    "FLIP periphery",
+                    "FLIP fovea",
+                    "PSNR periphery",
+                    "SSIM periphery",
+                    "still FLIP at N",
+                    "exact after (frames)",
+                ],
+                body,
+            ),
+            "",
+        ]
     md += ["Numbers: `results.json`, `results.csv` beside this file."]
     path = out / "report.md"
     path.write_text("\n".join(md) + "\n")
     return path
+
+
+def _out_of_range(b: list[dict]) -> str:
+    if not b:
+        return "not measured"
+    return (
+        f"outside the baseline's measured {min(x['speedup'] for x in b):.2f}x-"
+        f"{max(x['speedup'] for x in b):.2f}x"
+    )
 
 
 def _headline(sub: list[dict]) -> list[str]:
@@ -321,20 +426,35 @@ def _headline(sub: list[dict]) -> list[str]:
     if not r:
         return []
     r = r[0]
-    out = [f"**Headline (N = {r['n']}, 5 degrees, moving):** RRM measured {r['speedup']:.2f}x "
-           f"(ideal {r['ideal']:.2f}x), peripheral FLIP {r['moving_flip_periphery']:.3f}."]  # fmt: skip
+    out = [
+        f"**Headline (N = {r['n']}, 5 degrees, moving):** RRM measured {r['speedup']:.2f}x "
+        f"(ideal {r['ideal']:.2f}x), peripheral FLIP {r['moving_flip_periphery']:.3f}."
+    ]
     for fam in ("baseline nearest", "baseline blur"):
         b = [x for x in sub if x["family"] == fam and x["fovea_deg"] == 5.0]
-        got = at_equal_speedup(np.array([x["speedup"] for x in b]),
-                               np.array([x["moving_flip_periphery"] for x in b]),
-                               r["speedup"]) if b else None  # fmt: skip
+        got = (
+            at_equal_speedup(
+                np.array([x["speedup"] for x in b]),
+                np.array([x["moving_flip_periphery"] for x in b]),
+                r["speedup"],
+            )
+            if b
+            else None
+        )
         if got:
             verdict = "RRM wins" if r["moving_flip_periphery"] < got[0] else "the baseline wins"
-            out.append(f"The {fam} baseline at the same speedup: FLIP {got[0]:.3f} ({got[1]}): "
-                       f"{verdict} while moving.")  # fmt: skip
+            out.append(
+                f"The {fam} baseline at the same speedup: FLIP {got[0]:.3f} ({got[1]}): "
+                f"{verdict} while moving."
+            )
+        elif b:
+            out.append(f"The {fam} baseline never reaches that speedup ({_out_of_range(b)}).")
     still = r["still_zero_after"]
-    out.append(f"Once the scene stops RRM is exact after {still} frames;" if still > 0
-               else "Once the scene stops RRM did not reach zero error;")  # fmt: skip
+    out.append(
+        f"Once the scene stops RRM is exact after {still} frames;"
+        if still > 0
+        else "Once the scene stops RRM did not reach zero error;"
+    )
     b = [x for x in sub if x["mode"] == "degraded" and x["n"] > 1]
     exact = [x for x in b if x["still_zero_after"] > 0]
     out.append(f"{len(exact)} of the {len(b)} baseline configurations with N > 1 ever are.")

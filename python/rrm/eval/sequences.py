@@ -26,8 +26,11 @@ MOVING_FRAMES = 120
 RECORDED_TRACE = (
     Path(__file__).resolve().parents[3].parent / "shared" / "gaze" / "freeview-1000hz-576x304.csv"
 )
-RECORDED_GEOMETRY = {"src_size_px": (576, 304), "src_screen_m": (0.475, 0.2506),
-                     "src_distance_m": 0.753}  # fmt: skip
+RECORDED_GEOMETRY = {
+    "src_size_px": (576, 304),
+    "src_screen_m": (0.475, 0.2506),
+    "src_distance_m": 0.753,
+}
 
 
 @dataclass

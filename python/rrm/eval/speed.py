@@ -80,7 +80,9 @@ def measure_speed(
             acc[c][0].extend(t)
             acc[c][1].extend(n)
     fm, fr = 1e3 * float(np.mean(t_full)), float(np.mean(r_full))
-    out = {c: Speed(fm, 1e3 * float(np.mean(t)), fr, float(np.mean(n))) for c, (t, n) in acc.items()}
+    out = {
+        c: Speed(fm, 1e3 * float(np.mean(t)), fr, float(np.mean(n))) for c, (t, n) in acc.items()
+    }
     return out, r.adapter
 
 

@@ -1,0 +1,102 @@
+"""The evaluation pipeline: the still phase, gaze per frame, the equal-speedup comparison, and the
+quick report end to end through the command line."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from rrm.cli import main
+from rrm.eval import baseline, metrics, sequences, sweep
+from rrm.eval.report import parse_tables
+
+
+@pytest.fixture(scope="module")
+def small():
+    d = metrics.Display(160, 96)
+    seq = sequences.whitted_sequence(3, moving_frames=6)
+    r = sweep.new_renderer(seq, d, "auto")
+    refs = sweep.render_references(r, seq)
+    gaze = sequences.gaze_per_frame("synthetic", 6 + 48 + 2, d)
+    return d, seq, r, refs, gaze
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [baseline.Config("rrm", n, order=o) for n in (2, 12) for o in baseline.ORDERS]
+    + [baseline.Config("rrm", 48), baseline.Config("rrm", 4, fovea_deg=2.5)],
+    ids=lambda c: c.label,
+)
+def test_rrm_is_exact_n_frames_after_the_motion_stops(small, cfg):
+    d, seq, r, refs, gaze = small
+    res = sweep.run_config(r, seq, cfg, refs, gaze, d, stride=3, still_tail=2)
+    n = cfg.n
+    mse = res.mse["overall"][res.moving :]
+    assert len(mse) == n + 2
+    assert mse[n - 2] > 0  # one frame short of a full cycle, a stale block is still visible
+    assert (mse[n - 1 :] == 0).all()  # N frames after the stop: exactly the full render
+    assert res.zero_after() == n
+    assert res.still("flip", n - 1) == 0.0 and res.still("psnr", n - 1) == math.inf
+    assert res.moving_mean("flip") > 0  # the moving frames do show stale blocks
+
+
+def test_baseline_never_reaches_zero_and_n1_is_exact_at_once(small):
+    d, seq, r, refs, gaze = small
+    res = sweep.run_config(r, seq, baseline.Config("degraded", 4), refs, gaze, d, 3, 2)
+    assert res.zero_after() is None and res.still("mse", 3) > 0
+    res1 = sweep.run_config(r, seq, baseline.Config("degraded", 1), refs, gaze, d, 3, 2)
+    assert res1.zero_after() == 1 and res1.moving_mean("flip") == 0.0
+
+
+def test_sample_trace_holds_the_newest_valid_sample():
+    tr = {
+        "t_us": np.array([0, 10_000, 20_000, 30_000, 40_000]),
+        "x": np.array([1.0, 2.0, 3.0, np.nan, 5.0]),
+        "y": np.array([10.0, 20.0, 30.0, 40.0, 50.0]),
+        "valid": np.array([True, True, False, True, True]),
+    }
+    g = sequences.sample_trace(tr, 4, fps=50.0)  # frames at 0, 20, 40, 60 ms
+    assert g.tolist() == [[1, 10], [2, 20], [5, 50], [5, 50]]
+
+
+def test_gaze_per_frame_recorded_and_synthetic():
+    d = metrics.Display(320, 180)
+    for kind in ("synthetic", "recorded"):
+        g = sequences.gaze_per_frame(kind, 120, d)
+        assert g.shape == (120, 2) and np.isfinite(g).all()
+        assert np.ptp(g[:, 0]) > 5  # the eye moves
+    with pytest.raises(ValueError):
+        sequences.gaze_per_frame("mouse", 10, d)
+
+
+def test_equal_speedup_interpolates_in_log_speedup():
+    s, e = np.array([1.0, 4.0]), np.array([0.0, 0.2])
+    got = baseline.at_equal_speedup(s, e, 2.0)
+    assert got is not None and got[0] == pytest.approx(0.1)
+    assert baseline.at_equal_speedup(s, e, 5.0) is None
+    assert baseline.at_equal_speedup(s, e, 4.0)[0] == pytest.approx(0.2)
+
+
+def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
+    out = tmp_path / "eval"
+    assert main(["eval", "--quick", "--out", str(out)]) == 0
+    assert "[8/8]" in capsys.readouterr().err  # progress, one line per configuration
+    md = (out / "report.md").read_text()
+    tables = parse_tables(md)
+    every = tables[-1]
+    configs = baseline.default_configs(quick=True)
+    assert len(every) == len(configs)
+    for row in every:
+        assert float(row["speedup"]) > 0 and float(row["ideal"]) >= 1.0
+        if row["family"].startswith("RRM"):
+            assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
+    assert {"N", "RRM FLIP", "nearest FLIP"} <= set(tables[0][0])
+    pngs = [p for p in md.split("(") if p.split(")")[0].endswith(".png")]
+    assert len(pngs) >= 4
+    for name in (p.split(")")[0] for p in pngs):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    data = json.loads((out / "results.json").read_text())
+    assert len(data["rows"]) == len(configs) and data["meta"]["quick"] is True
+    with open(out / "results.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == len(configs)
