@@ -47,7 +47,7 @@ def oracle(img, fovea, group, upsample):
         out = top * (1 - ty) + bottom * ty
     samples = np.zeros((H, W), bool)
     samples[np.ix_(sy, sx)] = True
-    return np.floor(out + 0.5), samples
+    return out, samples
 
 
 @pytest.mark.parametrize("upsample", ["nearest", "blur"])
@@ -61,7 +61,8 @@ def test_degraded_frame_matches_the_oracle(group, upsample, gaze):
     full = r.render_full()
     bw, bh = r.config["block"]
     fovea = np.kron(fovea_blocks(r), np.ones((bh, bw), bool))[:H, :W]
-    want, samples = oracle(img, fovea, group, upsample)
+    exact, samples = oracle(img, fovea, group, upsample)
+    want = np.floor(exact + 0.5)  # pack4x8unorm rounds half up
     traced = r.last_refresh() == f
     # Exactly the fovea and one sample per cell are traced, and the stats count them.
     assert np.array_equal(traced, fovea | samples)
@@ -74,10 +75,13 @@ def test_degraded_frame_matches_the_oracle(group, upsample, gaze):
     if upsample == "nearest":
         assert np.array_equal(got, want[fill])  # a copy: exact
     else:
-        # The GPU interpolates in f32 and packs with round-half-up; the oracle in f64. They can
-        # differ by one level where a value lands within f32 rounding of a half.
+        # The GPU interpolates in f32 and packs with round-half-up; the oracle in f64. Weights
+        # like 1/2 and 1/4 make exact halves common, and f32 can land either side of them: so
+        # one level of difference, and only where the exact value is a tie to within 1e-3.
+        diff = got != want[fill]
         assert np.abs(got - want[fill]).max() <= 1
-        assert (got != want[fill]).mean() < 0.01
+        frac = exact[fill][diff] % 1.0
+        assert (np.abs(frac - 0.5) < 1e-3).all()
     assert (img[..., 3] == 255).all()
 
 

@@ -104,8 +104,9 @@ def run_bench(
     grid: tuple[int, int] = (4, 3),
     device: str = "auto",
     block: tuple[int, int] | None = None,
-    out=sys.stdout,
+    out=None,
 ) -> list[BenchRow]:
+    out = out or sys.stdout  # looked up per call, so a redirected stdout is honoured
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 

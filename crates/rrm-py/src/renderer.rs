@@ -72,6 +72,8 @@ impl PyRenderer {
     }
 
     /// Changes any subset of the schedule between frames; nothing on the GPU is rebuilt.
+    // One argument per Python keyword: the signature is the Python API.
+    #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
                         screen_size_m = None, viewing_distance_m = None, mode = None,
                         upsample = None))]
