@@ -107,6 +107,7 @@ def run_bench(
     out=None,
 ) -> list[BenchRow]:
     out = out or sys.stdout  # looked up per call, so a redirected stdout is honoured
+
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 

@@ -272,6 +272,12 @@ def write_report(
         + ("used." if meta.get("fovvdp") else "not installed (pyfvvdp), so not reported."),
         "",
     ]
+    if any(r["efficiency"] > 1.05 for r in rs):
+        md += [
+            "*Some efficiencies (measured / ideal speedup) exceed 1: that is timing noise, "
+            "typically a loaded machine. Re-measure the speedups on a quiet one.*",
+            "",
+        ]
     if meta.get("under_load"):
         md += ["*Timings measured on a shared, loaded machine; re-measure on a quiet one.*", ""]
     for seq in dict.fromkeys(r["sequence"] for r in rs):
@@ -348,6 +354,25 @@ def write_report(
             ),
             "",
         ]
+        md += [
+            "And the other way round: RRM's peripheral FLIP at each baseline configuration's "
+            "measured speedup (RRM serpentine, 5 degrees, interpolated the same way).",
+            "",
+        ]
+        rrm5 = [x for x in sub if x["family"] == "RRM serpentine" and x["fovea_deg"] == 5.0]
+        body = []
+        for b in sorted(sub, key=lambda r: (r["family"], r["n"])):
+            if b["mode"] != "degraded" or b["fovea_deg"] != 5.0 or not rrm5:
+                continue
+            got = at_equal_speedup(
+                np.array([x["speedup"] for x in rrm5]),
+                np.array([x["moving_flip_periphery"] for x in rrm5]),
+                b["speedup"],
+            )
+            line = [b["family"], str(b["n"]), _f(b["speedup"], 2), _f(b["moving_flip_periphery"])]
+            line += [_f(got[0]), got[1]] if got else ["-", _out_of_range(rrm5)]
+            body.append(line)
+        md += [_table(["baseline", "N", "speedup", "FLIP", "RRM FLIP", "RRM at"], body), ""]
         md += [
             f"![Error against eccentricity]({files['eccentricity']})",
             "",
