@@ -370,7 +370,7 @@ def write_report(
                 b["speedup"],
             )
             line = [b["family"], str(b["n"]), _f(b["speedup"], 2), _f(b["moving_flip_periphery"])]
-            line += [_f(got[0]), got[1]] if got else ["-", _out_of_range(rrm5)]
+            line += [_f(got[0]), got[1]] if got else ["-", _out_of_range(rrm5, "RRM's")]
             body.append(line)
         md += [_table(["baseline", "N", "speedup", "FLIP", "RRM FLIP", "RRM at"], body), ""]
         md += [
@@ -435,11 +435,11 @@ def write_report(
     return path
 
 
-def _out_of_range(b: list[dict]) -> str:
+def _out_of_range(b: list[dict], who: str = "the baseline's") -> str:
     if not b:
         return "not measured"
     return (
-        f"outside the baseline's measured {min(x['speedup'] for x in b):.2f}x-"
+        f"outside {who} measured {min(x['speedup'] for x in b):.2f}x-"
         f"{max(x['speedup'] for x in b):.2f}x"
     )
 
