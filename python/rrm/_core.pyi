@@ -43,6 +43,7 @@ def trace_reference(
     *,
     brute_force: bool = False,
 ) -> dict[str, np.ndarray]: ...
+
 # Gaze (wrapped by rrm.gaze)
 def gaze_synthetic_trace(
     duration_s: float,
@@ -254,6 +255,8 @@ class Renderer:
         block: tuple[int, int] | None = None,
         screen_size_m: tuple[float, float] | None = None,
         viewing_distance_m: float | None = None,
+        mode: str | None = None,
+        upsample: str | None = None,
     ) -> None: ...
     @property
     def config(self) -> dict[str, object]: ...

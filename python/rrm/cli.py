@@ -1,4 +1,5 @@
-"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm adapters`, `rrm gaze send|bench`."""
+"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm bench-mesh`, `rrm eval`,
+`rrm adapters`, `rrm gaze send|bench`."""
 
 from __future__ import annotations
 
@@ -48,6 +49,11 @@ def main(argv: list[str] | None = None) -> int:
     bm.add_argument("--repeats", type=int, default=3)
     bm.add_argument("--no-embree", action="store_true", help="skip the Embree comparison")
     bm.add_argument("--device", default="auto")
+    e = sub.add_parser("eval", help="speed against error: RRM and the degraded baseline, report")
+    e.add_argument("--out", default="out/eval", help="folder for the report (default: out/eval)")
+    e.add_argument("--quick", action="store_true", help="the same pipeline, tiny (CI, < 2 min)")
+    e.add_argument("--gaze", default="synthetic", choices=("synthetic", "recorded"))
+    e.add_argument("--device", default="auto")
 
     sub.add_parser("adapters", help="list the Vulkan adapters")
 
@@ -123,6 +129,11 @@ def main(argv: list[str] | None = None) -> int:
                 from .gaze_bench import run_gaze_bench
 
                 run_gaze_bench(a.n, a.size, a.jumps, a.device)
+        elif a.cmd == "eval":
+            from .eval import run
+
+            cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
+            run(a.out, a.quick, gaze=a.gaze, device=a.device, command=cmd)
         else:
             from . import adapters
 
