@@ -84,10 +84,14 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     assert "[8/8]" in capsys.readouterr().err  # progress, one line per configuration
     md = (out / "report.md").read_text()
     tables = parse_tables(md)
-    every = tables[-1]
+    # One "every configuration" table per sequence: the Whitted scene with every configuration,
+    # then the bunny (a mesh) with the 5 degree subset.
+    everies = [t for t in tables if t and "exact after (frames)" in t[0]]
+    assert len(everies) == len(sequences.default_sequences()) == 2
     configs = baseline.default_configs(quick=True)
-    assert len(every) == len(configs)
-    for row in every:
+    assert len(everies[0]) == len(configs)
+    assert 0 < len(everies[1]) <= len(configs)
+    for row in (r for t in everies for r in t):
         assert float(row["speedup"]) > 0 and float(row["ideal"]) >= 1.0
         if row["family"].startswith("RRM"):
             assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
@@ -97,6 +101,7 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     for name in (p.split(")")[0] for p in pngs):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     data = json.loads((out / "results.json").read_text())
-    assert len(data["rows"]) == len(configs) and data["meta"]["quick"] is True
+    rows = len(everies[0]) + len(everies[1])
+    assert len(data["rows"]) == rows and data["meta"]["quick"] is True
     with open(out / "results.csv") as fh:
-        assert len(list(csv.DictReader(fh))) == len(configs)
+        assert len(list(csv.DictReader(fh))) == rows

@@ -69,19 +69,20 @@ def whitted_sequence(depth: int = 3, moving_frames: int = MOVING_FRAMES) -> Sequ
 
 
 def has_bunny() -> bool:
-    """The bunny scene lands with the mesh work (issue 3); until then it is left out."""
-    return hasattr(scenes, "bunny")
+    """Whether the 5k bunny model can be found (``rrm.scenes.models_dir()``)."""
+    return (scenes.models_dir() / scenes.BUNNY_FILES[5000]).is_file()
 
 
 def bunny_sequence(moving_frames: int = MOVING_FRAMES) -> Sequence:
     """The bunny scene with the camera orbiting it (a quarter turn over the moving frames)."""
     if not has_bunny():
-        raise ValueError("rrm.scenes.bunny is not available in this build (issue 3)")
+        raise FileNotFoundError(f"the bunny model is not in {scenes.models_dir()}; set $RRM_MODELS")
 
     def apply(r: Renderer, i: int) -> None:
         t = min(i, moving_frames) / FPS
         a = 0.5 * math.pi * t / (moving_frames / FPS)
-        r.set_camera(eye=(3.0 * math.sin(a), 1.2, 3.0 * math.cos(a)), target=(0.0, 0.6, 0.0))
+        # The scene's own view (eye 2.6 units out at 0.75 up, looking at 0.45), swung round.
+        r.set_camera(eye=(2.6 * math.sin(a), 0.75, 2.6 * math.cos(a)), target=(0.0, 0.45, 0.0))
 
     return Sequence(name="bunny", scene=scenes.bunny, apply=apply, moving_frames=moving_frames)
 
