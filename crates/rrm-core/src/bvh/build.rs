@@ -36,8 +36,18 @@ impl Aabb {
     }
 }
 
+/// A chosen SAH split: its cost, the axis, the bin boundary, and the bin count it was found with.
+struct Split {
+    cost: f32,
+    axis: usize,
+    split: usize,
+    bins: usize,
+}
+
 struct Builder<'a> {
     mesh: &'a Mesh,
+    /// Reused bins of `best_split`.
+    scratch: Vec<Bin>,
     boxes: Vec<Aabb>,
     centroids: Vec<Vec3A>,
     idx: Vec<u32>,
@@ -97,8 +107,11 @@ impl Builder<'_> {
 
     /// Best SAH split over all three axes: (cost, axis, bin boundary), or None if the
     /// centroids coincide. All three axes are binned in one pass over the triangles.
-    fn best_split(&self, start: usize, end: usize, cb: &Aabb) -> Option<(f32, usize, usize)> {
-        let nb = self.params.bins as usize;
+    fn best_split(&mut self, start: usize, end: usize, cb: &Aabb) -> Option<Split> {
+        // Small nodes get fewer bins (never fewer than their triangles, so no candidate plane
+        // between distinct centroids is lost to bin width more than with the full count), and
+        // only the bins in use are cleared: clearing all of them dominated small nodes.
+        let nb = (self.params.bins as usize).min((end - start).max(4));
         let ext = cb.hi - cb.lo;
         let k = Vec3A::select(
             ext.cmpgt(Vec3A::ZERO),
@@ -109,19 +122,35 @@ impl Builder<'_> {
             b: Aabb::EMPTY,
             n: 0,
         };
-        let mut bins = [[empty; MAX_BINS]; 3];
+        let mut flat = std::mem::take(&mut self.scratch);
+        flat.clear();
+        flat.resize(3 * nb, empty);
         let last = (nb - 1) as f32;
         for &i in &self.idx[start..end] {
             let (c, b) = (self.centroids[i as usize], &self.boxes[i as usize]);
             let j = ((c - cb.lo) * k).min(Vec3A::splat(last));
             for axis in 0..3 {
-                let bin = &mut bins[axis][j[axis] as usize];
+                let bin = &mut flat[axis * nb + j[axis] as usize];
                 bin.b.grow(b);
                 bin.n += 1;
             }
         }
+        let best = Self::sweep(&flat, nb, &ext);
+        self.scratch = flat;
+        best.map(|(cost, axis, split)| Split {
+            cost,
+            axis,
+            split,
+            bins: nb,
+        })
+    }
+
+    /// The cheapest bin boundary over the axes with extent: (cost, axis, boundary).
+    fn sweep(flat: &[Bin], nb: usize, ext: &Vec3A) -> Option<(f32, usize, usize)> {
+        let bins: Vec<&[Bin]> = flat.chunks(nb).collect();
         let mut best: Option<(f32, usize, usize)> = None;
         for (axis, bins) in bins.iter().enumerate() {
+            let bins: &[Bin] = bins;
             if ext[axis] <= 0.0 {
                 continue;
             }
@@ -163,12 +192,17 @@ impl Builder<'_> {
         let leaf_max = self.params.leaf_size as usize;
         let mut mid = None;
         if depth < SAH_DEPTH_LIMIT {
-            if let Some((cost, axis, split)) = self.best_split(start, end, &cb) {
+            if let Some(Split {
+                cost,
+                axis,
+                split,
+                bins,
+            }) = self.best_split(start, end, &cb)
+            {
                 // Leaf cost n * C_int against C_trav + split cost, with C_trav = C_int = 1.
                 let split_cost = 1.0 + cost / b.half_area().max(f32::MIN_POSITIVE);
                 if n > leaf_max || split_cost < n as f32 {
-                    let nb = self.params.bins as f32;
-                    let k = nb * (1.0 - 1e-6) / (cb.hi[axis] - cb.lo[axis]);
+                    let k = bins as f32 * (1.0 - 1e-6) / (cb.hi[axis] - cb.lo[axis]);
                     let (m, bounds) = self.partition(start, end, axis, cb.lo[axis], k, split);
                     if m > 0 && m < n {
                         mid = Some((start + m, bounds));
@@ -260,6 +294,7 @@ pub fn build(mesh: &Mesh, params: BuildParams) -> (Vec<NodeGpu>, Vec<TriGpu>, Bu
     }
     let mut bld = Builder {
         mesh,
+        scratch: Vec::with_capacity(3 * MAX_BINS),
         boxes,
         centroids,
         idx: (0..n as u32).collect(),
