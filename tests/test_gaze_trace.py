@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import rrm.gaze
 
-RECORDING = Path(__file__).resolve().parents[1] / "../shared/gaze/freeview-1000hz-576x304.csv"
+# ../shared beside the repository, or $RRM_SHARED (see rrm.scenes.shared_dir).
+RECORDING = rrm.scenes.shared_dir() / "gaze" / "freeview-1000hz-576x304.csv"
 # The recording's display (../shared/gaze/README.md).
 REC_SCREEN = dict(src_size_px=(576, 304), src_screen_m=(0.475, 0.2506), src_distance_m=0.753)
 

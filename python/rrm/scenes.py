@@ -7,7 +7,8 @@ from pathlib import Path
 
 from ._core import Mesh, Scene
 
-# The test meshes live beside the repository (../shared/models), never inside it.
+# The test meshes and gaze recordings live beside the repository (../shared), never inside it.
+_SHARED_ENV = "RRM_SHARED"
 _MODELS_ENV = "RRM_MODELS"
 BUNNY_FILES = {5000: "stanford-bunny-5k.obj", 69451: "stanford-bunny.obj"}
 
@@ -22,18 +23,24 @@ def whitted(depth: int = 3) -> Scene:
     return Scene.whitted(depth)
 
 
-def models_dir() -> Path:
-    """Where the bundled test meshes are looked for: ``$RRM_MODELS``, else ``../shared/models``
-    beside the repository (or beside the current directory)."""
-    env = os.environ.get(_MODELS_ENV)
+def shared_dir() -> Path:
+    """The project's shared data (test meshes in ``models/``, gaze recordings in ``gaze/``):
+    ``$RRM_SHARED``, else ``../shared`` beside the repository (or beside the current directory)."""
+    env = os.environ.get(_SHARED_ENV)
     if env:
         return Path(env)
     repo = Path(__file__).resolve().parents[2]
     for base in (repo, Path.cwd()):
-        d = base.parent / "shared" / "models"
+        d = base.parent / "shared"
         if d.is_dir():
             return d
-    return repo.parent / "shared" / "models"
+    return repo.parent / "shared"
+
+
+def models_dir() -> Path:
+    """Where the bundled test meshes are looked for: ``$RRM_MODELS``, else ``shared_dir()/models``."""
+    env = os.environ.get(_MODELS_ENV)
+    return Path(env) if env else shared_dir() / "models"
 
 
 def bunny_mesh(path: str | os.PathLike | None = None, triangles: int = 5000) -> Mesh:
@@ -75,4 +82,13 @@ def mesh(m: Mesh) -> Scene:
     return Scene.mesh_floor(m)
 
 
-__all__ = ["BUNNY_FILES", "bunny", "bunny_mesh", "bunny_mirror", "mesh", "models_dir", "whitted"]
+__all__ = [
+    "BUNNY_FILES",
+    "bunny",
+    "bunny_mesh",
+    "bunny_mirror",
+    "mesh",
+    "models_dir",
+    "shared_dir",
+    "whitted",
+]

@@ -1,5 +1,6 @@
 //! BVH build time on the 69,451-triangle Stanford bunny (one core), boxes and spheres.
-//! The mesh is read from ../shared/models beside the repository (RRM_MODELS overrides).
+//! The mesh is read from ../shared/models beside the repository ($RRM_MODELS, or $RRM_SHARED
+//! for the shared folder, override it).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rrm_core::bvh::{Bounds, BuildParams, Bvh};

@@ -63,10 +63,15 @@ fn full_render_matches_reference_depth3() {
     check(3);
 }
 
-/// The 5,000-triangle bunny the paper used (../shared/models, outside the repository).
+/// The 5,000-triangle bunny the paper used, from the shared data beside the repository
+/// (../shared, or $RRM_SHARED), never copied into it.
 fn bunny_5k() -> rrm_core::mesh::Mesh {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/models/stanford-bunny-5k.obj");
+    let shared = std::env::var_os("RRM_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+        });
+    let path = shared.join("models/stanford-bunny-5k.obj");
     rrm_core::mesh::obj::load(&path)
         .unwrap_or_else(|e| panic!("the test mesh {} is needed: {e}", path.display()))
 }

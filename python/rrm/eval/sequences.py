@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -23,9 +22,7 @@ MOVING_FRAMES = 120
 
 # The recorded trace in shared/ (see its README): 576x304 video pixels, shown 0.475 x 0.2506 m at
 # 0.753 m. Read from there, never copied into the repository.
-RECORDED_TRACE = (
-    Path(__file__).resolve().parents[3].parent / "shared" / "gaze" / "freeview-1000hz-576x304.csv"
-)
+RECORDED_TRACE = scenes.shared_dir() / "gaze" / "freeview-1000hz-576x304.csv"
 RECORDED_GEOMETRY = {
     "src_size_px": (576, 304),
     "src_screen_m": (0.475, 0.2506),
