@@ -38,7 +38,8 @@ def shared_dir() -> Path:
 
 
 def models_dir() -> Path:
-    """Where the bundled test meshes are looked for: ``$RRM_MODELS``, else ``shared_dir()/models``."""
+    """Where the bundled test meshes are looked for: ``$RRM_MODELS``, else
+    ``shared_dir()/models``."""
     env = os.environ.get(_MODELS_ENV)
     return Path(env) if env else shared_dir() / "models"
 
