@@ -13,15 +13,7 @@ pub fn whitted(depth: u32) -> Scene {
         checker: Some((Vec3::new(0.95, 0.85, 0.15), 1.0)),
         ..Material::diffuse(Vec3::new(0.85, 0.12, 0.08))
     };
-    let mirror = Material {
-        albedo: Vec3::splat(0.9),
-        ambient: 0.02,
-        diffuse: 0.08,
-        specular: 0.6,
-        shininess: 60.0,
-        reflectivity: 0.85,
-        ..Material::diffuse(Vec3::ONE)
-    };
+    let mirror = mirror();
     let glass = Material {
         albedo: Vec3::splat(1.0),
         ambient: 0.0,
@@ -73,6 +65,19 @@ pub fn whitted(depth: u32) -> Scene {
         shadows: true,
         bvh: BuildParams::default(),
         traversal: None,
+    }
+}
+
+/// A polished mirror: a little diffuse and specular light, 85% reflection.
+fn mirror() -> Material {
+    Material {
+        albedo: Vec3::splat(0.9),
+        ambient: 0.02,
+        diffuse: 0.08,
+        specular: 0.6,
+        shininess: 60.0,
+        reflectivity: 0.85,
+        ..Material::diffuse(Vec3::ONE)
     }
 }
 
@@ -151,15 +156,7 @@ pub fn mesh_mirror(mesh: &Mesh, depth: u32) -> Scene {
             .collect();
         Mesh::new(v, m.faces().to_vec()).expect("a moved mesh stays valid")
     });
-    s.materials.push(Material {
-        albedo: Vec3::splat(0.9),
-        ambient: 0.02,
-        diffuse: 0.08,
-        specular: 0.6,
-        shininess: 60.0,
-        reflectivity: 0.85,
-        ..Material::diffuse(Vec3::ONE)
-    });
+    s.materials.push(mirror());
     s.spheres.push(Sphere {
         name: "mirror".into(),
         center: Vec3::new(-0.6, 0.55, -0.3),
