@@ -147,10 +147,8 @@ impl Builder<'_> {
 
     /// The cheapest bin boundary over the axes with extent: (cost, axis, boundary).
     fn sweep(flat: &[Bin], nb: usize, ext: &Vec3A) -> Option<(f32, usize, usize)> {
-        let bins: Vec<&[Bin]> = flat.chunks(nb).collect();
         let mut best: Option<(f32, usize, usize)> = None;
-        for (axis, bins) in bins.iter().enumerate() {
-            let bins: &[Bin] = bins;
+        for (axis, bins) in flat.chunks_exact(nb).enumerate() {
             if ext[axis] <= 0.0 {
                 continue;
             }
@@ -191,7 +189,8 @@ impl Builder<'_> {
         self.max_depth = self.max_depth.max(depth);
         let leaf_max = self.params.leaf_size as usize;
         let mut mid = None;
-        if depth < SAH_DEPTH_LIMIT {
+        // A single triangle cannot be split: no binning for it.
+        if depth < SAH_DEPTH_LIMIT && n > 1 {
             if let Some(Split {
                 cost,
                 axis,
