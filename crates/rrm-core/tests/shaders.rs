@@ -238,9 +238,9 @@ fn mirrors() -> Vec<Mirror> {
             rust_size: size_of::<QueryGpu>(),
             members: vec![
                 ("count", offset_of!(QueryGpu, count)),
-                ("row", offset_of!(QueryGpu, row)),
                 ("_pad0", offset_of!(QueryGpu, _pad)),
                 ("_pad1", offset_of!(QueryGpu, _pad) + U32),
+                ("_pad2", offset_of!(QueryGpu, _pad) + 2 * U32),
             ],
         },
         Mirror {

@@ -209,8 +209,7 @@ pub struct QueryHitGpu {
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
 pub struct QueryGpu {
     pub count: u32, // rays in this batch
-    pub row: u32,   // invocations per row of the 2D dispatch
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
 
 pub const NO_PRIM: u32 = u32::MAX;

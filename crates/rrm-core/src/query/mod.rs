@@ -317,13 +317,10 @@ impl Tracer {
             let m = batch.min(n - start);
             staged.clear();
             staged.extend((start..start + m).map(|i| rays.gpu(i)));
-            let groups = (m as u32).div_ceil(QUERY_WG);
-            let wx = groups.min(max_dim);
-            let wy = groups.div_ceil(wx);
+            let (wx, wy) = crate::render::dispatch_dims((m as u32).div_ceil(QUERY_WG), max_dim);
             let q = QueryGpu {
                 count: m as u32,
-                row: wx * QUERY_WG,
-                _pad: [0; 2],
+                _pad: [0; 3],
             };
             self.gpu
                 .queue

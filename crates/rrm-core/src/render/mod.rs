@@ -89,15 +89,18 @@ fn uniform_buffer(gpu: &Gpu, label: &str, size: usize) -> wgpu::Buffer {
     })
 }
 
-/// Splits a workgroup count over x and y when it exceeds the per-dimension limit.
-fn dispatch_dims(workgroups: u32, max: u32) -> (u32, u32) {
-    if workgroups <= max {
-        (workgroups, 1)
-    } else {
-        let y = workgroups.div_ceil(max);
-        (workgroups.div_ceil(y), y)
-    }
+/// Workgroup grid for `workgroups`: split over x and y when it exceeds the per-dimension limit,
+/// and padded so that x * y is a multiple of SPREAD (shaders/common/schedule.wgsl interleaves
+/// workgroups in SPREAD slices; padding invocations own no work).
+pub(crate) fn dispatch_dims(workgroups: u32, max: u32) -> (u32, u32) {
+    let max = max - max % SPREAD;
+    let w = workgroups.max(1);
+    let y = w.div_ceil(max);
+    (w.div_ceil(y).next_multiple_of(SPREAD), y)
 }
+
+/// The interleave of shaders/common/schedule.wgsl.
+const SPREAD: u32 = 16;
 
 impl Renderer {
     pub fn new(scene: Scene, width: u32, height: u32, device: &str) -> Result<Renderer> {
@@ -474,9 +477,17 @@ mod tests {
     use super::dispatch_dims;
 
     #[test]
-    fn dispatch_splits_only_past_the_limit() {
-        assert_eq!(dispatch_dims(100, 65535), (100, 1));
+    fn dispatch_splits_only_past_the_limit_and_pads_to_the_interleave() {
+        assert_eq!(dispatch_dims(100, 65535), (112, 1));
+        assert_eq!(dispatch_dims(1, 65535), (16, 1));
         let (x, y) = dispatch_dims(200_000, 65535);
-        assert!(x <= 65535 && x * y >= 200_000 && y == 4);
+        assert!(x <= 65535 && x * y >= 200_000 && y == 4 && (x * y) % 16 == 0);
+        for w in [1, 15, 16, 17, 65535, 65536, 1_000_003] {
+            let (x, y) = dispatch_dims(w, 65535);
+            assert!(
+                x <= 65535 && x * y >= w && (x * y) % 16 == 0,
+                "{w}: {x} x {y}"
+            );
+        }
     }
 }
