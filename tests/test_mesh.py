@@ -244,8 +244,14 @@ def test_bunny_scene_defaults_and_errors(tmp_path):
         rrm.scenes.bunny(path=tmp_path / "bunny.obj")
     with pytest.raises(ValueError, match="triangles must be one of"):
         rrm.scenes.bunny(triangles=1234)
+    r = rrm.Renderer(s, 64, 48)
     with pytest.raises(ValueError, match="static"):
-        rrm.Renderer(s, 64, 48).set_object("mesh", center=(0, 0, 0))
+        r.set_object("mesh", center=(0, 0, 0))
+    r.render_full()
+    b = r.stats()["bvh"]
+    assert b["triangles"] == 5000 and b["nodes"] == 2 * b["leaves"] - 1
+    assert (b["traversal"], b["bounds"]) == ("stack", "aabb")  # the defaults on lavapipe
+    assert b["gpu_bytes"] >= 5000 * 48
 
 
 @pytest.mark.parametrize("make_scene", [rrm.scenes.bunny, rrm.scenes.bunny_mirror])

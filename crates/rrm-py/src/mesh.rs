@@ -6,7 +6,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::bvh::cache::{self, CacheOutcome};
-use rrm_core::bvh::{Bounds, BuildParams, Bvh, Traversal};
+use rrm_core::bvh::{Bounds, BuildParams, BuildStats, Bvh, Traversal};
 use rrm_core::gpu::mesh::GpuBvh;
 use rrm_core::gpu::types::NO_PRIM;
 use rrm_core::mesh::Mesh;
@@ -192,20 +192,11 @@ impl PyMesh {
     fn stats_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let b = self.built.lock().expect("bvh");
         let built = b.as_ref().expect("built before");
-        let s = built.bvh.stats;
-        let d = PyDict::new(py);
-        d.set_item("build_ms", s.build_ms)?;
-        d.set_item("sah_cost", s.sah_cost)?;
-        d.set_item("nodes", s.nodes)?;
-        d.set_item("leaves", s.leaves)?;
-        d.set_item("max_depth", s.max_depth)?;
-        d.set_item("triangles", s.triangles)?;
+        let d = bvh_dict(py, &built.bvh.stats, &built.cache, built.ms)?;
         d.set_item("leaf_size", built.bvh.params.leaf_size)?;
         d.set_item("bounds", built.bvh.params.bounds.name())?;
         d.set_item("bins", built.bvh.params.bins)?;
         d.set_item("bytes", built.bvh.gpu_bytes())?;
-        d.set_item("cache", built.cache.describe())?;
-        d.set_item("load_ms", built.ms)?;
         Ok(d)
     }
 
@@ -313,6 +304,26 @@ impl PyMesh {
             self.inner.dropped()
         )
     }
+}
+
+/// A BVH's build statistics and how it was obtained, as `build_stats()` and
+/// `Renderer.stats()["bvh"]` report them.
+pub fn bvh_dict<'py>(
+    py: Python<'py>,
+    s: &BuildStats,
+    cache: &CacheOutcome,
+    load_ms: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("build_ms", s.build_ms)?;
+    d.set_item("sah_cost", s.sah_cost)?;
+    d.set_item("nodes", s.nodes)?;
+    d.set_item("leaves", s.leaves)?;
+    d.set_item("max_depth", s.max_depth)?;
+    d.set_item("triangles", s.triangles)?;
+    d.set_item("cache", cache.describe())?;
+    d.set_item("load_ms", load_ms)?;
+    Ok(d)
 }
 
 fn tmax_values(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f32>>> {

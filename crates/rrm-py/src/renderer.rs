@@ -292,13 +292,7 @@ impl PyRenderer {
         d.set_item("frame_ms", s.frame_ms)?;
         d.set_item("queue_capacity", self.inner.queue_capacity())?;
         if let Some(b) = self.inner.bvh_info() {
-            let bd = PyDict::new(py);
-            bd.set_item("triangles", b.stats.triangles)?;
-            bd.set_item("nodes", b.stats.nodes)?;
-            bd.set_item("sah_cost", b.stats.sah_cost)?;
-            bd.set_item("build_ms", b.stats.build_ms)?;
-            bd.set_item("cache", b.cache.describe())?;
-            bd.set_item("load_ms", b.ms)?;
+            let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;
             let f = self.inner.features();
             bd.set_item(
