@@ -105,3 +105,12 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     assert len(data["rows"]) == rows and data["meta"]["quick"] is True
     with open(out / "results.csv") as fh:
         assert len(list(csv.DictReader(fh))) == rows
+
+
+def test_rrm_eval_is_reachable_from_the_package():
+    # In a fresh interpreter: here rrm.eval is already imported, which would hide a failure.
+    import subprocess
+    import sys
+
+    code = "import rrm, sys; rrm.eval.run; sys.exit('rrm.eval' not in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

@@ -27,3 +27,13 @@ __all__ = [
     "trace_reference",
 ]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    # `rrm.eval` (the evaluation harness) loads on first use: it brings in FLIP and matplotlib,
+    # which rendering alone does not need.
+    if name == "eval":
+        import importlib
+
+        return importlib.import_module(".eval", __name__)
+    raise AttributeError(f"module 'rrm' has no attribute '{name}'")
