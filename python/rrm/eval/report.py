@@ -327,16 +327,7 @@ def write_report(
                 continue
             line = [str(r["n"]), _f(r["speedup"], 2), _f(r["moving_flip_periphery"])]
             for fam in ("baseline nearest", "baseline blur"):
-                b = [x for x in sub if x["family"] == fam and x["fovea_deg"] == 5.0]
-                got = (
-                    at_equal_speedup(
-                        np.array([x["speedup"] for x in b]),
-                        np.array([x["moving_flip_periphery"] for x in b]),
-                        r["speedup"],
-                    )
-                    if b
-                    else None
-                )
+                b, got = _family_at(sub, fam, r["speedup"])
                 line += [_f(got[0]), got[1]] if got else ["-", _out_of_range(b)]
             body.append(line)
         md += [
@@ -435,6 +426,15 @@ def write_report(
     return path
 
 
+def _family_at(sub: list[dict], fam: str, speedup: float):
+    """A family's 5 degree rows and its peripheral FLIP at `speedup` (None outside its range)."""
+    b = [x for x in sub if x["family"] == fam and x["fovea_deg"] == 5.0]
+    if not b:
+        return b, None
+    flips = np.array([x["moving_flip_periphery"] for x in b])
+    return b, at_equal_speedup(np.array([x["speedup"] for x in b]), flips, speedup)
+
+
 def _out_of_range(b: list[dict], who: str = "the baseline's") -> str:
     if not b:
         return "not measured"
@@ -456,16 +456,7 @@ def _headline(sub: list[dict]) -> list[str]:
         f"(ideal {r['ideal']:.2f}x), peripheral FLIP {r['moving_flip_periphery']:.3f}."
     ]
     for fam in ("baseline nearest", "baseline blur"):
-        b = [x for x in sub if x["family"] == fam and x["fovea_deg"] == 5.0]
-        got = (
-            at_equal_speedup(
-                np.array([x["speedup"] for x in b]),
-                np.array([x["moving_flip_periphery"] for x in b]),
-                r["speedup"],
-            )
-            if b
-            else None
-        )
+        b, got = _family_at(sub, fam, r["speedup"])
         if got:
             verdict = "RRM wins" if r["moving_flip_periphery"] < got[0] else "the baseline wins"
             out.append(
