@@ -53,6 +53,13 @@ fn build(m: &Mesh, bounds: Bounds) -> Bvh {
     .unwrap()
 }
 
+/// `rays` against a fresh BVH of `m`, on the GPU.
+fn gpu_trace(m: &Mesh, traversal: Traversal, bounds: Bounds, rays: &Rays) -> rrm_core::query::Hits {
+    let bvh = build(m, bounds);
+    let g = tracer().upload(&bvh).unwrap();
+    tracer().trace(&bvh, &g, Some(traversal), rays).unwrap()
+}
+
 /// An icosphere with every vertex moved radially by up to 10%: closed, but with no symmetry
 /// that could hide a crack.
 fn perturbed_icosphere(levels: u32, seed: u64) -> Mesh {
@@ -133,7 +140,7 @@ fn no_ray_escapes_a_closed_mesh() {
             0 => verts[(rng.f32() * verts.len() as f32) as usize % verts.len()],
             1 => {
                 let f = faces[(rng.f32() * faces.len() as f32) as usize % faces.len()];
-                let k = i % 3;
+                let k = (rng.f32() * 3.0) as usize % 3; // any of the face's three edges
                 (verts[f[k] as usize] + verts[f[(k + 1) % 3] as usize]) * 0.5
             }
             _ => o + rng.unit(),
@@ -147,9 +154,7 @@ fn no_ray_escapes_a_closed_mesh() {
         tmax: None,
     };
     for (traversal, bounds) in COMBOS {
-        let bvh = build(&m, bounds);
-        let g = tracer().upload(&bvh).unwrap();
-        let hits = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
+        let hits = gpu_trace(&m, traversal, bounds, &rays);
         let escaped = hits.prim.iter().filter(|&&p| p == NO_PRIM).count();
         assert_eq!(
             escaped, 0,
@@ -203,9 +208,7 @@ fn axis_parallel_rays_in_box_faces_and_flat_triangles() {
         tmax: None,
     };
     for (traversal, bounds) in COMBOS {
-        let bvh = build(&m, bounds);
-        let g = tracer().upload(&bvh).unwrap();
-        let hits = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
+        let hits = gpu_trace(&m, traversal, bounds, &rays);
         for (i, o) in origins.iter().enumerate() {
             let want = if i % 2 == 0 { [0, 1] } else { [4, 5] };
             assert!(
