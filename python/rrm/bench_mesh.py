@@ -18,6 +18,7 @@ import numpy as np
 
 from . import scenes
 from ._core import Mesh, trace
+from ._extras import require
 
 _EMBREE = {}
 
@@ -39,8 +40,8 @@ def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0):
 
 
 def _embree_init(vertices, faces):
-    import embreex.mesh_construction as mc
-    import embreex.rtcore_scene as rtcs
+    mc = require("embreex.mesh_construction", "the Embree comparison")
+    rtcs = require("embreex.rtcore_scene", "the Embree comparison")
 
     s = rtcs.EmbreeScene()
     mc.TriangleMesh(s, vertices, faces)
@@ -57,6 +58,7 @@ class Embree:
     """Embree in `workers` processes (embreex holds the GIL, so threads would not scale)."""
 
     def __init__(self, mesh: Mesh, workers: int = 2):
+        require("embreex", "the Embree comparison (rrm bench-mesh)")
         v = mesh.vertices.astype(np.float32)
         f = mesh.faces.astype(np.int32)
         self.workers = workers

@@ -77,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     gb.add_argument("--device", default="auto")
 
     a = p.parse_args(argv)
+    from ._extras import MissingExtra
+
     try:
         if a.cmd == "demo":
             from .demo import run_demo
@@ -139,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
 
             for ad in adapters():
                 print(f"{ad['name']}  [{ad['device_type']}, {ad['backend']}, {ad['driver']}]")
+    except MissingExtra as e:
+        print(f"rrm {a.cmd}: {e}", file=sys.stderr)
+        return 2
     except (ValueError, RuntimeError, OSError) as e:
         print(f"rrm {a.cmd}: error: {e}", file=sys.stderr)
         return 2

@@ -54,6 +54,7 @@ from ._core import (
     Source,
     UdpSource,
 )
+from ._extras import require
 
 # The renderer's default display: a 24-inch 16:9 screen viewed from 0.6 m (rrm.rrm.Display).
 DEFAULT_SCREEN_M = (0.5313, 0.2989)
@@ -184,12 +185,7 @@ def _hidapi() -> Any:
     try:
         import hidraw as hid  # type: ignore[import-not-found]
     except ImportError:
-        try:
-            import hid  # type: ignore[import-not-found,no-redef]
-        except ImportError:
-            raise ImportError(
-                "HID eye trackers need the hidapi package: pip install hidapi"
-            ) from None
+        hid = require("hid", "HID eye trackers")
     return hid
 
 

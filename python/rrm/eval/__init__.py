@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from .._extras import require
 from .baseline import GROUPS, Config, default_configs
 from .metrics import Display, fovvdp_available
 from .report import write_report
@@ -75,6 +76,9 @@ def run(
     command: str = "rrm.eval.run",
 ) -> Path:
     """Runs the evaluation and writes `out`/report.md with its plots; returns the report's path."""
+    # Fail before minutes of rendering, not at the first metric or plot.
+    require("flip_evaluator", "FLIP (rrm eval)")
+    require("matplotlib", "the report's plots (rrm eval)")
     s = settings or (Settings.for_quick() if quick else Settings())
     s.gaze = gaze
     say = log or (lambda m: None)

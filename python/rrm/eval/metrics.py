@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._extras import require
+
 MASKS = ("fovea", "periphery", "overall")
 
 
@@ -125,7 +127,7 @@ def ssim(ref: np.ndarray, test: np.ndarray, mask: np.ndarray | None = None) -> f
 
 def flip_map(ref: np.ndarray, test: np.ndarray, ppd: float) -> np.ndarray:
     """(H, W) LDR-FLIP error in [0, 1] at `ppd` pixels per degree."""
-    import flip_evaluator
+    flip_evaluator = require("flip_evaluator", "FLIP (rrm eval)")
 
     a, b = _check_pair(ref, test)
     if not (math.isfinite(ppd) and ppd > 0):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._extras import require
 from ..png import write_png
 from .baseline import Config, at_equal_speedup
 from .metrics import ECC_BINS_DEG
@@ -91,8 +92,7 @@ def parse_tables(markdown: str) -> list[list[dict[str, str]]]:
 
 
 def _plots(out: Path, results: list[ErrorResult], rs: list[dict], seq: str) -> dict[str, str]:
-    import matplotlib
-
+    matplotlib = require("matplotlib", "the report's plots (rrm eval)")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
