@@ -1,6 +1,7 @@
 # The two commands (README): `make demo` and `make test`. Each sets up everything it needs on a
-# fresh Debian machine: lavapipe (Mesa's CPU Vulkan) when no Vulkan driver is installed, a
-# virtualenv with the Python tools, and a release build of the extension.
+# fresh Debian machine: lavapipe (Mesa's CPU Vulkan, 24.1 or newer) when there is no GPU, a
+# virtualenv with the Python tools, and a release build of the extension. `make test` also
+# builds the wheel and checks it alone in a fresh virtualenv (scripts/check-wheel.sh).
 
 PY      ?= python3
 VENV    := .venv
@@ -17,9 +18,10 @@ test: build
 	cargo fmt --all --check
 	cargo clippy --release --workspace --all-targets -- -D warnings
 	cargo test --release --workspace
-	$(VENV)/bin/ruff check python tests
-	$(VENV)/bin/ruff format --check python tests
+	$(VENV)/bin/ruff check python tests scripts benchmarks
+	$(VENV)/bin/ruff format --check python tests scripts benchmarks
 	$(VPY) -m pytest -q tests
+	bash scripts/check-wheel.sh
 
 bench: build
 	$(VPY) -m rrm bench
@@ -36,12 +38,9 @@ bench-py: build
 eval: build
 	$(VPY) -m rrm eval --out out/eval
 
+# A GPU's own driver, or Mesa's lavapipe >= 24.1 (from bookworm-backports on Debian 12).
 vulkan:
-	@if ! ls /usr/share/vulkan/icd.d/*.json >/dev/null 2>&1; then \
-		echo "installing Mesa's Vulkan drivers (lavapipe) ..."; \
-		if [ "$$(id -u)" = 0 ]; then S=; else S=sudo; fi; \
-		$$S apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$S apt-get install -y -qq mesa-vulkan-drivers libvulkan1; \
-	fi
+	@bash scripts/setup-vulkan.sh
 
 $(VENV)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)

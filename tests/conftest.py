@@ -1,4 +1,6 @@
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -6,6 +8,30 @@ import rrm
 
 # Small images keep the suite fast on lavapipe; the schedule logic is size-independent.
 W, H = 160, 96
+
+# CI sets this: there a missing shared file is a failure, never a skip.
+REQUIRE_SHARED = os.environ.get("RRM_REQUIRE_SHARED") == "1"
+# Scenes whose mesh is a file of the shared data (the others need none).
+SHARED_SCENES = {
+    "bunny": "models/stanford-bunny-5k.obj",
+    "bunny-mirror": "models/stanford-bunny-5k.obj",
+}
+
+
+def shared_file(rel: str) -> Path:
+    """A file of the project's shared data (``rrm.scenes.shared_dir()``: ../shared beside the
+    repository, or $RRM_SHARED). Absent, the test skips with the reason, so a fresh clone
+    without the data passes; the same properties are checked on generated data elsewhere."""
+    path = rrm.scenes.shared_dir() / rel
+    if not path.is_file():
+        why = (
+            f"needs the shared file {path}: put the project's shared/ folder beside the "
+            "repository or set RRM_SHARED to it"
+        )
+        if REQUIRE_SHARED:
+            pytest.fail(f"RRM_REQUIRE_SHARED=1 but this test {why}")
+        pytest.skip(why)
+    return path
 
 
 @pytest.fixture(scope="session")
@@ -15,9 +41,12 @@ def device() -> str:
 
 def make(depth: int = 3, w: int = W, h: int = H, scene: str = "whitted", **cfg) -> rrm.Renderer:
     """A small renderer of a bench scene: "whitted", "bunny" (a mesh, depth 0) or
-    "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles)."""
+    "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles), and
+    "lumpy" / "lumpy-mirror", the same with a procedural mesh."""
     from rrm.bench import make_scene
 
+    if scene in SHARED_SCENES:
+        shared_file(SHARED_SCENES[scene])
     r = rrm.Renderer(make_scene(scene, depth), w, h, device="auto")
     if cfg:
         r.configure(**cfg)

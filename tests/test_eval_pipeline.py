@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import REQUIRE_SHARED, shared_file
 from rrm.cli import main
 from rrm.eval import baseline, metrics, sequences, sweep
 from rrm.eval.report import parse_tables
@@ -60,12 +61,18 @@ def test_sample_trace_holds_the_newest_valid_sample():
     assert g.tolist() == [[1, 10], [2, 20], [5, 50], [5, 50]]
 
 
-def test_gaze_per_frame_recorded_and_synthetic():
+@pytest.mark.parametrize("kind", ["synthetic", "recorded"])
+def test_gaze_per_frame_recorded_and_synthetic(kind):
+    if kind == "recorded":
+        shared_file("gaze/freeview-1000hz-576x304.csv")
     d = metrics.Display(320, 180)
-    for kind in ("synthetic", "recorded"):
-        g = sequences.gaze_per_frame(kind, 120, d)
-        assert g.shape == (120, 2) and np.isfinite(g).all()
-        assert np.ptp(g[:, 0]) > 5  # the eye moves
+    g = sequences.gaze_per_frame(kind, 120, d)
+    assert g.shape == (120, 2) and np.isfinite(g).all()
+    assert np.ptp(g[:, 0]) > 5  # the eye moves
+
+
+def test_gaze_per_frame_errors():
+    d = metrics.Display(320, 180)
     with pytest.raises(ValueError):
         sequences.gaze_per_frame("mouse", 10, d)
 
@@ -85,9 +92,12 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     md = (out / "report.md").read_text()
     tables = parse_tables(md)
     # One "every configuration" table per sequence: the Whitted scene with every configuration,
-    # then the bunny (a mesh) with the 5 degree subset.
+    # then a mesh with the 5 degree subset: the bunny, or without the shared data a procedural
+    # mesh (CI, which has the data, must use the bunny).
     everies = [t for t in tables if t and "exact after (frames)" in t[0]]
-    assert len(everies) == len(sequences.default_sequences()) == 2
+    names = [q.name for q in sequences.default_sequences()]
+    assert len(everies) == len(names) == 2
+    assert names[1] == ("bunny" if sequences.has_bunny() or REQUIRE_SHARED else "lumpy")
     configs = baseline.default_configs(quick=True)
     assert len(everies[0]) == len(configs)
     assert 0 < len(everies[1]) <= len(configs)

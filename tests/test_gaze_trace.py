@@ -6,17 +6,41 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rrm.gaze
+from conftest import shared_file
 
-# ../shared beside the repository, or $RRM_SHARED (see rrm.scenes.shared_dir).
-RECORDING = rrm.scenes.shared_dir() / "gaze" / "freeview-1000hz-576x304.csv"
 # The recording's display (../shared/gaze/README.md).
 REC_SCREEN = dict(src_size_px=(576, 304), src_screen_m=(0.475, 0.2506), src_distance_m=0.753)
 
 
 def recording() -> Path:
-    if not RECORDING.exists():
-        pytest.fail(f"the real gaze recording is missing: expected it at {RECORDING.resolve()}")
-    return RECORDING
+    return shared_file("gaze/freeview-1000hz-576x304.csv")
+
+
+def generated_recording(path: Path) -> Path:
+    """A stand-in for the real recording, in its format (t_ms,x,y,valid at 1000 Hz on a 576x304
+    screen): 10 s of synthetic fixations and saccades with blinks, written with 3 decimals."""
+    tr = rrm.gaze.synthetic_trace(
+        10.0,
+        1000.0,
+        width=576,
+        height=304,
+        screen_size_m=REC_SCREEN["src_screen_m"],
+        viewing_distance_m=REC_SCREEN["src_distance_m"],
+        blinks_per_min=20.0,
+        seed=3,
+    )
+    rows = zip(tr["t_us"] // 1000, tr["x"], tr["y"], tr["valid"], strict=True)
+    lines = [f"{t},{x:.3f},{y:.3f},{int(v)}" for t, x, y, v in rows]
+    path.write_text("t_ms,x,y,valid\n" + "\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture(params=["recorded", "generated"])
+def trace_file(request, tmp_path) -> Path:
+    """The real recording (skipped without the shared data) and a generated one."""
+    if request.param == "recorded":
+        return recording()
+    return generated_recording(tmp_path / "generated.csv")
 
 
 def eccentricity_deg(x, y, size_px, screen_m, distance_m):
@@ -91,8 +115,8 @@ def test_synthetic_trace_rejects_bad_arguments(kw):
         rrm.gaze.synthetic_trace(**kw)
 
 
-def test_load_real_recording():
-    tr = rrm.gaze.load_trace(recording())
+def test_load_recording(trace_file):
+    tr = rrm.gaze.load_trace(trace_file)
     n = len(tr["t_us"])
     assert n > 8000
     assert tr["t_us"].dtype == np.int64
@@ -105,8 +129,8 @@ def test_load_real_recording():
     assert (tr["y"][v] >= 0).all() and (tr["y"][v] <= 304).all()
 
 
-def test_map_trace_keeps_eccentricity():
-    tr = rrm.gaze.load_trace(recording())
+def test_map_trace_keeps_eccentricity(trace_file):
+    tr = rrm.gaze.load_trace(trace_file)
     m = rrm.gaze.map_trace(tr, **REC_SCREEN, width=1920, height=1080)
     v = tr["valid"]
     e_src = eccentricity_deg(tr["x"][v], tr["y"][v], (576, 304), (0.475, 0.2506), 0.753)
@@ -122,7 +146,7 @@ def test_map_trace_keeps_eccentricity():
     )
     assert c["x"][0] == pytest.approx(320) and c["y"][0] == pytest.approx(180)
     # The input is not modified.
-    assert tr["x"][0] == pytest.approx(330.154)
+    assert tr["x"][0] == pytest.approx(float(trace_file.read_text().split("\n")[1].split(",")[1]))
     # 1 degree right of centre on the source lands 1 degree right on the destination.
     x1 = 288 + 0.753 * math.tan(math.radians(1)) / 0.475 * 576
     d = rrm.gaze.map_trace(

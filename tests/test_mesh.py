@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 import rrm
 import trimesh
-
-MODELS = rrm.scenes.models_dir()
+from conftest import shared_file
 
 
 def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
@@ -15,9 +14,13 @@ def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
 
 
 def model(name: str):
-    p = MODELS / name
-    assert p.is_file(), f"test model missing: {p} (the shared models folder beside the repo)"
-    return p
+    return shared_file(f"models/{name}")
+
+
+def lumpy() -> rrm.Mesh:
+    """The generated stand-in for the shared models: closed, non-convex, 20,480 triangles that
+    are 25:1 slivers (the teapot's hard case)."""
+    return rrm.Mesh.lumpy_torus(40, 256)
 
 
 # ---- loading -----------------------------------------------------------------------------
@@ -39,6 +42,19 @@ def test_quads_are_triangulated():
     m = rrm.load_mesh(model("suzanne.obj"))
     # suzanne.obj: 468 quads and 32 triangles.
     assert m.triangle_count == 468 * 2 + 32
+
+
+def test_quads_of_a_written_obj_are_triangulated(tmp_path):
+    # A cube of 6 quads beside 2 triangles, as suzanne mixes them.
+    v = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    quads = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+    text = "".join(f"v {x} {y} {z}\n" for x, y, z in v)
+    text += "".join("f " + " ".join(map(str, q)) + "\n" for q in quads)
+    text += "v 3 0 0\nv 4 0 0\nv 3 1 0\nv 3 0 1\nf 9 10 11\nf 9 11 12\n"
+    p = tmp_path / "mixed.obj"
+    p.write_text(text)
+    m = rrm.load_mesh(p)
+    assert (m.triangle_count, m.dropped) == (6 * 2 + 2, 0)
 
 
 def test_coincident_vertices_make_a_degenerate_face():
@@ -154,7 +170,16 @@ def random_rays(n, seed=0, spread=3.0):
 # The teapot has sliver triangles; the bunny is the paper's mesh.
 @pytest.mark.parametrize("name", ["stanford-bunny-5k.obj", "teapot.obj"])
 def test_trace_matches_the_brute_force_oracle(traversal, bounds, name):
-    m = rrm.load_mesh(model(name))
+    check_trace_against_oracle(rrm.load_mesh(model(name)), bounds, traversal)
+
+
+@pytest.mark.parametrize("traversal", ["stack", "stackless"])
+@pytest.mark.parametrize("bounds", ["aabb", "sphere"])
+def test_trace_of_a_generated_mesh_matches_the_brute_force_oracle(traversal, bounds):
+    check_trace_against_oracle(lumpy(), bounds, traversal)
+
+
+def check_trace_against_oracle(m: rrm.Mesh, bounds: str, traversal: str):
     m.build(bounds=bounds)
     lo, hi = (np.array(x) for x in m.bounds)
     o, d = random_rays(20_000, spread=float(np.linalg.norm(hi - lo)))
@@ -238,6 +263,7 @@ def test_millions_of_rays_in_one_call_are_batched():
 
 
 def test_bunny_scene_defaults_and_errors(tmp_path):
+    shared_file("models/stanford-bunny-5k.obj")
     s = rrm.scenes.bunny()
     assert s.triangles == 5000 and s.depth == 0
     with pytest.raises(FileNotFoundError, match="no mesh file"):
@@ -254,9 +280,39 @@ def test_bunny_scene_defaults_and_errors(tmp_path):
     assert b["gpu_bytes"] >= 5000 * 48
 
 
-@pytest.mark.parametrize("make_scene", [rrm.scenes.bunny, rrm.scenes.bunny_mirror])
-def test_rrm_on_mesh_scenes_converges_to_full_refresh(make_scene):
-    scene = make_scene()
+def test_generated_mesh_scene_defaults_and_errors():
+    s = rrm.scenes.lumpy(64, 16)
+    assert s.triangles == 2 * 64 * 16 and s.depth == 0
+    with pytest.raises(ValueError, match="nu must be in"):
+        rrm.Mesh.lumpy_torus(2, 16)
+    r = rrm.Renderer(s, 64, 48)
+    with pytest.raises(ValueError, match="static"):
+        r.set_object("mesh", center=(0, 0, 0))
+    r.render_full()
+    b = r.stats()["bvh"]
+    assert b["triangles"] == 2 * 64 * 16 and b["nodes"] == 2 * b["leaves"] - 1
+    assert (b["traversal"], b["bounds"], b["bindings"]) == ("stack", "aabb", 2)
+
+
+MESH_SCENES = {
+    "bunny": lambda: rrm.scenes.bunny(),
+    "bunny-mirror": lambda: rrm.scenes.bunny_mirror(),
+    "lumpy": lambda: rrm.scenes.lumpy(),
+    "lumpy-mirror": lambda: rrm.scenes.lumpy_mirror(),
+}
+
+
+def mesh_scene(name: str) -> rrm.Scene:
+    from conftest import SHARED_SCENES
+
+    if name in SHARED_SCENES:
+        shared_file(SHARED_SCENES[name])
+    return MESH_SCENES[name]()
+
+
+@pytest.mark.parametrize("name", list(MESH_SCENES))
+def test_rrm_on_mesh_scenes_converges_to_full_refresh(name):
+    scene = mesh_scene(name)
     r = rrm.Renderer(scene, 160, 96)
     r.configure(group=(3, 2), fovea_deg=3.0)
     r.set_gaze(50.0, 40.0)
@@ -270,9 +326,10 @@ def test_rrm_on_mesh_scenes_converges_to_full_refresh(make_scene):
 
 @pytest.mark.parametrize("traversal", ["stack", "stackless"])
 @pytest.mark.parametrize("bounds", ["aabb", "sphere"])
-def test_every_traversal_renders_the_same_frame(traversal, bounds):
-    base = rrm.Renderer(rrm.scenes.bunny_mirror(), 96, 64).render_full()
-    s = rrm.scenes.bunny_mirror().with_mesh_options(traversal=traversal, bounds=bounds)
+@pytest.mark.parametrize("name", ["bunny-mirror", "lumpy-mirror"])
+def test_every_traversal_renders_the_same_frame(traversal, bounds, name):
+    base = rrm.Renderer(mesh_scene(name), 96, 64).render_full()
+    s = mesh_scene(name).with_mesh_options(traversal=traversal, bounds=bounds)
     img = rrm.Renderer(s, 96, 64).render_full()
     # Same closest hits whatever the traversal: identical images.
     np.testing.assert_array_equal(img, base)

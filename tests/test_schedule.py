@@ -23,7 +23,15 @@ GAZES = [
 
 @pytest.mark.parametrize("order", ORDERS)
 @pytest.mark.parametrize(
-    ("scene", "depth"), [("whitted", 0), ("whitted", 3), ("bunny", 0), ("bunny-mirror", 3)]
+    ("scene", "depth"),
+    [
+        ("whitted", 0),
+        ("whitted", 3),
+        ("bunny", 0),
+        ("bunny-mirror", 3),
+        ("lumpy", 0),
+        ("lumpy-mirror", 3),
+    ],
 )
 def test_still_scene_converges_to_full_render(order, scene, depth):
     r = make(depth, group=(3, 4), order=order, scene=scene)
@@ -39,7 +47,7 @@ def test_still_scene_converges_to_full_render(order, scene, depth):
 
 @pytest.mark.parametrize("order", ORDERS)
 @pytest.mark.parametrize("group", [(3, 4), (2, 2), (5, 1)])
-@pytest.mark.parametrize("scene", ["whitted", "bunny"])
+@pytest.mark.parametrize("scene", ["whitted", "bunny", "lumpy"])
 def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group, scene):
     r = make(0, group=group, order=order, scene=scene)
     gw, gh = group
@@ -82,7 +90,11 @@ def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group, scene
 @pytest.mark.parametrize("order", ORDERS)
 @pytest.mark.parametrize(
     ("scene", "obj", "center"),
-    [("whitted", "glass", (0.85, 0.8, 1.0)), ("bunny-mirror", "mirror", (-0.6, 0.55, -0.3))],
+    [
+        ("whitted", "glass", (0.85, 0.8, 1.0)),
+        ("bunny-mirror", "mirror", (-0.6, 0.55, -0.3)),
+        ("lumpy-mirror", "mirror", (-0.6, 0.55, -0.3)),
+    ],
 )
 def test_moving_camera_refreshes_every_pixel_every_n_frames(order, scene, obj, center):
     r = make(3, group=(3, 4), order=order, scene=scene)

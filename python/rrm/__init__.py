@@ -12,11 +12,13 @@ from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & B
 
 from . import gaze, scenes
 from ._core import DeviceError, Mesh, Renderer, Scene, adapters, trace, trace_reference
+from ._extras import MissingExtra
 from .mesh import load_mesh
 
 __all__ = [
     "DeviceError",
     "Mesh",
+    "MissingExtra",
     "Renderer",
     "Scene",
     "adapters",

@@ -10,6 +10,8 @@ def adapters() -> list[dict[str, str]]: ...
 
 class Mesh:
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike) -> None: ...
+    @staticmethod
+    def lumpy_torus(nu: int = 96, nv: int = 32) -> Mesh: ...
     @property
     def vertices(self) -> npt.NDArray[np.float32]: ...
     @property
@@ -244,7 +246,12 @@ class Scene:
 
 class Renderer:
     def __init__(
-        self, scene: Scene, width: int = 1920, height: int = 1080, device: str = "auto"
+        self,
+        scene: Scene,
+        width: int = 1920,
+        height: int = 1080,
+        device: str = "auto",
+        debug: dict[str, int] | None = None,
     ) -> None: ...
     def configure(
         self,
@@ -294,3 +301,4 @@ class Renderer:
     def adapter(self) -> str: ...
     @property
     def depth(self) -> int: ...
+    def _lose_device(self) -> None: ...

@@ -14,20 +14,23 @@ from ._core import Renderer, Scene
 
 # The paper's speedups at N = 12, 1080p: (scene, depth) -> speedup.
 PAPER_SPEEDUP = {("whitted", 0): 3.2, ("whitted", 3): 6.3, ("bunny", 0): 2.8}
-SCENES = ("whitted", "bunny", "bunny-mirror")
+SCENES = ("whitted", "bunny", "bunny-mirror", "lumpy", "lumpy-mirror")
 
 
 def make_scene(name: str, depth: int) -> Scene:
     """A bench scene by name: the Whitted scene at `depth`, the 5k bunny (depth 0), or the
-    bunny beside a mirror sphere at `depth` (at least 1)."""
+    bunny beside a mirror sphere at `depth` (at least 1); "lumpy" and "lumpy-mirror" are the
+    same with a procedural mesh (no model file needed)."""
     if name == "whitted":
         return scenes.whitted(depth)
-    if name == "bunny":
+    if name in ("bunny", "lumpy"):
         if depth != 0:
-            raise ValueError("the bunny scene has no secondary rays: use --depth 0")
-        return scenes.bunny()
+            raise ValueError(f"the {name} scene has no secondary rays: use --depth 0")
+        return scenes.bunny() if name == "bunny" else scenes.lumpy()
     if name == "bunny-mirror":
         return scenes.bunny_mirror(depth=max(depth, 1))
+    if name == "lumpy-mirror":
+        return scenes.lumpy_mirror(depth=max(depth, 1))
     raise ValueError(f"unknown scene '{name}'; choose from {', '.join(SCENES)}")
 
 

@@ -1,17 +1,22 @@
 """`rrm bench-mesh`: BVH build and primary-ray throughput on meshes, side by side with Embree.
 
-Primary rays: the issue's setup, a pinhole camera with a 40 degree vertical field of view looking
-at the mesh's centre from the front, one ray per pixel at 1920x1080. rrm runs `rrm.trace` on the
-GPU (the adapter printed); Embree runs through the `embreex` package (a benchmark-only
-dependency) in 2 worker processes over chunks of rays, each with its own copy of the scene, so
-that both sides use the machine's two cores. Both sides take numpy rays and return numpy hits.
-Build times are single-threaded (rrm's builder is).
+Primary rays: a pinhole camera with a 40 degree vertical field of view looking at the mesh's
+centre from the front, one ray per pixel at 1920x1080, from two distances: "frame" (the mesh's
+height fills 80% of the view, many rays miss) and "tight" (it fills 180%: most rays hit). rrm
+runs `rrm.trace` on the GPU (the adapter printed); Embree runs through the `embreex` package (a
+benchmark-only dependency) on the very same rays, in one thread per core over chunks of them:
+embreex releases the GIL while it traces, so threads share one scene and scale (Embree's
+strongest configuration here, stronger than the worker processes used before). Both sides take
+numpy rays and return numpy hits; each row prints the fraction of rays that hit. Build times are
+single-threaded (rrm's builder is).
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
+import os
+import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 
 import numpy as np
@@ -20,17 +25,18 @@ from . import scenes
 from ._core import Mesh, trace
 from ._extras import require
 
-_EMBREE = {}
+# Camera name -> the fraction of the view's height the mesh fills.
+CAMERAS = {"frame": 0.8, "tight": 1.8}
 
 
-def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0):
+def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0, fill: float = 0.8):
     lo, hi = (np.array(x, dtype=np.float64) for x in mesh.bounds)
-    c, ext = (lo + hi) / 2, float((hi - lo).max())
+    c = (lo + hi) / 2
     th = np.tan(np.radians(fov_deg) / 2)
     tw = th * width / height
-    # Far enough back that the mesh's height fills about 80% of the view.
-    dist = 0.5 * float(hi[1] - lo[1]) / (0.8 * th) + 0.5 * float(hi[2] - lo[2])
-    eye = c + np.array([0.0, 0.0, max(dist, ext)])
+    # Back from the mesh's front face so that its height fills `fill` of the view.
+    dist = 0.5 * float(hi[1] - lo[1]) / (fill * th) + 0.5 * float(hi[2] - lo[2])
+    eye = c + np.array([0.0, 0.0, dist])
     ys, xs = np.mgrid[0:height, 0:width]
     dx = ((xs + 0.5) / width * 2 - 1) * tw
     dy = (1 - (ys + 0.5) / height * 2) * th
@@ -39,52 +45,34 @@ def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0):
     return o, d
 
 
-def _embree_init(vertices, faces):
-    mc = require("embreex.mesh_construction", "the Embree comparison")
-    rtcs = require("embreex.rtcore_scene", "the Embree comparison")
-
-    s = rtcs.EmbreeScene()
-    mc.TriangleMesh(s, vertices, faces)
-    _EMBREE["scene"] = s
-
-
-def _embree_chunk(args):
-    o, d = args
-    r = _EMBREE["scene"].run(o, d, output=1)
-    return r["tfar"], r["primID"]
-
-
 class Embree:
-    """Embree in `workers` processes (embreex holds the GIL, so threads would not scale)."""
+    """One Embree scene traced by `threads` threads over chunks of the rays."""
 
-    def __init__(self, mesh: Mesh, workers: int = 2):
-        require("embreex", "the Embree comparison (rrm bench-mesh)")
-        v = mesh.vertices.astype(np.float32)
-        f = mesh.faces.astype(np.int32)
-        self.workers = workers
-        self.pool = mp.get_context("fork").Pool(workers, _embree_init, (v, f))
-        # Warm every worker (scene build, first-call costs) outside the timings.
-        o = np.zeros((workers * 4, 3), np.float32)
-        d = np.ones((workers * 4, 3), np.float32)
-        self.trace(o, d)
+    def __init__(self, mesh: Mesh, threads: int | None = None):
+        mc = require("embreex.mesh_construction", "the Embree comparison (rrm bench-mesh)")
+        rtcs = require("embreex.rtcore_scene", "the Embree comparison (rrm bench-mesh)")
+        self.scene = rtcs.EmbreeScene()
+        mc.TriangleMesh(self.scene, mesh.vertices.astype(np.float32), mesh.faces.astype(np.int32))
+        self.threads = threads or os.cpu_count() or 1
+        self.pool = ThreadPoolExecutor(self.threads)
+        # The scene is committed on the first query: warm it outside the timings.
+        self.trace(np.zeros((64, 3), np.float32), np.ones((64, 3), np.float32))
+
+    def _chunk(self, args):
+        o, d = args
+        r = self.scene.run(o, d, output=1)
+        return r["tfar"], r["primID"]
 
     def trace(self, o, d):
-        chunks = [
-            (a, b)
-            for a, b in zip(
-                np.array_split(o, self.workers * 4),
-                np.array_split(d, self.workers * 4),
-                strict=True,
-            )
-        ]
-        parts = self.pool.map(_embree_chunk, chunks)
+        n = self.threads * 8
+        chunks = list(zip(np.array_split(o, n), np.array_split(d, n), strict=True))
+        parts = list(self.pool.map(self._chunk, chunks))
         t = np.concatenate([p[0] for p in parts])
-        prim = np.concatenate([p[1] for p in parts])
-        return t, prim
+        prim = np.concatenate([p[1] for p in parts]).astype(np.int64) & 0xFFFFFFFF
+        return t, np.where(prim == 0xFFFFFFFF, -1, prim)
 
     def close(self):
-        self.pool.close()
-        self.pool.join()
+        self.pool.shutdown()
 
 
 def _best(fn, repeats):
@@ -119,7 +107,14 @@ def run_bench_mesh(
     repeats: int = 3,
     embree: bool = True,
 ) -> list[dict]:
-    base = scenes.bunny_mesh(triangles=69451)
+    if embree:
+        require("embreex", "the Embree comparison (rrm bench-mesh; --no-embree skips it)")
+    try:
+        base = scenes.bunny_mesh(triangles=69451)
+    except FileNotFoundError as e:
+        # Without the shared data: a procedural mesh of the same size (2 * 257 * 135 faces).
+        print(f"{e}; using the procedural lumpy torus instead", file=sys.stderr)
+        base = Mesh.lumpy_torus(257, 135)
     rows = []
     print(f"rays: {width}x{height} primary, 40 deg vertical FOV; best of {repeats}")
     print("\nBVH build, one core (binned SAH, 16 bins, leaf size 4):")
@@ -145,40 +140,57 @@ def run_bench_mesh(
                     "bytes": s["bytes"],
                 }
             )
-    print("\nPrimary-ray throughput (Mrays/s):")
-    hdr = f"{'triangles':>10} {'traversal':>10} {'bounds':>7} {'rrm':>7}"
-    print(hdr + (f" {'embree x2':>10} {'ratio':>6} {'agree':>6}" if embree else ""))
+    threads = os.cpu_count() or 1
+    print("\nPrimary-ray throughput (Mrays/s), the same rays on both sides:")
+    hdr = f"{'triangles':>10} {'camera':>6} {'hit':>5} {'traversal':>10} {'bounds':>7} {'rrm':>7}"
+    print(hdr + (f" {f'embree x{threads}':>10} {'ratio':>6} {'agree':>6}" if embree else ""))
     for m in meshes.values():
-        o, d = primary_rays(m, width, height)
-        emb = None
-        if embree:
-            e = Embree(m)
-            et, (_, eprim) = _best(partial(e.trace, o, d), repeats)
+        e = Embree(m, threads) if embree else None
+        for cam, fill in CAMERAS.items():
+            o, d = primary_rays(m, width, height, fill=fill)
+            emb = None
+            if e is not None:
+                et, (_, eprim) = _best(partial(e.trace, o, d), repeats)
+                emb = (len(o) / et / 1e6, eprim)
+            for bounds in ("aabb", "sphere"):
+                m.build(bounds=bounds)
+                for trav in ("stack", "stackless"):
+                    try:
+                        trace(m, o[:4096], d[:4096], device=device, traversal=trav)
+                        t, h = _best(
+                            partial(trace, m, o, d, device=device, traversal=trav), repeats
+                        )
+                    except (ValueError, RuntimeError) as err:
+                        print(
+                            f"{m.triangle_count:>10} {cam:>6} {trav:>10} {bounds:>7}  failed: {err}"
+                        )
+                        continue
+                    mr = len(o) / t / 1e6
+                    hit = float(np.mean(h["prim"] >= 0))
+                    line = (
+                        f"{m.triangle_count:>10} {cam:>6} {hit:>5.2f} {trav:>10} {bounds:>7} "
+                        f"{mr:>7.2f}"
+                    )
+                    row = {
+                        "kind": "trace",
+                        "triangles": m.triangle_count,
+                        "camera": cam,
+                        "hit_fraction": hit,
+                        "traversal": trav,
+                        "bounds": bounds,
+                        "mrays": mr,
+                    }
+                    if emb:
+                        agree = float(np.mean((h["prim"] >= 0) == (emb[1] >= 0)))
+                        line += f" {emb[0]:>10.2f} {mr / emb[0]:>6.2f} {agree:>6.4f}"
+                        row.update(
+                            embree_mrays=emb[0],
+                            embree_threads=threads,
+                            ratio=mr / emb[0],
+                            agree=agree,
+                        )
+                    print(line)
+                    rows.append(row)
+        if e is not None:
             e.close()
-            emb = (len(o) / et / 1e6, eprim)
-        for bounds in ("aabb", "sphere"):
-            m.build(bounds=bounds)
-            for trav in ("stack", "stackless"):
-                try:
-                    trace(m, o[:4096], d[:4096], device=device, traversal=trav)
-                    t, h = _best(partial(trace, m, o, d, device=device, traversal=trav), repeats)
-                except (ValueError, RuntimeError) as err:
-                    print(f"{m.triangle_count:>10} {trav:>10} {bounds:>7}  failed: {err}")
-                    continue
-                mr = len(o) / t / 1e6
-                line = f"{m.triangle_count:>10} {trav:>10} {bounds:>7} {mr:>7.2f}"
-                row = {
-                    "kind": "trace",
-                    "triangles": m.triangle_count,
-                    "traversal": trav,
-                    "bounds": bounds,
-                    "mrays": mr,
-                }
-                if emb:
-                    ehit = (emb[1].astype(np.int64) & 0xFFFFFFFF) != 0xFFFFFFFF
-                    agree = float(np.mean((h["prim"] >= 0) == ehit))
-                    line += f" {emb[0]:>10.2f} {mr / emb[0]:>6.2f} {agree:>6.4f}"
-                    row.update(embree_mrays=emb[0], ratio=mr / emb[0], agree=agree)
-                print(line)
-                rows.append(row)
     return rows

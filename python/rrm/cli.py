@@ -29,7 +29,10 @@ def main(argv: list[str] | None = None) -> int:
     b = sub.add_parser("bench", help="full refresh vs RRM frame times (the paper's method)")
     b.add_argument("--size", type=_pair, default=(1920, 1080), help="image WxH (default 1920x1080)")
     b.add_argument(
-        "--scene", default="whitted", help="whitted, bunny or bunny-mirror (default whitted)"
+        "--scene",
+        default="whitted",
+        help="whitted, bunny, bunny-mirror, or lumpy / lumpy-mirror (a procedural mesh) "
+        "(default whitted)",
     )
     b.add_argument("--depth", default=None, help="comma-separated depths (default 0,3; bunny: 0)")
     b.add_argument("--group", type=_pair, default=(3, 4), help="cycle group GWxGH (default 3x4)")
@@ -87,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         elif a.cmd == "bench":
             from .bench import run_bench
 
-            default = "0" if a.scene == "bunny" else "0,3"
+            default = "0" if a.scene in ("bunny", "lumpy") else "0,3"
             depths = tuple(int(x) for x in (a.depth or default).split(","))
             run_bench(
                 a.size[0],

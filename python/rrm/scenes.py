@@ -78,6 +78,17 @@ def bunny_mirror(
     return Scene.mesh_mirror(bunny_mesh(path, triangles), depth)
 
 
+def lumpy(nu: int = 96, nv: int = 32) -> Scene:
+    """A procedural closed mesh on the textured floor (``Mesh.lumpy_torus``: a dented torus,
+    2 * nu * nv triangles): the bunny scene's properties with no model file."""
+    return Scene.mesh_floor(Mesh.lumpy_torus(nu, nv))
+
+
+def lumpy_mirror(nu: int = 96, nv: int = 32, depth: int = 2) -> Scene:
+    """The procedural mesh beside a mirror sphere: secondary rays hit the mesh."""
+    return Scene.mesh_mirror(Mesh.lumpy_torus(nu, nv), depth)
+
+
 def mesh(m: Mesh) -> Scene:
     """Any mesh on the textured floor, scaled to stand 1 unit tall."""
     return Scene.mesh_floor(m)
@@ -88,6 +99,8 @@ __all__ = [
     "bunny",
     "bunny_mesh",
     "bunny_mirror",
+    "lumpy",
+    "lumpy_mirror",
     "mesh",
     "models_dir",
     "shared_dir",

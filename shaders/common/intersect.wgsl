@@ -79,7 +79,7 @@ fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {
     if (HAS_MESH) {
         let mh = mesh_intersect(o, d, select(BIG, h.t, h.hit), false);
         if (mh.tri != NO_PRIM) {
-            let tr = bvh_tris[mh.tri];
+            let tr = bvh_tri(mh.tri);
             h.hit = true;
             h.t = mh.t;
             h.material = tr.material;
@@ -109,7 +109,7 @@ fn shadow_transmittance(o: vec3<f32>, d: vec3<f32>, dist: f32) -> f32 {
     if (HAS_MESH && vis > 0.0) {
         let mh = mesh_intersect(o, d, dist, true);
         if (mh.tri != NO_PRIM) {
-            vis *= scene.materials[bvh_tris[mh.tri].material].optics.y;
+            vis *= scene.materials[bvh_tri(mh.tri).material].optics.y;
         }
     }
     return vis;

@@ -25,8 +25,52 @@ struct Tri {
     _pad: u32,
 }
 
-@group(3) @binding(0) var<storage, read> bvh_nodes: array<BvhNode>;
-@group(3) @binding(1) var<storage, read> bvh_tris: array<Tri>;
+// A mesh larger than one storage binding is split over up to four bindings per array
+// (MAX_MESH_CHUNKS in gpu/mesh.rs): chunk c holds 2^NODE_SHIFT nodes (2^TRI_SHIFT triangles)
+// from index c << NODE_SHIFT on, the largest power of two the device's binding limit allows, so a
+// chunk is found with a shift. MESH_SPLIT is false when each array fits one binding: the loads
+// then fold to the first binding and cost nothing.
+override MESH_SPLIT: bool = false;
+override NODE_SHIFT: u32 = 31u;
+override TRI_SHIFT: u32 = 31u;
+@group(3) @binding(0) var<storage, read> bvh_nodes0: array<BvhNode>;
+@group(3) @binding(1) var<storage, read> bvh_tris0: array<Tri>;
+@group(3) @binding(2) var<storage, read> bvh_nodes1: array<BvhNode>;
+@group(3) @binding(3) var<storage, read> bvh_tris1: array<Tri>;
+@group(3) @binding(4) var<storage, read> bvh_nodes2: array<BvhNode>;
+@group(3) @binding(5) var<storage, read> bvh_tris2: array<Tri>;
+@group(3) @binding(6) var<storage, read> bvh_nodes3: array<BvhNode>;
+@group(3) @binding(7) var<storage, read> bvh_tris3: array<Tri>;
+
+fn bvh_node(i: u32) -> BvhNode {
+    if (!MESH_SPLIT) {
+        return bvh_nodes0[i];
+    }
+    let j = i & ((1u << NODE_SHIFT) - 1u);
+    var n: BvhNode;
+    switch (i >> NODE_SHIFT) {
+        case 0u: { n = bvh_nodes0[j]; }
+        case 1u: { n = bvh_nodes1[j]; }
+        case 2u: { n = bvh_nodes2[j]; }
+        default: { n = bvh_nodes3[j]; }
+    }
+    return n;
+}
+
+fn bvh_tri(i: u32) -> Tri {
+    if (!MESH_SPLIT) {
+        return bvh_tris0[i];
+    }
+    let j = i & ((1u << TRI_SHIFT) - 1u);
+    var t: Tri;
+    switch (i >> TRI_SHIFT) {
+        case 0u: { t = bvh_tris0[j]; }
+        case 1u: { t = bvh_tris1[j]; }
+        case 2u: { t = bvh_tris2[j]; }
+        default: { t = bvh_tris3[j]; }
+    }
+    return t;
+}
 
 const LEAF_COUNT_BITS: u32 = 4u;
 const LEAF_COUNT_MASK: u32 = 15u;
@@ -65,7 +109,7 @@ struct MeshHit {
     t: f32,
     u: f32,
     v: f32,
-    tri: u32,            // index into bvh_tris, NO_PRIM for a miss
+    tri: u32,            // triangle index (bvh_tri), NO_PRIM for a miss
     prim: u32,
 }
 
@@ -188,7 +232,7 @@ fn test_leaf(r: MeshRay, n: BvhNode, tmax: f32, any_hit: bool, best: ptr<functio
     let first = n.packed >> LEAF_COUNT_BITS;
     let end = first + (n.packed & LEAF_COUNT_MASK);
     for (var i = first; i < end; i++) {
-        let tr = bvh_tris[i];
+        let tr = bvh_tri(i);
         let lim = select(tmax, (*best).t, (*best).tri != NO_PRIM);
         let h = hit_triangle(r, tr.v0, tr.v1, tr.v2, lim);
         if (better(h.x, tr.prim, tmax, *best)) {
@@ -210,10 +254,10 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
     }
     let r = mesh_ray(o, d);
     if (MESH_STACKLESS) {
-        let end = bvh_nodes[0].escape;
+        let end = bvh_node(0).escape;
         var i = 0u;
         while (i < end) {
-            let n = bvh_nodes[i];
+            let n = bvh_node(i);
             if (hit_node(r, n, select(tmax, best.t, best.tri != NO_PRIM)) < 0.0) {
                 i = n.escape;
             } else if ((n.packed & LEAF_COUNT_MASK) != 0u) {
@@ -227,7 +271,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
         }
         return best;
     }
-    if (hit_node(r, bvh_nodes[0], tmax) < 0.0) {
+    if (hit_node(r, bvh_node(0), tmax) < 0.0) {
         return best;
     }
     // Far children still to visit, in this invocation's slice of the workgroup stack.
@@ -235,7 +279,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
     var sp = 0u;
     var i = 0u;
     // The node being visited is carried from its parent's bounds test, not loaded again.
-    var n = bvh_nodes[0];
+    var n = bvh_node(0);
     loop {
         var next = NO_PRIM;
         if ((n.packed & LEAF_COUNT_MASK) != 0u) {
@@ -246,8 +290,8 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
             let lim = select(tmax, best.t, best.tri != NO_PRIM);
             let l = i + 1u;
             let rr = n.packed >> LEAF_COUNT_BITS;
-            let nl = bvh_nodes[l];
-            let nr = bvh_nodes[rr];
+            let nl = bvh_node(l);
+            let nr = bvh_node(rr);
             let tl = hit_node(r, nl, lim);
             let tr = hit_node(r, nr, lim);
             if (tl >= 0.0 && tr >= 0.0) {
@@ -278,7 +322,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
                 }
                 sp--;
                 let k = mesh_stack[base + sp];
-                n = bvh_nodes[k];
+                n = bvh_node(k);
                 if (best.tri == NO_PRIM || hit_node(r, n, best.t) >= 0.0) {
                     next = k;
                     break;

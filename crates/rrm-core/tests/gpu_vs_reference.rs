@@ -1,5 +1,8 @@
 //! The GPU renderer against the CPU reference (src/reference), on lavapipe or any adapter.
 
+mod common;
+
+use rrm_core::mesh::procedural::lumpy_torus;
 use rrm_core::{reference, scene, Renderer};
 
 /// Compares two RGBA8 images; returns (pixels differing by more than 1 LSB in any channel, max diff).
@@ -63,17 +66,17 @@ fn full_render_matches_reference_depth3() {
     check(3);
 }
 
-/// The 5,000-triangle bunny the paper used, from the shared data beside the repository
-/// (../shared, or $RRM_SHARED), never copied into it.
-fn bunny_5k() -> rrm_core::mesh::Mesh {
-    let shared = std::env::var_os("RRM_SHARED")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
-        });
-    let path = shared.join("models/stanford-bunny-5k.obj");
-    rrm_core::mesh::obj::load(&path)
-        .unwrap_or_else(|e| panic!("the test mesh {} is needed: {e}", path.display()))
+/// The 5,000-triangle bunny the paper used, from the shared data beside the repository; None
+/// (the test skips) without it.
+fn bunny_5k() -> Option<rrm_core::mesh::Mesh> {
+    let path = common::shared_file("models/stanford-bunny-5k.obj")?;
+    Some(rrm_core::mesh::obj::load(&path).expect("the shared bunny loads"))
+}
+
+/// The same properties on data made here: a closed, non-convex, self-shadowing mesh with
+/// sliver triangles (6,144 of them, 20:1 long).
+fn lumpy() -> rrm_core::mesh::Mesh {
+    lumpy_torus(24, 128)
 }
 
 /// Mesh frames: the GPU's BVH traversal (every traversal and bounds) against the reference's
@@ -114,10 +117,24 @@ fn check_mesh(s: scene::Scene, what: &str) {
 
 #[test]
 fn bunny_frame_matches_brute_force_reference() {
-    check_mesh(scene::mesh_floor(&bunny_5k()), "bunny");
+    if let Some(m) = bunny_5k() {
+        check_mesh(scene::mesh_floor(&m), "bunny");
+    }
 }
 
 #[test]
 fn mesh_in_a_mirror_matches_brute_force_reference() {
-    check_mesh(scene::mesh_mirror(&bunny_5k(), 2), "mirror");
+    if let Some(m) = bunny_5k() {
+        check_mesh(scene::mesh_mirror(&m, 2), "mirror");
+    }
+}
+
+#[test]
+fn procedural_mesh_frame_matches_brute_force_reference() {
+    check_mesh(scene::mesh_floor(&lumpy()), "lumpy torus");
+}
+
+#[test]
+fn procedural_mesh_in_a_mirror_matches_brute_force_reference() {
+    check_mesh(scene::mesh_mirror(&lumpy(), 2), "lumpy torus in a mirror");
 }

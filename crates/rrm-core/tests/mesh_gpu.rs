@@ -5,6 +5,7 @@
 use glam::Vec3;
 use rrm_core::bvh::{Bounds, BuildParams, Bvh, Traversal};
 use rrm_core::gpu::types::NO_PRIM;
+use rrm_core::mesh::procedural::lumpy_torus;
 use rrm_core::mesh::{icosphere, Mesh};
 use rrm_core::query::{trace_cpu, Rays, Tracer};
 use rrm_core::reference::offset_ray;
@@ -333,4 +334,114 @@ fn bad_rays_are_rejected() {
         tmax: None,
     };
     assert!(tracer().trace(&bvh, &g, None, &r).is_err());
+}
+
+/// Rays from a sphere of radius 3 around the origin aimed near it, not unit length.
+fn rays_around(n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    let mut rng = Rng(seed);
+    let origins: Vec<[f32; 3]> = (0..n).map(|_| (rng.unit() * 3.0).to_array()).collect();
+    let dirs = origins
+        .iter()
+        .map(|o| ((rng.unit() * 1.2 - Vec3::from(*o)) * (0.5 + rng.f32())).to_array())
+        .collect();
+    (origins, dirs)
+}
+
+#[test]
+fn a_mesh_split_over_bindings_traces_exactly_as_one() {
+    // 20,000 triangles with 512 KiB bindings: 8,192 triangles and 16,384 nodes per binding, so
+    // the triangles span three bindings and the nodes two, the layout a mesh past the device's
+    // limit gets. The BVH and the traversal are the same, so the hits must be identical.
+    let m = lumpy_torus(200, 50);
+    let (o, d) = rays_around(40_000, 5);
+    let rays = Rays {
+        origins: &o,
+        directions: &d,
+        tmax: None,
+    };
+    for (traversal, bounds) in COMBOS {
+        let bvh = build(&m, bounds);
+        let whole = tracer().upload(&bvh).unwrap();
+        let split = tracer().upload_split(&bvh, Some(512 << 10)).unwrap();
+        assert!(!whole.chunks.split && split.chunks.split);
+        assert_eq!(split.buffer_count(), 3 + bvh.nodes.len().div_ceil(1 << 14));
+        assert!(
+            bvh.nodes.len() > 1 << 14,
+            "the nodes must span two bindings"
+        );
+        let a = tracer()
+            .trace(&bvh, &whole, Some(traversal), &rays)
+            .unwrap();
+        let b = tracer()
+            .trace(&bvh, &split, Some(traversal), &rays)
+            .unwrap();
+        assert!(a.prim.iter().filter(|&&p| p != NO_PRIM).count() > 10_000);
+        assert_eq!(a, b, "{traversal:?}/{bounds:?}");
+    }
+}
+
+#[test]
+fn a_split_too_large_for_the_bindings_is_an_error() {
+    let m = lumpy_torus(200, 50);
+    let bvh = build(&m, Bounds::Aabb);
+    // 64 KiB bindings hold 1,024 triangles each: 20,000 would need 20 of them.
+    let e = tracer()
+        .upload_split(&bvh, Some(64 << 10))
+        .err()
+        .expect("too large");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("bindings") && msg.contains("20000 triangles"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_mesh_past_the_binding_limit_traces_like_the_cpu_traversal() {
+    // 3.5M triangles: 168 MB of triangles, more than one 128 MiB binding on lavapipe (on
+    // devices with larger bindings the same mesh is split only where it must be).
+    let m = lumpy_torus(2000, 875);
+    assert_eq!(m.triangle_count(), 3_500_000);
+    let bvh = build(&m, Bounds::Aabb);
+    let limit = tracer().gpu.limits.max_storage_buffer_binding_size;
+    let g = tracer().upload(&bvh).unwrap();
+    let tri_bytes =
+        (m.triangle_count() * std::mem::size_of::<rrm_core::gpu::types::TriGpu>()) as u64;
+    assert_eq!(g.chunks.split, tri_bytes > limit);
+    let (o, d) = rays_around(20_000, 9);
+    let rays = Rays {
+        origins: &o,
+        directions: &d,
+        tmax: None,
+    };
+    let gpu = tracer()
+        .trace(&bvh, &g, Some(Traversal::Stack), &rays)
+        .unwrap();
+    let cpu = trace_cpu(&m, Some(&bvh), &rays).unwrap();
+    let hits = cpu.prim.iter().filter(|&&p| p != NO_PRIM).count();
+    assert!(hits > 5_000, "{hits} hits");
+    // Faces stored past the first binding must be hit too, or the split was never exercised.
+    let mut slot = vec![0usize; m.triangle_count()];
+    for (i, t) in bvh.tris.iter().enumerate() {
+        slot[t.prim as usize] = i;
+    }
+    if g.chunks.split {
+        let first = 1usize << g.chunks.tri_shift;
+        assert!(gpu
+            .prim
+            .iter()
+            .any(|&p| p != NO_PRIM && slot[p as usize] >= first));
+    }
+    let mut differ = 0;
+    for i in 0..o.len() {
+        if gpu.prim[i] != cpu.prim[i] {
+            differ += 1;
+        } else if cpu.prim[i] != NO_PRIM {
+            // The tolerance of gpu_queries_match_the_cpu_oracle: WGSL's 2.5 ulp division.
+            let rel = (gpu.t[i] - cpu.t[i]).abs() / cpu.t[i];
+            assert!(rel < 1e-5, "ray {i}: t {} vs {}", gpu.t[i], cpu.t[i]);
+        }
+    }
+    // Shared edges may go either way when t rounds differently: at most 1 in 10^4 (2 here).
+    assert!(differ * 10_000 <= o.len(), "{differ} rays hit another face");
 }

@@ -325,3 +325,28 @@ fn gpu_struct_layouts_match_rust_mirrors() {
         }
     }
 }
+
+#[test]
+fn mesh_wgsl_declares_every_chunk_binding_the_host_binds() {
+    // gpu/mesh.rs binds MAX_MESH_CHUNKS chunks of nodes and of triangles, interleaved, in group
+    // 3; mesh.wgsl must declare exactly those, of the node and triangle types.
+    use rrm_core::gpu::mesh::MAX_MESH_CHUNKS;
+    let module = parse("trace", &shaders::source(Pass::Trace));
+    let mut found: Vec<(u32, String)> = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, g)| {
+            let b = g.binding.as_ref().filter(|b| b.group == 3)?;
+            let elem = match &module.types[g.ty].inner {
+                naga::TypeInner::Array { base, .. } => module.types[*base].name.clone(),
+                _ => None,
+            };
+            Some((b.binding, elem.unwrap_or_default()))
+        })
+        .collect();
+    found.sort();
+    let want: Vec<(u32, String)> = (0..2 * MAX_MESH_CHUNKS as u32)
+        .map(|b| (b, if b % 2 == 0 { "BvhNode" } else { "Tri" }.to_string()))
+        .collect();
+    assert_eq!(found, want);
+}

@@ -212,6 +212,17 @@ impl PyMesh {
     }
 }
 
+impl From<Mesh> for PyMesh {
+    fn from(m: Mesh) -> Self {
+        PyMesh {
+            inner: Arc::new(m),
+            params: Mutex::new(BuildParams::default()),
+            built: Mutex::new(None),
+            uploaded: Mutex::new(HashMap::new()),
+        }
+    }
+}
+
 #[pymethods]
 impl PyMesh {
     /// `vertices`: (n, 3) float32/float64; `faces`: (m, 3) integer indices into `vertices`.
@@ -224,12 +235,27 @@ impl PyMesh {
         let v = points("vertices", vertices)?;
         let f = self::faces(faces)?;
         let m = py.detach(|| Mesh::new(v, f)).map_err(to_py)?;
-        Ok(PyMesh {
-            inner: Arc::new(m),
-            params: Mutex::new(BuildParams::default()),
-            built: Mutex::new(None),
-            uploaded: Mutex::new(HashMap::new()),
-        })
+        Ok(PyMesh::from(m))
+    }
+
+    /// A procedural closed mesh of 2 * nu * nv triangles: a torus whose tube is dented by
+    /// bumps (non-convex, self-shadowing; nu >> nv gives sliver triangles). For tests and
+    /// benchmarks that need no model file, at any size.
+    #[staticmethod]
+    #[pyo3(signature = (nu = 96, nv = 32))]
+    fn lumpy_torus(py: Python<'_>, nu: i64, nv: i64) -> PyResult<Self> {
+        let side = |what, n: i64| {
+            u32::try_from(n)
+                .ok()
+                .filter(|n| (3..=1 << 14).contains(n))
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!("{what} must be in 3..=16384, got {n}"))
+                })
+        };
+        let (nu, nv) = (side("nu", nu)?, side("nv", nv)?);
+        Ok(PyMesh::from(py.detach(|| {
+            rrm_core::mesh::procedural::lumpy_torus(nu, nv)
+        })))
     }
 
     #[getter]

@@ -4,10 +4,12 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rrm_core::render::DebugOptions;
 use rrm_core::render::NEVER;
 use rrm_core::rrm::{Display, Mode, Upsample};
 use rrm_core::scene::{Camera, ObjectUpdate};
 use rrm_core::{RefreshOrder, Renderer};
+use std::sync::{Mutex, PoisonError};
 
 /// Every Vulkan adapter: a list of dicts with name, backend, device_type, driver.
 #[pyfunction]
@@ -46,33 +48,93 @@ fn pair(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
     Ok((v.0 as u32, v.1 as u32))
 }
 
-/// The renderer: a scene, an image size and an adapter. Frames are stepped with `step()`.
-#[pyclass(name = "Renderer", module = "rrm._core")]
-pub struct PyRenderer {
+/// What one Python `Renderer` owns, behind its lock.
+struct State {
     inner: Renderer,
     /// The attached gaze source's feed: each step() reads its newest sample (never blocking).
     gaze_feed: Option<std::sync::Arc<rrm_core::gaze::Feed>>,
 }
 
+/// `debug=` of the constructor: keys of `DebugOptions`, positive integers.
+fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
+    let mut o = DebugOptions::default();
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let n: u64 = v.extract().map_err(|_| {
+            PyTypeError::new_err(format!("debug['{key}'] must be a non-negative integer"))
+        })?;
+        if n == 0 {
+            return Err(PyValueError::new_err(format!("debug['{key}'] must be > 0")));
+        }
+        match key.as_str() {
+            "queue_capacity" => {
+                o.queue_capacity = Some(u32::try_from(n).map_err(|_| {
+                    PyValueError::new_err(format!("debug['queue_capacity'] is too large: {n}"))
+                })?)
+            }
+            "max_binding_bytes" => o.max_binding_bytes = Some(n),
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown debug option '{key}'; use queue_capacity or max_binding_bytes"
+                )))
+            }
+        }
+    }
+    Ok(o)
+}
+
+/// The renderer: a scene, an image size and an adapter. Frames are stepped with `step()`.
+/// Calls from several Python threads take turns on one lock, taken with the GIL released.
+#[pyclass(name = "Renderer", module = "rrm._core", frozen)]
+pub struct PyRenderer {
+    state: Mutex<State>,
+}
+
+impl PyRenderer {
+    /// Runs `f` on the renderer with the GIL released, so other Python threads run meanwhile
+    /// (and one waiting for the lock never holds the GIL that the holder needs to return).
+    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut State) -> T + Send) -> T {
+        py.detach(|| f(&mut self.state.lock().unwrap_or_else(PoisonError::into_inner)))
+    }
+
+    fn image<'py>(
+        &self,
+        py: Python<'py>,
+        (w, h): (u32, u32),
+        v: Vec<u8>,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
+    }
+}
+
 #[pymethods]
 impl PyRenderer {
+    /// `debug` is for tests of the failure paths: `{"queue_capacity": rays}` forces queue
+    /// overflows, `{"max_binding_bytes": bytes}` splits a small mesh over several bindings.
     #[new]
-    #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto"))]
+    #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto", debug = None))]
     fn new(
         py: Python<'_>,
         scene: PyScene,
         width: i64,
         height: i64,
         device: &str,
+        debug: Option<Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let (w, h) = (dim("width", width)?, dim("height", height)?);
+        let debug = debug
+            .map(|d| debug_options(&d))
+            .transpose()?
+            .unwrap_or_default();
         let device = device.to_string();
         let inner = py
-            .detach(move || Renderer::new(scene.inner, w, h, &device))
+            .detach(move || Renderer::with_debug(scene.inner, w, h, &device, debug))
             .map_err(to_py)?;
         Ok(PyRenderer {
-            inner,
-            gaze_feed: None,
+            state: Mutex::new(State {
+                inner,
+                gaze_feed: None,
+            }),
         })
     }
 
@@ -83,7 +145,8 @@ impl PyRenderer {
                         screen_size_m = None, viewing_distance_m = None, mode = None,
                         upsample = None))]
     fn configure(
-        &mut self,
+        &self,
+        py: Python<'_>,
         group: Option<Bound<'_, PyAny>>,
         order: Option<Bound<'_, PyAny>>,
         fovea_deg: Option<f64>,
@@ -93,7 +156,7 @@ impl PyRenderer {
         mode: Option<&str>,
         upsample: Option<&str>,
     ) -> PyResult<()> {
-        let mut c = self.inner.schedule().config.clone();
+        let mut c = self.with(py, |s| s.inner.schedule().config.clone());
         if let Some(g) = group {
             c.group = pair("group", &g)?;
         }
@@ -131,13 +194,13 @@ impl PyRenderer {
         if let Some(u) = upsample {
             c.upsample = Upsample::parse(u).map_err(to_py)?;
         }
-        self.inner.configure(c).map_err(to_py)
+        self.with(py, move |s| s.inner.configure(c)).map_err(to_py)
     }
 
     /// The current schedule as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.inner.schedule();
+        let s = self.with(py, |s| s.inner.schedule().clone());
         let c = &s.config;
         let d = PyDict::new(py);
         d.set_item("group", c.group)?;
@@ -155,30 +218,31 @@ impl PyRenderer {
     }
 
     /// Gaze in image pixels, top-left origin; off-screen positions are allowed.
-    fn set_gaze(&mut self, x: f64, y: f64) -> PyResult<()> {
+    fn set_gaze(&self, py: Python<'_>, x: f64, y: f64) -> PyResult<()> {
         if !(x.is_finite() && y.is_finite()) {
             return Err(PyValueError::new_err(format!(
                 "gaze must be finite, got ({x}, {y})"
             )));
         }
-        self.inner.set_gaze(x as f32, y as f32).map_err(to_py)
+        self.with(py, |s| s.inner.set_gaze(x as f32, y as f32))
+            .map_err(to_py)
     }
 
     #[getter]
-    fn gaze(&self) -> (f32, f32) {
-        self.inner.gaze()
+    fn gaze(&self, py: Python<'_>) -> (f32, f32) {
+        self.with(py, |s| s.inner.gaze())
     }
 
     /// Drives the fovea from a gaze source (None detaches): each step() takes its newest
     /// filtered sample without blocking; while the source is stale or the eye lost, the
     /// fovea holds its last position. The source must map to this render's size.
-    fn attach_gaze(&mut self, source: Option<Bound<'_, PyAny>>) -> PyResult<()> {
+    fn attach_gaze(&self, py: Python<'_>, source: Option<Bound<'_, PyAny>>) -> PyResult<()> {
         let Some(src) = source else {
-            self.gaze_feed = None;
+            self.with(py, |s| s.gaze_feed = None);
             return Ok(());
         };
         let feed = crate::gaze::feed_of(&src)?;
-        let (w, h) = self.inner.size();
+        let (w, h) = self.with(py, |s| s.inner.size());
         let rs = feed.config().mapping.render_size;
         if rs != (f64::from(w), f64::from(h)) {
             return Err(PyValueError::new_err(format!(
@@ -187,13 +251,14 @@ impl PyRenderer {
                 rs.0, rs.1
             )));
         }
-        self.gaze_feed = Some(feed);
+        self.with(py, |s| s.gaze_feed = Some(feed));
         Ok(())
     }
 
     #[pyo3(signature = (eye, target, up = None, fov_deg = 45.0))]
     fn set_camera(
-        &mut self,
+        &self,
+        py: Python<'_>,
         eye: Bound<'_, PyAny>,
         target: Bound<'_, PyAny>,
         up: Option<Bound<'_, PyAny>>,
@@ -209,13 +274,14 @@ impl PyRenderer {
             up,
             fov_deg: fov_deg as f32,
         };
-        self.inner.set_camera(cam).map_err(to_py)
+        self.with(py, |s| s.inner.set_camera(cam)).map_err(to_py)
     }
 
     /// Moves (`center`) or resizes (`radius`) a named object from the next frame on.
     #[pyo3(signature = (name, *, center = None, radius = None))]
     fn set_object(
-        &mut self,
+        &self,
+        py: Python<'_>,
         name: &str,
         center: Option<Bound<'_, PyAny>>,
         radius: Option<f64>,
@@ -225,58 +291,77 @@ impl PyRenderer {
             center,
             radius: radius.map(|r| r as f32),
         };
-        self.inner.update_object(name, update).map_err(to_py)
+        self.with(py, |s| s.inner.update_object(name, update))
+            .map_err(to_py)
     }
 
     #[getter]
-    fn objects(&self) -> Vec<String> {
-        self.inner.scene().object_names()
+    fn objects(&self, py: Python<'_>) -> Vec<String> {
+        self.with(py, |s| s.inner.scene().object_names())
     }
 
     /// One RRM frame. Returns the persistent buffer as an (H, W, 4) uint8 array, or None
     /// without `readback` (the frame is still complete on the GPU when this returns).
     #[pyo3(signature = (readback = true))]
     fn step<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         readback: bool,
     ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
-        if let Some(s) = self.gaze_feed.as_ref().and_then(|f| f.latest()) {
-            // Stale: leave the gaze alone, so the fovea holds (or follows set_gaze()).
-            if s.has_position() && !s.stale {
-                self.inner.set_gaze(s.x as f32, s.y as f32).map_err(to_py)?;
-            }
-        }
-        let inner = &mut self.inner;
-        let out = py.detach(|| inner.step(readback)).map_err(to_py)?;
-        out.map(|v| self.image(py, v)).transpose()
+        let (size, out) = self
+            .with(py, |s| {
+                if let Some(g) = s.gaze_feed.as_ref().and_then(|f| f.latest()) {
+                    // Stale: leave the gaze alone, so the fovea holds (or follows set_gaze()).
+                    if g.has_position() && !g.stale {
+                        s.inner.set_gaze(g.x as f32, g.y as f32)?;
+                    }
+                }
+                Ok::<_, rrm_core::Error>((s.inner.size(), s.inner.step(readback)?))
+            })
+            .map_err(to_py)?;
+        out.map(|v| self.image(py, size, v)).transpose()
     }
 
     /// A full refresh of the current state, (H, W, 4) uint8; the RRM state is untouched.
-    fn render_full<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let inner = &mut self.inner;
-        let v = py.detach(|| inner.render_full()).map_err(to_py)?;
-        self.image(py, v)
+    fn render_full<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let (size, v) = self
+            .with(py, |s| {
+                Ok::<_, rrm_core::Error>((s.inner.size(), s.inner.render_full()?))
+            })
+            .map_err(to_py)?;
+        self.image(py, size, v)
     }
 
     /// (H, W) int64: the frame index at which each pixel was last traced, -1 for never.
-    fn last_refresh<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
-        let inner = &mut self.inner;
-        let v = py.detach(|| inner.last_refresh()).map_err(to_py)?;
+    fn last_refresh<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let ((w, h), v) = self
+            .with(py, |s| {
+                Ok::<_, rrm_core::Error>((s.inner.size(), s.inner.last_refresh()?))
+            })
+            .map_err(to_py)?;
         let v: Vec<i64> = v
             .into_iter()
             .map(|f| if f == NEVER { -1 } else { i64::from(f) })
             .collect();
-        let (w, h) = self.inner.size();
         PyArray1::from_vec(py, v).reshape([h as usize, w as usize])
     }
 
     /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
-    fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let inner = &mut self.inner;
-        let s = py.detach(|| inner.stats()).map_err(to_py)?;
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (s, adapter, capacity, bvh, f) = self
+            .with(py, |st| {
+                let r = &mut st.inner;
+                Ok::<_, rrm_core::Error>((
+                    r.stats()?,
+                    r.adapter().name.clone(),
+                    r.queue_capacity(),
+                    r.bvh_info().cloned(),
+                    r.features(),
+                ))
+            })
+            .map_err(to_py)?;
         let d = PyDict::new(py);
-        d.set_item("adapter", &self.inner.adapter().name)?;
+        d.set_item("adapter", adapter)?;
         d.set_item("kind", s.kind)?;
         d.set_item("frame", s.frame)?;
         let mut rays = vec![s.primary_rays];
@@ -290,11 +375,11 @@ impl PyRenderer {
         d.set_item("gpu_ms", ms)?;
         d.set_item("cpu_ms", s.cpu_ms)?;
         d.set_item("frame_ms", s.frame_ms)?;
-        d.set_item("queue_capacity", self.inner.queue_capacity())?;
-        if let Some(b) = self.inner.bvh_info() {
+        d.set_item("queue_capacity", capacity)?;
+        if let Some(b) = bvh {
             let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;
-            let f = self.inner.features();
+            bd.set_item("bindings", b.bindings)?;
             bd.set_item(
                 "traversal",
                 if f.mesh_stackless {
@@ -310,45 +395,47 @@ impl PyRenderer {
     }
 
     #[getter]
-    fn width(&self) -> u32 {
-        self.inner.size().0
+    fn width(&self, py: Python<'_>) -> u32 {
+        self.with(py, |s| s.inner.size().0)
     }
     #[getter]
-    fn height(&self) -> u32 {
-        self.inner.size().1
+    fn height(&self, py: Python<'_>) -> u32 {
+        self.with(py, |s| s.inner.size().1)
     }
     /// Index of the next RRM frame.
     #[getter]
-    fn frame(&self) -> u64 {
-        self.inner.frame()
+    fn frame(&self, py: Python<'_>) -> u64 {
+        self.with(py, |s| s.inner.frame())
     }
     #[getter]
-    fn adapter(&self) -> String {
-        self.inner.adapter().name.clone()
+    fn adapter(&self, py: Python<'_>) -> String {
+        self.with(py, |s| s.inner.adapter().name.clone())
     }
     #[getter]
-    fn depth(&self) -> u32 {
-        self.inner.features().max_depth
+    fn depth(&self, py: Python<'_>) -> u32 {
+        self.with(py, |s| s.inner.features().max_depth)
     }
 
-    fn __repr__(&self) -> String {
-        let (w, h) = self.inner.size();
-        let s = self.inner.schedule();
-        format!(
-            "Renderer({w}x{h}, N={} ({}x{}), order={}, fovea={} deg, adapter='{}')",
-            s.n(),
-            s.config.group.0,
-            s.config.group.1,
-            s.config.order.name(),
-            s.config.fovea_deg,
-            self.inner.adapter().name
-        )
+    /// Loses the GPU device as a driver reset would: every later call raises DeviceError.
+    /// For tests of that path.
+    fn _lose_device(&self, py: Python<'_>) {
+        self.with(py, |s| s.inner.lose_device());
     }
-}
 
-impl PyRenderer {
-    fn image<'py>(&self, py: Python<'py>, v: Vec<u8>) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let (w, h) = self.inner.size();
-        PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
+    fn __repr__(&self, py: Python<'_>) -> String {
+        self.with(py, |st| {
+            let r = &st.inner;
+            let (w, h) = r.size();
+            let s = r.schedule();
+            format!(
+                "Renderer({w}x{h}, N={} ({}x{}), order={}, fovea={} deg, adapter='{}')",
+                s.n(),
+                s.config.group.0,
+                s.config.group.1,
+                s.config.order.name(),
+                s.config.fovea_deg,
+                r.adapter().name
+            )
+        })
     }
 }

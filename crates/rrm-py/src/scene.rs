@@ -95,7 +95,8 @@ impl PyScene {
     /// The pipeline features this scene compiles in.
     #[getter]
     fn features(&self) -> Vec<(&'static str, f64)> {
-        rrm_core::gpu::pipelines::constants(&self.inner.features())
+        let chunks = rrm_core::gpu::mesh::MeshChunks::default();
+        rrm_core::gpu::pipelines::constants(&self.inner.features(), chunks)
     }
 
     fn __repr__(&self) -> String {

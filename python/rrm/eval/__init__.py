@@ -18,10 +18,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .._extras import require
+from ..scenes import models_dir
 from .baseline import GROUPS, Config, default_configs
 from .metrics import Display, fovvdp_available
 from .report import write_report
-from .sequences import default_sequences, gaze_per_frame
+from .sequences import default_sequences, gaze_per_frame, has_bunny
 from .speed import measure_speed
 from .sweep import new_renderer, render_references, run_config
 
@@ -87,6 +88,11 @@ def run(
     max_n = max(c.n for c in s.configs)
     results, speeds, refs, adapter = [], {}, {}, "?"
     seqs = default_sequences(s.moving_frames)
+    if not has_bunny():
+        say(
+            f"rrm eval: the bunny model is not in {models_dir()} (the shared data); the mesh "
+            "sequence orbits the procedural lumpy torus instead"
+        )
     for seq in seqs:
         configs = s.configs if seq is seqs[0] else _subset(s.configs)
         say(

@@ -70,10 +70,11 @@ def has_bunny() -> bool:
     return (scenes.models_dir() / scenes.BUNNY_FILES[5000]).is_file()
 
 
-def bunny_sequence(moving_frames: int = MOVING_FRAMES) -> Sequence:
-    """The bunny scene with the camera orbiting it (a quarter turn over the moving frames)."""
-    if not has_bunny():
-        raise FileNotFoundError(f"the bunny model is not in {scenes.models_dir()}; set $RRM_MODELS")
+def mesh_orbit_sequence(
+    name: str, scene: Callable[[], Scene], moving_frames: int = MOVING_FRAMES
+) -> Sequence:
+    """A mesh scene (``Scene.mesh_floor``) with the camera orbiting it (a quarter turn over the
+    moving frames)."""
 
     def apply(r: Renderer, i: int) -> None:
         t = min(i, moving_frames) / FPS
@@ -81,14 +82,25 @@ def bunny_sequence(moving_frames: int = MOVING_FRAMES) -> Sequence:
         # The scene's own view (eye 2.6 units out at 0.75 up, looking at 0.45), swung round.
         r.set_camera(eye=(2.6 * math.sin(a), 0.75, 2.6 * math.cos(a)), target=(0.0, 0.45, 0.0))
 
-    return Sequence(name="bunny", scene=scenes.bunny, apply=apply, moving_frames=moving_frames)
+    return Sequence(name=name, scene=scene, apply=apply, moving_frames=moving_frames)
+
+
+def bunny_sequence(moving_frames: int = MOVING_FRAMES) -> Sequence:
+    """The bunny scene with the camera orbiting it."""
+    if not has_bunny():
+        raise FileNotFoundError(f"the bunny model is not in {scenes.models_dir()}; set $RRM_MODELS")
+    return mesh_orbit_sequence("bunny", scenes.bunny, moving_frames)
 
 
 def default_sequences(moving_frames: int = MOVING_FRAMES) -> list[Sequence]:
-    seqs = [whitted_sequence(3, moving_frames)]
-    if has_bunny():
-        seqs.append(bunny_sequence(moving_frames))
-    return seqs
+    """The Whitted sequence and the bunny orbit; without the bunny model (the shared data), the
+    orbit of a procedural mesh (``rrm.scenes.lumpy``) instead, so the eval covers a mesh anyway."""
+    mesh = (
+        bunny_sequence(moving_frames)
+        if has_bunny()
+        else mesh_orbit_sequence("lumpy", scenes.lumpy, moving_frames)
+    )
+    return [whitted_sequence(3, moving_frames), mesh]
 
 
 def gaze_per_frame(

@@ -33,6 +33,9 @@ pub struct Gpu {
     /// Validation errors wgpu reported outside an error scope; checked after every frame so a
     /// failure becomes an `Error`, never a panic.
     errors: Arc<Mutex<Vec<String>>>,
+    /// Why the device was lost (driver reset, `destroy()`), once it has been: every later call
+    /// fails with it instead of reaching wgpu.
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -134,6 +137,15 @@ impl Gpu {
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             sink.lock().expect("error sink").push(e.to_string());
         }));
+        let lost = Arc::new(Mutex::new(None));
+        let why = lost.clone();
+        let name = info.name.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            *why.lock().expect("lost flag") = Some(format!(
+                "the GPU device '{name}' was lost ({reason:?}{}{msg}); make a new Renderer",
+                if msg.is_empty() { "" } else { ": " }
+            ));
+        });
         Ok(Gpu {
             device,
             queue,
@@ -141,11 +153,26 @@ impl Gpu {
             limits,
             timestamps,
             errors,
+            lost,
         })
+    }
+
+    /// Fails once the device has been lost.
+    pub fn alive(&self) -> Result<()> {
+        match self.lost.lock().expect("lost flag").as_ref() {
+            Some(why) => Err(Error::Device(why.clone())),
+            None => Ok(()),
+        }
+    }
+
+    /// Destroys the device, as a driver reset would lose it: for tests of that path.
+    pub fn destroy(&self) {
+        self.device.destroy();
     }
 
     /// Fails with the first wgpu error reported since the last call.
     pub fn take_error(&self) -> Result<()> {
+        self.alive()?;
         let mut errs = self.errors.lock().expect("error sink");
         if errs.is_empty() {
             Ok(())
@@ -158,6 +185,7 @@ impl Gpu {
 
     /// Blocks until all submitted work has finished.
     pub fn wait(&self) -> Result<()> {
+        self.alive()?;
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
@@ -166,6 +194,7 @@ impl Gpu {
 
     /// Copies `size` bytes of `src` back to the host through `staging` (MAP_READ).
     pub fn read_buffer(&self, staging: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        self.alive()?;
         let slot: Arc<Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>> =
             Arc::new(Mutex::new(None));
         let s = slot.clone();

@@ -1,5 +1,6 @@
 //! A BVH on the GPU: the node and triangle buffers and their bind group (group 3 of every pass
-//! that traces meshes).
+//! that traces meshes). A mesh too large for one storage binding is split over several
+//! (shaders/common/mesh.wgsl finds the chunk of an index with a shift).
 
 use super::types::{NodeGpu, TriGpu};
 use super::Gpu;
@@ -7,11 +8,67 @@ use crate::bvh::{Bvh, Traversal};
 use crate::error::{Error, Result};
 use wgpu::util::DeviceExt;
 
+/// Bindings per array (nodes, triangles) in group 3; mesh.wgsl declares this many of each.
+pub const MAX_MESH_CHUNKS: usize = 4;
+/// The largest chunk shift: indices are u32 and 1 << 31 is the last power of two they hold.
+const MAX_SHIFT: u32 = 31;
+
+/// How a mesh's arrays are split over bindings: chunk c of the nodes holds the nodes from
+/// c << node_shift on. `split` is false when both arrays fit one binding each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct MeshChunks {
+    pub split: bool,
+    pub node_shift: u32,
+    pub tri_shift: u32,
+}
+
+impl Default for MeshChunks {
+    fn default() -> Self {
+        MeshChunks {
+            split: false,
+            node_shift: MAX_SHIFT,
+            tri_shift: MAX_SHIFT,
+        }
+    }
+}
+
+/// The largest power of two of `elem`-byte elements that fits `limit` bytes, as a shift.
+fn shift_for(limit: u64, elem: usize) -> u32 {
+    let n = (limit / elem as u64).max(1);
+    (63 - n.leading_zeros()).min(MAX_SHIFT)
+}
+
+impl MeshChunks {
+    /// The split of `nodes` nodes and `tris` triangles for bindings of at most `limit` bytes;
+    /// fails, naming the limit, when even MAX_MESH_CHUNKS bindings cannot hold them.
+    pub fn for_limit(limit: u64, nodes: usize, tris: usize, device: &str) -> Result<MeshChunks> {
+        let node_shift = shift_for(limit, std::mem::size_of::<NodeGpu>());
+        let tri_shift = shift_for(limit, std::mem::size_of::<TriGpu>());
+        let chunks = |n: usize, shift: u32| n.div_ceil(1usize << shift);
+        let (cn, ct) = (chunks(nodes, node_shift), chunks(tris, tri_shift));
+        if cn.max(ct) > MAX_MESH_CHUNKS {
+            let fit = MAX_MESH_CHUNKS << tri_shift;
+            return Err(Error::InvalidArgument(format!(
+                "the mesh needs {ct} bindings of triangles and {cn} of BVH nodes ({tris} \
+                 triangles, {nodes} nodes), more than the {MAX_MESH_CHUNKS} of at most {limit} \
+                 bytes each that rrm uses on '{device}': use a smaller mesh (about {fit} \
+                 triangles fit) or a device with a larger storage-binding limit"
+            )));
+        }
+        Ok(MeshChunks {
+            split: cn > 1 || ct > 1,
+            node_shift,
+            tri_shift,
+        })
+    }
+}
+
 pub struct GpuBvh {
-    pub nodes: wgpu::Buffer,
-    pub tris: wgpu::Buffer,
+    /// Every buffer bound in group 3 (each chunk of nodes, then of triangles).
+    buffers: Vec<wgpu::Buffer>,
     pub bind_group: wgpu::BindGroup,
     pub bytes: u64,
+    pub chunks: MeshChunks,
 }
 
 impl Gpu {
@@ -19,29 +76,29 @@ impl Gpu {
     pub fn default_traversal(&self) -> Traversal {
         Traversal::Stack
     }
-}
 
-fn checked(gpu: &Gpu, what: &str, bytes: u64, triangles: usize) -> Result<()> {
-    let max = gpu.limits.max_storage_buffer_binding_size;
-    if bytes > max {
-        return Err(Error::InvalidArgument(format!(
-            "the mesh's {what} need {bytes} bytes ({triangles} triangles), more than the {max} \
-             bytes '{}' allows in one storage binding: use a smaller mesh (about {} triangles \
-             fit) or a device with a larger limit",
-            gpu.info.name,
-            max / std::mem::size_of::<TriGpu>() as u64
-        )));
+    /// How `bvh` is split over this device's storage bindings (`limit` overrides the device's
+    /// binding size, for tests of the split on small meshes).
+    pub fn mesh_chunks(&self, bvh: &Bvh, limit: Option<u64>) -> Result<MeshChunks> {
+        let max = self.limits.max_storage_buffer_binding_size;
+        MeshChunks::for_limit(
+            limit.map_or(max, |l| l.min(max)),
+            bvh.nodes.len(),
+            bvh.tris.len(),
+            &self.info.name,
+        )
     }
-    Ok(())
 }
 
 impl GpuBvh {
-    /// Uploads `bvh`; `materials[prim]` is each face's material (None: all 0).
+    /// Uploads `bvh` split as `chunks` says; `materials[prim]` is each face's material (None:
+    /// all 0).
     pub fn upload(
         gpu: &Gpu,
         layout: &wgpu::BindGroupLayout,
         bvh: &Bvh,
         materials: Option<&[u32]>,
+        chunks: MeshChunks,
     ) -> Result<GpuBvh> {
         let mut tris = bvh.tris.clone();
         if let Some(m) = materials {
@@ -49,26 +106,42 @@ impl GpuBvh {
                 t.material = m[t.prim as usize];
             }
         }
-        let nb = std::mem::size_of_val(bvh.nodes.as_slice()) as u64;
-        let tb = std::mem::size_of_val(tris.as_slice()) as u64;
-        checked(gpu, "triangles", tb, tris.len())?;
-        checked(gpu, "BVH nodes", nb, tris.len())?;
-        Ok(Self::from_slices(gpu, layout, &bvh.nodes, &tris))
+        let split = |n: usize, shift: u32| {
+            if chunks.split {
+                1usize << shift
+            } else {
+                n.max(1)
+            }
+        };
+        Ok(Self::from_chunks(
+            gpu,
+            layout,
+            bvh.nodes.chunks(split(bvh.nodes.len(), chunks.node_shift)),
+            tris.chunks(split(tris.len(), chunks.tri_shift)),
+            chunks,
+        ))
     }
 
     /// A placeholder for scenes without meshes: the pipelines bind group 3 even when the code
     /// that reads it is compiled out.
     pub fn empty(gpu: &Gpu, layout: &wgpu::BindGroupLayout) -> GpuBvh {
-        Self::from_slices(gpu, layout, &[NodeGpu::default()], &[TriGpu::default()])
+        Self::from_chunks(
+            gpu,
+            layout,
+            [[NodeGpu::default()].as_slice()].into_iter(),
+            [[TriGpu::default()].as_slice()].into_iter(),
+            MeshChunks::default(),
+        )
     }
 
-    fn from_slices(
+    fn from_chunks<'a>(
         gpu: &Gpu,
         layout: &wgpu::BindGroupLayout,
-        nodes: &[NodeGpu],
-        tris: &[TriGpu],
+        nodes: impl Iterator<Item = &'a [NodeGpu]>,
+        tris: impl Iterator<Item = &'a [TriGpu]>,
+        chunks: MeshChunks,
     ) -> GpuBvh {
-        let buf = |label, contents: &[u8]| {
+        let buf = |label: &str, contents: &[u8]| {
             gpu.device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(label),
@@ -76,27 +149,46 @@ impl GpuBvh {
                     usage: wgpu::BufferUsages::STORAGE,
                 })
         };
-        let nodes_buf = buf("bvh nodes", bytemuck::cast_slice(nodes));
-        let tris_buf = buf("bvh triangles", bytemuck::cast_slice(tris));
+        let nodes: Vec<_> = nodes
+            .map(|c| buf("bvh nodes", bytemuck::cast_slice(c)))
+            .collect();
+        let tris: Vec<_> = tris
+            .map(|c| buf("bvh triangles", bytemuck::cast_slice(c)))
+            .collect();
+        // Unused chunk bindings repeat the first chunk: never read, but every binding needs a
+        // buffer.
+        let entries: Vec<_> = (0..MAX_MESH_CHUNKS)
+            .flat_map(|c| {
+                let n = nodes.get(c).unwrap_or(&nodes[0]);
+                let t = tris.get(c).unwrap_or(&tris[0]);
+                [
+                    wgpu::BindGroupEntry {
+                        binding: 2 * c as u32,
+                        resource: n.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2 * c as u32 + 1,
+                        resource: t.as_entire_binding(),
+                    },
+                ]
+            })
+            .collect();
         let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("mesh"),
             layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: nodes_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: tris_buf.as_entire_binding(),
-                },
-            ],
+            entries: &entries,
         });
+        let buffers: Vec<_> = nodes.into_iter().chain(tris).collect();
         GpuBvh {
-            bytes: nodes_buf.size() + tris_buf.size(),
-            nodes: nodes_buf,
-            tris: tris_buf,
+            bytes: buffers.iter().map(|b| b.size()).sum(),
+            buffers,
             bind_group,
+            chunks,
         }
+    }
+
+    /// Storage buffers this mesh occupies (one per chunk of each array).
+    pub fn buffer_count(&self) -> usize {
+        self.buffers.len()
     }
 }

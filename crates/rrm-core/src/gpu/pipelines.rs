@@ -1,5 +1,6 @@
 //! Bind group layouts and compute pipelines, specialised per scene with WGSL override constants.
 
+use super::mesh::{MeshChunks, MAX_MESH_CHUNKS};
 use super::shaders::{source, Pass};
 use crate::error::{Error, Result};
 use crate::scene::Features;
@@ -45,21 +46,35 @@ pub(crate) fn storage_rw(read_only: bool) -> wgpu::BindingType {
     }
 }
 
-/// Group 3: the BVH nodes and triangles (shaders/common/mesh.wgsl).
+/// Group 3: the BVH nodes and triangles, each in MAX_MESH_CHUNKS bindings
+/// (shaders/common/mesh.wgsl).
 pub fn mesh_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entries: Vec<_> = (0..2 * MAX_MESH_CHUNKS as u32)
+        .map(|b| entry(b, storage_rw(true)))
+        .collect();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("mesh"),
-        entries: &[entry(0, storage_rw(true)), entry(1, storage_rw(true))],
+        entries: &entries,
     })
 }
 
+fn b(x: bool) -> f64 {
+    if x {
+        1.0
+    } else {
+        0.0
+    }
+}
+
 /// The override constants of mesh.wgsl.
-pub fn mesh_constants(f: &Features) -> Vec<(&'static str, f64)> {
-    let b = |x: bool| if x { 1.0 } else { 0.0 };
+pub fn mesh_constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
     vec![
         ("HAS_MESH", b(f.has_mesh)),
         ("MESH_STACKLESS", b(f.mesh_stackless)),
         ("MESH_SPHERES", b(f.mesh_spheres)),
+        ("MESH_SPLIT", b(chunks.split)),
+        ("NODE_SHIFT", f64::from(chunks.node_shift)),
+        ("TRI_SHIFT", f64::from(chunks.tri_shift)),
     ]
 }
 
@@ -95,24 +110,22 @@ pub fn compute_pipeline(
     }
 }
 
-/// The override constants for a scene's features.
-pub fn constants(f: &Features) -> Vec<(&'static str, f64)> {
-    let b = |x: bool| if x { 1.0 } else { 0.0 };
-    vec![
+/// The override constants for a scene's features and its mesh's split.
+pub fn constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
+    let mut c = vec![
         ("MAX_DEPTH", f64::from(f.max_depth)),
         ("NUM_SPHERES", f64::from(f.num_spheres)),
         ("NUM_PLANES", f64::from(f.num_planes)),
         ("HAS_REFLECTION", b(f.has_reflection)),
         ("HAS_REFRACTION", b(f.has_refraction)),
         ("SHADOWS", b(f.shadows)),
-        ("HAS_MESH", b(f.has_mesh)),
-        ("MESH_STACKLESS", b(f.mesh_stackless)),
-        ("MESH_SPHERES", b(f.mesh_spheres)),
-    ]
+    ];
+    c.extend(mesh_constants(f, chunks));
+    c
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device, features: &Features) -> Result<Self> {
+    pub fn new(device: &wgpu::Device, features: &Features, chunks: MeshChunks) -> Result<Self> {
         let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(label),
@@ -147,7 +160,7 @@ impl Pipelines {
             bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues), Some(&mesh)],
             immediate_size: 0,
         });
-        let consts = constants(features);
+        let consts = constants(features, chunks);
         let make = |pass: Pass| compute_pipeline(device, pass, &pl, &consts);
         let deep = features.max_depth > 0;
         Ok(Pipelines {

@@ -4,7 +4,7 @@
 
 use crate::bvh::{traverse, Bvh, Traversal};
 use crate::error::{invalid, Error, Result};
-use crate::gpu::mesh::GpuBvh;
+use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::pipelines::{compute_pipeline, mesh_constants, mesh_layout, storage_rw};
 use crate::gpu::shaders::Pass;
 use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM, QUERY_WG};
@@ -142,7 +142,7 @@ pub struct Tracer {
     pub mesh_layout: wgpu::BindGroupLayout,
     query_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(bool, bool), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<(bool, bool, MeshChunks), wgpu::ComputePipeline>>,
     /// Batch buffers, kept between calls: allocating (and zero-filling) them each time cost a
     /// third of a 1080p query on lavapipe.
     buffers: Mutex<Option<QueryBuffers>>,
@@ -255,14 +255,26 @@ impl Tracer {
     }
 
     pub fn upload(&self, bvh: &Bvh) -> Result<GpuBvh> {
-        let g = GpuBvh::upload(&self.gpu, &self.mesh_layout, bvh, None)?;
+        self.upload_split(bvh, None)
+    }
+
+    /// `upload` with storage bindings of at most `max_binding_bytes` (None: the device's
+    /// limit); a small value splits a small mesh as a huge one is split anywhere.
+    pub fn upload_split(&self, bvh: &Bvh, max_binding_bytes: Option<u64>) -> Result<GpuBvh> {
+        let chunks = self.gpu.mesh_chunks(bvh, max_binding_bytes)?;
+        let g = GpuBvh::upload(&self.gpu, &self.mesh_layout, bvh, None, chunks)?;
         self.gpu.take_error()?;
         Ok(g)
     }
 
-    fn pipeline(&self, stackless: bool, spheres: bool) -> Result<wgpu::ComputePipeline> {
+    fn pipeline(
+        &self,
+        stackless: bool,
+        spheres: bool,
+        chunks: MeshChunks,
+    ) -> Result<wgpu::ComputePipeline> {
         let mut cache = self.pipelines.lock().expect("pipeline cache");
-        if let Some(p) = cache.get(&(stackless, spheres)) {
+        if let Some(p) = cache.get(&(stackless, spheres, chunks)) {
             return Ok(p.clone());
         }
         let f = Features {
@@ -275,9 +287,9 @@ impl Tracer {
             &self.gpu.device,
             Pass::Trace,
             &self.layout,
-            &mesh_constants(&f),
+            &mesh_constants(&f, chunks),
         )?;
-        cache.insert((stackless, spheres), p.clone());
+        cache.insert((stackless, spheres, chunks), p.clone());
         Ok(p)
     }
 
@@ -294,6 +306,7 @@ impl Tracer {
         let pipeline = self.pipeline(
             traversal == Traversal::Stackless,
             bvh.params.bounds == crate::bvh::Bounds::Sphere,
+            gpu_bvh.chunks,
         )?;
         let n = rays.origins.len();
         let mut out = Hits::with_capacity(n);

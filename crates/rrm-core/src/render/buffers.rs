@@ -109,6 +109,7 @@ impl Scratch {
         layout: &wgpu::BindGroupLayout,
         pixels_n: u64,
         depth: u32,
+        max_capacity: Option<u32>,
     ) -> Result<Scratch> {
         let ray = std::mem::size_of::<RayGpu>() as u64;
         // One ray per pixel per level is ample for Whitted scenes; the cap keeps a queue inside one
@@ -119,6 +120,7 @@ impl Scratch {
             pixels_n
                 .min(gpu.limits.max_storage_buffer_binding_size / ray)
                 .min(u64::from(gpu.limits.max_compute_workgroups_per_dimension) * u64::from(WG))
+                .min(max_capacity.map_or(u64::MAX, u64::from))
         };
         let accum_bytes = if depth == 0 { 4 } else { pixels_n * 12 };
         let accum = storage_buffer(

@@ -7,7 +7,7 @@ pub mod upsample;
 use crate::bvh::cache::{self, CacheOutcome};
 use crate::bvh::BuildStats;
 use crate::error::{check_finite, invalid, Result};
-use crate::gpu::mesh::GpuBvh;
+use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::pipelines::Pipelines;
 use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEVELS, WG};
 use crate::gpu::Gpu;
@@ -38,6 +38,17 @@ pub struct FrameStats {
     pub frame_ms: f64,
 }
 
+/// Knobs for tests of the failure paths; the defaults are what every user gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DebugOptions {
+    /// Rays each secondary queue holds (default: one per pixel, capped by the device): a tiny
+    /// queue forces overflows, which drop rays and count them.
+    pub queue_capacity: Option<u32>,
+    /// Bytes per storage binding for the mesh (default: the device's limit): a small value
+    /// splits a small mesh over several bindings, as a huge one is on any device.
+    pub max_binding_bytes: Option<u64>,
+}
+
 /// How the scene's BVH was obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BvhInfo {
@@ -47,6 +58,8 @@ pub struct BvhInfo {
     pub ms: f64,
     /// Bytes of the GPU buffers.
     pub gpu_bytes: u64,
+    /// Storage buffers they occupy: 2 unless the mesh is split over several bindings.
+    pub bindings: usize,
 }
 
 pub struct Renderer {
@@ -104,28 +117,59 @@ const SPREAD: u32 = 16;
 
 impl Renderer {
     pub fn new(scene: Scene, width: u32, height: u32, device: &str) -> Result<Renderer> {
+        Self::with_debug(scene, width, height, device, DebugOptions::default())
+    }
+
+    pub fn with_debug(
+        scene: Scene,
+        width: u32,
+        height: u32,
+        device: &str,
+        debug: DebugOptions,
+    ) -> Result<Renderer> {
         scene.validate()?;
+        if debug.queue_capacity == Some(0) || debug.max_binding_bytes == Some(0) {
+            return Err(invalid(
+                "debug queue_capacity and max_binding_bytes must be > 0",
+            ));
+        }
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
         let gpu = Gpu::open(device)?;
         let features = scene.features_for(gpu.default_traversal());
-        let pipelines = Pipelines::new(&gpu.device, &features)?;
-        let (mesh, bvh_info) = match scene.combined_mesh() {
-            None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
+        // The BVH first: its size decides how the pipelines address it.
+        let bvh = match scene.combined_mesh() {
+            None => None,
             Some((m, materials)) => {
                 let (bvh, outcome, ms) =
                     cache::load_or_build(&m, scene.bvh, cache::default_dir().as_deref())?;
-                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials))?;
+                let chunks = gpu.mesh_chunks(&bvh, debug.max_binding_bytes)?;
+                Some((bvh, materials, outcome, ms, chunks))
+            }
+        };
+        let chunks = bvh.as_ref().map_or(MeshChunks::default(), |b| b.4);
+        let pipelines = Pipelines::new(&gpu.device, &features, chunks)?;
+        let (mesh, bvh_info) = match bvh {
+            None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
+            Some((bvh, materials, outcome, ms, chunks)) => {
+                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials), chunks)?;
                 let info = BvhInfo {
                     stats: bvh.stats,
                     cache: outcome,
                     ms,
                     gpu_bytes: g.bytes,
+                    bindings: g.buffer_count(),
                 };
                 (g, Some(info))
             }
         };
         let pixels_n = u64::from(width) * u64::from(height);
-        let scratch = Scratch::new(&gpu, &pipelines.queues, pixels_n, features.max_depth)?;
+        let scratch = Scratch::new(
+            &gpu,
+            &pipelines.queues,
+            pixels_n,
+            features.max_depth,
+            debug.queue_capacity,
+        )?;
         let target = Target::new(&gpu, &pipelines.targets, pixels_n, &scratch.accum)?;
         let scene_buf = uniform_buffer(&gpu, "scene", std::mem::size_of::<SceneGpu>());
         let frame_buf = uniform_buffer(&gpu, "frame", std::mem::size_of::<FrameGpu>());
@@ -270,6 +314,7 @@ impl Renderer {
     /// Records and submits one frame of `schedule` into `target`; waits for it to finish.
     fn render(&mut self, full: bool, readback: bool) -> Result<Option<Vec<u8>>> {
         let t0 = Instant::now();
+        self.gpu.alive()?;
         if self.scene_dirty {
             self.scene.validate()?;
             let s = SceneGpu::from_scene(&self.scene);
@@ -428,6 +473,7 @@ impl Renderer {
 
     /// The frame index at which each pixel was last traced by `step()`, `NEVER` if not yet.
     pub fn last_refresh(&mut self) -> Result<Vec<u32>> {
+        self.gpu.alive()?;
         let bytes = u64::from(self.width) * u64::from(self.height) * 4;
         let mut enc = self
             .gpu
@@ -442,17 +488,26 @@ impl Renderer {
         ))
     }
 
+    /// Loses the device as a driver reset would (`wgpu::Device::destroy`): every later call
+    /// fails with `Error::Device`. For tests of that path.
+    pub fn lose_device(&mut self) {
+        self.gpu.destroy();
+    }
+
     /// Statistics of the last frame; reads the GPU counters and timestamps on first use.
     pub fn stats(&mut self) -> Result<FrameStats> {
+        self.gpu.alive()?;
         if let Some((schedule, plan)) = self.stats_pending.take() {
             self.stats.primary_rays = schedule.traced_pixels(&plan);
             let size = std::mem::size_of::<ControlGpu>() as u64;
             let c: ControlGpu =
                 bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
             let depth = self.features.max_depth as usize;
+            // count[] is what each level tried to queue; past the capacity rays were dropped.
+            let cap = self.scratch.queue_capacity;
             self.stats.secondary_rays = c.count[1..=depth.min(MAX_LEVELS - 1)]
                 .iter()
-                .map(|&x| u64::from(x))
+                .map(|&x| u64::from(x.min(cap)))
                 .collect();
             self.stats.dropped_rays = u64::from(c.dropped);
             if let Some(t) = &self.timer {

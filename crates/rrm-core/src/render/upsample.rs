@@ -2,6 +2,7 @@
 //! use, so RRM renderers never compile it; its layout is the frame's globals and targets.
 
 use crate::error::{Error, Result};
+use crate::gpu::mesh::MeshChunks;
 use crate::gpu::pipelines::{constants, Pipelines};
 use crate::gpu::shaders::common_source;
 use crate::gpu::types::WG;
@@ -40,7 +41,7 @@ impl Upsample {
             module: &module,
             entry_point: Some("main"),
             compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &constants(features),
+                constants: &constants(features, MeshChunks::default()),
                 zero_initialize_workgroup_memory: false,
             },
             cache: None,
