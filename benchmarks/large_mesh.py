@@ -3,8 +3,10 @@ frame for procedural meshes of millions of triangles (`rrm.Mesh.lumpy_torus`).
 
     .venv/bin/python benchmarks/large_mesh.py [--triangles 3500000,6000000] [--device auto]
 
-Memory is the process's peak resident set after each step (on lavapipe the GPU buffers are host
-memory too), so the figures are cumulative: read them as "what it takes to get here".
+Rays: 1080p primary rays with the mesh filling 180% of the view (bench-mesh's "tight" camera),
+best of 3 after a warm-up call. Memory is the process's peak resident set after each step (on
+lavapipe the GPU buffers are host memory too), so the figures are cumulative: read them as
+"what it takes to get here".
 """
 
 from __future__ import annotations
@@ -46,10 +48,13 @@ def main() -> None:
         m = torus_for(n)
         b = m.build(cache=False)
         o, d = primary_rays(m, 1920, 1080, fill=1.8)
-        rrm.trace(m, o[:1024], d[:1024], device=a.device)  # upload, pipeline
-        t0 = time.perf_counter()
-        h = rrm.trace(m, o, d, device=a.device)
-        mrays = len(o) / (time.perf_counter() - t0) / 1e6
+        rrm.trace(m, o, d, device=a.device)  # upload, pipeline, first-use costs
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            h = rrm.trace(m, o, d, device=a.device)
+            best = min(best, time.perf_counter() - t0)
+        mrays = len(o) / best / 1e6
         r = rrm.Renderer(rrm.scenes.mesh(m), 1920, 1080, device=a.device)
         r.render_full()
         t0 = time.perf_counter()

@@ -39,6 +39,17 @@ def device() -> str:
     return "auto"
 
 
+def require_ray_queries() -> None:
+    """Skips (with the reason) where the adapter has no ray queries; CI, on Mesa 25's lavapipe
+    which has them, sets RRM_REQUIRE_RAY_QUERY=1 and fails instead."""
+    r = rrm.Renderer(rrm.scenes.whitted(0), 8, 8)
+    if not r.stats()["ray_queries"]:
+        why = f"'{r.adapter}' has no ray queries (traversal='hardware')"
+        if os.environ.get("RRM_REQUIRE_RAY_QUERY") == "1":
+            pytest.fail(f"RRM_REQUIRE_RAY_QUERY=1 but {why}")
+        pytest.skip(why)
+
+
 def make(depth: int = 3, w: int = W, h: int = H, scene: str = "whitted", **cfg) -> rrm.Renderer:
     """A small renderer of a bench scene: "whitted", "bunny" (a mesh, depth 0) or
     "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles), and

@@ -5,12 +5,19 @@ import numpy as np
 import pytest
 import rrm
 import trimesh
-from conftest import shared_file
+from conftest import require_ray_queries, shared_file
 
 
 def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
     s = trimesh.creation.icosphere(subdivisions=subdiv, radius=radius)
     return rrm.Mesh(s.vertices, s.faces)
+
+
+# Every traversal of the WGSL BVH with both bounds, and the device's own acceleration structure
+# (ray queries; the BVH's bounds do not apply to it).
+TRAVERSALS = [(t, b) for t in ("stack", "stackless") for b in ("aabb", "sphere")] + [
+    ("hardware", "aabb")
+]
 
 
 def model(name: str):
@@ -173,9 +180,10 @@ def test_trace_matches_the_brute_force_oracle(traversal, bounds, name):
     check_trace_against_oracle(rrm.load_mesh(model(name)), bounds, traversal)
 
 
-@pytest.mark.parametrize("traversal", ["stack", "stackless"])
-@pytest.mark.parametrize("bounds", ["aabb", "sphere"])
+@pytest.mark.parametrize(("traversal", "bounds"), TRAVERSALS)
 def test_trace_of_a_generated_mesh_matches_the_brute_force_oracle(traversal, bounds):
+    if traversal == "hardware":
+        require_ray_queries()
     check_trace_against_oracle(lumpy(), bounds, traversal)
 
 
@@ -324,10 +332,11 @@ def test_rrm_on_mesh_scenes_converges_to_full_refresh(name):
     assert lr.min() >= 0, "every pixel refreshed within N frames"
 
 
-@pytest.mark.parametrize("traversal", ["stack", "stackless"])
-@pytest.mark.parametrize("bounds", ["aabb", "sphere"])
+@pytest.mark.parametrize(("traversal", "bounds"), TRAVERSALS)
 @pytest.mark.parametrize("name", ["bunny-mirror", "lumpy-mirror"])
 def test_every_traversal_renders_the_same_frame(traversal, bounds, name):
+    if traversal == "hardware":
+        require_ray_queries()
     base = rrm.Renderer(mesh_scene(name), 96, 64).render_full()
     s = mesh_scene(name).with_mesh_options(traversal=traversal, bounds=bounds)
     img = rrm.Renderer(s, 96, 64).render_full()

@@ -2,7 +2,7 @@
 
 Primary rays: a pinhole camera with a 40 degree vertical field of view looking at the mesh's
 centre from the front, one ray per pixel at 1920x1080, from two distances: "frame" (the mesh's
-height fills 80% of the view, many rays miss) and "tight" (it fills 180%: most rays hit). rrm
+height fills 80% of the view, many rays miss) and "tight" (it fills 260%: most rays hit). rrm
 runs `rrm.trace` on the GPU (the adapter printed); Embree runs through the `embreex` package (a
 benchmark-only dependency) on the very same rays, in one thread per core over chunks of them:
 embreex releases the GIL while it traces, so threads share one scene and scale (Embree's
@@ -26,7 +26,7 @@ from ._core import Mesh, trace
 from ._extras import require
 
 # Camera name -> the fraction of the view's height the mesh fills.
-CAMERAS = {"frame": 0.8, "tight": 1.8}
+CAMERAS = {"frame": 0.8, "tight": 2.6}
 
 
 def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0, fill: float = 0.8):
@@ -154,7 +154,9 @@ def run_bench_mesh(
                 emb = (len(o) / et / 1e6, eprim)
             for bounds in ("aabb", "sphere"):
                 m.build(bounds=bounds)
-                for trav in ("stack", "stackless"):
+                for trav in ("stack", "stackless", "hardware"):
+                    if trav == "hardware" and bounds != "aabb":
+                        continue  # the device's own tree: the BVH's bounds do not apply
                     try:
                         trace(m, o[:4096], d[:4096], device=device, traversal=trav)
                         t, h = _best(

@@ -252,6 +252,9 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
     if (!HAS_MESH) {
         return best;
     }
+    if (MESH_HARDWARE) {
+        return mesh_intersect_hardware(o, d, tmax, any_hit);
+    }
     let r = mesh_ray(o, d);
     if (MESH_STACKLESS) {
         let end = bvh_node(0).escape;

@@ -84,11 +84,23 @@ fn lumpy() -> rrm_core::mesh::Mesh {
 fn check_mesh(s: scene::Scene, what: &str) {
     let (w, h) = (192, 108);
     let cpu = reference::render(&s, w, h);
-    for traversal in [
-        rrm_core::bvh::Traversal::Stack,
-        rrm_core::bvh::Traversal::Stackless,
-    ] {
-        for bounds in [rrm_core::bvh::Bounds::Aabb, rrm_core::bvh::Bounds::Sphere] {
+    use rrm_core::bvh::{Bounds, Traversal};
+    // The device's own acceleration structure too, where it has ray queries (bounds do not
+    // apply to it; its ties between faces may go either way, within the same tolerance).
+    let hw = rrm_core::gpu::Gpu::open("auto")
+        .expect("adapter")
+        .ray_queries;
+    let mut combos: Vec<(Traversal, Bounds)> = [Traversal::Stack, Traversal::Stackless]
+        .into_iter()
+        .flat_map(|t| [(t, Bounds::Aabb), (t, Bounds::Sphere)])
+        .collect();
+    if hw {
+        combos.push((Traversal::Hardware, Bounds::Aabb));
+    } else {
+        eprintln!("SKIPPED: the hardware traversal (no ray queries on this adapter)");
+    }
+    for (traversal, bounds) in combos {
+        {
             let mut s = s.clone();
             s.traversal = Some(traversal);
             s.bvh.bounds = bounds;

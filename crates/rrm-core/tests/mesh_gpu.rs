@@ -36,12 +36,35 @@ impl Rng {
     }
 }
 
-const COMBOS: [(Traversal, Bounds); 4] = [
-    (Traversal::Stack, Bounds::Aabb),
-    (Traversal::Stackless, Bounds::Aabb),
-    (Traversal::Stack, Bounds::Sphere),
-    (Traversal::Stackless, Bounds::Sphere),
-];
+/// Whether the adapter traces through ray queries. CI (lavapipe from Mesa 25) sets
+/// RRM_REQUIRE_RAY_QUERY=1: there an adapter without them fails instead of skipping that path.
+fn hardware() -> bool {
+    let has = tracer().gpu.ray_queries;
+    if !has {
+        assert!(
+            std::env::var("RRM_REQUIRE_RAY_QUERY").as_deref() != Ok("1"),
+            "RRM_REQUIRE_RAY_QUERY=1 but '{}' has no ray queries",
+            tracer().gpu.info.name
+        );
+        eprintln!("SKIPPED: the hardware traversal (no ray queries on this adapter)");
+    }
+    has
+}
+
+/// Every traversal and bounds of the WGSL BVH, then the device's own acceleration structure
+/// where it has one (bounds do not apply to it).
+fn combos() -> Vec<(Traversal, Bounds)> {
+    let mut c = vec![
+        (Traversal::Stack, Bounds::Aabb),
+        (Traversal::Stackless, Bounds::Aabb),
+        (Traversal::Stack, Bounds::Sphere),
+        (Traversal::Stackless, Bounds::Sphere),
+    ];
+    if hardware() {
+        c.push((Traversal::Hardware, Bounds::Aabb));
+    }
+    c
+}
 
 fn build(m: &Mesh, bounds: Bounds) -> Bvh {
     Bvh::build(
@@ -57,7 +80,9 @@ fn build(m: &Mesh, bounds: Bounds) -> Bvh {
 /// `rays` against a fresh BVH of `m`, on the GPU.
 fn gpu_trace(m: &Mesh, traversal: Traversal, bounds: Bounds, rays: &Rays) -> rrm_core::query::Hits {
     let bvh = build(m, bounds);
-    let g = tracer().upload(&bvh).unwrap();
+    let g = tracer()
+        .upload(&bvh, traversal == Traversal::Hardware)
+        .unwrap();
     tracer().trace(&bvh, &g, Some(traversal), rays).unwrap()
 }
 
@@ -93,11 +118,13 @@ fn gpu_queries_match_the_cpu_oracle() {
     let oracle = trace_cpu(&m, None, &rays).unwrap();
     let hits = oracle.prim.iter().filter(|&&p| p != NO_PRIM).count();
     assert!(hits > n / 2, "most rays should hit: {hits}");
-    for (traversal, bounds) in COMBOS {
+    for (traversal, bounds) in combos() {
         let bvh = build(&m, bounds);
         let cpu = trace_cpu(&m, Some(&bvh), &rays).unwrap();
         assert_eq!(cpu, oracle, "CPU BVH ({bounds:?}) differs from brute force");
-        let g = tracer().upload(&bvh).unwrap();
+        let g = tracer()
+            .upload(&bvh, traversal == Traversal::Hardware)
+            .unwrap();
         let gpu = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
         let mut differ = 0;
         for i in 0..n {
@@ -154,7 +181,7 @@ fn no_ray_escapes_a_closed_mesh() {
         directions: &dirs,
         tmax: None,
     };
-    for (traversal, bounds) in COMBOS {
+    for (traversal, bounds) in combos() {
         let hits = gpu_trace(&m, traversal, bounds, &rays);
         let escaped = hits.prim.iter().filter(|&&p| p == NO_PRIM).count();
         assert_eq!(
@@ -208,7 +235,7 @@ fn axis_parallel_rays_in_box_faces_and_flat_triangles() {
         directions: &dirs,
         tmax: None,
     };
-    for (traversal, bounds) in COMBOS {
+    for (traversal, bounds) in combos() {
         let hits = gpu_trace(&m, traversal, bounds, &rays);
         for (i, o) in origins.iter().enumerate() {
             let want = if i % 2 == 0 { [0, 1] } else { [4, 5] };
@@ -230,7 +257,12 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
     // offset points to: none may hit the face it left, at scales 2^-8 .. 2^8.
     let base = perturbed_icosphere(3, 9);
     let mut rng = Rng(23);
-    for e in (-8..=8).step_by(2) {
+    let traversals = [Traversal::Stack, Traversal::Hardware];
+    for (traversal, e) in traversals[..1 + usize::from(hardware())]
+        .iter()
+        .flat_map(|&t| (-8..=8).step_by(2).map(move |e| (t, e)))
+    {
+        let hw = traversal == Traversal::Hardware;
         let s = (e as f32).exp2();
         let v = base
             .vertices()
@@ -239,7 +271,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
             .collect();
         let m = Mesh::new(v, base.faces().to_vec()).unwrap();
         let bvh = build(&m, Bounds::Aabb);
-        let g = tracer().upload(&bvh).unwrap();
+        let g = tracer().upload(&bvh, hw).unwrap();
         let center = Vec3::new(3.0, -2.0, 1.0) * s;
         let n = 20_000;
         let (mut o, mut d) = (vec![], vec![]);
@@ -252,7 +284,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
             .trace(
                 &bvh,
                 &g,
-                None,
+                Some(traversal),
                 &Rays {
                     origins: &o,
                     directions: &d,
@@ -287,7 +319,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
             .trace(
                 &bvh,
                 &g,
-                None,
+                Some(traversal),
                 &Rays {
                     origins: &o2,
                     directions: &d2,
@@ -299,7 +331,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
         assert_eq!(
             rehit,
             0,
-            "scale 2^{e}: {rehit} of {} rays re-hit their face",
+            "{traversal:?} scale 2^{e}: {rehit} of {} rays re-hit their face",
             src.len()
         );
     }
@@ -309,7 +341,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
 fn bad_rays_are_rejected() {
     let m = icosphere(1);
     let bvh = build(&m, Bounds::Aabb);
-    let g = tracer().upload(&bvh).unwrap();
+    let g = tracer().upload(&bvh, false).unwrap();
     let o = [[0.0f32; 3]];
     for (d, tmax) in [
         ([0.0f32, 0.0, 0.0], None),
@@ -359,10 +391,11 @@ fn a_mesh_split_over_bindings_traces_exactly_as_one() {
         directions: &d,
         tmax: None,
     };
-    for (traversal, bounds) in COMBOS {
+    for (traversal, bounds) in combos() {
         let bvh = build(&m, bounds);
-        let whole = tracer().upload(&bvh).unwrap();
-        let split = tracer().upload_split(&bvh, Some(512 << 10)).unwrap();
+        let hw = traversal == Traversal::Hardware;
+        let whole = tracer().upload(&bvh, hw).unwrap();
+        let split = tracer().upload_split(&bvh, Some(512 << 10), hw).unwrap();
         assert!(!whole.chunks.split && split.chunks.split);
         assert_eq!(split.buffer_count(), 3 + bvh.nodes.len().div_ceil(1 << 14));
         assert!(
@@ -386,7 +419,7 @@ fn a_split_too_large_for_the_bindings_is_an_error() {
     let bvh = build(&m, Bounds::Aabb);
     // 64 KiB bindings hold 1,024 triangles each: 20,000 would need 20 of them.
     let e = tracer()
-        .upload_split(&bvh, Some(64 << 10))
+        .upload_split(&bvh, Some(64 << 10), false)
         .err()
         .expect("too large");
     let msg = e.to_string();
@@ -404,7 +437,7 @@ fn a_mesh_past_the_binding_limit_traces_like_the_cpu_traversal() {
     assert_eq!(m.triangle_count(), 3_500_000);
     let bvh = build(&m, Bounds::Aabb);
     let limit = tracer().gpu.limits.max_storage_buffer_binding_size;
-    let g = tracer().upload(&bvh).unwrap();
+    let g = tracer().upload(&bvh, false).unwrap();
     let tri_bytes =
         (m.triangle_count() * std::mem::size_of::<rrm_core::gpu::types::TriGpu>()) as u64;
     assert_eq!(g.chunks.split, tri_bytes > limit);

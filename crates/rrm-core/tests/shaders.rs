@@ -27,12 +27,24 @@ fn parse(what: &str, src: &str) -> naga::Module {
 
 #[test]
 fn every_pass_parses_and_validates() {
-    for pass in Pass::ALL {
-        let name = pass.name();
-        let src = shaders::source(pass);
+    // Each pass with the WGSL traversal, and with ray queries (validated with the capability
+    // the device has when it offers EXPERIMENTAL_RAY_QUERY).
+    for (pass, hardware) in Pass::ALL.iter().flat_map(|&p| [(p, false), (p, true)]) {
+        let name = format!(
+            "{}{}",
+            pass.name(),
+            if hardware { " (ray queries)" } else { "" }
+        );
+        let name = name.as_str();
+        let src = shaders::source_for(pass, hardware);
         let module = parse(name, &src);
+        let caps = if hardware {
+            device_capabilities() | Capabilities::RAY_QUERY
+        } else {
+            device_capabilities()
+        };
         // `validate` (not `validate_resolved`): the overrides are left for pipeline creation to fill.
-        Validator::new(ValidationFlags::all(), device_capabilities())
+        Validator::new(ValidationFlags::all(), caps)
             .validate(&module)
             .unwrap_or_else(|e| {
                 panic!("{name}: naga validation error:\n{}", e.emit_to_string(&src))

@@ -200,13 +200,19 @@ impl PyMesh {
         Ok(d)
     }
 
-    fn uploaded(&self, t: &Tracer, device: &str, bvh: &Bvh) -> PyResult<Arc<GpuBvh>> {
-        let key = format!("{device}/{:?}", bvh.params);
+    fn uploaded(
+        &self,
+        t: &Tracer,
+        device: &str,
+        bvh: &Bvh,
+        hardware: bool,
+    ) -> PyResult<Arc<GpuBvh>> {
+        let key = format!("{device}/{:?}/{hardware}", bvh.params);
         let mut m = self.uploaded.lock().expect("uploads");
         if let Some(g) = m.get(&key) {
             return Ok(g.clone());
         }
-        let g = Arc::new(t.upload(bvh).map_err(to_py)?);
+        let g = Arc::new(t.upload(bvh, hardware).map_err(to_py)?);
         m.insert(key, g.clone());
         Ok(g)
     }
@@ -412,7 +418,7 @@ pub fn trace<'py>(
     rays.validate().map_err(to_py)?;
     let tr = py.detach(|| tracer(device))?;
     let bvh = py.detach(|| mesh.bvh(true)).map_err(to_py)?;
-    let g = mesh.uploaded(&tr, device, &bvh)?;
+    let g = mesh.uploaded(&tr, device, &bvh, trav == Some(Traversal::Hardware))?;
     let hits = py
         .detach(|| tr.trace(&bvh, &g, trav, &rays))
         .map_err(to_py)?;

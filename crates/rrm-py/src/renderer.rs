@@ -348,7 +348,7 @@ impl PyRenderer {
 
     /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (s, adapter, capacity, bvh, f) = self
+        let (s, adapter, capacity, bvh, f, ray_queries) = self
             .with(py, |st| {
                 let r = &mut st.inner;
                 Ok::<_, rrm_core::Error>((
@@ -357,6 +357,7 @@ impl PyRenderer {
                     r.queue_capacity(),
                     r.bvh_info().cloned(),
                     r.features(),
+                    r.ray_queries(),
                 ))
             })
             .map_err(to_py)?;
@@ -376,18 +377,19 @@ impl PyRenderer {
         d.set_item("cpu_ms", s.cpu_ms)?;
         d.set_item("frame_ms", s.frame_ms)?;
         d.set_item("queue_capacity", capacity)?;
+        d.set_item("ray_queries", ray_queries)?;
         if let Some(b) = bvh {
             let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;
             bd.set_item("bindings", b.bindings)?;
-            bd.set_item(
-                "traversal",
-                if f.mesh_stackless {
-                    "stackless"
-                } else {
-                    "stack"
-                },
-            )?;
+            let traversal = if f.mesh_hardware {
+                "hardware"
+            } else if f.mesh_stackless {
+                "stackless"
+            } else {
+                "stack"
+            };
+            bd.set_item("traversal", traversal)?;
             bd.set_item("bounds", if f.mesh_spheres { "sphere" } else { "aabb" })?;
             d.set_item("bvh", bd)?;
         }

@@ -50,7 +50,8 @@ impl PyScene {
         Ok(PyScene { inner: s })
     }
 
-    /// A copy with other mesh settings: `traversal` "stack" | "stackless" (None: the device's
+    /// A copy with other mesh settings: `traversal` "stack" | "stackless" | "hardware" (ray
+    /// queries through the device's acceleration structure; None: the device's
     /// default), and the BVH's `bounds` "aabb" | "sphere", `leaf_size` and `bins`.
     #[pyo3(signature = (*, traversal = None, bounds = None, leaf_size = None, bins = None))]
     fn with_mesh_options(

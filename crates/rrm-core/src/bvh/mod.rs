@@ -21,12 +21,14 @@ pub enum Bounds {
     Sphere,
 }
 
-/// How the GPU walks the tree: an ordered stack (nearer child first), or stackless through the
-/// escape indices (the paper's layout).
+/// How the GPU walks the tree: an ordered stack (nearer child first), stackless through the
+/// escape indices (the paper's layout), or the device's own acceleration structure through ray
+/// queries (the RT cores of a GPU that has them; `Gpu::ray_queries` says whether it can).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Traversal {
     Stack,
     Stackless,
+    Hardware,
 }
 
 impl Bounds {
@@ -52,8 +54,9 @@ impl Traversal {
         match s {
             "stack" => Ok(Traversal::Stack),
             "stackless" | "escape" => Ok(Traversal::Stackless),
+            "hardware" => Ok(Traversal::Hardware),
             _ => Err(invalid(format!(
-                "traversal must be 'stack' or 'stackless', got '{s}'"
+                "traversal must be 'stack', 'stackless' or 'hardware', got '{s}'"
             ))),
         }
     }
@@ -61,6 +64,7 @@ impl Traversal {
         match self {
             Traversal::Stack => "stack",
             Traversal::Stackless => "stackless",
+            Traversal::Hardware => "hardware",
         }
     }
 }

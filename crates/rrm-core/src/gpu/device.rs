@@ -30,6 +30,8 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
     pub timestamps: bool,
+    /// Ray queries and acceleration structures (`Traversal::Hardware`) are available.
+    pub ray_queries: bool,
     /// Validation errors wgpu reported outside an error scope; checked after every frame so a
     /// failure becomes an `Error`, never a panic.
     errors: Arc<Mutex<Vec<String>>>,
@@ -119,16 +121,32 @@ impl Gpu {
         let adapter = pick(all, selector)?;
         let info = adapter.get_info();
         let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let ray_queries = adapter
+            .features()
+            .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
         let mut features = wgpu::Features::empty();
         if timestamps {
             features |= wgpu::Features::TIMESTAMP_QUERY;
         }
-        // The adapter's own limits: the defaults cap storage bindings at 128 MiB everywhere.
+        if ray_queries {
+            features |= wgpu::Features::EXPERIMENTAL_RAY_QUERY;
+        }
+        // The adapter's own limits (the defaults cap storage bindings at 128 MiB everywhere),
+        // acceleration-structure limits included.
         let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("rrm"),
             required_features: features,
             required_limits: limits.clone(),
+            // SAFETY: wgpu's ray queries are experimental (its docs: possible undefined
+            // behaviour "when used incorrectly"). rrm builds each acceleration structure once
+            // from validated, finite triangles and only reads it in ray queries; the hardware
+            // traversal is tested against the WGSL one and the CPU oracle.
+            experimental_features: if ray_queries {
+                unsafe { wgpu::ExperimentalFeatures::enabled() }
+            } else {
+                wgpu::ExperimentalFeatures::disabled()
+            },
             ..Default::default()
         }))
         .map_err(|e| Error::Device(format!("could not open '{}': {e}", info.name)))?;
@@ -152,6 +170,7 @@ impl Gpu {
             info,
             limits,
             timestamps,
+            ray_queries,
             errors,
             lost,
         })

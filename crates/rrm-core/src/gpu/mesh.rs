@@ -2,6 +2,8 @@
 //! that traces meshes). A mesh too large for one storage binding is split over several
 //! (shaders/common/mesh.wgsl finds the chunk of an index with a shift).
 
+use super::accel::Accel;
+use super::pipelines::TLAS_BINDING;
 use super::types::{NodeGpu, TriGpu};
 use super::Gpu;
 use crate::bvh::{Bvh, Traversal};
@@ -69,6 +71,8 @@ pub struct GpuBvh {
     pub bind_group: wgpu::BindGroup,
     pub bytes: u64,
     pub chunks: MeshChunks,
+    /// The device's acceleration structure, for `Traversal::Hardware`.
+    accel: Option<Accel>,
 }
 
 impl Gpu {
@@ -92,13 +96,15 @@ impl Gpu {
 
 impl GpuBvh {
     /// Uploads `bvh` split as `chunks` says; `materials[prim]` is each face's material (None:
-    /// all 0).
+    /// all 0). With `hardware` it also builds the device's acceleration structure (the
+    /// layout must be `mesh_layout(device, true)`).
     pub fn upload(
         gpu: &Gpu,
         layout: &wgpu::BindGroupLayout,
         bvh: &Bvh,
         materials: Option<&[u32]>,
         chunks: MeshChunks,
+        hardware: bool,
     ) -> Result<GpuBvh> {
         let mut tris = bvh.tris.clone();
         if let Some(m) = materials {
@@ -113,12 +119,18 @@ impl GpuBvh {
                 n.max(1)
             }
         };
+        let accel = if hardware {
+            Some(Accel::build(gpu, &tris)?)
+        } else {
+            None
+        };
         Ok(Self::from_chunks(
             gpu,
             layout,
             bvh.nodes.chunks(split(bvh.nodes.len(), chunks.node_shift)),
             tris.chunks(split(tris.len(), chunks.tri_shift)),
             chunks,
+            accel,
         ))
     }
 
@@ -131,6 +143,7 @@ impl GpuBvh {
             [[NodeGpu::default()].as_slice()].into_iter(),
             [[TriGpu::default()].as_slice()].into_iter(),
             MeshChunks::default(),
+            None,
         )
     }
 
@@ -140,6 +153,7 @@ impl GpuBvh {
         nodes: impl Iterator<Item = &'a [NodeGpu]>,
         tris: impl Iterator<Item = &'a [TriGpu]>,
         chunks: MeshChunks,
+        accel: Option<Accel>,
     ) -> GpuBvh {
         let buf = |label: &str, contents: &[u8]| {
             gpu.device
@@ -157,7 +171,7 @@ impl GpuBvh {
             .collect();
         // Unused chunk bindings repeat the first chunk: never read, but every binding needs a
         // buffer.
-        let entries: Vec<_> = (0..MAX_MESH_CHUNKS)
+        let mut entries: Vec<_> = (0..MAX_MESH_CHUNKS)
             .flat_map(|c| {
                 let n = nodes.get(c).unwrap_or(&nodes[0]);
                 let t = tris.get(c).unwrap_or(&tris[0]);
@@ -173,6 +187,12 @@ impl GpuBvh {
                 ]
             })
             .collect();
+        if let Some(a) = &accel {
+            entries.push(wgpu::BindGroupEntry {
+                binding: TLAS_BINDING,
+                resource: a.tlas.as_binding(),
+            });
+        }
         let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("mesh"),
             layout,
@@ -184,11 +204,17 @@ impl GpuBvh {
             buffers,
             bind_group,
             chunks,
+            accel,
         }
     }
 
     /// Storage buffers this mesh occupies (one per chunk of each array).
     pub fn buffer_count(&self) -> usize {
         self.buffers.len()
+    }
+
+    /// Whether it has the device's acceleration structure (`Traversal::Hardware`).
+    pub fn has_accel(&self) -> bool {
+        self.accel.is_some()
     }
 }

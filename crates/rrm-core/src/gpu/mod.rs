@@ -1,5 +1,6 @@
 //! wgpu plumbing: adapter selection, the Pod mirrors of GPU structs, shader assembly, pipelines.
 
+pub mod accel;
 mod device;
 pub mod mesh;
 pub mod pipelines;

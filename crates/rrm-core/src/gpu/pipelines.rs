@@ -1,7 +1,7 @@
 //! Bind group layouts and compute pipelines, specialised per scene with WGSL override constants.
 
 use super::mesh::{MeshChunks, MAX_MESH_CHUNKS};
-use super::shaders::{source, Pass};
+use super::shaders::{source_for, Pass};
 use crate::error::{Error, Result};
 use crate::scene::Features;
 use std::borrow::Cow;
@@ -46,12 +46,21 @@ pub(crate) fn storage_rw(read_only: bool) -> wgpu::BindingType {
     }
 }
 
+/// Binding of the TLAS in group 3 (shaders/common/mesh_hardware.wgsl), after the chunks.
+pub const TLAS_BINDING: u32 = 2 * MAX_MESH_CHUNKS as u32;
+
 /// Group 3: the BVH nodes and triangles, each in MAX_MESH_CHUNKS bindings
-/// (shaders/common/mesh.wgsl).
-pub fn mesh_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let entries: Vec<_> = (0..2 * MAX_MESH_CHUNKS as u32)
+/// (shaders/common/mesh.wgsl), and with `hardware` the TLAS.
+pub fn mesh_layout(device: &wgpu::Device, hardware: bool) -> wgpu::BindGroupLayout {
+    let mut entries: Vec<_> = (0..TLAS_BINDING)
         .map(|b| entry(b, storage_rw(true)))
         .collect();
+    if hardware {
+        let tlas = wgpu::BindingType::AccelerationStructure {
+            vertex_return: false,
+        };
+        entries.push(entry(TLAS_BINDING, tlas));
+    }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("mesh"),
         entries: &entries,
@@ -79,16 +88,18 @@ pub fn mesh_constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f6
 }
 
 /// Compiles one pass's pipeline, turning validation errors into `Error::Device`.
+/// With `hardware` the pass traces meshes through ray queries (mesh_hardware.wgsl).
 pub fn compute_pipeline(
     device: &wgpu::Device,
     pass: Pass,
     layout: &wgpu::PipelineLayout,
     consts: &[(&str, f64)],
+    hardware: bool,
 ) -> Result<wgpu::ComputePipeline> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(pass.name()),
-        source: wgpu::ShaderSource::Wgsl(Cow::Owned(source(pass))),
+        source: wgpu::ShaderSource::Wgsl(Cow::Owned(source_for(pass, hardware))),
     });
     let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(pass.name()),
@@ -154,14 +165,15 @@ impl Pipelines {
                 entry(4, storage()),
             ],
         );
-        let mesh = mesh_layout(device);
+        let mesh = mesh_layout(device, features.mesh_hardware);
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("rrm"),
             bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues), Some(&mesh)],
             immediate_size: 0,
         });
         let consts = constants(features, chunks);
-        let make = |pass: Pass| compute_pipeline(device, pass, &pl, &consts);
+        let make =
+            |pass: Pass| compute_pipeline(device, pass, &pl, &consts, features.mesh_hardware);
         let deep = features.max_depth > 0;
         Ok(Pipelines {
             primary: make(Pass::Primary)?,

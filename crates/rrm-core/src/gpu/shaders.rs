@@ -5,6 +5,19 @@ const MESH: (&str, &str) = (
     "common/mesh.wgsl",
     include_str!("../../../../shaders/common/mesh.wgsl"),
 );
+/// The mesh traversal through ray queries, or its stand-in for passes built without them.
+const MESH_HARDWARE: [(&str, &str); 2] = [
+    (
+        "common/mesh_hardware_off.wgsl",
+        include_str!("../../../../shaders/common/mesh_hardware_off.wgsl"),
+    ),
+    (
+        "common/mesh_hardware.wgsl",
+        include_str!("../../../../shaders/common/mesh_hardware.wgsl"),
+    ),
+];
+/// WGSL wants extensions enabled before any declaration.
+const RAY_QUERY_ENABLE: &str = "enable wgpu_ray_query;\n";
 
 const COMMON: [(&str, &str); 5] = [
     (
@@ -66,20 +79,38 @@ impl Pass {
     }
 }
 
-/// The common declarations alone (what the layout test reflects).
-pub fn common_source() -> String {
-    COMMON
-        .iter()
-        .map(|(name, src)| format!("// ---- {name}\n{src}\n"))
-        .collect()
+fn file(name: &str, src: &str) -> String {
+    format!("// ---- {name}\n{src}\n")
 }
 
-/// The full WGSL source of one pass.
+/// The common declarations alone, without ray queries (what the layout test reflects).
+pub fn common_source() -> String {
+    common(false)
+}
+
+fn common(hardware: bool) -> String {
+    let mut out: String = COMMON.iter().map(|(n, s)| file(n, s)).collect();
+    let (n, s) = MESH_HARDWARE[usize::from(hardware)];
+    out.push_str(&file(n, s));
+    out
+}
+
+/// The full WGSL source of one pass, built without ray queries.
 pub fn source(pass: Pass) -> String {
+    source_for(pass, false)
+}
+
+/// The full WGSL source of one pass; `hardware` traces meshes through ray queries (the device
+/// must have `EXPERIMENTAL_RAY_QUERY`).
+pub fn source_for(pass: Pass, hardware: bool) -> String {
     let (name, src) = pass.file();
     let common = match pass {
-        Pass::Trace => format!("// ---- {}\n{}\n", MESH.0, MESH.1),
-        _ => common_source(),
+        Pass::Trace => {
+            let (n, s) = MESH_HARDWARE[usize::from(hardware)];
+            file(MESH.0, MESH.1) + &file(n, s)
+        }
+        _ => common(hardware),
     };
-    format!("{common}// ---- {name}\n{src}")
+    let enable = if hardware { RAY_QUERY_ENABLE } else { "" };
+    format!("{enable}{common}// ---- {name}\n{src}")
 }

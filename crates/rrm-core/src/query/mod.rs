@@ -139,10 +139,12 @@ pub fn trace_cpu(mesh: &Mesh, bvh: Option<&Bvh>, rays: &Rays) -> Result<Hits> {
 /// The GPU side of ray queries: one device and a pipeline per traversal and bounds.
 pub struct Tracer {
     pub gpu: Gpu,
-    pub mesh_layout: wgpu::BindGroupLayout,
+    /// Group 3 without and (where the device has ray queries) with the TLAS, and the pipeline
+    /// layouts over them.
+    mesh_layouts: Vec<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
     query_layout: wgpu::BindGroupLayout,
-    layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(bool, bool, MeshChunks), wgpu::ComputePipeline>>,
+    /// Per (traversal, sphere bounds, split).
+    pipelines: Mutex<HashMap<(Traversal, bool, MeshChunks), wgpu::ComputePipeline>>,
     /// Batch buffers, kept between calls: allocating (and zero-filling) them each time cost a
     /// third of a 1080p query on lavapipe.
     buffers: Mutex<Option<QueryBuffers>>,
@@ -169,7 +171,6 @@ fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
 impl Tracer {
     pub fn new(device: &str) -> Result<Tracer> {
         let gpu = Gpu::open(device)?;
-        let mesh_layout = mesh_layout(&gpu.device);
         let query_layout = gpu
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -187,18 +188,24 @@ impl Tracer {
                     ),
                 ],
             });
-        let layout = gpu
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("trace"),
-                bind_group_layouts: &[Some(&query_layout), None, None, Some(&mesh_layout)],
-                immediate_size: 0,
-            });
+        let mesh_layouts = [false, true][..1 + usize::from(gpu.ray_queries)]
+            .iter()
+            .map(|&hw| {
+                let mesh = mesh_layout(&gpu.device, hw);
+                let pl = gpu
+                    .device
+                    .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("trace"),
+                        bind_group_layouts: &[Some(&query_layout), None, None, Some(&mesh)],
+                        immediate_size: 0,
+                    });
+                (mesh, pl)
+            })
+            .collect();
         Ok(Tracer {
             gpu,
-            mesh_layout,
+            mesh_layouts,
             query_layout,
-            layout,
             pipelines: Mutex::new(HashMap::new()),
             buffers: Mutex::new(None),
         })
@@ -254,42 +261,63 @@ impl Tracer {
         }
     }
 
-    pub fn upload(&self, bvh: &Bvh) -> Result<GpuBvh> {
-        self.upload_split(bvh, None)
+    /// Uploads `bvh`; with `hardware` also the device's acceleration structure, which
+    /// `Traversal::Hardware` needs.
+    pub fn upload(&self, bvh: &Bvh, hardware: bool) -> Result<GpuBvh> {
+        self.upload_split(bvh, None, hardware)
     }
 
     /// `upload` with storage bindings of at most `max_binding_bytes` (None: the device's
     /// limit); a small value splits a small mesh as a huge one is split anywhere.
-    pub fn upload_split(&self, bvh: &Bvh, max_binding_bytes: Option<u64>) -> Result<GpuBvh> {
+    pub fn upload_split(
+        &self,
+        bvh: &Bvh,
+        max_binding_bytes: Option<u64>,
+        hardware: bool,
+    ) -> Result<GpuBvh> {
         let chunks = self.gpu.mesh_chunks(bvh, max_binding_bytes)?;
-        let g = GpuBvh::upload(&self.gpu, &self.mesh_layout, bvh, None, chunks)?;
+        let layout = &self.layouts(hardware)?.0;
+        let g = GpuBvh::upload(&self.gpu, layout, bvh, None, chunks, hardware)?;
         self.gpu.take_error()?;
         Ok(g)
     }
 
+    fn layouts(&self, hardware: bool) -> Result<&(wgpu::BindGroupLayout, wgpu::PipelineLayout)> {
+        self.mesh_layouts.get(usize::from(hardware)).ok_or_else(|| {
+            invalid(format!(
+                "traversal 'hardware' needs ray queries, which '{}' does not offer: use \
+                 'stack' or 'stackless'",
+                self.gpu.info.name
+            ))
+        })
+    }
+
     fn pipeline(
         &self,
-        stackless: bool,
+        traversal: Traversal,
         spheres: bool,
         chunks: MeshChunks,
     ) -> Result<wgpu::ComputePipeline> {
         let mut cache = self.pipelines.lock().expect("pipeline cache");
-        if let Some(p) = cache.get(&(stackless, spheres, chunks)) {
+        if let Some(p) = cache.get(&(traversal, spheres, chunks)) {
             return Ok(p.clone());
         }
+        let hardware = traversal == Traversal::Hardware;
         let f = Features {
             has_mesh: true,
-            mesh_stackless: stackless,
+            mesh_stackless: traversal == Traversal::Stackless,
             mesh_spheres: spheres,
+            mesh_hardware: hardware,
             ..Features::default()
         };
         let p = compute_pipeline(
             &self.gpu.device,
             Pass::Trace,
-            &self.layout,
+            &self.layouts(hardware)?.1,
             &mesh_constants(&f, chunks),
+            hardware,
         )?;
-        cache.insert((stackless, spheres, chunks), p.clone());
+        cache.insert((traversal, spheres, chunks), p.clone());
         Ok(p)
     }
 
@@ -303,8 +331,13 @@ impl Tracer {
     ) -> Result<Hits> {
         rays.validate()?;
         let traversal = traversal.unwrap_or_else(|| self.gpu.default_traversal());
+        if traversal == Traversal::Hardware && !gpu_bvh.has_accel() {
+            return Err(invalid(
+                "traversal 'hardware' needs the mesh uploaded with its acceleration structure",
+            ));
+        }
         let pipeline = self.pipeline(
-            traversal == Traversal::Stackless,
+            traversal,
             bvh.params.bounds == crate::bvh::Bounds::Sphere,
             gpu_bvh.chunks,
         )?;

@@ -136,6 +136,13 @@ impl Renderer {
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
         let gpu = Gpu::open(device)?;
         let features = scene.features_for(gpu.default_traversal());
+        if features.mesh_hardware && !gpu.ray_queries {
+            return Err(invalid(format!(
+                "traversal 'hardware' needs ray queries, which '{}' does not offer: use 'stack' \
+                 or 'stackless'",
+                gpu.info.name
+            )));
+        }
         // The BVH first: its size decides how the pipelines address it.
         let bvh = match scene.combined_mesh() {
             None => None,
@@ -151,7 +158,8 @@ impl Renderer {
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
             Some((bvh, materials, outcome, ms, chunks)) => {
-                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials), chunks)?;
+                let hw = features.mesh_hardware;
+                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials), chunks, hw)?;
                 let info = BvhInfo {
                     stats: bvh.stats,
                     cache: outcome,
@@ -233,6 +241,10 @@ impl Renderer {
 
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
         &self.gpu.info
+    }
+    /// Whether the device can trace meshes through ray queries (`Traversal::Hardware`).
+    pub fn ray_queries(&self) -> bool {
+        self.gpu.ray_queries
     }
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)

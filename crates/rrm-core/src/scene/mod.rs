@@ -199,6 +199,8 @@ pub struct Features {
     pub has_mesh: bool,
     pub mesh_stackless: bool,
     pub mesh_spheres: bool,
+    /// Meshes traced through the device's acceleration structure (ray queries).
+    pub mesh_hardware: bool,
 }
 
 pub const MAX_SPHERES: usize = 16;
@@ -236,13 +238,16 @@ impl Scene {
             mesh_stackless: !self.meshes.is_empty()
                 && self.traversal.unwrap_or(Traversal::Stack) == Traversal::Stackless,
             mesh_spheres: !self.meshes.is_empty() && self.bvh.bounds == Bounds::Sphere,
+            mesh_hardware: !self.meshes.is_empty() && self.traversal == Some(Traversal::Hardware),
         }
     }
 
     /// The features with the traversal resolved for a device kind when the scene leaves it open.
     pub fn features_for(&self, default: Traversal) -> Features {
         let mut f = self.features();
-        f.mesh_stackless = f.has_mesh && self.traversal.unwrap_or(default) == Traversal::Stackless;
+        let t = self.traversal.unwrap_or(default);
+        f.mesh_stackless = f.has_mesh && t == Traversal::Stackless;
+        f.mesh_hardware = f.has_mesh && t == Traversal::Hardware;
         f
     }
 
