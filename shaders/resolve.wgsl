@@ -1,5 +1,6 @@
 // Resolve pass: turns the accumulators of exactly the pixels refreshed this frame into
-// display-ready RGBA8 in the persistent buffer. Never a full-screen pass.
+// display-ready RGBA8 in the persistent buffer, skipping those the primary pass finished.
+// Never a full-screen pass.
 
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>,
@@ -15,7 +16,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             continue;
         }
         let i = px.y * frame.size.x + px.x;
-        let c = vec3<f32>(f32(atomicLoad(&accum[3u * i])),
+        let r = atomicLoad(&accum[3u * i]);
+        if (r == RESOLVED) {
+            continue;
+        }
+        let c = vec3<f32>(f32(r),
                           f32(atomicLoad(&accum[3u * i + 1u])),
                           f32(atomicLoad(&accum[3u * i + 2u]))) / FIXED_SCALE;
         pixels[i] = encode(c);

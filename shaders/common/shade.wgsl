@@ -43,12 +43,16 @@ fn shade_local(p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, m: Material) -> vec3<f3
     return c;
 }
 
+// Whether this invocation queued a ray for its current pixel (primary.wgsl resets it).
+var<private> queued_ray: bool;
+
 fn push_ray(level: u32, o: vec3<f32>, d: vec3<f32>, w: vec3<f32>, pixel: u32) {
     let i = atomicAdd(&control.count[level], 1u);
     if (i >= frame.queue_capacity) {
         atomicAdd(&control.dropped, 1u);
         return;
     }
+    queued_ray = true;
     ray_out[i] = Ray(o.x, o.y, o.z, d.x, d.y, d.z, w.x, w.y, w.z, pixel);
     // The producer counts the consumer's workgroups itself: one more every WG rays, so the
     // indirect arguments are ready without a separate one-thread pass.
@@ -117,4 +121,9 @@ fn encode(c: vec3<f32>) -> u32 {
 
 fn to_fixed(c: f32) -> u32 {
     return u32(clamp(c, 0.0, FIXED_MAX) * FIXED_SCALE + 0.5);
+}
+
+// A colour as the accumulator holds it: what the resolve pass would encode.
+fn through_fixed(c: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(f32(to_fixed(c.r)), f32(to_fixed(c.g)), f32(to_fixed(c.b))) / FIXED_SCALE;
 }

@@ -20,6 +20,9 @@ const WG: u32 = 64u;
 // order-independent, so a pixel's colour never depends on the order the GPU ran its rays in.
 const FIXED_SCALE: f32 = 65536.0;
 const FIXED_MAX: f32 = 1024.0;
+// In a pixel's first accumulator channel: the primary pass finished the pixel itself (it queued
+// no secondary ray), so the resolve pass skips it. Sums stay below 2^26 per ray, never this.
+const RESOLVED: u32 = 0xffffffffu;
 // Child rays weaker than this are not traced (the same cut-off in the CPU reference).
 const MIN_WEIGHT: f32 = 0.001;
 
