@@ -21,13 +21,7 @@ pub struct Accel {
 
 impl Accel {
     pub fn build(gpu: &Gpu, tris: &[TriGpu]) -> Result<Accel> {
-        if !gpu.ray_queries {
-            return Err(Error::InvalidArgument(format!(
-                "traversal 'hardware' needs ray queries, which '{}' does not offer: use \
-                 'stack' or 'stackless'",
-                gpu.info.name
-            )));
-        }
+        gpu.require_ray_queries()?;
         let count = u32::try_from(tris.len())
             .map_err(|_| Error::InvalidArgument("too many triangles for one BLAS".into()))?;
         let boxes: Vec<[f32; 6]> = tris.iter().map(padded_box).collect();
@@ -99,4 +93,4 @@ fn padded_box(t: &TriGpu) -> [f32; 6] {
 }
 
 /// Relative padding of the boxes (2^-20: far above f32 rounding, far below any triangle).
-const BOX_PAD: f32 = 9.5367431640625e-7;
+const BOX_PAD: f32 = 1.0 / (1u32 << 20) as f32;

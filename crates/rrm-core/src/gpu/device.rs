@@ -176,6 +176,18 @@ impl Gpu {
         })
     }
 
+    /// Fails, naming the adapter, unless it traces through ray queries (`Traversal::Hardware`).
+    pub fn require_ray_queries(&self) -> Result<()> {
+        if self.ray_queries {
+            return Ok(());
+        }
+        Err(Error::InvalidArgument(format!(
+            "traversal 'hardware' needs ray queries, which '{}' does not offer: use 'stack' or \
+             'stackless'",
+            self.info.name
+        )))
+    }
+
     /// Fails once the device has been lost.
     pub fn alive(&self) -> Result<()> {
         match self.lost.lock().expect("lost flag").as_ref() {

@@ -283,13 +283,10 @@ impl Tracer {
     }
 
     fn layouts(&self, hardware: bool) -> Result<&(wgpu::BindGroupLayout, wgpu::PipelineLayout)> {
-        self.mesh_layouts.get(usize::from(hardware)).ok_or_else(|| {
-            invalid(format!(
-                "traversal 'hardware' needs ray queries, which '{}' does not offer: use \
-                 'stack' or 'stackless'",
-                self.gpu.info.name
-            ))
-        })
+        if hardware {
+            self.gpu.require_ray_queries()?;
+        }
+        Ok(&self.mesh_layouts[usize::from(hardware)])
     }
 
     fn pipeline(

@@ -136,12 +136,8 @@ impl Renderer {
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
         let gpu = Gpu::open(device)?;
         let features = scene.features_for(gpu.default_traversal());
-        if features.mesh_hardware && !gpu.ray_queries {
-            return Err(invalid(format!(
-                "traversal 'hardware' needs ray queries, which '{}' does not offer: use 'stack' \
-                 or 'stackless'",
-                gpu.info.name
-            )));
+        if features.mesh_hardware {
+            gpu.require_ray_queries()?;
         }
         // The BVH first: its size decides how the pipelines address it.
         let bvh = match scene.combined_mesh() {
@@ -153,7 +149,7 @@ impl Renderer {
                 Some((bvh, materials, outcome, ms, chunks))
             }
         };
-        let chunks = bvh.as_ref().map_or(MeshChunks::default(), |b| b.4);
+        let chunks = bvh.as_ref().map_or(MeshChunks::default(), |(.., c)| *c);
         let pipelines = Pipelines::new(&gpu.device, &features, chunks)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
