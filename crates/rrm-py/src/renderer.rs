@@ -55,17 +55,15 @@ struct State {
     gaze_feed: Option<std::sync::Arc<rrm_core::gaze::Feed>>,
 }
 
-/// `debug=` of the constructor: keys of `DebugOptions`, positive integers.
+/// `debug=` of the constructor: keys of `DebugOptions`, integers.
 fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
     let mut o = DebugOptions::default();
     for (k, v) in d.iter() {
         let key: String = k.extract()?;
+        // Zero passes through: the core rejects it with the other bad values.
         let n: u64 = v.extract().map_err(|_| {
             PyTypeError::new_err(format!("debug['{key}'] must be a non-negative integer"))
         })?;
-        if n == 0 {
-            return Err(PyValueError::new_err(format!("debug['{key}'] must be > 0")));
-        }
         match key.as_str() {
             "queue_capacity" => {
                 o.queue_capacity = Some(u32::try_from(n).map_err(|_| {

@@ -129,9 +129,10 @@ impl Renderer {
     ) -> Result<Renderer> {
         scene.validate()?;
         if debug.queue_capacity == Some(0) || debug.max_binding_bytes == Some(0) {
-            return Err(invalid(
-                "debug queue_capacity and max_binding_bytes must be > 0",
-            ));
+            return Err(invalid(format!(
+                "debug options must be > 0: queue_capacity {:?}, max_binding_bytes {:?}",
+                debug.queue_capacity, debug.max_binding_bytes
+            )));
         }
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
         let gpu = Gpu::open(device)?;
