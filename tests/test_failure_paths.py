@@ -162,3 +162,33 @@ def test_a_missing_extra_from_the_api_is_an_exception(monkeypatch, tmp_path):
     hide(monkeypatch, "flip_evaluator")
     with pytest.raises(ImportError, match=r"pip install 'rrm\[eval\]'"):
         rrm.eval.run(tmp_path / "eval", quick=True, log=None)
+
+
+# ---- debug options -------------------------------------------------------------------------
+
+
+def test_a_tiny_queue_drops_and_counts_rays_through_the_python_api():
+    scene = rrm.scenes.whitted(1)
+    truth = rrm.Renderer(scene, 160, 96).render_full()
+    r = rrm.Renderer(scene, 160, 96, debug={"queue_capacity": 64})
+    img = r.render_full()
+    s = r.stats()
+    assert s["queue_capacity"] == 64 and s["rays"][1] == 64 and s["dropped_rays"] > 0
+    # Dropped rays only take light away from their own pixels (crates/rrm-core/tests/
+    # failure_paths.rs checks the exact counts).
+    assert (img <= truth).all() and (img != truth).any(axis=-1).sum() <= s["dropped_rays"]
+
+
+@pytest.mark.parametrize(
+    ("debug", "error"),
+    [
+        ({"queue_capacity": 0}, ValueError),
+        ({"max_binding_bytes": 0}, ValueError),
+        ({"queue_capacity": 2**40}, ValueError),
+        ({"queue_size": 4}, ValueError),
+        ({"queue_capacity": "many"}, TypeError),
+    ],
+)
+def test_bad_debug_options_raise(debug, error):
+    with pytest.raises(error):
+        rrm.Renderer(rrm.scenes.whitted(1), 16, 16, debug=debug)
