@@ -50,8 +50,6 @@ fn pair(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
 #[pyclass(name = "Renderer", module = "rrm._core")]
 pub struct PyRenderer {
     inner: Renderer,
-    /// The attached gaze source's feed: each step() reads its newest sample (never blocking).
-    gaze_feed: Option<std::sync::Arc<rrm_core::gaze::Feed>>,
 }
 
 #[pymethods]
@@ -70,10 +68,7 @@ impl PyRenderer {
         let inner = py
             .detach(move || Renderer::new(scene.inner, w, h, &device))
             .map_err(to_py)?;
-        Ok(PyRenderer {
-            inner,
-            gaze_feed: None,
-        })
+        Ok(PyRenderer { inner })
     }
 
     /// Changes any subset of the schedule between frames; nothing on the GPU is rebuilt.
@@ -173,22 +168,8 @@ impl PyRenderer {
     /// filtered sample without blocking; while the source is stale or the eye lost, the
     /// fovea holds its last position. The source must map to this render's size.
     fn attach_gaze(&mut self, source: Option<Bound<'_, PyAny>>) -> PyResult<()> {
-        let Some(src) = source else {
-            self.gaze_feed = None;
-            return Ok(());
-        };
-        let feed = crate::gaze::feed_of(&src)?;
-        let (w, h) = self.inner.size();
-        let rs = feed.config().mapping.render_size;
-        if rs != (f64::from(w), f64::from(h)) {
-            return Err(PyValueError::new_err(format!(
-                "the source maps gaze to a {} x {} render but this renderer is {w} x {h}; \
-                 make the source with mapping=rrm.gaze.Mapping(..., render_size=({w}, {h}))",
-                rs.0, rs.1
-            )));
-        }
-        self.gaze_feed = Some(feed);
-        Ok(())
+        let feed = source.map(|s| crate::gaze::feed_of(&s)).transpose()?;
+        self.inner.attach_gaze(feed).map_err(to_py)
     }
 
     #[pyo3(signature = (eye, target, up = None, fov_deg = 45.0))]
@@ -241,12 +222,6 @@ impl PyRenderer {
         py: Python<'py>,
         readback: bool,
     ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
-        if let Some(s) = self.gaze_feed.as_ref().and_then(|f| f.latest()) {
-            // Stale: leave the gaze alone, so the fovea holds (or follows set_gaze()).
-            if s.has_position() && !s.stale {
-                self.inner.set_gaze(s.x as f32, s.y as f32).map_err(to_py)?;
-            }
-        }
         let inner = &mut self.inner;
         let out = py.detach(|| inner.step(readback)).map_err(to_py)?;
         out.map(|v| self.image(py, v)).transpose()

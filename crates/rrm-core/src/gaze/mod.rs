@@ -9,6 +9,7 @@
 
 pub mod feed;
 pub mod filter;
+pub mod follow;
 pub mod hid;
 pub mod map;
 pub mod native;
@@ -23,6 +24,7 @@ use std::time::Instant;
 
 pub use feed::{Checks, Config, Feed, StatsSnapshot};
 pub use filter::{FilterConfig, OneEuro};
+pub use follow::{Followed, Follower};
 pub use map::{Mapping, Screen};
 pub use replay::{ReplaySource, Trace};
 pub use udp::{Format, UdpSource};

@@ -24,6 +24,7 @@ impl From<&wgpu::AdapterInfo> for AdapterSummary {
     }
 }
 
+#[derive(Clone)]
 pub struct Gpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
@@ -35,7 +36,8 @@ pub struct Gpu {
     errors: Arc<Mutex<Vec<String>>>,
 }
 
-fn instance() -> wgpu::Instance {
+/// The instance settings every rrm device is made with (the viewer passes them to eframe).
+pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     desc.backends = wgpu::Backends::VULKAN;
     // Indirect-dispatch validation adds a pass before every indirect dispatch; our producers
@@ -44,7 +46,26 @@ fn instance() -> wgpu::Instance {
         desc.flags
             .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
     }
-    wgpu::Instance::new(desc)
+    desc
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(instance_descriptor())
+}
+
+/// The features and limits the renderer needs from `adapter`: timestamps where it has them,
+/// and the adapter's own limits (the defaults cap storage bindings at 128 MiB everywhere).
+pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
+    let mut features = wgpu::Features::empty();
+    if adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        features |= wgpu::Features::TIMESTAMP_QUERY;
+    }
+    wgpu::DeviceDescriptor {
+        label: Some("rrm"),
+        required_features: features,
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }
 }
 
 /// Every Vulkan adapter on this machine.
@@ -55,7 +76,8 @@ pub fn adapters() -> Vec<AdapterSummary> {
         .collect()
 }
 
-fn pick(all: Vec<wgpu::Adapter>, selector: &str) -> Result<wgpu::Adapter> {
+/// The adapter `selector` names: "auto", "cpu" or part of an adapter's name.
+pub fn pick(all: Vec<wgpu::Adapter>, selector: &str) -> Result<wgpu::Adapter> {
     let names = || {
         all.iter()
             .map(|a| format!("'{}'", a.get_info().name))
@@ -115,33 +137,28 @@ impl Gpu {
         let all = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN));
         let adapter = pick(all, selector)?;
         let info = adapter.get_info();
-        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let mut features = wgpu::Features::empty();
-        if timestamps {
-            features |= wgpu::Features::TIMESTAMP_QUERY;
-        }
-        // The adapter's own limits: the defaults cap storage bindings at 128 MiB everywhere.
-        let limits = adapter.limits();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("rrm"),
-            required_features: features,
-            required_limits: limits.clone(),
-            ..Default::default()
-        }))
-        .map_err(|e| Error::Device(format!("could not open '{}': {e}", info.name)))?;
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&device_descriptor(&adapter)))
+                .map_err(|e| Error::Device(format!("could not open '{}': {e}", info.name)))?;
+        Ok(Gpu::from_device(&adapter, device, queue))
+    }
+
+    /// A `Gpu` on a device someone else opened (the viewer's, shared with egui-wgpu), which
+    /// must have been made with [`device_descriptor`]'s features and limits.
+    pub fn from_device(adapter: &wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
         let errors = Arc::new(Mutex::new(Vec::new()));
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             sink.lock().expect("error sink").push(e.to_string());
         }));
-        Ok(Gpu {
+        Gpu {
+            info: adapter.get_info(),
+            limits: device.limits(),
+            timestamps: device.features().contains(wgpu::Features::TIMESTAMP_QUERY),
             device,
             queue,
-            info,
-            limits,
-            timestamps,
             errors,
-        })
+        }
     }
 
     /// Fails with the first wgpu error reported since the last call.

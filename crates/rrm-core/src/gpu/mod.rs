@@ -6,4 +6,4 @@ pub mod pipelines;
 pub mod shaders;
 pub mod types;
 
-pub use device::{adapters, AdapterSummary, Gpu};
+pub use device::{adapters, device_descriptor, instance_descriptor, pick, AdapterSummary, Gpu};

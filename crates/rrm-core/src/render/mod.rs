@@ -7,6 +7,7 @@ pub mod upsample;
 use crate::bvh::cache::{self, CacheOutcome};
 use crate::bvh::BuildStats;
 use crate::error::{check_finite, invalid, Result};
+use crate::gaze::{Feed, Followed, Follower};
 use crate::gpu::mesh::GpuBvh;
 use crate::gpu::pipelines::Pipelines;
 use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEVELS, WG};
@@ -15,6 +16,7 @@ use crate::rrm::{FramePlan, Mode, Schedule, ScheduleConfig};
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
 use buffers::{readback_buffer, Scratch, Target, PASS_STRIDE};
 use bytemuck::Zeroable;
+use std::sync::Arc;
 use std::time::Instant;
 use timing::Timer;
 
@@ -36,6 +38,13 @@ pub struct FrameStats {
     pub cpu_ms: f64,
     /// Wall time from the start of the call until the GPU finished the frame.
     pub frame_ms: f64,
+    /// The gaze the frame was scheduled with, image pixels.
+    pub gaze: (f32, f32),
+    /// The traced foveal rectangle, image pixels [x0, y0, x1, y1) clipped to the image; None
+    /// when the fovea is empty or off screen.
+    pub fovea: Option<[u32; 4]>,
+    /// What the attached gaze source gave this frame; None without one.
+    pub followed: Option<Followed>,
 }
 
 /// How the scene's BVH was obtained.
@@ -78,6 +87,8 @@ pub struct Renderer {
     stats_pending: Option<(Schedule, FramePlan)>,
     /// The spatial-degradation baseline's pass, built on the first degraded frame.
     upsample: Option<upsample::Upsample>,
+    /// The attached gaze source: `step()` takes its newest sample just before encoding.
+    follower: Option<Follower>,
 }
 
 fn uniform_buffer(gpu: &Gpu, label: &str, size: usize) -> wgpu::Buffer {
@@ -99,14 +110,37 @@ pub(crate) fn dispatch_dims(workgroups: u32, max: u32) -> (u32, u32) {
     (w.div_ceil(y).next_multiple_of(SPREAD), y)
 }
 
+/// The frame's foveal rectangle in pixels, clipped to the image.
+fn fovea_pixels(s: &Schedule, plan: &FramePlan) -> Option<[u32; 4]> {
+    let (bw, bh) = (s.config.block.0 as i64, s.config.block.1 as i64);
+    let x0 = i64::from(plan.fovea_origin.0) * bw;
+    let y0 = i64::from(plan.fovea_origin.1) * bh;
+    let x1 = x0 + i64::from(s.fovea_blocks.0) * bw;
+    let y1 = y0 + i64::from(s.fovea_blocks.1) * bh;
+    let (w, h) = (i64::from(s.width), i64::from(s.height));
+    let r = [
+        x0.clamp(0, w),
+        y0.clamp(0, h),
+        x1.clamp(0, w),
+        y1.clamp(0, h),
+    ];
+    (r[0] < r[2] && r[1] < r[3]).then(|| r.map(|v| v as u32))
+}
+
 /// The interleave of shaders/common/schedule.wgsl.
 const SPREAD: u32 = 16;
 
 impl Renderer {
     pub fn new(scene: Scene, width: u32, height: u32, device: &str) -> Result<Renderer> {
         scene.validate()?;
+        Schedule::new(width, height, ScheduleConfig::default())?;
+        Renderer::with_gpu(scene, width, height, Gpu::open(device)?)
+    }
+
+    /// A renderer on a device that is already open (shared with a window, or another renderer).
+    pub fn with_gpu(scene: Scene, width: u32, height: u32, gpu: Gpu) -> Result<Renderer> {
+        scene.validate()?;
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
-        let gpu = Gpu::open(device)?;
         let features = scene.features_for(gpu.default_traversal());
         let pipelines = Pipelines::new(&gpu.device, &features)?;
         let (mesh, bvh_info) = match scene.combined_mesh() {
@@ -184,6 +218,7 @@ impl Renderer {
             stats: FrameStats::default(),
             stats_pending: None,
             upsample: None,
+            follower: None,
         })
     }
 
@@ -228,6 +263,31 @@ impl Renderer {
         check_finite("gaze", &[x, y])?;
         self.gaze = (x, y);
         Ok(())
+    }
+
+    /// Drives the fovea from a gaze source's feed (None detaches); the feed must map gaze to
+    /// this renderer's size. Each `step()` takes the newest filtered sample just before the
+    /// frame is encoded, without blocking; while the source is stale the fovea holds.
+    pub fn attach_gaze(&mut self, feed: Option<Arc<Feed>>) -> Result<()> {
+        self.follower = feed
+            .map(|f| Follower::new(f, (self.width, self.height)))
+            .transpose()?;
+        Ok(())
+    }
+
+    pub fn gaze_feed(&self) -> Option<&Arc<Feed>> {
+        self.follower.as_ref().map(Follower::feed)
+    }
+
+    /// The persistent RGBA8 pixels and last-refresh frames of `step()`, one u32 per pixel in
+    /// rows, for a window that draws them where they are (storage, read-only).
+    pub fn display_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
+        (&self.target.pixels, &self.target.last)
+    }
+
+    /// The device the renderer runs on.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
     }
 
     pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
@@ -292,6 +352,16 @@ impl Renderer {
             let up = upsample::Upsample::new(&self.gpu, &self.pipelines, &self.features)?;
             self.upsample = Some(up);
         }
+        let followed = match (&self.follower, full) {
+            (Some(f), false) => {
+                let got = f.take();
+                if let Some((x, y)) = got.position {
+                    self.set_gaze(x, y)?;
+                }
+                Some(got)
+            }
+            _ => None,
+        };
         let plan = schedule.plan(self.gaze, self.frame);
         let fu = self.frame_uniform(&schedule, &plan, self.frame);
         if full && self.full_target.is_none() {
@@ -404,6 +474,9 @@ impl Renderer {
             frame: self.frame,
             cpu_ms,
             frame_ms: t0.elapsed().as_secs_f64() * 1e3,
+            gaze: self.gaze,
+            fovea: fovea_pixels(&schedule, &plan),
+            followed,
             ..FrameStats::default()
         };
         self.stats_pending = Some((schedule, plan));
