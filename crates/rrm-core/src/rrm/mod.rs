@@ -25,7 +25,7 @@ impl Display {
         }
     }
 
-    pub(crate) fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<()> {
         for (what, v) in [
             ("screen width", self.width_m),
             ("screen height", self.height_m),

@@ -1,0 +1,617 @@
+//! The window: a core `Renderer` on the device egui-wgpu draws with, stepped once per shown
+//! frame with the newest gaze sample (the core follows the gaze), drawn 1:1 by `display.rs`,
+//! with the side panel's controls applied between frames.
+
+use crate::args::{Options, Overlays, ViewMode};
+use crate::display::{self, DisplayResources, FrameCallback, ViewGpu};
+use crate::gaze_input::{GazeInput, GazeSpec};
+use crate::stats_log::{Record, StatsLog};
+use crate::{scenes, screenshot};
+use eframe::egui;
+use rrm_core::gpu::Gpu;
+use rrm_core::rrm::{Mode, RefreshOrder, ScheduleConfig};
+use rrm_core::scene::MAX_DEPTH;
+use rrm_core::{FrameStats, Renderer};
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Width of the side panel, points.
+pub const PANEL_W: f32 = 300.0;
+/// Frames kept for the frame-time graph.
+const HISTORY: usize = 240;
+/// Smallest render the window follows down to; below it the image letterboxes.
+const MIN_RENDER: u32 = 16;
+/// While minimised, how often to look again (nothing is rendered).
+const MINIMISED_POLL: Duration = Duration::from_millis(100);
+const ORDERS: [&str; 3] = ["horizontal", "serpentine", "scattered"];
+
+/// Shared with `run`: the first error that ended the session.
+pub type Outcome = Arc<Mutex<Option<String>>>;
+
+struct Panel {
+    scene: String,
+    depth: u32,
+    group: (u32, u32),
+    block: (u32, u32),
+    order: String,
+    fovea_deg: f32,
+    screen_m: (f32, f32),
+    distance_m: f32,
+    mode: ViewMode,
+}
+
+pub struct ViewerApp {
+    opts: Options,
+    gpu: Gpu,
+    renderer: Renderer,
+    generation: u64,
+    gaze: GazeInput,
+    /// The settings the renderer runs with, and the panel's (applied between frames).
+    applied: Panel,
+    panel: Panel,
+    panel_error: Option<String>,
+    overlays: Overlays,
+    paused: bool,
+    step_once: bool,
+    log: Option<StatsLog>,
+    /// The last stepped frame's record, written once its present time is known.
+    pending: Option<Record>,
+    last_start: Option<Instant>,
+    last_end: Option<Instant>,
+    shown: u64,
+    stats: FrameStats,
+    history: VecDeque<(f64, f64, f64)>,
+    /// Frame limit reached: no more steps, waiting for the screenshot.
+    finishing: bool,
+    shot_done: Arc<Mutex<Option<Result<(), String>>>>,
+    shots: u32,
+    fullscreen: bool,
+    image_px: [u32; 4],
+    outcome: Outcome,
+}
+
+fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
+    let mut c = ScheduleConfig {
+        block: p.block,
+        group: p.group,
+        order: RefreshOrder::parse(&p.order).map_err(|e| e.to_string())?,
+        fovea_deg: p.fovea_deg,
+        ..ScheduleConfig::default()
+    };
+    c.display.width_m = p.screen_m.0;
+    c.display.height_m = p.screen_m.1;
+    c.display.distance_m = p.distance_m;
+    match p.mode {
+        ViewMode::Rrm => {}
+        ViewMode::Degraded => c.mode = Mode::Degraded,
+        ViewMode::Full => {
+            let display = c.display;
+            c = ScheduleConfig {
+                display,
+                ..ScheduleConfig::full(p.block)
+            };
+        }
+    }
+    Ok(c)
+}
+
+impl ViewerApp {
+    pub fn new(
+        opts: Options,
+        scene: rrm_core::Scene,
+        gpu: Gpu,
+        gaze: GazeInput,
+        size: (u32, u32),
+        outcome: Outcome,
+    ) -> Result<Self, String> {
+        let panel = Panel {
+            scene: opts.scene.clone(),
+            depth: scene.max_depth,
+            group: opts.group,
+            block: opts.block,
+            order: opts.order.clone(),
+            fovea_deg: opts.fovea_deg,
+            screen_m: (opts.display.width_m, opts.display.height_m),
+            distance_m: opts.display.distance_m,
+            mode: opts.mode,
+        };
+        let cfg = schedule_config(&panel)?;
+        let mut renderer =
+            Renderer::with_gpu(scene, size.0, size.1, gpu.clone()).map_err(|e| e.to_string())?;
+        renderer.configure(cfg).map_err(|e| e.to_string())?;
+        renderer
+            .attach_gaze(Some(gaze.feed.clone()))
+            .map_err(|e| e.to_string())?;
+        let log = opts
+            .stats_json
+            .as_deref()
+            .map(StatsLog::create)
+            .transpose()?;
+        Ok(ViewerApp {
+            overlays: opts.overlays,
+            gpu,
+            renderer,
+            generation: 0,
+            gaze,
+            applied: Panel {
+                ..panel_copy(&panel)
+            },
+            panel,
+            panel_error: None,
+            paused: false,
+            step_once: false,
+            log,
+            pending: None,
+            last_start: None,
+            last_end: None,
+            shown: 0,
+            stats: FrameStats::default(),
+            history: VecDeque::with_capacity(HISTORY),
+            finishing: false,
+            shot_done: Arc::new(Mutex::new(None)),
+            shots: 0,
+            fullscreen: false,
+            image_px: [0; 4],
+            outcome,
+            opts,
+        })
+    }
+
+    fn fail(&self, ctx: &egui::Context, msg: String) {
+        let mut o = self.outcome.lock().unwrap_or_else(|e| e.into_inner());
+        if o.is_none() {
+            *o = Some(msg);
+        }
+        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+    }
+
+    /// Re-creates the renderer (new size or scene) with the applied settings and gaze.
+    fn rebuild(&mut self, size: (u32, u32), scene_changed: bool) -> Result<(), String> {
+        let scene = if scene_changed {
+            scenes::build(&self.panel.scene, Some(self.panel.depth))?
+        } else {
+            self.renderer.scene().clone()
+        };
+        let cfg = schedule_config(&self.panel)?;
+        let mut r = Renderer::with_gpu(scene, size.0, size.1, self.gpu.clone())
+            .map_err(|e| e.to_string())?;
+        r.configure(cfg).map_err(|e| e.to_string())?;
+        if self.gaze.is_mouse() && r.size() != self.renderer.size() {
+            self.gaze = GazeInput::mouse(size, self.opts.display)?;
+        }
+        r.attach_gaze(Some(self.gaze.feed.clone()))
+            .map_err(|e| e.to_string())?;
+        r.set_gaze(self.renderer.gaze().0, self.renderer.gaze().1)
+            .map_err(|e| e.to_string())?;
+        self.renderer = r;
+        self.generation += 1;
+        Ok(())
+    }
+
+    /// Applies the panel's settings between frames; a bad one is shown, and nothing changes.
+    fn apply_panel(&mut self) {
+        let p = &self.panel;
+        let a = &self.applied;
+        let scene_changed = p.scene != a.scene || p.depth != a.depth;
+        let sched_changed = p.group != a.group
+            || p.block != a.block
+            || p.order != a.order
+            || p.fovea_deg != a.fovea_deg
+            || p.screen_m != a.screen_m
+            || p.distance_m != a.distance_m
+            || p.mode != a.mode;
+        if !(scene_changed || sched_changed) {
+            return;
+        }
+        let result = if scene_changed {
+            let size = self.renderer.size();
+            self.rebuild(size, true)
+        } else {
+            schedule_config(p).and_then(|c| self.renderer.configure(c).map_err(|e| e.to_string()))
+        };
+        match result {
+            Ok(()) => {
+                self.applied = panel_copy(&self.panel);
+                self.panel_error = None;
+            }
+            Err(e) => {
+                self.panel = panel_copy(&self.applied);
+                self.panel_error = Some(e);
+            }
+        }
+    }
+
+    fn keys(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let pressed = |k| ctx.input(|i| i.key_pressed(k));
+        use egui::Key;
+        if pressed(Key::Escape) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        if pressed(Key::Space) {
+            self.paused = !self.paused;
+        }
+        if pressed(Key::N) {
+            self.step_once = true;
+        }
+        if pressed(Key::F) {
+            self.panel.mode = if self.panel.mode == ViewMode::Full {
+                ViewMode::Rrm
+            } else {
+                ViewMode::Full
+            };
+        }
+        if pressed(Key::O) {
+            self.overlays.shown = !self.overlays.shown;
+        }
+        for (k, o) in [
+            (Key::Num1, &mut self.overlays.fovea),
+            (Key::Num2, &mut self.overlays.cursor),
+            (Key::Num3, &mut self.overlays.age),
+            (Key::Num4, &mut self.overlays.phase),
+        ] {
+            if pressed(k) {
+                *o = !*o;
+            }
+        }
+        if pressed(Key::S) {
+            self.shots += 1;
+            let path = self
+                .opts
+                .screenshot
+                .clone()
+                .unwrap_or_else(|| format!("rrm-screenshot-{}.png", self.shots).into());
+            self.request_shot(ctx, path);
+        }
+        if pressed(Key::F11) {
+            self.fullscreen = !self.fullscreen;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(self.fullscreen));
+        }
+    }
+
+    fn request_shot(&self, ctx: &egui::Context, path: std::path::PathBuf) {
+        let done = self.shot_done.clone();
+        let c = ctx.clone();
+        ctx.request_screenshot(move |img| {
+            let r = screenshot::save_png(&path, &img);
+            *done.lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            c.request_repaint();
+        });
+    }
+
+    fn flags(&self) -> u32 {
+        let o = &self.overlays;
+        if !o.shown {
+            return 0;
+        }
+        (if o.fovea { display::FLAG_FOVEA } else { 0 })
+            | (if o.cursor { display::FLAG_CURSOR } else { 0 })
+            | (if o.age { display::FLAG_AGE } else { 0 })
+            | (if o.phase { display::FLAG_PHASE } else { 0 })
+    }
+
+    fn side_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("rrm");
+        ui.label(format!("{} · {}", self.gpu.info.name, self.gaze.name));
+        ui.separator();
+        let p = &mut self.panel;
+        egui::ComboBox::from_label("scene")
+            .selected_text(p.scene.clone())
+            .show_ui(ui, |ui| {
+                for s in scenes::BUILTIN {
+                    ui.selectable_value(&mut p.scene, s.to_string(), s);
+                }
+            });
+        ui.add(egui::Slider::new(&mut p.depth, 0..=MAX_DEPTH).text("depth"));
+        ui.horizontal(|ui| {
+            ui.label("group");
+            ui.add(egui::DragValue::new(&mut p.group.0).range(1..=64));
+            ui.label("x");
+            ui.add(egui::DragValue::new(&mut p.group.1).range(1..=64));
+            ui.label(format!("N = {}", p.group.0 * p.group.1));
+        });
+        ui.horizontal(|ui| {
+            ui.label("block");
+            ui.add(egui::DragValue::new(&mut p.block.0).range(1..=8));
+            ui.label("x");
+            ui.add(egui::DragValue::new(&mut p.block.1).range(1..=8));
+        });
+        egui::ComboBox::from_label("order")
+            .selected_text(p.order.clone())
+            .show_ui(ui, |ui| {
+                for o in ORDERS {
+                    ui.selectable_value(&mut p.order, o.to_string(), o);
+                }
+            });
+        ui.add(egui::Slider::new(&mut p.fovea_deg, 0.0..=30.0).text("fovea deg"));
+        ui.horizontal(|ui| {
+            for m in [ViewMode::Rrm, ViewMode::Full, ViewMode::Degraded] {
+                ui.radio_value(&mut p.mode, m, m.name());
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("screen m");
+            ui.add(
+                egui::DragValue::new(&mut p.screen_m.0)
+                    .range(0.05..=5.0)
+                    .speed(0.01),
+            );
+            ui.add(
+                egui::DragValue::new(&mut p.screen_m.1)
+                    .range(0.05..=5.0)
+                    .speed(0.01),
+            );
+        });
+        ui.add(egui::Slider::new(&mut p.distance_m, 0.1..=3.0).text("distance m"));
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.paused, "pause (Space)");
+            if ui.button("step (N)").clicked() {
+                self.step_once = true;
+            }
+        });
+        ui.separator();
+        let o = &mut self.overlays;
+        ui.checkbox(&mut o.shown, "overlays (O)");
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut o.fovea, "fovea 1");
+            ui.checkbox(&mut o.cursor, "gaze 2");
+            ui.checkbox(&mut o.age, "age 3");
+            ui.checkbox(&mut o.phase, "phase 4");
+        });
+        if let Some(e) = &self.panel_error {
+            ui.colored_label(egui::Color32::LIGHT_RED, e);
+        }
+        ui.separator();
+        self.stats_panel(ui);
+    }
+
+    fn stats_panel(&self, ui: &mut egui::Ui) {
+        let s = &self.stats;
+        let mean = |f: fn(&(f64, f64, f64)) -> f64| {
+            let n = self.history.len().max(1) as f64;
+            self.history.iter().map(f).sum::<f64>() / n
+        };
+        let frame_ms = mean(|h| h.0);
+        ui.label(format!(
+            "{:.1} fps  frame {:.2} ms  cpu {:.2} ms  gpu {:.2} ms",
+            if frame_ms > 0.0 { 1e3 / frame_ms } else { 0.0 },
+            frame_ms,
+            mean(|h| h.1),
+            mean(|h| h.2)
+        ));
+        for (name, ms) in &s.gpu_ms {
+            ui.label(format!("  {name}: {ms:.2} ms"));
+        }
+        let mut rays = vec![s.primary_rays];
+        rays.extend(&s.secondary_rays);
+        ui.label(format!("rays per pass: {rays:?}"));
+        let g = s.followed.unwrap_or_default();
+        let drops = self.gaze.feed.stats().dropped_total();
+        ui.label(format!(
+            "gaze ({:.0}, {:.0})  age {}  drops {drops}{}",
+            s.gaze.0,
+            s.gaze.1,
+            g.age_ms.map_or("-".into(), |a| format!("{a:.1} ms")),
+            if g.stale { "  STALE (fovea holds)" } else { "" }
+        ));
+        frame_graph(ui, &self.history);
+    }
+
+    /// One RRM frame, and its record.
+    fn step(&mut self) -> Result<(), String> {
+        self.renderer.step(false).map_err(|e| e.to_string())?;
+        self.stats = self.renderer.stats().map_err(|e| e.to_string())?;
+        self.shown += 1;
+        let s = &self.stats;
+        let gpu: f64 = if s.gpu_ms.is_empty() {
+            s.frame_ms - s.cpu_ms
+        } else {
+            s.gpu_ms.iter().map(|p| p.1).sum()
+        };
+        self.pending = Some(Record {
+            frame: s.frame,
+            gaze: s.gaze,
+            fovea: s.fovea,
+            cpu_ms: s.cpu_ms,
+            gpu_ms: gpu,
+            gaze_age_ms: s.followed.and_then(|f| f.age_ms),
+            gaze_stale: s.followed.is_some_and(|f| f.stale),
+            gaze_drops: self.gaze.feed.stats().dropped_total(),
+            mode: self.applied.mode.name(),
+            overlays: self.overlays.names(),
+            paused: self.paused,
+            image: self.image_px,
+            rays: s.primary_rays + s.secondary_rays.iter().sum::<u64>(),
+            ..Record::default()
+        });
+        Ok(())
+    }
+
+    /// Writes the previous frame's record now that its present time is known.
+    fn flush_record(&mut self, now: Instant) -> Result<(), String> {
+        let Some(mut r) = self.pending.take() else {
+            return Ok(());
+        };
+        if let (Some(s), Some(e)) = (self.last_start, self.last_end) {
+            r.present_ms = now.duration_since(e).as_secs_f64() * 1e3;
+            r.frame_ms = now.duration_since(s).as_secs_f64() * 1e3;
+        }
+        if self.history.len() == HISTORY {
+            self.history.pop_front();
+        }
+        self.history.push_back((r.frame_ms, r.cpu_ms, r.gpu_ms));
+        match &mut self.log {
+            Some(l) => l.write(&r),
+            None => Ok(()),
+        }
+    }
+
+    fn frame(&mut self, ui: &mut egui::Ui) -> Result<(), String> {
+        let ctx = ui.ctx().clone();
+        let now = Instant::now();
+        self.flush_record(now)?;
+        if let Some(r) = self
+            .shot_done
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+        {
+            r?;
+            if self.finishing {
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        }
+        self.keys(&ctx);
+        egui::Panel::left("controls")
+            .resizable(false)
+            .exact_size(PANEL_W)
+            .show(ui, |ui| self.side_panel(ui));
+        let ppp = ctx.pixels_per_point();
+        let minimised = ctx.input(|i| i.viewport().minimized) == Some(true);
+        egui::CentralPanel::no_frame()
+            .show(ui, |ui| -> Result<(), String> {
+                let rect = ui.available_rect_before_wrap();
+                let avail = (
+                    (rect.width() * ppp).floor().max(0.0) as u32,
+                    (rect.height() * ppp).floor().max(0.0) as u32,
+                );
+                if self.opts.size.is_none()
+                    && self.gaze.is_mouse()
+                    && !minimised
+                    && avail.0 >= MIN_RENDER
+                    && avail.1 >= MIN_RENDER
+                    && avail != self.renderer.size()
+                {
+                    self.rebuild(avail, false)?;
+                }
+                let (w, h) = self.renderer.size();
+                // 1:1 at whole physical pixels, centred when the image is smaller (letterbox).
+                let ox = (rect.min.x * ppp).round() + (avail.0.saturating_sub(w) / 2) as f32;
+                let oy = (rect.min.y * ppp).round() + (avail.1.saturating_sub(h) / 2) as f32;
+                self.image_px = [ox as u32, oy as u32, w, h];
+                if let Some(p) = ctx.input(|i| i.pointer.latest_pos()) {
+                    if rect.contains(p) {
+                        self.gaze
+                            .push_pointer(f64::from(p.x * ppp - ox), f64::from(p.y * ppp - oy));
+                    }
+                }
+                ui.allocate_rect(rect, egui::Sense::hover());
+                self.apply_panel();
+                let limit = self.opts.frames.is_some_and(|n| self.shown >= n);
+                if !minimised && !self.finishing && !limit && (!self.paused || self.step_once) {
+                    self.step()?;
+                    self.step_once = false;
+                }
+                if !self.finishing && self.opts.frames.is_some_and(|n| self.shown >= n) {
+                    self.finishing = true;
+                    match self.opts.screenshot.clone() {
+                        Some(p) => self.request_shot(&ctx, p),
+                        None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
+                    }
+                }
+                let s = &self.stats;
+                let f = s.fovea.map_or([0; 4], |f| f.map(|v| v as i32));
+                let (pixels, last) = self.renderer.display_buffers();
+                let view = ViewGpu {
+                    origin: [ox, oy],
+                    size: [w, h],
+                    fovea: f,
+                    gaze: [s.gaze.0, s.gaze.1],
+                    frame: self.renderer.frame().saturating_sub(1) as u32,
+                    n: self.renderer.schedule().n(),
+                    flags: self.flags(),
+                    outline: display::OUTLINE_PX,
+                    _pad: [0; 2],
+                };
+                ui.painter()
+                    .add(eframe::egui_wgpu::Callback::new_paint_callback(
+                        rect,
+                        FrameCallback {
+                            view,
+                            generation: self.generation,
+                            pixels: pixels.clone(),
+                            last: last.clone(),
+                        },
+                    ));
+                Ok(())
+            })
+            .inner?;
+        if minimised {
+            ctx.request_repaint_after(MINIMISED_POLL);
+        } else {
+            ctx.request_repaint();
+        }
+        self.last_start = Some(now);
+        self.last_end = Some(Instant::now());
+        Ok(())
+    }
+}
+
+fn panel_copy(p: &Panel) -> Panel {
+    Panel {
+        scene: p.scene.clone(),
+        order: p.order.clone(),
+        ..*p
+    }
+}
+
+/// Frame time (white), renderer CPU (green) and GPU (orange) over the last frames.
+fn frame_graph(ui: &mut egui::Ui, history: &VecDeque<(f64, f64, f64)>) {
+    let (rect, _) =
+        ui.allocate_exact_size(egui::vec2(ui.available_width(), 80.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(20));
+    let max = history
+        .iter()
+        .map(|h| h.0.max(h.1).max(h.2))
+        .fold(1.0, f64::max);
+    let point = |i: usize, v: f64| {
+        egui::pos2(
+            rect.left() + rect.width() * i as f32 / HISTORY as f32,
+            rect.bottom() - rect.height() * (v / max) as f32,
+        )
+    };
+    for (k, colour) in [
+        (0, egui::Color32::WHITE),
+        (1, egui::Color32::GREEN),
+        (2, egui::Color32::ORANGE),
+    ] {
+        let pts: Vec<egui::Pos2> = history
+            .iter()
+            .enumerate()
+            .map(|(i, h)| point(i, [h.0, h.1, h.2][k]))
+            .collect();
+        painter.add(egui::Shape::line(pts, egui::Stroke::new(1.0, colour)));
+    }
+    painter.text(
+        rect.left_top(),
+        egui::Align2::LEFT_TOP,
+        format!("{max:.1} ms"),
+        egui::FontId::monospace(10.0),
+        egui::Color32::GRAY,
+    );
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        if let Err(e) = self.frame(ui) {
+            let ctx = ui.ctx().clone();
+            self.fail(&ctx, e);
+        }
+    }
+}
+
+/// The spec is checked and the source started before the window opens, so a bad spec or a
+/// port in use fails at once with a clear message.
+pub fn start_gaze(opts: &Options, render: (u32, u32)) -> Result<GazeInput, String> {
+    let spec = GazeSpec::parse(&opts.gaze)?;
+    let tracker = opts.tracker_size.unwrap_or(render);
+    GazeInput::start(&spec, tracker, render, opts.display)
+}
+
+pub fn resources(rs: &eframe::egui_wgpu::RenderState) -> DisplayResources {
+    DisplayResources::new(&rs.device, rs.target_format)
+}

@@ -1,0 +1,104 @@
+//! Scenes by name (the built-in ones) or from an OBJ mesh file.
+
+use rrm_core::mesh::obj;
+use rrm_core::scene::{self, Scene, MAX_DEPTH};
+use std::path::{Path, PathBuf};
+
+pub const BUILTIN: [&str; 3] = ["whitted", "bunny", "bunny-mirror"];
+/// The paper's 5,000-triangle bunny, in the shared models folder.
+const BUNNY_FILE: &str = "stanford-bunny-5k.obj";
+/// Depths of the built-in scenes when none is given.
+const WHITTED_DEPTH: u32 = 3;
+const MIRROR_DEPTH: u32 = 2;
+
+/// `$RRM_MODELS`, else `$RRM_SHARED/models`, else `../shared/models` beside the repository (as
+/// `rrm.scenes.models_dir()` finds them).
+fn models_dir() -> PathBuf {
+    if let Some(m) = std::env::var_os("RRM_MODELS") {
+        return m.into();
+    }
+    if let Some(s) = std::env::var_os("RRM_SHARED") {
+        return PathBuf::from(s).join("models");
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for base in [repo, PathBuf::from(".")] {
+        let d = base.join("../shared/models");
+        if d.is_dir() {
+            return d;
+        }
+    }
+    PathBuf::from("../shared/models")
+}
+
+fn load(path: &Path) -> Result<rrm_core::mesh::Mesh, String> {
+    if !path.is_file() {
+        return Err(format!(
+            "cannot read the mesh file {}: no such file",
+            path.display()
+        ));
+    }
+    if path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_lowercase)
+        != Some("obj".into())
+    {
+        return Err(format!(
+            "{}: the viewer reads OBJ meshes; convert others with trimesh or use rrm.view()",
+            path.display()
+        ));
+    }
+    obj::load(path).map_err(|e| format!("cannot read the mesh file {}: {e}", path.display()))
+}
+
+fn check_depth(d: u32) -> Result<u32, String> {
+    if d > MAX_DEPTH {
+        return Err(format!("depth must be in 0..={MAX_DEPTH}, got {d}"));
+    }
+    Ok(d)
+}
+
+/// The scene `name` names: a built-in one, or a mesh file on the floor (mirror with depth > 0).
+pub fn build(name: &str, depth: Option<u32>) -> Result<Scene, String> {
+    let depth = depth.map(check_depth).transpose()?;
+    match name {
+        "whitted" => Ok(scene::whitted(depth.unwrap_or(WHITTED_DEPTH))),
+        "bunny" | "bunny-mirror" => {
+            let mesh = load(&models_dir().join(BUNNY_FILE))?;
+            let d = depth.unwrap_or(if name == "bunny" { 0 } else { MIRROR_DEPTH });
+            Ok(if d == 0 {
+                scene::mesh_floor(&mesh)
+            } else {
+                scene::mesh_mirror(&mesh, d)
+            })
+        }
+        file if file.contains('.') || file.contains('/') => {
+            let mesh = load(Path::new(file))?;
+            Ok(match depth.unwrap_or(0) {
+                0 => scene::mesh_floor(&mesh),
+                d => scene::mesh_mirror(&mesh, d),
+            })
+        }
+        _ => Err(format!(
+            "unknown scene '{name}'; use {} or an OBJ mesh file",
+            BUILTIN.join(", ")
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_names_and_missing_files_are_errors() {
+        assert!(build("cornell", None)
+            .unwrap_err()
+            .contains("unknown scene"));
+        assert!(build("/no/such.obj", None)
+            .unwrap_err()
+            .contains("no such file"));
+        assert!(build("whitted", Some(99)).unwrap_err().contains("depth"));
+        assert_eq!(build("whitted", Some(1)).unwrap().max_depth, 1);
+    }
+}
