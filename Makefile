@@ -8,18 +8,18 @@ VPY     := $(VENV)/bin/python
 # Mesa prints a warning per process without it; it has no other effect on compute.
 export XDG_RUNTIME_DIR ?= /tmp
 
-.PHONY: demo test setup vulkan build bench bench-py eval clean
+.PHONY: demo test setup vulkan x11 build bench bench-py bench-view eval viewer-shot clean
 
 demo: build
 	$(VPY) -m rrm demo --out out
 
-test: build
+test: build x11
 	cargo fmt --all --check
 	cargo clippy --release --workspace --all-targets -- -D warnings
 	cargo test --release --workspace
 	$(VENV)/bin/ruff check python tests
 	$(VENV)/bin/ruff format --check python tests
-	$(VPY) -m pytest -q tests
+	RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q tests
 
 bench: build
 	$(VPY) -m rrm bench
@@ -35,6 +35,24 @@ bench-py: build
 # Speed against error: the report in out/eval (under 15 minutes on the 2-core lavapipe machine).
 eval: build
 	$(VPY) -m rrm eval --out out/eval
+
+# The live view's tests run a real window on a virtual X server, driven by xdotool.
+x11:
+	@if ! command -v Xvfb >/dev/null || ! command -v xdotool >/dev/null; then \
+		echo "installing Xvfb and xdotool ..."; \
+		if [ "$$(id -u)" = 0 ]; then S=; else S=sudo; fi; \
+		$$S apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$S apt-get install -y -qq xvfb xauth xdotool; \
+	fi
+
+# The README's picture of the window: the Whitted scene under synthetic gaze, overlays on.
+viewer-shot: build x11
+	xvfb-run -a -s "-screen 0 1600x1000x24" $(VPY) -m rrm view --scene whitted --size 1280x720 \
+		--gaze synthetic:3 --overlays fovea,cursor,age --frames 40 --device cpu \
+		--screenshot docs/viewer.png
+
+# The window's cost over `rrm bench` at 1080p, and the gaze-sample age with a 250 Hz sender.
+bench-view: build x11
+	xvfb-run -a -s "-screen 0 2400x1300x24" $(VPY) -m rrm.view_bench
 
 vulkan:
 	@if ! ls /usr/share/vulkan/icd.d/*.json >/dev/null 2>&1; then \

@@ -13,18 +13,21 @@ from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & B
 from . import gaze, scenes
 from ._core import DeviceError, Mesh, Renderer, Scene, adapters, trace, trace_reference
 from .mesh import load_mesh
+from .viewer import ViewError, view
 
 __all__ = [
     "DeviceError",
     "Mesh",
     "Renderer",
     "Scene",
+    "ViewError",
     "adapters",
     "gaze",
     "load_mesh",
     "scenes",
     "trace",
     "trace_reference",
+    "view",
 ]
 __version__ = "0.1.0"
 

@@ -294,3 +294,8 @@ class Renderer:
     def adapter(self) -> str: ...
     @property
     def depth(self) -> int: ...
+
+def view_main(args: list[str]) -> None:
+    """Runs the live view (crates/rrm-view) with command-line `args` until its window closes;
+    RuntimeError with the viewer's message on failure. One window event loop per process:
+    `rrm.view()` runs it in a child process."""

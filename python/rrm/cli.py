@@ -1,5 +1,5 @@
 """The `rrm` command line: `rrm demo`, `rrm bench`, `rrm bench-mesh`, `rrm eval`,
-`rrm adapters`, `rrm gaze send|bench`."""
+`rrm adapters`, `rrm gaze send|bench`, `rrm view`."""
 
 from __future__ import annotations
 
@@ -16,6 +16,12 @@ def _pair(s: str, sep: str = "x") -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["view"]:
+        # The viewer parses its own flags (the same as `cargo run -p rrm-view -- ...`).
+        from .viewer import run_view
+
+        return run_view(args[1:])
     p = argparse.ArgumentParser(prog="rrm", description="Refresh Rate Modulation ray tracer")
     sub = p.add_subparsers(dest="cmd", required=True)
 
@@ -56,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--device", default="auto")
 
     sub.add_parser("adapters", help="list the Vulkan adapters")
+    sub.add_parser("view", help="the live view: a window driven by the mouse or an eye tracker")
 
     g = sub.add_parser("gaze", help="gaze tools: stream a trace over UDP, latency bench")
     gsub = g.add_subparsers(dest="gaze_cmd", required=True)

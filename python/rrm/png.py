@@ -1,4 +1,5 @@
-"""A minimal PNG writer (stdlib zlib only), so the demo needs no imaging library."""
+"""A minimal PNG writer and reader (stdlib zlib only), so the demo and the viewer tests need no
+imaging library."""
 
 import struct
 import zlib
@@ -31,3 +32,39 @@ def write_png(path: str | Path, image: np.ndarray) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(png)
     return path
+
+
+def read_png(path: str | Path) -> np.ndarray:
+    """Reads an 8-bit RGB(A) non-interlaced PNG whose rows use the None or Up filter (what
+    `write_png` and the viewer's screenshots write) as an (H, W, 3|4) uint8 array."""
+    data = Path(path).read_bytes()
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError(f"{path}: not a PNG file")
+    at, idat, head = 8, b"", None
+    while at < len(data):
+        (n,) = struct.unpack(">I", data[at : at + 4])
+        tag, body = data[at + 4 : at + 8], data[at + 8 : at + 8 + n]
+        if tag == b"IHDR":
+            head = struct.unpack(">IIBBBBB", body)
+        elif tag == b"IDAT":
+            idat += body
+        at += 12 + n
+    if head is None:
+        raise ValueError(f"{path}: no IHDR chunk")
+    w, h, depth, color_type, _, _, interlace = head
+    if depth != 8 or color_type not in (2, 6) or interlace:
+        raise ValueError(f"{path}: only 8-bit RGB(A) non-interlaced PNGs are read here")
+    c = 4 if color_type == 6 else 3
+    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + w * c)
+    out = np.empty((h, w * c), dtype=np.uint8)
+    prev = np.zeros(w * c, dtype=np.uint8)
+    for y in range(h):
+        f, row = raw[y, 0], raw[y, 1:]
+        if f == 0:
+            out[y] = row
+        elif f == 2:
+            out[y] = row + prev  # uint8 arithmetic wraps modulo 256, as the filter does
+        else:
+            raise ValueError(f"{path}: row {y} uses PNG filter {f}; only None and Up are read")
+        prev = out[y]
+    return out.reshape(h, w, c)

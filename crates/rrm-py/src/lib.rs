@@ -5,6 +5,7 @@ mod gaze;
 mod mesh;
 mod renderer;
 mod scene;
+mod view;
 
 use pyo3::prelude::*;
 
@@ -32,5 +33,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<gaze::PyUdpSource>()?;
     m.add_class::<gaze::PyReplaySource>()?;
     m.add_class::<gaze::PyPushSource>()?;
+    m.add_function(wrap_pyfunction!(view::view_main, m)?)?;
     Ok(())
 }

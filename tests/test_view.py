@@ -1,0 +1,227 @@
+"""The live view against a real window on Xvfb: gaze over real UDP, the pointer moved by
+xdotool, keys, screenshots compared with render_full(), exits and errors.
+
+`make test` installs Xvfb and xdotool when they are missing and sets RRM_REQUIRE_XVFB=1, so
+there these tests never skip."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import rrm
+from gaze_helpers import Sender, pack
+from rrm.png import read_png
+from view_helpers import (
+    CONDITION_S,
+    FIRST_FRAME_S,
+    Viewer,
+    Xvfb,
+    close_window,
+    missing_tools,
+    near,
+    viewer_cmd,
+    wait_file,
+)
+
+W, H = 320, 240
+BLOCK = 2
+# The fovea's outline colour (shaders/view.wgsl) as 8-bit sRGB: (1.0, 0.85, 0.0).
+OUTLINE = np.array([255, 217, 0])
+OUTLINE_PX = 2
+# Window pixels against render_full(): a unorm surface stores the buffer's bytes exactly; an
+# sRGB one decodes in the shader and encodes on write, one rounding each way, so at most 1.
+PIXEL_TOL = 1
+
+
+@pytest.fixture(scope="module")
+def xvfb():
+    missing = missing_tools()
+    if missing:
+        if os.environ.get("RRM_REQUIRE_XVFB"):
+            pytest.fail(f"RRM_REQUIRE_XVFB is set but {', '.join(missing)} is missing")
+        pytest.skip(f"needs {' and '.join(missing)} (make test installs them)")
+    x = Xvfb()
+    yield x
+    x.close()
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def first_record(v: Viewer) -> dict:
+    return v.wait_record(lambda r: True, "the first frame", FIRST_FRAME_S)
+
+
+def test_udp_gaze_moves_the_traced_fovea_to_three_positions(xvfb, tmp_path):
+    port = free_udp_port()
+    v = Viewer(xvfb, tmp_path, "--gaze", f"udp:{port}", "--size", f"{W}x{H}")
+    try:
+        first_record(v)
+        tx = Sender(port)
+        seq = 0
+        for target in [(80.0, 60.0), (240.0, 90.0), (160.0, 180.0)]:
+
+            def arrived(r, target=target):
+                nonlocal seq
+                # One datagram per frame seen: the sender runs at the frame rate.
+                seq += 1
+                tx.send(pack(seq, time.monotonic_ns() // 1000, *target))
+                return near(r, target, BLOCK) and not r["gaze_stale"]
+
+            r = v.wait_record(arrived, f"the fovea at {target}")
+            assert r["gaze_age_ms"] is not None and r["gaze_age_ms"] >= 0
+            assert r["gaze_drops"] == 0
+        tx.close()
+        # Silence: the source goes stale and the fovea holds where it was.
+        held = v.wait_record(lambda r: r["gaze_stale"], "the source to go stale")
+        assert near(held, (160.0, 180.0), BLOCK)
+        close_window(xvfb.display, int(v.window()))
+        code, err = v.wait_exit()
+        assert code == 0, err
+        assert "panicked" not in err
+    finally:
+        v.kill()
+
+
+def replay_trace(path, x, y, seconds=30.0, hz=100):
+    n = int(seconds * hz)
+    rows = [f"{i * 1000 // hz * 1000},{x},{y}" for i in range(n)]
+    path.write_text("t_us,x,y\n" + "\n".join(rows) + "\n")
+
+
+def test_screenshot_shows_the_fovea_outline_and_the_exact_frame_inside_it(xvfb, tmp_path):
+    gx, gy = 200.0, 100.0
+    trace = tmp_path / "still.csv"
+    replay_trace(trace, gx, gy)
+    shot = tmp_path / "shot.png"
+    frames = 24
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", f"replay:{trace}", "--size", f"{W}x{H}", "--overlays", "fovea"),
+        *("--frames", str(frames), "--screenshot", str(shot)),
+    )
+    try:
+        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
+    finally:
+        v.kill()
+    assert code == 0, err
+    recs = v.records()
+    assert len(recs) == frames
+    last = recs[-1]
+    assert near(last, (gx, gy), BLOCK)
+    img = read_png(shot)[..., :3].astype(int)
+    x, y, w, h = last["image"]
+    assert (w, h) == (W, H)
+    view = img[y : y + h, x : x + w]
+    x0, y0, x1, y1 = last["fovea"]
+    ring = np.zeros((H, W), dtype=bool)
+    ring[y0:y1, x0:x1] = True
+    ring[y0 + OUTLINE_PX : y1 - OUTLINE_PX, x0 + OUTLINE_PX : x1 - OUTLINE_PX] = False
+    assert np.abs(view[ring] - OUTLINE).max() <= PIXEL_TOL, "the outline is not at the fovea"
+    # Away from the fovea there is no outline colour.
+    assert not (np.abs(view[~ring] - OUTLINE).max(axis=-1) <= PIXEL_TOL).any()
+    # Inside the outline the window shows exactly the frame: render_full() of the same state.
+    r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
+    ref = r.render_full()[..., :3].astype(int)
+    inner = (slice(y0 + OUTLINE_PX, y1 - OUTLINE_PX), slice(x0 + OUTLINE_PX, x1 - OUTLINE_PX))
+    assert np.abs(view[inner] - ref[inner]).max() <= PIXEL_TOL
+
+
+def test_pointer_and_keys_drive_the_view(xvfb, tmp_path):
+    shot = tmp_path / "keys.png"
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "mouse", "--size", f"{W}x{H}", "--screenshot", str(shot)),
+    )
+    try:
+        first = first_record(v)
+        wid = v.window()
+        ox, oy = v.window_origin(wid)
+        ix, iy = first["image"][:2]
+        v.xdotool("windowfocus", "--sync", wid)
+        for target in [(70, 70), (250, 170)]:
+            v.xdotool("mousemove", "--sync", str(ox + ix + target[0]), str(oy + iy + target[1]))
+            v.wait_record(
+                lambda r, t=target: near(r, t, BLOCK), f"the fovea at the pointer {target}"
+            )
+        # S: a screenshot with the outline where the pointer is.
+        v.xdotool("key", "s")
+        img = read_png(wait_file(shot, "the screenshot"))[..., :3].astype(int)
+        r = v.wait_record(lambda r: near(r, (250, 170), BLOCK), "a frame after S")
+        x0, y0, x1, y1 = r["fovea"]
+        top = img[iy + y0, ix + x0 + 4 : ix + x1 - 4]
+        assert (np.abs(top - OUTLINE).max(axis=-1) <= PIXEL_TOL).all()
+        # O hides the overlays: in the log and in the next screenshot.
+        v.xdotool("key", "o")
+        v.wait_record(lambda r: r["overlays"] == [], "overlays off after O")
+        shot.unlink()
+        v.xdotool("key", "s")
+        img = read_png(wait_file(shot, "the second screenshot"))[..., :3].astype(int)
+        top = img[iy + y0, ix + x0 + 4 : ix + x1 - 4]
+        assert not (np.abs(top - OUTLINE).max(axis=-1) <= PIXEL_TOL).all()
+        # 3 turns the refresh-age map on (it shows once the overlays are back, with O).
+        v.xdotool("key", "3", "o")
+        v.wait_record(lambda r: "age" in r["overlays"], "the age map after 3 and O")
+        # F: full refresh (no fovea, every pixel traced), and back.
+        v.xdotool("key", "f")
+        full = v.wait_record(lambda r: r["mode"] == "full", "full refresh after F")
+        assert full["fovea"] is None and full["rays"] >= W * H
+        v.xdotool("key", "f")
+        v.wait_record(lambda r: r["mode"] == "rrm" and r["fovea"] is not None, "RRM after F")
+        # Esc quits with status 0.
+        v.xdotool("key", "Escape")
+        code, err = v.wait_exit()
+        assert code == 0, err
+    finally:
+        v.kill()
+
+
+def run_fail(xvfb, *args, **env):
+    p = subprocess.run(
+        viewer_cmd(*args, "--frames", "1"),
+        env=xvfb.env(**env),
+        capture_output=True,
+        text=True,
+        timeout=FIRST_FRAME_S,
+    )
+    assert p.returncode != 0, p.stderr
+    assert "panicked" not in p.stderr and "Traceback" not in p.stderr, p.stderr
+    return p.stderr
+
+
+def test_bad_input_is_a_clear_error_and_a_nonzero_status(xvfb, tmp_path):
+    assert "unknown scene 'cornell'" in run_fail(xvfb, "--scene", "cornell")
+    assert "unknown gaze source 'tobii'" in run_fail(xvfb, "--gaze", "tobii")
+    bad = tmp_path / "broken.obj"
+    bad.write_text("v 0 0 zero\n")
+    assert "cannot read the mesh file" in run_fail(xvfb, "--scene", str(bad))
+    assert "no such file" in run_fail(xvfb, "--scene", str(tmp_path / "missing.obj"))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as held:
+        held.bind(("0.0.0.0", 0))
+        port = held.getsockname()[1]
+        assert "cannot bind" in run_fail(xvfb, "--gaze", f"udp:{port}")
+    err = run_fail(xvfb, VK_ICD_FILENAMES=str(tmp_path / "no-driver.json"))
+    assert "Vulkan adapter" in err or "cannot open the window" in err, err
+    err = run_fail(xvfb, DISPLAY="")
+    assert "cannot open the window" in err, err
+
+
+def test_rrm_view_returns_and_can_be_called_again(xvfb, tmp_path, monkeypatch):
+    for k, val in xvfb.env().items():
+        monkeypatch.setenv(k, val)
+    for i in range(2):
+        log = tmp_path / f"run{i}.jsonl"
+        rrm.view("whitted", size=(64, 48), frames=2, stats_json=str(log), device="cpu")
+        assert len(log.read_text().splitlines()) == 2
+    with pytest.raises(rrm.ViewError, match="unknown scene"):
+        rrm.view("cornell", frames=1)

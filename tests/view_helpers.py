@@ -1,0 +1,238 @@
+"""Helpers for the live-view tests: a private Xvfb display, the viewer as a child process, its
+stats log, and X11 input (xdotool, and a WM_DELETE_WINDOW close sent through Xlib)."""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import json
+import os
+import select
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from gaze_helpers import wait_until
+
+# Xvfb's screen: room for the test windows (panel + image) and the README screenshot.
+SCREEN = "1600x1000x24"
+# Bounded waits: Xvfb start, the viewer's first frame (window, Vulkan device, pipelines on
+# lavapipe with two other builds on the machine), a condition in the log.
+XVFB_START_S = 20.0
+FIRST_FRAME_S = 120.0
+CONDITION_S = 60.0
+
+
+def missing_tools() -> list[str]:
+    return [t for t in ("Xvfb", "xdotool") if shutil.which(t) is None]
+
+
+class Xvfb:
+    """An X server on a free display number (Xvfb picks it: -displayfd)."""
+
+    def __init__(self) -> None:
+        r, w = os.pipe()
+        self.proc = subprocess.Popen(
+            ["Xvfb", "-displayfd", str(w), "-screen", "0", SCREEN, "-nolisten", "tcp"],
+            pass_fds=(w,),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        os.close(w)
+        # The pipe stays open while Xvfb runs: it writes the number and the newline separately
+        # and treats a failed write as fatal.
+        self._fd = r
+        num = b""
+        while not num.endswith(b"\n"):
+            ready, _, _ = select.select([r], [], [], XVFB_START_S)
+            chunk = os.read(r, 64) if ready else b""
+            if not chunk:
+                self.proc.kill()
+                raise RuntimeError(f"Xvfb did not report a display within {XVFB_START_S} s")
+            num += chunk
+        num = num.decode().strip()
+        if not num.isdigit():
+            self.proc.kill()
+            raise RuntimeError(f"Xvfb failed to start (displayfd gave {num!r})")
+        self.display = f":{num}"
+
+    def env(self, **extra: str) -> dict[str, str]:
+        e = dict(os.environ)
+        e.pop("WAYLAND_DISPLAY", None)
+        e["DISPLAY"] = self.display
+        e.setdefault("XDG_RUNTIME_DIR", "/tmp")
+        e.update(extra)
+        return e
+
+    def close(self) -> None:
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+        os.close(self._fd)
+
+
+def viewer_cmd(*args: str) -> list[str]:
+    """The pip-installed viewer: `rrm view`, the Rust viewer inside the extension."""
+    return [sys.executable, "-m", "rrm", "view", *args]
+
+
+class Viewer:
+    """The viewer on `xvfb`, with its stats log in `tmp`."""
+
+    def __init__(self, xvfb: Xvfb, tmp: Path, *args: str, **env: str) -> None:
+        self.xvfb = xvfb
+        self.log = tmp / "stats.jsonl"
+        self.cmd = viewer_cmd(*args, "--stats-json", str(self.log), "--device", "cpu")
+        self.proc = subprocess.Popen(
+            self.cmd, env=xvfb.env(**env), stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        )
+        self._seen = 0
+
+    def records(self) -> list[dict]:
+        if not self.log.exists():
+            return []
+        lines = self.log.read_text().splitlines()
+        # The viewer flushes whole lines; a line being written may be cut, so ignore a partial tail.
+        out = []
+        for ln in lines:
+            try:
+                out.append(json.loads(ln))
+            except json.JSONDecodeError:
+                break
+        return out
+
+    def wait_record(self, pred, what: str, timeout_s: float = CONDITION_S) -> dict:
+        """The first new record for which `pred` holds; each record is offered to `pred` once."""
+
+        def check():
+            self.assert_running()
+            rs = self.records()
+            while self._seen < len(rs):
+                r = rs[self._seen]
+                self._seen += 1
+                if pred(r):
+                    return r
+            return None
+
+        return wait_until(check, what, timeout_s)
+
+    def assert_running(self) -> None:
+        if self.proc.poll() is not None:
+            _, err = self.proc.communicate()
+            raise AssertionError(f"the viewer exited with {self.proc.returncode}: {err.decode()}")
+
+    def window(self) -> str:
+        out = subprocess.run(
+            ["xdotool", "search", "--sync", "--onlyvisible", "--name", "^rrm$"],
+            env=self.xvfb.env(),
+            capture_output=True,
+            text=True,
+            timeout=FIRST_FRAME_S,
+        )
+        ids = out.stdout.split()
+        assert ids, f"no rrm window: {out.stderr}"
+        return ids[0]
+
+    def window_origin(self, wid: str) -> tuple[int, int]:
+        out = subprocess.run(
+            ["xdotool", "getwindowgeometry", "--shell", wid],
+            env=self.xvfb.env(),
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        kv = dict(line.split("=", 1) for line in out.split())
+        return int(kv["X"]), int(kv["Y"])
+
+    def xdotool(self, *args: str) -> None:
+        subprocess.run(["xdotool", *args], env=self.xvfb.env(), check=True, timeout=30)
+
+    def wait_exit(self, timeout_s: float = CONDITION_S) -> tuple[int, str]:
+        try:
+            _, err = self.proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise
+        return self.proc.returncode, err.decode()
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def close_window(display: str, wid: int) -> None:
+    """What a window manager's close button does: a WM_DELETE_WINDOW client message."""
+
+    class XClientMessageEvent(ctypes.Structure):
+        _fields_ = [
+            ("type", ctypes.c_int),
+            ("serial", ctypes.c_ulong),
+            ("send_event", ctypes.c_int),
+            ("display", ctypes.c_void_p),
+            ("window", ctypes.c_ulong),
+            ("message_type", ctypes.c_ulong),
+            ("format", ctypes.c_int),
+            ("data", ctypes.c_long * 5),
+        ]
+
+    class XEvent(ctypes.Union):
+        _fields_ = [("xclient", XClientMessageEvent), ("pad", ctypes.c_long * 24)]
+
+    x = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
+    x.XOpenDisplay.restype = ctypes.c_void_p
+    x.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x.XInternAtom.restype = ctypes.c_ulong
+    x.XInternAtom.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
+    x.XSendEvent.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_ulong,
+        ctypes.c_int,
+        ctypes.c_long,
+        ctypes.POINTER(XEvent),
+    ]
+    x.XFlush.argtypes = [ctypes.c_void_p]
+    x.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    d = x.XOpenDisplay(display.encode())
+    assert d, f"cannot open X display {display}"
+    ev = XEvent()
+    ev.xclient.type = 33  # ClientMessage
+    ev.xclient.window = wid
+    ev.xclient.message_type = x.XInternAtom(d, b"WM_PROTOCOLS", 0)
+    ev.xclient.format = 32
+    ev.xclient.data[0] = x.XInternAtom(d, b"WM_DELETE_WINDOW", 0)
+    ev.xclient.data[1] = 0  # CurrentTime
+    assert x.XSendEvent(d, wid, 0, 0, ctypes.byref(ev)) != 0
+    x.XFlush(d)
+    x.XCloseDisplay(d)
+
+
+def fovea_centre(r: dict) -> tuple[float, float]:
+    x0, y0, x1, y1 = r["fovea"]
+    return (x0 + x1) / 2, (y0 + y1) / 2
+
+
+def near(r: dict, target: tuple[float, float], block: int) -> bool:
+    """The traced fovea is centred on `target` within one block: the rectangle starts at the
+    block holding gaze - radius and spans one block more than the diameter, so its centre lies
+    in (gaze - block/2, gaze + block] on each axis."""
+    if r["fovea"] is None:
+        return False
+    cx, cy = fovea_centre(r)
+    return abs(cx - target[0]) <= block and abs(cy - target[1]) <= block
+
+
+def wait_file(path: Path, what: str, timeout_s: float = CONDITION_S) -> Path:
+    return wait_until(lambda: path.exists() and path, what, timeout_s)
+
+
+__all__ = [
+    "Viewer",
+    "Xvfb",
+    "close_window",
+    "fovea_centre",
+    "missing_tools",
+    "near",
+    "viewer_cmd",
+    "wait_file",
+]
