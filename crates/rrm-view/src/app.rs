@@ -51,6 +51,8 @@ pub struct ViewerApp {
     applied: Panel,
     panel: Panel,
     panel_error: Option<String>,
+    /// The panel's mesh-file field.
+    mesh_path: String,
     overlays: Overlays,
     paused: bool,
     step_once: bool,
@@ -139,6 +141,7 @@ impl ViewerApp {
             },
             panel,
             panel_error: None,
+            mesh_path: String::new(),
             paused: false,
             step_once: false,
             log,
@@ -305,6 +308,16 @@ impl ViewerApp {
                     ui.selectable_value(&mut p.scene, s.to_string(), s);
                 }
             });
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::TextEdit::singleline(&mut self.mesh_path)
+                    .hint_text("mesh.obj")
+                    .desired_width(180.0),
+            );
+            if ui.button("load").clicked() && !self.mesh_path.is_empty() {
+                p.scene = self.mesh_path.clone();
+            }
+        });
         ui.add(egui::Slider::new(&mut p.depth, 0..=MAX_DEPTH).text("depth"));
         ui.horizontal(|ui| {
             ui.label("group");
