@@ -225,3 +225,23 @@ def test_rrm_view_returns_and_can_be_called_again(xvfb, tmp_path, monkeypatch):
         assert len(log.read_text().splitlines()) == 2
     with pytest.raises(rrm.ViewError, match="unknown scene"):
         rrm.view("cornell", frames=1)
+
+
+def test_a_resized_window_re_creates_the_render_at_the_new_size(xvfb, tmp_path):
+    v = Viewer(xvfb, tmp_path, "--gaze", "mouse", "--window", "800x600")
+    try:
+        first = first_record(v)
+        # The render follows the window: the window less the side panel, 1:1.
+        w0, h0 = first["image"][2:]
+        assert h0 == 600 and 0 < w0 < 800
+        wid = v.window()
+        v.xdotool("windowsize", "--sync", wid, "1000", "700")
+        grown = v.wait_record(lambda r: r["image"][3] == 700, "a frame at the new size")
+        assert grown["image"][2] == w0 + 200
+        v.xdotool("windowsize", "--sync", wid, "640", "480")
+        v.wait_record(lambda r: r["image"][2:] == [w0 - 160, 480], "a frame after shrinking")
+        close_window(xvfb.display, int(wid))
+        code, err = v.wait_exit()
+        assert code == 0, err
+    finally:
+        v.kill()
