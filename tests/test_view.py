@@ -245,3 +245,14 @@ def test_a_resized_window_re_creates_the_render_at_the_new_size(xvfb, tmp_path):
         assert code == 0, err
     finally:
         v.kill()
+
+
+def test_help_lists_the_flags_and_survives_a_closed_pipe():
+    p = subprocess.run(viewer_cmd("--help"), capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "--gaze SPEC" in p.stdout and "--stats-json" in p.stdout
+    # `rrm view --help | head -1`: the reader goes away before the text is written.
+    r, w = os.pipe()
+    os.close(r)
+    p = subprocess.run(viewer_cmd("--help"), stdout=w, stderr=subprocess.PIPE, timeout=60)
+    os.close(w)
+    assert "panicked" not in p.stderr.decode()

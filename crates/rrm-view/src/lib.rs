@@ -13,6 +13,7 @@ pub mod stats_log;
 
 use args::{Options, DEFAULT_WINDOW, TRACKER_RENDER_SIZE, USAGE};
 use eframe::egui_wgpu::{self, WgpuSetup, WgpuSetupCreateNew};
+use std::io::Write;
 use std::sync::{Arc, Mutex};
 
 /// The render size before the window has laid out: the window less the side panel, or the
@@ -69,7 +70,8 @@ fn wgpu_options(o: &Options) -> egui_wgpu::WgpuConfiguration {
 /// window closes; every failure is an `Err` with a message for the user.
 pub fn run(args: &[String]) -> Result<(), String> {
     let Some(opts) = args::parse(args)? else {
-        println!("{USAGE}");
+        // Not println!: it panics when stdout is a closed pipe (`rrm view --help | head`).
+        let _ = writeln!(std::io::stdout(), "{USAGE}");
         return Ok(());
     };
     let scene = scenes::build(&opts.scene, opts.depth)?;
