@@ -14,6 +14,7 @@ from . import gaze, scenes
 from ._core import DeviceError, Mesh, Renderer, Scene, adapters, trace, trace_reference
 from ._extras import MissingExtra
 from .mesh import load_mesh
+from .viewer import ViewError, view
 
 __all__ = [
     "DeviceError",
@@ -21,12 +22,14 @@ __all__ = [
     "MissingExtra",
     "Renderer",
     "Scene",
+    "ViewError",
     "adapters",
     "gaze",
     "load_mesh",
     "scenes",
     "trace",
     "trace_reference",
+    "view",
 ]
 __version__ = "0.1.0"
 

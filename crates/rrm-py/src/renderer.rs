@@ -48,13 +48,6 @@ fn pair(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
     Ok((v.0 as u32, v.1 as u32))
 }
 
-/// What one Python `Renderer` owns, behind its lock.
-struct State {
-    inner: Renderer,
-    /// The attached gaze source's feed: each step() reads its newest sample (never blocking).
-    gaze_feed: Option<std::sync::Arc<rrm_core::gaze::Feed>>,
-}
-
 /// `debug=` of the constructor: keys of `DebugOptions`, integers.
 fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
     let mut o = DebugOptions::default();
@@ -85,14 +78,14 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
 /// Calls from several Python threads take turns on one lock, taken with the GIL released.
 #[pyclass(name = "Renderer", module = "rrm._core", frozen)]
 pub struct PyRenderer {
-    state: Mutex<State>,
+    inner: Mutex<Renderer>,
 }
 
 impl PyRenderer {
     /// Runs `f` on the renderer with the GIL released, so other Python threads run meanwhile
     /// (and one waiting for the lock never holds the GIL that the holder needs to return).
-    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut State) -> T + Send) -> T {
-        py.detach(|| f(&mut self.state.lock().unwrap_or_else(PoisonError::into_inner)))
+    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Renderer) -> T + Send) -> T {
+        py.detach(|| f(&mut self.inner.lock().unwrap_or_else(PoisonError::into_inner)))
     }
 
     fn image<'py>(
@@ -129,10 +122,7 @@ impl PyRenderer {
             .detach(move || Renderer::with_debug(scene.inner, w, h, &device, debug))
             .map_err(to_py)?;
         Ok(PyRenderer {
-            state: Mutex::new(State {
-                inner,
-                gaze_feed: None,
-            }),
+            inner: Mutex::new(inner),
         })
     }
 
@@ -154,7 +144,7 @@ impl PyRenderer {
         mode: Option<&str>,
         upsample: Option<&str>,
     ) -> PyResult<()> {
-        let mut c = self.with(py, |s| s.inner.schedule().config.clone());
+        let mut c = self.with(py, |r| r.schedule().config.clone());
         if let Some(g) = group {
             c.group = pair("group", &g)?;
         }
@@ -192,13 +182,13 @@ impl PyRenderer {
         if let Some(u) = upsample {
             c.upsample = Upsample::parse(u).map_err(to_py)?;
         }
-        self.with(py, move |s| s.inner.configure(c)).map_err(to_py)
+        self.with(py, move |r| r.configure(c)).map_err(to_py)
     }
 
     /// The current schedule as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.with(py, |s| s.inner.schedule().clone());
+        let s = self.with(py, |r| r.schedule().clone());
         let c = &s.config;
         let d = PyDict::new(py);
         d.set_item("group", c.group)?;
@@ -222,35 +212,21 @@ impl PyRenderer {
                 "gaze must be finite, got ({x}, {y})"
             )));
         }
-        self.with(py, |s| s.inner.set_gaze(x as f32, y as f32))
+        self.with(py, |r| r.set_gaze(x as f32, y as f32))
             .map_err(to_py)
     }
 
     #[getter]
     fn gaze(&self, py: Python<'_>) -> (f32, f32) {
-        self.with(py, |s| s.inner.gaze())
+        self.with(py, |r| r.gaze())
     }
 
     /// Drives the fovea from a gaze source (None detaches): each step() takes its newest
     /// filtered sample without blocking; while the source is stale or the eye lost, the
     /// fovea holds its last position. The source must map to this render's size.
     fn attach_gaze(&self, py: Python<'_>, source: Option<Bound<'_, PyAny>>) -> PyResult<()> {
-        let Some(src) = source else {
-            self.with(py, |s| s.gaze_feed = None);
-            return Ok(());
-        };
-        let feed = crate::gaze::feed_of(&src)?;
-        let (w, h) = self.with(py, |s| s.inner.size());
-        let rs = feed.config().mapping.render_size;
-        if rs != (f64::from(w), f64::from(h)) {
-            return Err(PyValueError::new_err(format!(
-                "the source maps gaze to a {} x {} render but this renderer is {w} x {h}; \
-                 make the source with mapping=rrm.gaze.Mapping(..., render_size=({w}, {h}))",
-                rs.0, rs.1
-            )));
-        }
-        self.with(py, |s| s.gaze_feed = Some(feed));
-        Ok(())
+        let feed = source.map(|s| crate::gaze::feed_of(&s)).transpose()?;
+        self.with(py, |r| r.attach_gaze(feed)).map_err(to_py)
     }
 
     #[pyo3(signature = (eye, target, up = None, fov_deg = 45.0))]
@@ -272,7 +248,7 @@ impl PyRenderer {
             up,
             fov_deg: fov_deg as f32,
         };
-        self.with(py, |s| s.inner.set_camera(cam)).map_err(to_py)
+        self.with(py, |r| r.set_camera(cam)).map_err(to_py)
     }
 
     /// Moves (`center`) or resizes (`radius`) a named object from the next frame on.
@@ -289,13 +265,13 @@ impl PyRenderer {
             center,
             radius: radius.map(|r| r as f32),
         };
-        self.with(py, |s| s.inner.update_object(name, update))
+        self.with(py, |r| r.update_object(name, update))
             .map_err(to_py)
     }
 
     #[getter]
     fn objects(&self, py: Python<'_>) -> Vec<String> {
-        self.with(py, |s| s.inner.scene().object_names())
+        self.with(py, |r| r.scene().object_names())
     }
 
     /// One RRM frame. Returns the persistent buffer as an (H, W, 4) uint8 array, or None
@@ -307,15 +283,7 @@ impl PyRenderer {
         readback: bool,
     ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
         let (size, out) = self
-            .with(py, |s| {
-                if let Some(g) = s.gaze_feed.as_ref().and_then(|f| f.latest()) {
-                    // Stale: leave the gaze alone, so the fovea holds (or follows set_gaze()).
-                    if g.has_position() && !g.stale {
-                        s.inner.set_gaze(g.x as f32, g.y as f32)?;
-                    }
-                }
-                Ok::<_, rrm_core::Error>((s.inner.size(), s.inner.step(readback)?))
-            })
+            .with(py, |r| Ok::<_, rrm_core::Error>((r.size(), r.step(readback)?)))
             .map_err(to_py)?;
         out.map(|v| self.image(py, size, v)).transpose()
     }
@@ -323,8 +291,8 @@ impl PyRenderer {
     /// A full refresh of the current state, (H, W, 4) uint8; the RRM state is untouched.
     fn render_full<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
         let (size, v) = self
-            .with(py, |s| {
-                Ok::<_, rrm_core::Error>((s.inner.size(), s.inner.render_full()?))
+            .with(py, |r| {
+                Ok::<_, rrm_core::Error>((r.size(), r.render_full()?))
             })
             .map_err(to_py)?;
         self.image(py, size, v)
@@ -333,8 +301,8 @@ impl PyRenderer {
     /// (H, W) int64: the frame index at which each pixel was last traced, -1 for never.
     fn last_refresh<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let ((w, h), v) = self
-            .with(py, |s| {
-                Ok::<_, rrm_core::Error>((s.inner.size(), s.inner.last_refresh()?))
+            .with(py, |r| {
+                Ok::<_, rrm_core::Error>((r.size(), r.last_refresh()?))
             })
             .map_err(to_py)?;
         let v: Vec<i64> = v
@@ -347,8 +315,7 @@ impl PyRenderer {
     /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let (s, adapter, capacity, bvh, f, ray_queries) = self
-            .with(py, |st| {
-                let r = &mut st.inner;
+            .with(py, |r| {
                 Ok::<_, rrm_core::Error>((
                     r.stats()?,
                     r.adapter().name.clone(),
@@ -396,35 +363,34 @@ impl PyRenderer {
 
     #[getter]
     fn width(&self, py: Python<'_>) -> u32 {
-        self.with(py, |s| s.inner.size().0)
+        self.with(py, |r| r.size().0)
     }
     #[getter]
     fn height(&self, py: Python<'_>) -> u32 {
-        self.with(py, |s| s.inner.size().1)
+        self.with(py, |r| r.size().1)
     }
     /// Index of the next RRM frame.
     #[getter]
     fn frame(&self, py: Python<'_>) -> u64 {
-        self.with(py, |s| s.inner.frame())
+        self.with(py, |r| r.frame())
     }
     #[getter]
     fn adapter(&self, py: Python<'_>) -> String {
-        self.with(py, |s| s.inner.adapter().name.clone())
+        self.with(py, |r| r.adapter().name.clone())
     }
     #[getter]
     fn depth(&self, py: Python<'_>) -> u32 {
-        self.with(py, |s| s.inner.features().max_depth)
+        self.with(py, |r| r.features().max_depth)
     }
 
     /// Loses the GPU device as a driver reset would: every later call raises DeviceError.
     /// For tests of that path.
     fn _lose_device(&self, py: Python<'_>) {
-        self.with(py, |s| s.inner.lose_device());
+        self.with(py, |r| r.lose_device());
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {
-        self.with(py, |st| {
-            let r = &st.inner;
+        self.with(py, |r| {
             let (w, h) = r.size();
             let s = r.schedule();
             format!(

@@ -24,6 +24,7 @@ impl From<&wgpu::AdapterInfo> for AdapterSummary {
     }
 }
 
+#[derive(Clone)]
 pub struct Gpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
@@ -40,7 +41,8 @@ pub struct Gpu {
     lost: Arc<Mutex<Option<String>>>,
 }
 
-fn instance() -> wgpu::Instance {
+/// The instance settings every rrm device is made with (the viewer passes them to eframe).
+pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     desc.backends = wgpu::Backends::VULKAN;
     // Indirect-dispatch validation adds a pass before every indirect dispatch; our producers
@@ -49,7 +51,36 @@ fn instance() -> wgpu::Instance {
         desc.flags
             .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
     }
-    wgpu::Instance::new(desc)
+    desc
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(instance_descriptor())
+}
+
+/// The features and limits the renderer needs from `adapter`: timestamps and ray queries where
+/// it has them, and the adapter's own limits (the defaults cap storage bindings at 128 MiB
+/// everywhere).
+pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
+    let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::EXPERIMENTAL_RAY_QUERY;
+    let features = adapter.features() & wanted;
+    let ray_queries = features.contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
+    wgpu::DeviceDescriptor {
+        label: Some("rrm"),
+        required_features: features,
+        // Acceleration-structure limits included, where the adapter has ray queries.
+        required_limits: adapter.limits(),
+        // SAFETY: wgpu's ray queries are experimental (its docs: possible undefined behaviour
+        // "when used incorrectly"). rrm builds each acceleration structure once from validated,
+        // finite triangles and only reads it in ray queries; the hardware traversal is tested
+        // against the WGSL one and the CPU oracle.
+        experimental_features: if ray_queries {
+            unsafe { wgpu::ExperimentalFeatures::enabled() }
+        } else {
+            wgpu::ExperimentalFeatures::disabled()
+        },
+        ..Default::default()
+    }
 }
 
 /// Every Vulkan adapter on this machine.
@@ -60,7 +91,8 @@ pub fn adapters() -> Vec<AdapterSummary> {
         .collect()
 }
 
-fn pick(all: Vec<wgpu::Adapter>, selector: &str) -> Result<wgpu::Adapter> {
+/// The adapter `selector` names: "auto", "cpu" or part of an adapter's name.
+pub fn pick(all: Vec<wgpu::Adapter>, selector: &str) -> Result<wgpu::Adapter> {
     let names = || {
         all.iter()
             .map(|a| format!("'{}'", a.get_info().name))
@@ -120,41 +152,21 @@ impl Gpu {
         let all = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN));
         let adapter = pick(all, selector)?;
         let info = adapter.get_info();
-        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let ray_queries = adapter
-            .features()
-            .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
-        let mut features = wgpu::Features::empty();
-        if timestamps {
-            features |= wgpu::Features::TIMESTAMP_QUERY;
-        }
-        if ray_queries {
-            features |= wgpu::Features::EXPERIMENTAL_RAY_QUERY;
-        }
-        // The adapter's own limits (the defaults cap storage bindings at 128 MiB everywhere),
-        // acceleration-structure limits included.
-        let limits = adapter.limits();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("rrm"),
-            required_features: features,
-            required_limits: limits.clone(),
-            // SAFETY: wgpu's ray queries are experimental (its docs: possible undefined
-            // behaviour "when used incorrectly"). rrm builds each acceleration structure once
-            // from validated, finite triangles and only reads it in ray queries; the hardware
-            // traversal is tested against the WGSL one and the CPU oracle.
-            experimental_features: if ray_queries {
-                unsafe { wgpu::ExperimentalFeatures::enabled() }
-            } else {
-                wgpu::ExperimentalFeatures::disabled()
-            },
-            ..Default::default()
-        }))
-        .map_err(|e| Error::Device(format!("could not open '{}': {e}", info.name)))?;
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&device_descriptor(&adapter)))
+                .map_err(|e| Error::Device(format!("could not open '{}': {e}", info.name)))?;
+        Ok(Gpu::from_device(&adapter, device, queue))
+    }
+
+    /// A `Gpu` on a device someone else opened (the viewer's, shared with egui-wgpu), which
+    /// must have been made with [`device_descriptor`]'s features and limits.
+    pub fn from_device(adapter: &wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
         let errors = Arc::new(Mutex::new(Vec::new()));
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             sink.lock().expect("error sink").push(e.to_string());
         }));
+        let info = adapter.get_info();
         let lost = Arc::new(Mutex::new(None));
         let why = lost.clone();
         let name = info.name.clone();
@@ -164,16 +176,17 @@ impl Gpu {
                 if msg.is_empty() { "" } else { ": " }
             ));
         });
-        Ok(Gpu {
+        let features = device.features();
+        Gpu {
+            info,
+            limits: device.limits(),
+            timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+            ray_queries: features.contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY),
             device,
             queue,
-            info,
-            limits,
-            timestamps,
-            ray_queries,
             errors,
             lost,
-        })
+        }
     }
 
     /// Fails, naming the adapter, unless it traces through ray queries (`Traversal::Hardware`).
