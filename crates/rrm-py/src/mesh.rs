@@ -161,6 +161,16 @@ fn tracer(device: &str) -> PyResult<Arc<Tracer>> {
 }
 
 impl PyMesh {
+    /// A Python mesh over `mesh`, built with `params` on first use.
+    pub fn wrap(mesh: Arc<Mesh>, params: BuildParams) -> Self {
+        PyMesh {
+            inner: mesh,
+            params: Mutex::new(params),
+            built: Mutex::new(None),
+            uploaded: Mutex::new(HashMap::new()),
+        }
+    }
+
     pub fn params(&self) -> BuildParams {
         *self.params.lock().expect("params")
     }
@@ -241,6 +251,20 @@ impl PyMesh {
             .map(|v| v.to_array().to_vec())
             .collect();
         PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Whether every edge is shared by two faces running it in opposite directions (physics
+    /// needs a closed surface).
+    #[getter]
+    fn is_closed(&self) -> bool {
+        self.inner.check_closed().is_ok()
+    }
+
+    /// A copy with every hole filled by a fan around its boundary loop's centroid (the
+    /// Stanford bunny's base has such holes); ValueError where a boundary is not a simple loop.
+    fn capped(&self) -> PyResult<Self> {
+        let m = self.inner.capped().map_err(to_py)?;
+        Ok(PyMesh::wrap(Arc::new(m), self.params()))
     }
 
     /// The kept faces (degenerate ones dropped); `prim` in ray queries indexes these.

@@ -2,6 +2,7 @@
 //! BVH and the traversal never see a zero-area triangle.
 
 pub mod obj;
+mod topology;
 
 use crate::error::{invalid, Result};
 use glam::Vec3;
