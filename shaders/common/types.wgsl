@@ -10,7 +10,7 @@ override HAS_REFLECTION: bool = false;
 override HAS_REFRACTION: bool = false;
 override SHADOWS: bool = true;
 
-const MAX_SPHERES: u32 = 16u;
+const MAX_SPHERES: u32 = 64u;
 const MAX_PLANES: u32 = 4u;
 const MAX_MATERIALS: u32 = 16u;
 const MAX_LEVELS: u32 = 16u;

@@ -7,6 +7,7 @@ pub mod error;
 pub mod gaze;
 pub mod gpu;
 pub mod mesh;
+pub mod physics;
 pub mod query;
 pub mod reference;
 pub mod render;

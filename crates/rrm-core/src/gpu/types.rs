@@ -123,7 +123,7 @@ const _: () = assert!(std::mem::size_of::<FrameGpu>() == 144);
 const _: () = assert!(std::mem::size_of::<SphereGpu>() == 32);
 const _: () = assert!(std::mem::size_of::<PlaneGpu>() == 80);
 const _: () = assert!(std::mem::size_of::<MaterialGpu>() == 64);
-const _: () = assert!(std::mem::size_of::<SceneGpu>() == 1920);
+const _: () = assert!(std::mem::size_of::<SceneGpu>() == 3456);
 const _: () = assert!(std::mem::size_of::<RayGpu>() == 40);
 const _: () = assert!(std::mem::size_of::<ControlGpu>() == 80);
 const _: () = assert!(std::mem::size_of::<DispatchArgsGpu>() == 192);

@@ -25,6 +25,21 @@ impl Display {
         }
     }
 
+    /// Visual angle in degrees between two image points (pixels, top-left origin) of a
+    /// `width` x `height` image shown full screen, the eye on the screen's central axis.
+    pub fn angle_deg(&self, width: u32, height: u32, a: (f32, f32), b: (f32, f32)) -> f32 {
+        let ray = |p: (f32, f32)| {
+            glam::Vec3::new(
+                (p.0 / width as f32 - 0.5) * self.width_m,
+                (p.1 / height as f32 - 0.5) * self.height_m,
+                self.distance_m,
+            )
+        };
+        let (a, b) = (ray(a), ray(b));
+        // atan2 of |a x b| and a.b: exact for tiny angles, where acos of a cosine near 1 is not.
+        a.cross(b).length().atan2(a.dot(b)).to_degrees()
+    }
+
     pub(crate) fn validate(&self) -> Result<()> {
         for (what, v) in [
             ("screen width", self.width_m),

@@ -167,3 +167,51 @@ pub fn mesh_mirror(mesh: &Mesh, depth: u32) -> Scene {
     s.max_depth = depth.max(1);
     s
 }
+
+/// Ball radius of the physics scene (m, the mesh standing 1 m tall).
+pub const RAIN_RADIUS: f32 = 0.04;
+
+/// The paper's physics scene (its Fig. 13): `bodies` balls held above a mesh on the floor, to be
+/// dropped by `rrm.physics`. Their positions are random for `seed` (the same on every machine):
+/// over the mesh's footprint, 1.2 to 2.4 m up, never overlapping.
+pub fn mesh_rain(mesh: &Mesh, bodies: usize, seed: u64) -> crate::Result<Scene> {
+    if bodies == 0 || bodies > super::MAX_SPHERES {
+        return Err(crate::error::invalid(format!(
+            "bodies must be in 1..={}, got {bodies}",
+            super::MAX_SPHERES
+        )));
+    }
+    let mut s = mesh_floor(mesh);
+    let (lo, hi) = s.meshes[0].mesh.bounds();
+    s.materials.push(Material {
+        specular: 0.5,
+        shininess: 40.0,
+        ..Material::diffuse(Vec3::new(0.8, 0.15, 0.12))
+    });
+    let mut rng = seed ^ 0x5EED_0F_BA11;
+    // splitmix64: a fixed, portable sequence.
+    let mut unit = move || {
+        rng = rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = rng;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let r = RAIN_RADIUS;
+    while s.spheres.len() < bodies {
+        let c = Vec3::new(
+            lo.x + (hi.x - lo.x) * unit(),
+            1.2 + 1.2 * unit(),
+            lo.z + (hi.z - lo.z) * unit(),
+        );
+        if s.spheres.iter().all(|o| o.center.distance(c) > 2.5 * r) {
+            s.spheres.push(Sphere {
+                name: format!("ball{}", s.spheres.len()),
+                center: c,
+                radius: r,
+                material: 2,
+            });
+        }
+    }
+    Ok(s)
+}

@@ -3,7 +3,7 @@
 
 mod builtin;
 
-pub use builtin::{mesh_floor, mesh_mirror, whitted};
+pub use builtin::{mesh_floor, mesh_mirror, mesh_rain, whitted, RAIN_RADIUS};
 
 use crate::bvh::{Bounds, BuildParams, Traversal};
 use crate::error::{check_finite, invalid, Result};
@@ -50,6 +50,24 @@ impl Camera {
             ));
         }
         Ok(())
+    }
+
+    /// Where `p` appears in a `width` x `height` image (pixels, top-left origin, the inverse of
+    /// `image_plane`); None behind the eye.
+    pub fn project(&self, p: Vec3, width: u32, height: u32) -> Option<(f32, f32)> {
+        let plane = self.image_plane(width, height);
+        let w = (self.target - self.eye).normalize();
+        let d = p - self.eye;
+        let z = d.dot(w);
+        if z <= 0.0 {
+            return None;
+        }
+        // On the plane one unit ahead, corner + du x + dv y; du and dv are orthogonal to w.
+        let q = d / z - plane.corner;
+        Some((
+            q.dot(plane.du) / plane.du.length_squared(),
+            q.dot(plane.dv) / plane.dv.length_squared(),
+        ))
     }
 
     pub fn image_plane(&self, width: u32, height: u32) -> ImagePlane {
@@ -201,7 +219,8 @@ pub struct Features {
     pub mesh_spheres: bool,
 }
 
-pub const MAX_SPHERES: usize = 16;
+/// Enough for the paper's physics scene (50 bodies); mirrored in shaders/common/types.wgsl.
+pub const MAX_SPHERES: usize = 64;
 pub const MAX_PLANES: usize = 4;
 pub const MAX_MATERIALS: usize = 16;
 /// Secondary levels the control buffer has counters for (level 0 is the primary pass).

@@ -1,0 +1,127 @@
+//! Perceptual collision detection (the paper's section 3, driven by the gaze as its conclusion
+//! asks): Rapier does the dynamics; rrm contributes the coarse stand-in for the static mesh (a
+//! cut of its own BVH, the cut's boxes as one compound collider) and the per-body choice between
+//! it and the exact triangles from the body's eccentricity on the display.
+
+mod acuity;
+mod choice;
+mod coarse;
+mod world;
+
+pub use acuity::{mar_deg, OMEGA0_DEG, SLOPE};
+pub use world::{BallSpec, BodyState, PlaneSpec, StepTiming, World, MAX_COARSE, SKIN_M};
+
+use crate::error::{invalid, Result};
+use crate::rrm::Display;
+
+/// Which cut of the BVH stands for the mesh outside the fovea.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Depth {
+    /// Per body, the shallowest cut whose worst gap under the body, seen from the camera, is
+    /// below the acuity limit at the body's eccentricity.
+    Auto,
+    /// The cut at this depth for every peripheral body; 0 ("top") is the paper's choice.
+    Fixed(u32),
+}
+
+impl Depth {
+    /// "auto", "top" (depth 0) or a depth as a number.
+    pub fn parse(s: &str) -> Result<Depth> {
+        match s {
+            "auto" => Ok(Depth::Auto),
+            "top" => Ok(Depth::Fixed(0)),
+            _ => s.parse::<u32>().map(Depth::Fixed).map_err(|_| {
+                invalid(format!(
+                    "depth must be 'auto', 'top' or a depth >= 0, got '{s}'"
+                ))
+            }),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Every body collides with the exact triangles (the reference).
+    Exact,
+    /// Exact inside the fovea plus a margin, a coarse cut outside.
+    Perceptual,
+}
+
+impl Mode {
+    pub fn parse(s: &str) -> Result<Mode> {
+        match s {
+            "exact" => Ok(Mode::Exact),
+            "perceptual" => Ok(Mode::Perceptual),
+            _ => Err(invalid(format!(
+                "mode must be 'exact' or 'perceptual', got '{s}'"
+            ))),
+        }
+    }
+}
+
+/// Defaults: the renderer's 5 degree fovea; the margin covers a body's own angular size
+/// and the gaze's motion during one step; the band is wide enough that tracker noise (a
+/// fraction of a degree) does not cross it.
+pub const DEFAULT_MARGIN_DEG: f32 = 2.0;
+pub const DEFAULT_HYSTERESIS_DEG: f32 = 1.0;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    pub mode: Mode,
+    pub depth: Depth,
+    /// Foveal radius (degrees of visual angle), as the renderer's.
+    pub fovea_deg: f32,
+    /// Exact also this far outside the fovea (degrees).
+    pub margin_deg: f32,
+    /// A body made exact is made coarse again only this much farther out (degrees).
+    pub hysteresis_deg: f32,
+    /// Time step (s).
+    pub dt: f32,
+    /// The image the scene is rendered to, shown full screen on `display`.
+    pub width: u32,
+    pub height: u32,
+    pub display: Display,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            mode: Mode::Perceptual,
+            depth: Depth::Auto,
+            fovea_deg: crate::rrm::ScheduleConfig::default().fovea_deg,
+            margin_deg: DEFAULT_MARGIN_DEG,
+            hysteresis_deg: DEFAULT_HYSTERESIS_DEG,
+            dt: 1.0 / 60.0,
+            width: 1920,
+            height: 1080,
+            display: Display::default(),
+        }
+    }
+}
+
+impl Config {
+    pub fn validate(&self) -> Result<()> {
+        for (what, v, hi) in [
+            ("fovea_deg", self.fovea_deg, 60.0),
+            ("margin_deg", self.margin_deg, 60.0),
+            ("hysteresis_deg", self.hysteresis_deg, 60.0),
+        ] {
+            if !(v.is_finite() && (0.0..hi).contains(&v)) {
+                return Err(invalid(format!("{what} must be in [0, {hi}), got {v}")));
+            }
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 1.0) {
+            return Err(invalid(format!(
+                "dt must be in (0, 1] s, got {}",
+                self.dt
+            )));
+        }
+        if self.width == 0 || self.height == 0 {
+            return Err(invalid(format!(
+                "width and height must be > 0, got {} x {}",
+                self.width, self.height
+            )));
+        }
+        self.display.validate()
+    }
+}

@@ -1,0 +1,609 @@
+//! The Rapier world: dynamic balls, the static mesh in two representations (its exact triangles
+//! and cuts of rrm's BVH), static planes, and each step the per-body choice from the gaze.
+//!
+//! The switch is done with collision groups: every representation is one static collider in
+//! its own group, and a ball's filter names the one it collides with. The narrow phase tests
+//! groups before any geometry, so a pair filtered out costs a bit test; switching a body is one
+//! write, with no collider added or removed (no broad-phase rebuild, other contacts' warm starts
+//! kept).
+
+use super::acuity::mar_deg;
+use super::choice;
+use super::coarse::{Probe, Tree};
+use super::{Config, Depth, Mode};
+use crate::bvh::BuildParams;
+use crate::error::{check_finite, invalid, Result};
+use crate::mesh::Mesh;
+use crate::scene::{Camera, Scene};
+use glam::{Mat3, Quat, Vec3};
+use rapier3d::parry::query::PointQuery;
+use rapier3d::parry::shape::{TriMesh, TriMeshFlags};
+use rapier3d::prelude::*;
+use std::time::Instant;
+
+/// Collision groups: balls, static planes, the exact mesh, then one per coarse cut.
+const G_BALLS: u32 = 1 << 0;
+const G_PLANES: u32 = 1 << 1;
+const G_EXACT: u32 = 1 << 2;
+const FIRST_COARSE_BIT: u32 = 3;
+/// Coarse cuts that fit in the 32 group bits left.
+pub const MAX_COARSE: u32 = 32 - FIRST_COARSE_BIT;
+/// How far Rapier lets contacts sink before it pushes them apart (m). Its default, 5 mm, would
+/// show as balls sunk into the mesh; 1 mm is below a pixel at the scene's distance.
+const ALLOWED_LINEAR_ERROR_M: f32 = 0.001;
+/// Contact skin of every static collider (m): twice the allowed error, so that resting and
+/// impacting contacts sink into the skin, not into the true surface.
+pub const SKIN_M: f32 = 2.0 * ALLOWED_LINEAR_ERROR_M;
+/// How far ahead along its velocity a body's contacts are made (m): a ball falling 2.4 m (the
+/// scene's highest) moves 0.12 m per step at 60 Hz.
+const SOFT_CCD_M: f32 = 0.15;
+/// Half thickness of the box that stands for a static plane (m), below its surface.
+const PLANE_HALF_THICKNESS_M: f32 = 0.05;
+/// Smallest half extent of a coarse box (m): flat leaves (coplanar axis-aligned triangles)
+/// still make a solid box; growing a box keeps it containing the mesh.
+const MIN_HALF_EXTENT_M: f32 = 1e-4;
+/// Display degrees per metre are measured over this length at a body (m).
+const PROBE_LENGTH_M: f32 = 1e-3;
+/// Eccentricity of a body behind the eye (degrees): the far periphery.
+const BEHIND_DEG: f32 = 180.0;
+
+/// A dynamic ball to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BallSpec {
+    pub name: String,
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+/// A static finite plane: `origin + a*u + b*v`, `|a| <= half_extent.0`, `|b| <= half_extent.1`,
+/// solid on the side opposite its normal u x v.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlaneSpec {
+    pub origin: Vec3,
+    pub u: Vec3,
+    pub v: Vec3,
+    pub half_extent: (f32, f32),
+}
+
+struct Ball {
+    name: String,
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    radius: f32,
+    /// Current representation: index into `reps` (0 coarsest, the last exact).
+    fine: u32,
+    switches: u64,
+}
+
+/// One body's state, for measuring (nothing here is needed to step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyState {
+    pub center: Vec3,
+    pub velocity: Vec3,
+    /// Depth of the cut it collides with; None for the exact mesh.
+    pub depth: Option<u32>,
+    pub eccentricity_deg: f32,
+    /// The acuity limit at that eccentricity (degrees).
+    pub limit_deg: f32,
+    /// Distance from the ball's surface to the true mesh surface (m); negative: penetration.
+    pub surface_m: f32,
+    /// `surface_m` as a visual angle on the display (degrees).
+    pub surface_deg: f32,
+    /// Kinetic plus gravitational potential energy (J, y = 0 the zero of height).
+    pub energy: f32,
+    pub sleeping: bool,
+    /// Whether it touches the mesh representation it collides with.
+    pub on_mesh: bool,
+    pub switches: u64,
+}
+
+/// Timings of the last step (ms).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepTiming {
+    /// The whole step: the choice plus Rapier's step.
+    pub step_ms: f64,
+    /// The per-body choice of representation (0 in exact mode).
+    pub choose_ms: f64,
+    /// Rapier's collision detection (broad and narrow phase), from its own counters.
+    pub collision_ms: f64,
+    /// Bodies that collided with a coarse cut this step.
+    pub coarse_bodies: u32,
+}
+
+pub struct World {
+    pw: PhysicsWorld,
+    balls: Vec<Ball>,
+    tree: Tree,
+    /// Coarse depths in fineness order; representation `depths.len()` is the exact mesh.
+    depths: Vec<u32>,
+    /// Colliders of the representations, coarse then exact.
+    reps: Vec<ColliderHandle>,
+    /// The true surface, with pseudo-normals so that a point knows whether it is inside.
+    truth: TriMesh,
+    camera: Camera,
+    config: Config,
+    frontier: Vec<u32>,
+    timing: StepTiming,
+    steps: u64,
+}
+
+fn mesh_group(fine: u32, exact: u32) -> Group {
+    Group::from_bits_retain(if fine == exact {
+        G_EXACT
+    } else {
+        1 << (FIRST_COARSE_BIT + fine)
+    })
+}
+
+fn ball_groups(fine: u32, exact: u32) -> InteractionGroups {
+    InteractionGroups::new(
+        Group::from_bits_retain(G_BALLS),
+        Group::from_bits_retain(G_BALLS | G_PLANES) | mesh_group(fine, exact),
+        InteractionTestMode::And,
+    )
+}
+
+fn static_groups(g: Group) -> InteractionGroups {
+    InteractionGroups::new(g, Group::from_bits_retain(G_BALLS), InteractionTestMode::And)
+}
+
+fn check_ball(b: &BallSpec) -> Result<()> {
+    check_finite(&format!("body '{}' centre", b.name), &b.center.to_array())?;
+    if !(b.radius.is_finite() && b.radius > 0.0) {
+        return Err(invalid(format!(
+            "body '{}': radius must be finite and > 0, got {}",
+            b.name, b.radius
+        )));
+    }
+    Ok(())
+}
+
+impl World {
+    /// Every sphere of `scene` becomes a dynamic ball, its meshes (as one) the static mesh, its
+    /// planes static boxes, its camera the one eccentricity is measured through.
+    pub fn from_scene(scene: &Scene, config: Config) -> Result<World> {
+        let (mesh, _) = scene
+            .combined_mesh()
+            .ok_or_else(|| invalid("the scene has no mesh to collide with"))?;
+        let balls: Vec<BallSpec> = scene
+            .spheres
+            .iter()
+            .map(|s| BallSpec {
+                name: s.name.clone(),
+                center: s.center,
+                radius: s.radius,
+            })
+            .collect();
+        let planes: Vec<PlaneSpec> = scene
+            .planes
+            .iter()
+            .map(|p| PlaneSpec {
+                origin: p.origin,
+                u: p.u,
+                v: p.v,
+                half_extent: p.half_extent,
+            })
+            .collect();
+        World::new(&mesh, &planes, &balls, scene.camera, scene.bvh, config)
+    }
+
+    pub fn new(
+        mesh: &Mesh,
+        planes: &[PlaneSpec],
+        balls: &[BallSpec],
+        camera: Camera,
+        bvh: BuildParams,
+        config: Config,
+    ) -> Result<World> {
+        config.validate()?;
+        camera.validate()?;
+        if balls.is_empty() {
+            return Err(invalid("no bodies to simulate: give at least one ball"));
+        }
+        for b in balls {
+            check_ball(b)?;
+        }
+        for (i, b) in balls.iter().enumerate() {
+            if balls[..i].iter().any(|o| o.name == b.name) {
+                return Err(invalid(format!("two bodies are named '{}'", b.name)));
+            }
+        }
+        mesh.check_closed()?;
+        let tree = Tree::build(mesh, bvh, config.mode == Mode::Perceptual)?;
+        let deepest = tree.depth.min(MAX_COARSE - 1);
+        let depths: Vec<u32> = match (config.mode, config.depth) {
+            (Mode::Exact, _) => vec![],
+            (Mode::Perceptual, Depth::Auto) => (0..=deepest).collect(),
+            (Mode::Perceptual, Depth::Fixed(k)) => {
+                if k > deepest {
+                    return Err(invalid(format!(
+                        "depth {k} is deeper than the mesh's BVH (its cuts go from 0 to {deepest})"
+                    )));
+                }
+                vec![k]
+            }
+        };
+        let verts: Vec<Vec3> = mesh.vertices().to_vec();
+        let faces = mesh.faces().to_vec();
+        let bad = |e| invalid(format!("Rapier rejects the mesh: {e:?}"));
+        let truth = TriMesh::with_flags(
+            verts.clone(),
+            faces.clone(),
+            TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES,
+        )
+        .map_err(bad)?;
+        let exact = ColliderBuilder::trimesh_with_flags(
+            verts,
+            faces,
+            TriMeshFlags::FIX_INTERNAL_EDGES_TWO_SIDED,
+        )
+        .map_err(bad)?;
+
+        let mut pw = PhysicsWorld::new();
+        let ground = pw.insert_body(RigidBodyBuilder::fixed());
+        let n_exact = depths.len() as u32;
+        let mut reps = Vec::new();
+        for (f, &d) in depths.iter().enumerate() {
+            let parts = tree
+                .boxes(d)
+                .into_iter()
+                .map(|(c, h)| {
+                    let h = h.max(Vec3::splat(MIN_HALF_EXTENT_M));
+                    (
+                        Pose::from_translation(c),
+                        SharedShape::cuboid(h.x, h.y, h.z),
+                    )
+                })
+                .collect();
+            let co = ColliderBuilder::compound(parts)
+                .collision_groups(static_groups(mesh_group(f as u32, n_exact)))
+                .contact_skin(SKIN_M);
+            reps.push(pw.insert_collider(co, Some(ground)));
+        }
+        let co = exact
+            .collision_groups(static_groups(mesh_group(n_exact, n_exact)))
+            .contact_skin(SKIN_M);
+        reps.push(pw.insert_collider(co, Some(ground)));
+        for p in planes {
+            let n = p.u.cross(p.v).normalize();
+            let rot = Quat::from_mat3(&Mat3::from_cols(p.u.normalize(), p.v.normalize(), n));
+            let co = ColliderBuilder::cuboid(
+                p.half_extent.0,
+                p.half_extent.1,
+                PLANE_HALF_THICKNESS_M,
+            )
+            .position(Pose::from_parts(p.origin - n * PLANE_HALF_THICKNESS_M, rot))
+            .collision_groups(static_groups(Group::from_bits_retain(G_PLANES)))
+            .contact_skin(SKIN_M);
+            pw.insert_collider(co, Some(ground));
+        }
+        pw.integration_parameters.dt = config.dt;
+        // Normalised by the length unit, which is 1 m here.
+        pw.integration_parameters.normalized_allowed_linear_error = ALLOWED_LINEAR_ERROR_M;
+        let mut w = World {
+            pw,
+            balls: Vec::new(),
+            tree,
+            depths,
+            reps,
+            truth,
+            camera,
+            config,
+            frontier: Vec::new(),
+            timing: StepTiming::default(),
+            steps: 0,
+        };
+        for b in balls {
+            w.insert_ball(b);
+        }
+        w.choose_all();
+        Ok(w)
+    }
+
+    fn exact(&self) -> u32 {
+        self.depths.len() as u32
+    }
+
+    fn insert_ball(&mut self, b: &BallSpec) {
+        let exact = self.exact();
+        let (body, collider) = self.pw.insert(
+            // Rapier sweeps a body moving more than half its thickness per step against static
+            // colliders on its own; slower ones would still sink into the mesh on impact (one
+            // step's travel, up to a radius) before the solver pushes them out. Soft CCD makes
+            // contacts ahead along the velocity so the solver stops them at the surface.
+            RigidBodyBuilder::dynamic()
+                .translation(b.center)
+                .soft_ccd_prediction(SOFT_CCD_M),
+            ColliderBuilder::ball(b.radius).collision_groups(ball_groups(exact, exact)),
+        );
+        self.balls.push(Ball {
+            name: b.name.clone(),
+            body,
+            collider,
+            radius: b.radius,
+            fine: exact,
+            switches: 0,
+        });
+    }
+
+    /// Adds a ball; a bad one (non-finite centre, radius <= 0, a taken name) changes nothing.
+    pub fn add_ball(&mut self, b: &BallSpec) -> Result<()> {
+        check_ball(b)?;
+        if self.balls.iter().any(|o| o.name == b.name) {
+            return Err(invalid(format!("a body is already named '{}'", b.name)));
+        }
+        self.insert_ball(b);
+        Ok(())
+    }
+
+    /// Puts a body at `center` with velocity `velocity` (and no spin), awake.
+    pub fn place(&mut self, name: &str, center: Vec3, velocity: Vec3) -> Result<()> {
+        check_finite("center", &center.to_array())?;
+        check_finite("velocity", &velocity.to_array())?;
+        let i = self.index(name)?;
+        let rb = &mut self.pw.bodies[self.balls[i].body];
+        rb.set_translation(center, true);
+        rb.set_linvel(velocity, true);
+        rb.set_angvel(Vec3::ZERO, true);
+        Ok(())
+    }
+
+    fn index(&self, name: &str) -> Result<usize> {
+        self.balls.iter().position(|b| b.name == name).ok_or_else(|| {
+            invalid(format!(
+                "no body named '{name}'; the world has {:?}",
+                self.names()
+            ))
+        })
+    }
+
+    pub fn names(&self) -> Vec<String> {
+        self.balls.iter().map(|b| b.name.clone()).collect()
+    }
+
+    pub fn len(&self) -> usize {
+        self.balls.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.balls.is_empty()
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The deepest level of the mesh's BVH (the root is 0).
+    pub fn tree_depth(&self) -> u32 {
+        self.tree.depth
+    }
+
+    /// The worst gap over the whole cut at depth `d` (m); None in exact mode (not computed).
+    pub fn cut_gap(&self, d: u32) -> Option<f32> {
+        (self.config.mode == Mode::Perceptual && d <= self.tree.depth)
+            .then(|| self.tree.cut_gap(d))
+    }
+
+    pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
+        camera.validate()?;
+        self.camera = camera;
+        Ok(())
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn timing(&self) -> StepTiming {
+        self.timing
+    }
+
+    /// Body centres.
+    pub fn positions(&self) -> Vec<Vec3> {
+        self.balls
+            .iter()
+            .map(|b| self.pw.bodies[b.body].translation())
+            .collect()
+    }
+
+    /// Where a point is in the image (pixels), None behind the eye.
+    fn pixel(&self, p: Vec3) -> Option<(f32, f32)> {
+        let c = &self.config;
+        self.camera.project(p, c.width, c.height)
+    }
+
+    /// (eccentricity from `gaze`, display degrees per metre) of a point.
+    fn view(&self, p: Vec3, gaze: (f32, f32)) -> (f32, f32) {
+        let c = &self.config;
+        let (Some(a), Some(b)) = (
+            self.pixel(p),
+            self.pixel(p + self.camera_right() * PROBE_LENGTH_M),
+        ) else {
+            return (BEHIND_DEG, 0.0);
+        };
+        let d = &c.display;
+        (
+            d.angle_deg(c.width, c.height, gaze, a),
+            d.angle_deg(c.width, c.height, a, b) / PROBE_LENGTH_M,
+        )
+    }
+
+    fn camera_right(&self) -> Vec3 {
+        (self.camera.target - self.camera.eye)
+            .cross(self.camera.up)
+            .normalize()
+    }
+
+    fn check_gaze(&self, gaze: (f32, f32)) -> Result<()> {
+        check_finite("gaze", &[gaze.0, gaze.1])
+    }
+
+    /// One step of `config.dt` with the gaze at `gaze` (image pixels, top-left origin).
+    /// A non-finite gaze changes nothing.
+    pub fn step(&mut self, gaze: (f32, f32)) -> Result<()> {
+        self.check_gaze(gaze)?;
+        let t0 = Instant::now();
+        let coarse = if self.config.mode == Mode::Perceptual {
+            self.choose(gaze)
+        } else {
+            0
+        };
+        let t1 = Instant::now();
+        self.pw.step();
+        let t2 = Instant::now();
+        self.timing = StepTiming {
+            step_ms: (t2 - t0).as_secs_f64() * 1e3,
+            choose_ms: (t1 - t0).as_secs_f64() * 1e3,
+            collision_ms: self
+                .pw
+                .physics_pipeline
+                .counters
+                .stages
+                .collision_detection_time
+                .time_ms(),
+            coarse_bodies: coarse,
+        };
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// At creation: every body as coarse as it may be with no gaze on it.
+    fn choose_all(&mut self) {
+        if self.config.mode == Mode::Perceptual {
+            let far = (f32::MAX, f32::MAX);
+            for i in 0..self.balls.len() {
+                let f = self.next_rep(i, BEHIND_DEG, far);
+                self.set_rep(i, f);
+            }
+        }
+    }
+
+    /// Picks every body's representation for the next step; returns how many are coarse.
+    fn choose(&mut self, gaze: (f32, f32)) -> u32 {
+        let mut coarse = 0;
+        for i in 0..self.balls.len() {
+            let p = self.pw.bodies[self.balls[i].body].translation();
+            let (ecc, _) = self.view(p, gaze);
+            let f = self.next_rep(i, ecc, gaze);
+            self.set_rep(i, f);
+            coarse += u32::from(f != self.exact());
+        }
+        coarse
+    }
+
+    fn set_rep(&mut self, i: usize, f: u32) {
+        let exact = self.exact();
+        let b = &mut self.balls[i];
+        if f == b.fine {
+            return;
+        }
+        let finer = f > b.fine;
+        b.fine = f;
+        b.switches += 1;
+        self.pw.colliders[b.collider].set_collision_groups(ball_groups(f, exact));
+        if finer {
+            // Asleep on a coarse box, it must wake to settle onto the finer surface.
+            self.pw.bodies[b.body].wake_up(true);
+        }
+    }
+
+    /// The representation body `i` should use next at eccentricity `ecc`.
+    fn next_rep(&mut self, i: usize, ecc: f32, gaze: (f32, f32)) -> u32 {
+        let exact = self.exact();
+        let cur = self.balls[i].fine;
+        let c = self.config;
+        let inner = c.fovea_deg + c.margin_deg;
+        let outer = inner + c.hysteresis_deg;
+        // Inside the fovea (and its margin): exact; inside the band: no coarsening.
+        if ecc < inner {
+            return exact;
+        }
+        if ecc < outer && cur == exact {
+            return exact;
+        }
+        let rb = &self.pw.bodies[self.balls[i].body];
+        let center = rb.translation();
+        let radius = self.balls[i].radius;
+        // Boxes the ball can reach before the next choice.
+        let reach = radius + rb.linvel().length() * c.dt + SKIN_M;
+        let mut probes: Vec<Probe> = Vec::with_capacity(self.depths.len());
+        let mut frontier = std::mem::take(&mut self.frontier);
+        match c.depth {
+            Depth::Fixed(k) => {
+                self.tree.probe(center, radius, reach, &mut frontier, |d, p| {
+                    if d == k {
+                        probes.push(p);
+                    }
+                    d < k
+                });
+                self.frontier = frontier;
+                let need = if ecc < inner { exact } else { 0 };
+                let allow = if ecc < outer { exact } else { 0 };
+                choice::next(cur, need, allow, |_| probes[0].overlaps)
+            }
+            Depth::Auto => {
+                let (_, dpm) = self.view(center, gaze);
+                // A body on a box rests up to its gap plus the skin above the true surface;
+                // no box in reach (gap 0) leaves nothing to misplace.
+                let ok = |p: &Probe, e: f32| p.gap == 0.0 || (p.gap + SKIN_M) * dpm <= mar_deg(e);
+                let (mut need, mut allow) = (None, None);
+                self.tree.probe(center, radius, reach, &mut frontier, |d, p| {
+                    if need.is_none() && ok(&p, ecc) {
+                        need = Some(d);
+                    }
+                    if allow.is_none() && ok(&p, ecc - c.hysteresis_deg) {
+                        allow = Some(d);
+                    }
+                    probes.push(p);
+                    (allow.is_none() || d < cur) && d + 1 < exact
+                });
+                self.frontier = frontier;
+                let need = need.unwrap_or(exact);
+                let allow = if ecc < outer {
+                    exact
+                } else {
+                    allow.unwrap_or(exact)
+                };
+                choice::next(cur, need, allow.max(need), |f| probes[f as usize].overlaps)
+            }
+        }
+    }
+
+    /// Every body's state, measured against the true surface and the gaze.
+    pub fn states(&self, gaze: (f32, f32)) -> Result<Vec<BodyState>> {
+        self.check_gaze(gaze)?;
+        let exact = self.exact();
+        let g = self.pw.gravity;
+        Ok(self
+            .balls
+            .iter()
+            .map(|b| {
+                let rb = &self.pw.bodies[b.body];
+                let p = rb.translation();
+                let (ecc, dpm) = self.view(p, gaze);
+                let proj = self.truth.project_local_point(p, false);
+                let d = (p - proj.point).length();
+                let surface_m = if proj.is_inside { -d } else { d } - b.radius;
+                let rep = self.reps[b.fine as usize];
+                let on_mesh = self
+                    .pw
+                    .narrow_phase
+                    .contact_pair(b.collider, rep)
+                    .is_some_and(|c| c.has_any_active_contact());
+                BodyState {
+                    center: p,
+                    velocity: rb.linvel(),
+                    depth: (b.fine != exact).then(|| self.depths[b.fine as usize]),
+                    eccentricity_deg: ecc,
+                    limit_deg: mar_deg(ecc),
+                    surface_m,
+                    surface_deg: surface_m * dpm,
+                    energy: rb.kinetic_energy() - rb.mass() * g.dot(p),
+                    sleeping: rb.is_sleeping(),
+                    on_mesh,
+                    switches: b.switches,
+                }
+            })
+            .collect())
+    }
+}

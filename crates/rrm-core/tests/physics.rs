@@ -1,0 +1,287 @@
+//! Perceptual collision detection on a procedural closed mesh (an icosphere standing on the
+//! floor, scaled 1 unit tall like the bunny): real Rapier steps, no mocks. The same properties
+//! are checked on the Stanford bunny from Python (tests/test_physics.py).
+
+use glam::Vec3;
+use rrm_core::mesh::{icosphere, Mesh};
+use rrm_core::physics::{BallSpec, Config, Depth, Mode, World, SKIN_M};
+use rrm_core::scene::{mesh_floor, Scene, Sphere};
+
+const RADIUS: f32 = 0.04;
+
+/// A bumpy closed surface: an icosphere with its radius modulated, so that faces, edges and
+/// vertices point every way (a plain sphere has no concave edges).
+fn bumpy() -> Mesh {
+    let s = icosphere(3);
+    let v = s
+        .vertices()
+        .iter()
+        .map(|p| (*p * (1.0 + 0.12 * (5.0 * p.x).sin() * (4.0 * p.z).cos())).to_array())
+        .collect();
+    Mesh::new(v, s.faces().to_vec()).unwrap()
+}
+
+fn scene_with(balls: &[Vec3]) -> Scene {
+    let mut s = mesh_floor(&bumpy());
+    for (i, &c) in balls.iter().enumerate() {
+        s.spheres.push(Sphere {
+            name: format!("ball{i}"),
+            center: c,
+            radius: RADIUS,
+            material: 1,
+        });
+    }
+    s
+}
+
+fn config(mode: Mode, depth: Depth) -> Config {
+    Config {
+        mode,
+        depth,
+        ..Config::default()
+    }
+}
+
+/// The gaze far off the image: every body is peripheral.
+const AWAY: (f32, f32) = (-5000.0, -5000.0);
+
+/// Points of the stood mesh to drop balls on: the upward-facing vertices, edge midpoints and
+/// face centroids, a few of each.
+fn targets(s: &Scene) -> Vec<Vec3> {
+    let m = &s.meshes[0].mesh;
+    let up = |n: Vec3| n.normalize().y > 0.5;
+    let normal = |f: &[u32; 3]| {
+        let [a, b, c] = f.map(|k| m.vertices()[k as usize]);
+        (b - a).cross(c - a)
+    };
+    let mut out = Vec::new();
+    for (k, f) in m.faces().iter().enumerate().step_by(97) {
+        if !up(normal(f)) {
+            continue;
+        }
+        let [a, b, _] = f.map(|k| m.vertices()[k as usize]);
+        let c = m.triangle(k).iter().sum::<Vec3>() / 3.0;
+        out.extend([a, (a + b) * 0.5, c]);
+    }
+    assert!(out.len() >= 12, "enough targets");
+    out
+}
+
+/// The largest penetration into the true surface over `steps` steps (m).
+fn max_penetration(w: &mut World, steps: u32, gaze: (f32, f32)) -> f32 {
+    let mut worst = 0.0f32;
+    for _ in 0..steps {
+        w.step(gaze).unwrap();
+        for s in w.states(gaze).unwrap() {
+            worst = worst.max(-s.surface_m);
+        }
+    }
+    worst
+}
+
+#[test]
+fn no_body_penetrates_the_true_surface_dropped_on_vertices_edges_and_faces() {
+    let base = scene_with(&[]);
+    let drops: Vec<Vec3> = targets(&base)
+        .into_iter()
+        .map(|p| p + Vec3::Y * 0.3)
+        .collect();
+    // One ball per target, each in its own world, so that no ball lands on another.
+    for (mode, depth) in [
+        (Mode::Exact, Depth::Auto),
+        (Mode::Perceptual, Depth::Fixed(0)),
+        (Mode::Perceptual, Depth::Auto),
+    ] {
+        let mut worst = 0.0f32;
+        for &d in &drops {
+            let mut w = World::from_scene(&scene_with(&[d]), config(mode, depth)).unwrap();
+            worst = worst.max(max_penetration(&mut w, 90, AWAY));
+        }
+        // Resting contacts sink by up to Rapier's allowed error (1 mm) into the 2 mm skin, so
+        // they stay above the surface; 1e-4 m is f32 noise of the distance query at 1 m.
+        assert!(
+            worst <= 1e-4,
+            "{mode:?} {depth:?}: a ball sank {worst} m into the surface"
+        );
+    }
+}
+
+#[test]
+fn coarse_bodies_rest_above_the_surface_within_the_cut_gap() {
+    let base = scene_with(&[]);
+    let drops: Vec<Vec3> = targets(&base)[..9]
+        .iter()
+        .map(|&p| p + Vec3::Y * 0.3)
+        .collect();
+    let mut w = World::from_scene(&scene_with(&drops), config(Mode::Perceptual, Depth::Fixed(2)))
+        .unwrap();
+    for _ in 0..120 {
+        w.step(AWAY).unwrap();
+    }
+    let gap = w.cut_gap(2).unwrap();
+    let resting: Vec<_> = w
+        .states(AWAY)
+        .unwrap()
+        .into_iter()
+        .filter(|s| s.on_mesh)
+        .collect();
+    assert!(resting.len() >= 3, "some balls rest on the coarse boxes");
+    for s in resting {
+        assert_eq!(s.depth, Some(2));
+        // Above the surface, and no farther than the cut's worst gap (plus the skin).
+        assert!(s.surface_m >= 0.0 && s.surface_m <= gap + 2.0 * SKIN_M, "{s:?}, gap {gap}");
+    }
+}
+
+#[test]
+fn exact_mode_is_bitwise_deterministic() {
+    let balls: Vec<Vec3> = (0..12)
+        .map(|i| {
+            let a = i as f32 * 0.9;
+            Vec3::new(0.3 * a.cos(), 1.3 + 0.1 * i as f32, 0.3 * a.sin())
+        })
+        .collect();
+    let run = || {
+        let mut w = World::from_scene(&scene_with(&balls), config(Mode::Exact, Depth::Auto)).unwrap();
+        for _ in 0..150 {
+            w.step((960.0, 540.0)).unwrap();
+        }
+        w.positions()
+    };
+    let (a, b) = (run(), run());
+    let bits = |v: &[Vec3]| v.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b));
+    assert!(a.iter().zip(&balls).any(|(p, q)| (*p - *q).length() > 0.1), "the balls moved");
+}
+
+#[test]
+fn a_body_on_the_fovea_boundary_does_not_flicker() {
+    // A ball resting on the floor, away from the mesh; the gaze jitters across the boundary.
+    let c = Vec3::new(-0.8, RADIUS, 0.5);
+    let count = |hysteresis_deg: f32| {
+        let mut w = World::from_scene(
+            &scene_with(&[c]),
+            Config {
+                hysteresis_deg,
+                ..config(Mode::Perceptual, Depth::Fixed(0))
+            },
+        )
+        .unwrap();
+        // Where the ball is on screen, and the gaze at exactly the boundary eccentricity to its
+        // right (found by bisection along the image row).
+        let px = {
+            let s = scene_with(&[]);
+            s.camera.project(c, 1920, 1080).unwrap()
+        };
+        let cfg = *w.config();
+        let boundary = cfg.fovea_deg + cfg.margin_deg;
+        let ecc = |gx: f32| cfg.display.angle_deg(1920, 1080, (gx, px.1), px);
+        let (mut lo, mut hi) = (px.0, px.0 + 1500.0);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if ecc(mid) < boundary {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        // +-0.3 degrees of jitter: about 10 pixels at 1080p on the default display.
+        let jitter = 0.3 * 1920.0 / (2.0 * (0.5 * cfg.display.width_m / 0.6).atan().to_degrees());
+        let mut switches = 0;
+        let mut last = None;
+        for k in 0..60 {
+            let g = (lo + if k % 2 == 0 { -jitter } else { jitter }, px.1);
+            w.step(g).unwrap();
+            let d = w.states(g).unwrap()[0].depth;
+            if last.is_some() && last != Some(d) {
+                switches += 1;
+            }
+            last = Some(d);
+        }
+        switches
+    };
+    assert!(count(1.0) <= 1, "with a 1 degree band: at most one switch");
+    assert!(count(0.0) >= 50, "without one it switches (nearly) every step");
+}
+
+#[test]
+fn a_body_that_enters_the_fovea_settles_without_gaining_energy() {
+    let base = scene_with(&[]);
+    // A ball at rest on the top face of the root's box (depth 0, the paper's "top"), over a
+    // point of the surface well below it: the stood mesh is 1 tall, its box's top at y = 1.
+    let low = targets(&base)
+        .into_iter()
+        .find(|p| (0.5..0.75).contains(&p.y))
+        .expect("an upward-facing point half way up");
+    let mut w = World::from_scene(
+        &scene_with(&[Vec3::new(low.x, 1.2, low.z)]),
+        config(Mode::Perceptual, Depth::Fixed(0)),
+    )
+    .unwrap();
+    for _ in 0..120 {
+        w.step(AWAY).unwrap();
+    }
+    let s0 = w.states(AWAY).unwrap()[0];
+    assert!(s0.on_mesh && s0.depth == Some(0), "resting on the coarse box: {s0:?}");
+    assert!(s0.velocity.length() < 0.05 && s0.surface_m > 0.2, "{s0:?}");
+    // The gaze moves onto it: exact from the next step.
+    let on = s0.center;
+    let px = base.camera.project(on, 1920, 1080).unwrap();
+    let mut max_e = f32::MIN;
+    let mut max_v = 0.0f32;
+    let mut last = s0;
+    for _ in 0..180 {
+        w.step(px).unwrap();
+        last = w.states(px).unwrap()[0];
+        max_e = max_e.max(last.energy);
+        max_v = max_v.max(last.velocity.length());
+    }
+    assert_eq!(last.depth, None, "exact in the fovea");
+    // Energy never above what it had at rest on the box: 1e-3 of the 0.3 J scale of
+    // m g h for this ball (a 4 cm ball of density 1 at ~1 m is 2.6 J/kg * 0.27 kg);
+    // a push out of a box would add far more.
+    let m = 4.0 / 3.0 * std::f32::consts::PI * RADIUS.powi(3);
+    assert!(max_e <= s0.energy + 1e-3 * m * 9.81, "energy rose from {} to {max_e}", s0.energy);
+    // The velocity jump is bounded by a free fall through the gap.
+    let fall = (2.0 * 9.81 * (s0.surface_m + SKIN_M)).sqrt();
+    assert!(max_v <= fall * 1.05 + 1e-3, "speed {max_v} above a fall of the gap ({fall})");
+    // It ends on the true surface, or rolled off it onto the floor.
+    assert!(last.surface_m < s0.surface_m, "{last:?}");
+}
+
+#[test]
+fn bad_input_is_rejected_and_changes_nothing() {
+    let good = [Vec3::new(0.0, 1.5, 0.0)];
+    let cfg = config(Mode::Perceptual, Depth::Auto);
+    let err = |s: &Scene, c: Config| World::from_scene(s, c).err().expect("rejected").to_string();
+    let mut nan = scene_with(&good);
+    nan.spheres[0].center.x = f32::NAN;
+    assert!(err(&nan, cfg).contains("finite"));
+    let mut inf = scene_with(&good);
+    inf.spheres[0].center.y = f32::INFINITY;
+    assert!(err(&inf, cfg).contains("finite"));
+    let mut zero = scene_with(&good);
+    zero.spheres[0].radius = 0.0;
+    assert!(err(&zero, cfg).contains("radius"));
+    assert!(err(&scene_with(&[]), cfg).contains("no bodies"));
+    assert!(err(&scene_with(&good), config(Mode::Perceptual, Depth::Fixed(99))).contains("deeper"));
+    let m = bumpy();
+    let v: Vec<[f32; 3]> = m.vertices().iter().map(|p| p.to_array()).collect();
+    let mut open = scene_with(&good);
+    open.meshes[0].mesh = std::sync::Arc::new(Mesh::new(v, m.faces()[1..].to_vec()).unwrap());
+    assert!(err(&open, cfg).contains("not closed"));
+
+    let mut w = World::from_scene(&scene_with(&good), cfg).unwrap();
+    w.step((960.0, 540.0)).unwrap();
+    let before = (w.positions(), w.steps(), w.len());
+    let bad = BallSpec {
+        name: "x".into(),
+        center: Vec3::new(f32::NAN, 0.0, 0.0),
+        radius: 0.1,
+    };
+    assert!(w.add_ball(&bad).is_err());
+    assert!(w.add_ball(&BallSpec { radius: -1.0, center: Vec3::ZERO, ..bad.clone() }).is_err());
+    assert!(w.step((f32::NAN, 0.0)).is_err());
+    assert!(w.place("ball0", Vec3::splat(f32::INFINITY), Vec3::ZERO).is_err());
+    assert_eq!((w.positions(), w.steps(), w.len()), before);
+}
