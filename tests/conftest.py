@@ -61,3 +61,12 @@ def block_map(r: rrm.Renderer, refreshed: np.ndarray) -> np.ndarray:
     off_any = (blocks == 0).any(-1)
     assert not (on_any & off_any).any(), "a block was refreshed only in part"
     return on_any
+
+
+def shared_model(name: str):
+    """The path of a shared test mesh (``rrm.scenes.models_dir()``), or a skip naming the file
+    where the shared folder is absent."""
+    p = rrm.scenes.models_dir() / name
+    if not p.is_file():
+        pytest.skip(f"shared test model {name} is not at {p}")
+    return p

@@ -10,7 +10,7 @@ from a persistent GPU pixel buffer that keeps the stale pixels (Smith, Booth & B
     img = r.step()          # (H, W, 4) uint8
 """
 
-from . import gaze, scenes
+from . import gaze, physics, scenes
 from ._core import DeviceError, Mesh, Renderer, Scene, adapters, trace, trace_reference
 from .mesh import load_mesh
 
@@ -22,6 +22,7 @@ __all__ = [
     "adapters",
     "gaze",
     "load_mesh",
+    "physics",
     "scenes",
     "trace",
     "trace_reference",

@@ -1,5 +1,5 @@
-"""The `rrm` command line: `rrm demo`, `rrm bench`, `rrm bench-mesh`, `rrm eval`,
-`rrm adapters`, `rrm gaze send|bench`."""
+"""The `rrm` command line: `rrm demo [--physics]`, `rrm bench`, `rrm bench-mesh`,
+`rrm bench-physics`, `rrm eval`, `rrm adapters`, `rrm gaze send|bench`."""
 
 from __future__ import annotations
 
@@ -25,6 +25,9 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("--frames", type=int, default=48)
     d.add_argument("--device", default="auto")
     d.add_argument("--no-bench", action="store_true", help="skip the bench table")
+    d.add_argument(
+        "--physics", action="store_true", help="the bunny-rain physics scene instead (images)"
+    )
 
     b = sub.add_parser("bench", help="full refresh vs RRM frame times (the paper's method)")
     b.add_argument("--size", type=_pair, default=(1920, 1080), help="image WxH (default 1920x1080)")
@@ -49,6 +52,13 @@ def main(argv: list[str] | None = None) -> int:
     bm.add_argument("--repeats", type=int, default=3)
     bm.add_argument("--no-embree", action="store_true", help="skip the Embree comparison")
     bm.add_argument("--device", default="auto")
+    bp = sub.add_parser("bench-physics", help="exact vs perceptual collisions vs pybullet")
+    bp.add_argument("--bodies", type=int, default=50)
+    bp.add_argument("--triangles", default="5000,69451", help="comma-separated bunny sizes")
+    bp.add_argument("--depth", default="auto", help="auto, top or a BVH depth (default auto)")
+    bp.add_argument("--steps", type=int, default=1000)
+    bp.add_argument("--json", default=None, help="also write the records to this file")
+    bp.add_argument("--no-pybullet", action="store_true", help="skip the pybullet comparison")
     e = sub.add_parser("eval", help="speed against error: RRM and the degraded baseline, report")
     e.add_argument("--out", default="out/eval", help="folder for the report (default: out/eval)")
     e.add_argument("--quick", action="store_true", help="the same pipeline, tiny (CI, < 2 min)")
@@ -80,7 +90,11 @@ def main(argv: list[str] | None = None) -> int:
     from ._extras import MissingExtra
 
     try:
-        if a.cmd == "demo":
+        if a.cmd == "demo" and a.physics:
+            from .demo_physics import run_demo_physics
+
+            run_demo_physics(a.out, a.size[0], a.size[1], device=a.device)
+        elif a.cmd == "demo":
             from .demo import run_demo
 
             run_demo(a.out, a.size[0], a.size[1], a.frames, a.device, bench=not a.no_bench)
@@ -111,6 +125,18 @@ def main(argv: list[str] | None = None) -> int:
                 a.device,
                 a.repeats,
                 embree=not a.no_embree,
+            )
+        elif a.cmd == "bench-physics":
+            from .bench_physics import run_bench_physics
+
+            depth = int(a.depth) if a.depth.isdigit() else a.depth
+            run_bench_physics(
+                a.bodies,
+                tuple(int(x) for x in a.triangles.split(",")),
+                depth,
+                a.steps,
+                a.json,
+                pybullet=not a.no_pybullet,
             )
         elif a.cmd == "gaze":
             if a.gaze_cmd == "send":

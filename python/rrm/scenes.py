@@ -78,6 +78,16 @@ def bunny_mirror(
     return Scene.mesh_mirror(bunny_mesh(path, triangles), depth)
 
 
+def bunny_rain(
+    bodies: int = 50, triangles: int = 5000, seed: int = 0, path: str | os.PathLike | None = None
+) -> Scene:
+    """The paper's physics scene: ``bodies`` balls held above the bunny on the floor, random for
+    ``seed``, to be dropped by :class:`rrm.physics.World`. The holes in the bunny's base are
+    capped (``Mesh.capped()``): physics needs a closed surface, and the rendered mesh is the same
+    one."""
+    return Scene.mesh_rain(bunny_mesh(path, triangles).capped(), bodies, seed)
+
+
 def mesh(m: Mesh) -> Scene:
     """Any mesh on the textured floor, scaled to stand 1 unit tall."""
     return Scene.mesh_floor(m)
@@ -88,6 +98,7 @@ __all__ = [
     "bunny",
     "bunny_mesh",
     "bunny_mirror",
+    "bunny_rain",
     "mesh",
     "models_dir",
     "shared_dir",

@@ -3,6 +3,7 @@
 mod errors;
 mod gaze;
 mod mesh;
+mod physics;
 mod renderer;
 mod scene;
 
@@ -14,6 +15,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::PyScene>()?;
     m.add_class::<renderer::PyRenderer>()?;
     m.add_class::<mesh::PyMesh>()?;
+    m.add_class::<physics::PyWorld>()?;
     m.add_function(wrap_pyfunction!(mesh::trace, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::trace_reference, m)?)?;
     m.add_function(wrap_pyfunction!(renderer::adapters, m)?)?;

@@ -35,6 +35,18 @@ impl PyScene {
         PyScene { inner: s }
     }
 
+    /// The physics scene: `mesh` on the floor with `bodies` balls held above it (random for
+    /// `seed`), to be dropped by `rrm.physics.World`.
+    #[staticmethod]
+    #[pyo3(signature = (mesh, bodies = 50, seed = 0))]
+    fn mesh_rain(mesh: &PyMesh, bodies: i64, seed: u64) -> PyResult<Self> {
+        let n = usize::try_from(bodies)
+            .map_err(|_| PyValueError::new_err(format!("bodies must be >= 1, got {bodies}")))?;
+        let mut s = scene::mesh_rain(&mesh.inner, n, seed).map_err(crate::errors::to_py)?;
+        s.bvh = mesh.params();
+        Ok(PyScene { inner: s })
+    }
+
     /// `mesh` beside a mirror sphere, so secondary rays hit it; `depth` >= 1.
     #[staticmethod]
     #[pyo3(signature = (mesh, depth = 2))]
@@ -79,6 +91,24 @@ impl PyScene {
             .iter()
             .map(|m| m.mesh.triangle_count())
             .sum()
+    }
+
+    /// All meshes as one, in world coordinates (as rendered); None without a mesh.
+    #[getter]
+    fn mesh(&self) -> Option<PyMesh> {
+        self.inner
+            .combined_mesh()
+            .map(|(m, _)| PyMesh::wrap(m, self.inner.bvh))
+    }
+
+    /// The spheres as (name, centre, radius).
+    #[getter]
+    fn spheres(&self) -> Vec<(String, [f32; 3], f32)> {
+        self.inner
+            .spheres
+            .iter()
+            .map(|s| (s.name.clone(), s.center.to_array(), s.radius))
+            .collect()
     }
 
     #[getter]

@@ -69,7 +69,9 @@ impl Mesh {
             loop {
                 done.insert(v, ());
                 v = *next.get(&v).ok_or_else(|| {
-                    invalid(format!("cannot cap the mesh: the boundary at vertex {v} is not a loop"))
+                    invalid(format!(
+                        "cannot cap the mesh: the boundary at vertex {v} is not a loop"
+                    ))
                 })?;
                 if v == start {
                     break;
@@ -107,7 +109,10 @@ mod tests {
         f.remove(3); // two holes (non-adjacent faces)
         let holed = Mesh::new(v, f).unwrap();
         let e = holed.check_closed().unwrap_err().to_string();
-        assert!(e.contains("not closed") && e.contains("6 boundary edges"), "{e}");
+        assert!(
+            e.contains("not closed") && e.contains("6 boundary edges"),
+            "{e}"
+        );
         let capped = holed.capped().unwrap();
         capped.check_closed().unwrap();
         assert_eq!(capped.triangle_count(), holed.triangle_count() + 6);

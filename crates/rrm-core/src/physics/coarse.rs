@@ -37,6 +37,8 @@ pub struct Probe {
     pub gap: f32,
     /// Whether the body's ball overlaps one of the cut's boxes.
     pub overlaps: bool,
+    /// Distance from the ball's centre to the nearest of those boxes (infinite if none).
+    pub nearest: f32,
 }
 
 fn box_distance(lo: Vec3, hi: Vec3, p: Vec3) -> f32 {
@@ -191,11 +193,13 @@ impl Tree {
             let mut p = Probe {
                 gap: 0.0,
                 overlaps: false,
+                nearest: f32::INFINITY,
             };
             for &i in frontier.iter() {
                 p.gap = p.gap.max(self.gap[i as usize]);
-                p.overlaps |= near(i) < radius;
+                p.nearest = p.nearest.min(near(i));
             }
+            p.overlaps = p.nearest < radius;
             if !visit(d, p) {
                 return;
             }
@@ -227,7 +231,9 @@ mod tests {
                 let tri = m.triangle(k);
                 let inside = |c: Vec3, h: Vec3, p: Vec3| ((p - c).abs() - h).max_element() <= 1e-6;
                 assert!(
-                    boxes.iter().any(|&(c, h)| tri.iter().all(|&p| inside(c, h, p))),
+                    boxes
+                        .iter()
+                        .any(|&(c, h)| tri.iter().all(|&p| inside(c, h, p))),
                     "depth {d}: triangle {k} is in no box of the cut"
                 );
             }
@@ -237,11 +243,20 @@ mod tests {
             let mut s = Vec::new();
             for &(c, h) in &boxes {
                 surface_samples(c - h, c + h, &mut s);
-                let worst = s.iter().map(|p| (p.length() - 1.0).abs()).fold(0.0, f32::max);
-                assert!(g >= worst - 0.01, "depth {d}: gap {g} below a sampled {worst}");
+                let worst = s
+                    .iter()
+                    .map(|p| (p.length() - 1.0).abs())
+                    .fold(0.0, f32::max);
+                assert!(
+                    g >= worst - 0.01,
+                    "depth {d}: gap {g} below a sampled {worst}"
+                );
             }
         }
-        assert!(t.cut_gap(t.depth) < t.cut_gap(0) / 5.0, "deeper cuts are tighter");
+        assert!(
+            t.cut_gap(t.depth) < t.cut_gap(0) / 5.0,
+            "deeper cuts are tighter"
+        );
     }
 
     #[test]
@@ -262,6 +277,9 @@ mod tests {
             far.push(p);
             true
         });
-        assert!(far.iter().all(|p| p.gap == 0.0 && !p.overlaps), "nothing in reach");
+        assert!(
+            far.iter().all(|p| p.gap == 0.0 && !p.overlaps),
+            "nothing in reach"
+        );
     }
 }

@@ -9,7 +9,10 @@ mod coarse;
 mod world;
 
 pub use acuity::{mar_deg, OMEGA0_DEG, SLOPE};
-pub use world::{BallSpec, BodyState, PlaneSpec, StepTiming, World, MAX_COARSE, SKIN_M};
+pub use world::{
+    BallSpec, BodyState, PlaneSpec, StepTiming, World, ANGULAR_DAMPING, DEFAULT_SKIN_M,
+    DEFAULT_SOFT_CCD_M, MAX_COARSE,
+};
 
 use crate::error::{invalid, Result};
 use crate::rrm::Display;
@@ -77,6 +80,10 @@ pub struct Config {
     pub hysteresis_deg: f32,
     /// Time step (s).
     pub dt: f32,
+    /// Contact skin of the static colliders (m).
+    pub skin_m: f32,
+    /// Soft-CCD prediction distance of the balls (m); 0 turns it off.
+    pub soft_ccd_m: f32,
     /// The image the scene is rendered to, shown full screen on `display`.
     pub width: u32,
     pub height: u32,
@@ -92,6 +99,8 @@ impl Default for Config {
             margin_deg: DEFAULT_MARGIN_DEG,
             hysteresis_deg: DEFAULT_HYSTERESIS_DEG,
             dt: 1.0 / 60.0,
+            skin_m: DEFAULT_SKIN_M,
+            soft_ccd_m: DEFAULT_SOFT_CCD_M,
             width: 1920,
             height: 1080,
             display: Display::default(),
@@ -111,10 +120,15 @@ impl Config {
             }
         }
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 1.0) {
-            return Err(invalid(format!(
-                "dt must be in (0, 1] s, got {}",
-                self.dt
-            )));
+            return Err(invalid(format!("dt must be in (0, 1] s, got {}", self.dt)));
+        }
+        for (what, v, hi) in [
+            ("skin_m", self.skin_m, 0.1),
+            ("soft_ccd_m", self.soft_ccd_m, 1.0),
+        ] {
+            if !(v.is_finite() && (0.0..=hi).contains(&v)) {
+                return Err(invalid(format!("{what} must be in [0, {hi}] m, got {v}")));
+            }
         }
         if self.width == 0 || self.height == 0 {
             return Err(invalid(format!(

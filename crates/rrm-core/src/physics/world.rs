@@ -31,12 +31,17 @@ pub const MAX_COARSE: u32 = 32 - FIRST_COARSE_BIT;
 /// How far Rapier lets contacts sink before it pushes them apart (m). Its default, 5 mm, would
 /// show as balls sunk into the mesh; 1 mm is below a pixel at the scene's distance.
 const ALLOWED_LINEAR_ERROR_M: f32 = 0.001;
-/// Contact skin of every static collider (m): twice the allowed error, so that resting and
-/// impacting contacts sink into the skin, not into the true surface.
-pub const SKIN_M: f32 = 2.0 * ALLOWED_LINEAR_ERROR_M;
-/// How far ahead along its velocity a body's contacts are made (m): a ball falling 2.4 m (the
-/// scene's highest) moves 0.12 m per step at 60 Hz.
-const SOFT_CCD_M: f32 = 0.15;
+/// Default contact skin of every static collider (m): resting contacts sink by up to the
+/// allowed error, and a ball rolling at ~2 m/s over concave curvature by the sagitta of one
+/// step's travel (about 1 mm measured on the bumpy test surface); 3 mm keeps both in the skin,
+/// out of the true surface.
+pub const DEFAULT_SKIN_M: f32 = 3.0 * ALLOWED_LINEAR_ERROR_M;
+/// Default of how far ahead along its velocity a body's contacts are made (soft CCD, m): a
+/// ball falling 2.4 m (the scene's highest) moves 0.12 m per step at 60 Hz.
+pub const DEFAULT_SOFT_CCD_M: f32 = 0.15;
+/// Angular damping of the balls (1/s): Rapier has no rolling resistance, so without it a ball
+/// on the floor rolls until it leaves the floor's edge.
+pub const ANGULAR_DAMPING: f32 = 1.0;
 /// Half thickness of the box that stands for a static plane (m), below its surface.
 const PLANE_HALF_THICKNESS_M: f32 = 0.05;
 /// Smallest half extent of a coarse box (m): flat leaves (coplanar axis-aligned triangles)
@@ -44,6 +49,8 @@ const PLANE_HALF_THICKNESS_M: f32 = 0.05;
 const MIN_HALF_EXTENT_M: f32 = 1e-4;
 /// Display degrees per metre are measured over this length at a body (m).
 const PROBE_LENGTH_M: f32 = 1e-3;
+/// A body this close to a representation (m, beyond the skin) touches it.
+const TOUCH_M: f32 = 0.001;
 /// Eccentricity of a body behind the eye (degrees): the far periphery.
 const BEHIND_DEG: f32 = 180.0;
 
@@ -70,7 +77,7 @@ struct Ball {
     body: RigidBodyHandle,
     collider: ColliderHandle,
     radius: f32,
-    /// Current representation: index into `reps` (0 coarsest, the last exact).
+    /// Current representation: 0 the coarsest cut in `depths`, `depths.len()` the exact mesh.
     fine: u32,
     switches: u64,
 }
@@ -92,7 +99,7 @@ pub struct BodyState {
     /// Kinetic plus gravitational potential energy (J, y = 0 the zero of height).
     pub energy: f32,
     pub sleeping: bool,
-    /// Whether it touches the mesh representation it collides with.
+    /// Whether it touches the mesh representation it collides with (within the skin + 1 mm).
     pub on_mesh: bool,
     pub switches: u64,
 }
@@ -116,8 +123,6 @@ pub struct World {
     tree: Tree,
     /// Coarse depths in fineness order; representation `depths.len()` is the exact mesh.
     depths: Vec<u32>,
-    /// Colliders of the representations, coarse then exact.
-    reps: Vec<ColliderHandle>,
     /// The true surface, with pseudo-normals so that a point knows whether it is inside.
     truth: TriMesh,
     camera: Camera,
@@ -144,7 +149,11 @@ fn ball_groups(fine: u32, exact: u32) -> InteractionGroups {
 }
 
 fn static_groups(g: Group) -> InteractionGroups {
-    InteractionGroups::new(g, Group::from_bits_retain(G_BALLS), InteractionTestMode::And)
+    InteractionGroups::new(
+        g,
+        Group::from_bits_retain(G_BALLS),
+        InteractionTestMode::And,
+    )
 }
 
 fn check_ball(b: &BallSpec) -> Result<()> {
@@ -242,7 +251,6 @@ impl World {
         let mut pw = PhysicsWorld::new();
         let ground = pw.insert_body(RigidBodyBuilder::fixed());
         let n_exact = depths.len() as u32;
-        let mut reps = Vec::new();
         for (f, &d) in depths.iter().enumerate() {
             let parts = tree
                 .boxes(d)
@@ -257,24 +265,21 @@ impl World {
                 .collect();
             let co = ColliderBuilder::compound(parts)
                 .collision_groups(static_groups(mesh_group(f as u32, n_exact)))
-                .contact_skin(SKIN_M);
-            reps.push(pw.insert_collider(co, Some(ground)));
+                .contact_skin(config.skin_m);
+            pw.insert_collider(co, Some(ground));
         }
         let co = exact
             .collision_groups(static_groups(mesh_group(n_exact, n_exact)))
-            .contact_skin(SKIN_M);
-        reps.push(pw.insert_collider(co, Some(ground)));
+            .contact_skin(config.skin_m);
+        pw.insert_collider(co, Some(ground));
         for p in planes {
             let n = p.u.cross(p.v).normalize();
             let rot = Quat::from_mat3(&Mat3::from_cols(p.u.normalize(), p.v.normalize(), n));
-            let co = ColliderBuilder::cuboid(
-                p.half_extent.0,
-                p.half_extent.1,
-                PLANE_HALF_THICKNESS_M,
-            )
-            .position(Pose::from_parts(p.origin - n * PLANE_HALF_THICKNESS_M, rot))
-            .collision_groups(static_groups(Group::from_bits_retain(G_PLANES)))
-            .contact_skin(SKIN_M);
+            let co =
+                ColliderBuilder::cuboid(p.half_extent.0, p.half_extent.1, PLANE_HALF_THICKNESS_M)
+                    .position(Pose::from_parts(p.origin - n * PLANE_HALF_THICKNESS_M, rot))
+                    .collision_groups(static_groups(Group::from_bits_retain(G_PLANES)))
+                    .contact_skin(config.skin_m);
             pw.insert_collider(co, Some(ground));
         }
         pw.integration_parameters.dt = config.dt;
@@ -285,7 +290,6 @@ impl World {
             balls: Vec::new(),
             tree,
             depths,
-            reps,
             truth,
             camera,
             config,
@@ -307,13 +311,14 @@ impl World {
     fn insert_ball(&mut self, b: &BallSpec) {
         let exact = self.exact();
         let (body, collider) = self.pw.insert(
-            // Rapier sweeps a body moving more than half its thickness per step against static
+            // Soft CCD: Rapier sweeps a body moving more than half its thickness per step against static
             // colliders on its own; slower ones would still sink into the mesh on impact (one
             // step's travel, up to a radius) before the solver pushes them out. Soft CCD makes
             // contacts ahead along the velocity so the solver stops them at the surface.
             RigidBodyBuilder::dynamic()
                 .translation(b.center)
-                .soft_ccd_prediction(SOFT_CCD_M),
+                .soft_ccd_prediction(self.config.soft_ccd_m)
+                .angular_damping(ANGULAR_DAMPING),
             ColliderBuilder::ball(b.radius).collision_groups(ball_groups(exact, exact)),
         );
         self.balls.push(Ball {
@@ -349,12 +354,15 @@ impl World {
     }
 
     fn index(&self, name: &str) -> Result<usize> {
-        self.balls.iter().position(|b| b.name == name).ok_or_else(|| {
-            invalid(format!(
-                "no body named '{name}'; the world has {:?}",
-                self.names()
-            ))
-        })
+        self.balls
+            .iter()
+            .position(|b| b.name == name)
+            .ok_or_else(|| {
+                invalid(format!(
+                    "no body named '{name}'; the world has {:?}",
+                    self.names()
+                ))
+            })
     }
 
     pub fn names(&self) -> Vec<String> {
@@ -380,8 +388,7 @@ impl World {
 
     /// The worst gap over the whole cut at depth `d` (m); None in exact mode (not computed).
     pub fn cut_gap(&self, d: u32) -> Option<f32> {
-        (self.config.mode == Mode::Perceptual && d <= self.tree.depth)
-            .then(|| self.tree.cut_gap(d))
+        (self.config.mode == Mode::Perceptual && d <= self.tree.depth).then(|| self.tree.cut_gap(d))
     }
 
     pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
@@ -525,17 +532,20 @@ impl World {
         let center = rb.translation();
         let radius = self.balls[i].radius;
         // Boxes the ball can reach before the next choice.
-        let reach = radius + rb.linvel().length() * c.dt + SKIN_M;
+        // Rapier makes contacts up to its prediction distance (plus the skin) before touching.
+        let ahead = self.pw.integration_parameters.prediction_distance() + c.skin_m;
+        let reach = radius + rb.linvel().length() * c.dt + ahead;
         let mut probes: Vec<Probe> = Vec::with_capacity(self.depths.len());
         let mut frontier = std::mem::take(&mut self.frontier);
         match c.depth {
             Depth::Fixed(k) => {
-                self.tree.probe(center, radius, reach, &mut frontier, |d, p| {
-                    if d == k {
-                        probes.push(p);
-                    }
-                    d < k
-                });
+                self.tree
+                    .probe(center, radius, reach, &mut frontier, |d, p| {
+                        if d == k {
+                            probes.push(p);
+                        }
+                        d < k
+                    });
                 self.frontier = frontier;
                 let need = if ecc < inner { exact } else { 0 };
                 let allow = if ecc < outer { exact } else { 0 };
@@ -545,18 +555,19 @@ impl World {
                 let (_, dpm) = self.view(center, gaze);
                 // A body on a box rests up to its gap plus the skin above the true surface;
                 // no box in reach (gap 0) leaves nothing to misplace.
-                let ok = |p: &Probe, e: f32| p.gap == 0.0 || (p.gap + SKIN_M) * dpm <= mar_deg(e);
+                let ok = |p: &Probe, e: f32| p.gap == 0.0 || (p.gap + c.skin_m) * dpm <= mar_deg(e);
                 let (mut need, mut allow) = (None, None);
-                self.tree.probe(center, radius, reach, &mut frontier, |d, p| {
-                    if need.is_none() && ok(&p, ecc) {
-                        need = Some(d);
-                    }
-                    if allow.is_none() && ok(&p, ecc - c.hysteresis_deg) {
-                        allow = Some(d);
-                    }
-                    probes.push(p);
-                    (allow.is_none() || d < cur) && d + 1 < exact
-                });
+                self.tree
+                    .probe(center, radius, reach, &mut frontier, |d, p| {
+                        if need.is_none() && ok(&p, ecc) {
+                            need = Some(d);
+                        }
+                        if allow.is_none() && ok(&p, ecc - c.hysteresis_deg) {
+                            allow = Some(d);
+                        }
+                        probes.push(p);
+                        (allow.is_none() || d < cur) && d + 1 < exact
+                    });
                 self.frontier = frontier;
                 let need = need.unwrap_or(exact);
                 let allow = if ecc < outer {
@@ -584,12 +595,24 @@ impl World {
                 let proj = self.truth.project_local_point(p, false);
                 let d = (p - proj.point).length();
                 let surface_m = if proj.is_inside { -d } else { d } - b.radius;
-                let rep = self.reps[b.fine as usize];
-                let on_mesh = self
-                    .pw
-                    .narrow_phase
-                    .contact_pair(b.collider, rep)
-                    .is_some_and(|c| c.has_any_active_contact());
+                // Touching (within the skin, + TOUCH_M) the representation it collides with,
+                // measured on the geometry: Rapier's own contacts include speculative ones up
+                // to its prediction distance (2 cm) away.
+                let touch = b.radius + self.config.skin_m + TOUCH_M;
+                let on_mesh = if b.fine == exact {
+                    surface_m + b.radius <= touch
+                } else {
+                    let d = self.depths[b.fine as usize];
+                    let mut nearest = f32::INFINITY;
+                    let mut frontier = Vec::new();
+                    self.tree.probe(p, b.radius, touch, &mut frontier, |k, pr| {
+                        if k == d {
+                            nearest = pr.nearest;
+                        }
+                        k < d
+                    });
+                    nearest <= touch
+                };
                 BodyState {
                     center: p,
                     velocity: rb.linvel(),

@@ -188,7 +188,7 @@ pub fn mesh_rain(mesh: &Mesh, bodies: usize, seed: u64) -> crate::Result<Scene> 
         shininess: 40.0,
         ..Material::diffuse(Vec3::new(0.8, 0.15, 0.12))
     });
-    let mut rng = seed ^ 0x5EED_0F_BA11;
+    let mut rng = seed ^ 0x005E_ED0F_BA11;
     // splitmix64: a fixed, portable sequence.
     let mut unit = move || {
         rng = rng.wrapping_add(0x9E37_79B9_7F4A_7C15);

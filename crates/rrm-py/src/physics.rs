@@ -1,0 +1,291 @@
+//! `rrm.physics.World`: conversion and errors only; the logic is in rrm_core::physics.
+
+use crate::errors::{floats, to_py, vec3};
+use crate::scene::PyScene;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rrm_core::physics::{BallSpec, Config, Depth, Mode, World};
+use rrm_core::scene::Camera;
+
+fn depth(obj: &Bound<'_, PyAny>) -> PyResult<Depth> {
+    if let Ok(s) = obj.extract::<String>() {
+        return Depth::parse(&s).map_err(to_py);
+    }
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(
+            "depth must be 'auto', 'top' or an int, got a bool",
+        ));
+    }
+    let k: i64 = obj
+        .extract()
+        .map_err(|_| PyTypeError::new_err("depth must be 'auto', 'top' or an int"))?;
+    u32::try_from(k)
+        .map(Depth::Fixed)
+        .map_err(|_| PyValueError::new_err(format!("depth must be >= 0, got {k}")))
+}
+
+fn gaze(obj: &Bound<'_, PyAny>) -> PyResult<(f32, f32)> {
+    let g = floats("gaze", obj, 2)?;
+    Ok((g[0], g[1]))
+}
+
+fn rows<'py>(
+    py: Python<'py>,
+    v: impl Iterator<Item = glam::Vec3>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let r: Vec<Vec<f32>> = v.map(|p| p.to_array().to_vec()).collect();
+    PyArray2::from_vec2(py, &r).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Rigid balls on the static mesh of a scene, stepped by Rapier; outside the fovea each ball
+/// collides with a cut of rrm's BVH instead of the triangles.
+#[pyclass(name = "World", module = "rrm._core")]
+pub struct PyWorld {
+    inner: World,
+}
+
+#[pymethods]
+impl PyWorld {
+    #[new]
+    #[pyo3(signature = (scene, *, mode = "perceptual", depth = None, fovea_deg = None,
+                        margin_deg = None, hysteresis_deg = None, dt = None, skin_m = None,
+                        soft_ccd_m = None, width = 1920, height = 1080, screen_size_m = None,
+                        viewing_distance_m = None))]
+    #[allow(clippy::too_many_arguments)] // one argument per Python keyword
+    fn new(
+        py: Python<'_>,
+        scene: PyScene,
+        mode: &str,
+        depth: Option<Bound<'_, PyAny>>,
+        fovea_deg: Option<f64>,
+        margin_deg: Option<f64>,
+        hysteresis_deg: Option<f64>,
+        dt: Option<f64>,
+        skin_m: Option<f64>,
+        soft_ccd_m: Option<f64>,
+        width: i64,
+        height: i64,
+        screen_size_m: Option<Bound<'_, PyAny>>,
+        viewing_distance_m: Option<f64>,
+    ) -> PyResult<Self> {
+        let mut c = Config {
+            mode: Mode::parse(mode).map_err(to_py)?,
+            ..Config::default()
+        };
+        if let Some(d) = depth {
+            c.depth = self::depth(&d)?;
+        }
+        for (dst, v) in [
+            (&mut c.fovea_deg, fovea_deg),
+            (&mut c.margin_deg, margin_deg),
+            (&mut c.hysteresis_deg, hysteresis_deg),
+            (&mut c.dt, dt),
+            (&mut c.skin_m, skin_m),
+            (&mut c.soft_ccd_m, soft_ccd_m),
+        ] {
+            if let Some(v) = v {
+                *dst = v as f32;
+            }
+        }
+        for (what, v) in [("width", width), ("height", height)] {
+            if !(1..=4096).contains(&v) {
+                return Err(PyValueError::new_err(format!(
+                    "{what} must be in 1..=4096, got {v}"
+                )));
+            }
+        }
+        (c.width, c.height) = (width as u32, height as u32);
+        if let Some(s) = screen_size_m {
+            let v = floats("screen_size_m", &s, 2)?;
+            (c.display.width_m, c.display.height_m) = (v[0], v[1]);
+        }
+        if let Some(d) = viewing_distance_m {
+            c.display.distance_m = d as f32;
+        }
+        let inner = py
+            .detach(|| World::from_scene(&scene.inner, c))
+            .map_err(to_py)?;
+        Ok(PyWorld { inner })
+    }
+
+    /// One step of `dt` with the gaze at `gaze` (image pixels, top-left origin).
+    fn step(&mut self, gaze: &Bound<'_, PyAny>) -> PyResult<()> {
+        let g = self::gaze(gaze)?;
+        self.inner.step(g).map_err(to_py)
+    }
+
+    /// Body centres, (n, 3) float32, in the order of `names`.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        rows(py, self.inner.positions().into_iter())
+    }
+
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.inner.names()
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps()
+    }
+
+    /// The deepest level of the mesh's BVH (its root is 0).
+    #[getter]
+    fn tree_depth(&self) -> u32 {
+        self.inner.tree_depth()
+    }
+
+    /// An upper bound (m) on the gap between the boxes of the cut at `depth` and the true
+    /// surface (perceptual mode only).
+    fn cut_gap(&self, depth: u32) -> PyResult<f32> {
+        self.inner.cut_gap(depth).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "cut gaps exist in perceptual mode for depths 0..={}, got depth {depth}",
+                self.inner.tree_depth()
+            ))
+        })
+    }
+
+    /// Every body measured against the true surface and `gaze`: a dict of arrays, one row per
+    /// body: center, velocity, depth (-1: the exact mesh), eccentricity_deg, limit_deg (acuity
+    /// limit there), surface_m (ball surface to true surface; negative: penetration),
+    /// surface_deg (the same as a visual angle), energy (J), sleeping, on_mesh, switches.
+    fn states<'py>(
+        &self,
+        py: Python<'py>,
+        gaze: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.states(self::gaze(gaze)?).map_err(to_py)?;
+        let d = PyDict::new(py);
+        d.set_item("center", rows(py, s.iter().map(|b| b.center))?)?;
+        d.set_item("velocity", rows(py, s.iter().map(|b| b.velocity))?)?;
+        let col = |f: fn(&rrm_core::physics::BodyState) -> f32| {
+            PyArray1::from_vec(py, s.iter().map(f).collect())
+        };
+        d.set_item("eccentricity_deg", col(|b| b.eccentricity_deg))?;
+        d.set_item("limit_deg", col(|b| b.limit_deg))?;
+        d.set_item("surface_m", col(|b| b.surface_m))?;
+        d.set_item("surface_deg", col(|b| b.surface_deg))?;
+        d.set_item("energy", col(|b| b.energy))?;
+        let depth: Vec<i64> = s.iter().map(|b| b.depth.map_or(-1, i64::from)).collect();
+        d.set_item("depth", PyArray1::from_vec(py, depth))?;
+        d.set_item(
+            "sleeping",
+            PyArray1::from_vec(py, s.iter().map(|b| b.sleeping).collect()),
+        )?;
+        d.set_item(
+            "on_mesh",
+            PyArray1::from_vec(py, s.iter().map(|b| b.on_mesh).collect()),
+        )?;
+        d.set_item(
+            "switches",
+            PyArray1::from_vec(py, s.iter().map(|b| b.switches).collect()),
+        )?;
+        Ok(d)
+    }
+
+    /// The last step's timings (ms) and how many bodies were coarse in it.
+    fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.inner.timing();
+        let d = PyDict::new(py);
+        d.set_item("step_ms", t.step_ms)?;
+        d.set_item("choose_ms", t.choose_ms)?;
+        d.set_item("collision_ms", t.collision_ms)?;
+        d.set_item("coarse_bodies", t.coarse_bodies)?;
+        Ok(d)
+    }
+
+    /// Adds a ball; bad input (a non-finite centre, radius <= 0, a taken name) changes nothing.
+    fn add_ball(&mut self, name: &str, center: &Bound<'_, PyAny>, radius: f64) -> PyResult<()> {
+        let b = BallSpec {
+            name: name.to_string(),
+            center: vec3("center", center)?,
+            radius: radius as f32,
+        };
+        self.inner.add_ball(&b).map_err(to_py)
+    }
+
+    /// Puts body `name` at `center` with `velocity` (no spin), awake.
+    #[pyo3(signature = (name, center, velocity = None))]
+    fn place(
+        &mut self,
+        name: &str,
+        center: &Bound<'_, PyAny>,
+        velocity: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let c = vec3("center", center)?;
+        let v = velocity
+            .map(|v| vec3("velocity", &v))
+            .transpose()?
+            .unwrap_or_default();
+        self.inner.place(name, c, v).map_err(to_py)
+    }
+
+    /// The camera eccentricity is measured through (the renderer's, when it moves).
+    #[pyo3(signature = (eye, target, up = None, fov_deg = None))]
+    fn set_camera(
+        &mut self,
+        eye: &Bound<'_, PyAny>,
+        target: &Bound<'_, PyAny>,
+        up: Option<Bound<'_, PyAny>>,
+        fov_deg: Option<f64>,
+    ) -> PyResult<()> {
+        let cam = Camera {
+            eye: vec3("eye", eye)?,
+            target: vec3("target", target)?,
+            up: up
+                .map(|u| vec3("up", &u))
+                .transpose()?
+                .unwrap_or(glam::Vec3::Y),
+            fov_deg: fov_deg.map_or(40.0, |f| f as f32),
+        };
+        self.inner.set_camera(cam).map_err(to_py)
+    }
+
+    /// The settings: mode, depth, fovea_deg, margin_deg, hysteresis_deg, dt, width, height.
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.config();
+        let d = PyDict::new(py);
+        d.set_item(
+            "mode",
+            if c.mode == Mode::Exact {
+                "exact"
+            } else {
+                "perceptual"
+            },
+        )?;
+        match c.depth {
+            Depth::Auto => d.set_item("depth", "auto")?,
+            Depth::Fixed(k) => d.set_item("depth", k)?,
+        }
+        d.set_item("fovea_deg", c.fovea_deg)?;
+        d.set_item("margin_deg", c.margin_deg)?;
+        d.set_item("hysteresis_deg", c.hysteresis_deg)?;
+        d.set_item("dt", c.dt)?;
+        d.set_item("skin_m", c.skin_m)?;
+        d.set_item("soft_ccd_m", c.soft_ccd_m)?;
+        d.set_item("angular_damping", rrm_core::physics::ANGULAR_DAMPING)?;
+        d.set_item("width", c.width)?;
+        d.set_item("height", c.height)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let c = self.inner.config();
+        format!(
+            "World(bodies={}, mode={:?}, depth={:?}, steps={})",
+            self.inner.len(),
+            c.mode,
+            c.depth,
+            self.inner.steps()
+        )
+    }
+}

@@ -1,0 +1,214 @@
+"""`rrm bench-physics`: the paper's physics scene (50 balls on the bunny) stepped side by side
+with exact collisions, with perceptual ones, and in pybullet, under one synthetic gaze trace.
+
+Every step runs the three worlds one after the other with the same gaze, so machine noise hits
+all three alike; times are means over the steps (the paper averaged 1000 frames). The errors are
+measured against the true surface: penetration (any body), the resting gap of peripheral bodies
+(coarse, touching the mesh's stand-in, slower than REST_SPEED), and the divergence of the
+perceptual run's positions from the exact run's.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import gaze, physics, scenes
+from ._extras import require
+
+DT = 1.0 / 60.0
+# A body slower than this (m/s) counts as resting: a ball rolling at 5 cm/s moves under a
+# millimetre per step.
+REST_SPEED = 0.05
+KEYS = (
+    "bodies",
+    "triangles",
+    "exact_ms",
+    "perceptual_ms",
+    "speedup",
+    "pybullet_ms",
+    "coarse_fraction",
+    "max_penetration_m",
+    "mean_gap_m",
+    "max_gap_deg",
+    "rms_divergence_m",
+    "mesh_share",
+    "mesh_speedup",
+)
+
+
+class PyBulletScene:
+    """The same scene in pybullet: the mesh as GEOM_MESH with GEOM_FORCE_CONCAVE_TRIMESH, the
+    floor as a static box, the balls with Rapier's mass (density 1), friction, damping and dt.
+    Solvers keep their defaults (Rapier 4 iterations, pybullet's own)."""
+
+    def __init__(self, scene, angular_damping: float, dt: float = DT):
+        pb = require("pybullet", "the pybullet comparison (rrm bench-physics)")
+        self.pb = pb
+        self.client = pb.connect(pb.DIRECT)
+        c = self.client
+        pb.setGravity(0, -9.81, 0, physicsClientId=c)
+        pb.setTimeStep(dt, physicsClientId=c)
+        m = scene.mesh
+        shape = pb.createCollisionShape(
+            pb.GEOM_MESH,
+            vertices=m.vertices.astype(float).tolist(),
+            indices=m.faces.astype(int).ravel().tolist(),
+            flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+            physicsClientId=c,
+        )
+        pb.createMultiBody(0, shape, physicsClientId=c)
+        floor = pb.createCollisionShape(
+            pb.GEOM_BOX, halfExtents=[8.0, 0.05, 8.0], physicsClientId=c
+        )
+        pb.createMultiBody(0, floor, basePosition=[0, -0.05, 0], physicsClientId=c)
+        self.bodies = []
+        for _, center, radius in scene.spheres:
+            s = pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius, physicsClientId=c)
+            mass = 4.0 / 3.0 * math.pi * radius**3
+            b = pb.createMultiBody(mass, s, basePosition=list(center), physicsClientId=c)
+            pb.changeDynamics(
+                b,
+                -1,
+                lateralFriction=0.5,
+                restitution=0.0,
+                linearDamping=0.0,
+                angularDamping=angular_damping,
+                physicsClientId=c,
+            )
+            self.bodies.append(b)
+
+    def step(self) -> float:
+        t0 = time.perf_counter()
+        self.pb.stepSimulation(physicsClientId=self.client)
+        return (time.perf_counter() - t0) * 1e3
+
+    def close(self) -> None:
+        self.pb.disconnect(physicsClientId=self.client)
+
+
+def measure(
+    bodies: int = 50,
+    triangles: int = 5000,
+    depth: str | int = "auto",
+    steps: int = 1000,
+    seed: int = 0,
+    pybullet: bool = True,
+) -> dict:
+    """One record of the benchmark for one mesh size (see KEYS)."""
+    scene = scenes.bunny_rain(bodies=bodies, triangles=triangles, seed=seed)
+    exact = physics.World(scene, mode="exact")
+    perc = physics.World(scene, mode="perceptual", depth=depth)
+    pb = PyBulletScene(scene, perc.config["angular_damping"]) if pybullet else None
+    w, h = perc.config["width"], perc.config["height"]
+    tr = gaze.synthetic_trace(steps * DT + 1.0, 1.0 / DT, width=w, height=h, seed=seed)
+    gx = np.clip(tr["x"][:steps], 0, w - 1)
+    gy = np.clip(tr["y"][:steps], 0, h - 1)
+    t_exact, t_perc, t_pb = [], [], []
+    cd_exact, cd_perc, t_choose = [], [], []
+    coarse = 0
+    max_pen = 0.0
+    gaps_m, gaps_deg, below = [], [], []
+    sq_div = 0.0
+    for k in range(steps):
+        g = (float(gx[k]), float(gy[k]))
+        exact.step(g)
+        te = exact.timing()
+        perc.step(g)
+        tp = perc.timing()
+        if pb is not None:
+            t_pb.append(pb.step())
+        t_exact.append(te["step_ms"])
+        t_perc.append(tp["step_ms"])
+        cd_exact.append(te["collision_ms"])
+        cd_perc.append(tp["collision_ms"] + tp["choose_ms"])
+        t_choose.append(tp["choose_ms"])
+        coarse += tp["coarse_bodies"]
+        se, sp = exact.states(g), perc.states(g)
+        max_pen = max(max_pen, float(-se["surface_m"].min()), float(-sp["surface_m"].min()))
+        rest = (
+            (sp["depth"] >= 0)
+            & sp["on_mesh"]
+            & (np.linalg.norm(sp["velocity"], axis=1) < REST_SPEED)
+        )
+        gaps_m.extend(sp["surface_m"][rest].tolist())
+        gaps_deg.extend(sp["surface_deg"][rest].tolist())
+        below.extend((sp["surface_deg"][rest] <= sp["limit_deg"][rest]).tolist())
+        sq_div += float(((se["center"] - sp["center"]) ** 2).sum(axis=1).mean())
+    if pb is not None:
+        pb.close()
+    e_ms, p_ms = float(np.mean(t_exact)), float(np.mean(t_perc))
+    share = float(np.mean(cd_exact)) / e_ms
+    return {
+        "bodies": bodies,
+        "triangles": triangles,
+        "depth": depth,
+        "steps": steps,
+        "exact_ms": e_ms,
+        "perceptual_ms": p_ms,
+        "speedup": e_ms / p_ms,
+        "pybullet_ms": float(np.mean(t_pb)) if t_pb else None,
+        "coarse_fraction": coarse / (steps * bodies),
+        "max_penetration_m": max(max_pen, 0.0),
+        "mean_gap_m": float(np.mean(gaps_m)) if gaps_m else 0.0,
+        "max_gap_m": float(np.max(gaps_m)) if gaps_m else 0.0,
+        "max_gap_deg": float(np.max(gaps_deg)) if gaps_deg else 0.0,
+        "resting_peripheral_body_steps": len(gaps_m),
+        "gap_below_acuity_fraction": float(np.mean(below)) if below else 1.0,
+        "rms_divergence_m": math.sqrt(sq_div / steps),
+        "mesh_share": share,
+        "mesh_speedup": float(np.mean(cd_exact)) / float(np.mean(cd_perc)),
+        "choose_ms": float(np.mean(t_choose)),
+        "tree_depth": perc.tree_depth,
+    }
+
+
+def _row(r: dict) -> str:
+    pb = f"{r['pybullet_ms']:8.3f}" if r["pybullet_ms"] is not None else "       -"
+    return (
+        f"{r['triangles']:>9,} {r['exact_ms']:8.3f} {r['perceptual_ms']:8.3f} {r['speedup']:6.2f}x"
+        f" {pb} {r['coarse_fraction']:7.1%} {r['max_penetration_m'] * 1e3:8.3f}"
+        f" {r['mean_gap_m'] * 1e3:7.2f} {r['max_gap_m'] * 1e3:7.2f} {r['max_gap_deg']:7.3f}"
+        f" {r['gap_below_acuity_fraction']:6.1%} {r['rms_divergence_m'] * 1e3:7.1f}"
+        f" {r['mesh_share']:6.1%} {r['mesh_speedup']:6.2f}x"
+    )
+
+
+def run_bench_physics(
+    bodies: int = 50,
+    triangles: tuple[int, ...] = (5000, 69451),
+    depth: str | int = "auto",
+    steps: int = 1000,
+    json_path: str | None = None,
+    pybullet: bool = True,
+    seed: int = 0,
+) -> list[dict]:
+    print(
+        f"rrm bench-physics: {bodies} balls on the bunny, {steps} steps at dt = 1/60, "
+        f"depth={depth}, synthetic gaze; times are means per step (ms)",
+        flush=True,
+    )
+    print(
+        "triangles    exact   percep speedup pybullet  coarse  pen(mm) gap(mm) max(mm)"
+        "  max(deg) <acuity div(mm)  cd%   cd-speedup"
+    )
+    out = []
+    for n in triangles:
+        r = measure(bodies, n, depth, steps, seed, pybullet)
+        out.append(r)
+        print(_row(r), flush=True)
+    print(
+        "exact/percep: Rapier step with exact / perceptual collisions (the choice included); "
+        "gap: resting peripheral bodies above the true surface; <acuity: share of those below "
+        "the acuity limit; div: RMS distance between the two runs' bodies; cd%: collision "
+        "detection's share of the exact step, cd-speedup: of that part alone (choice included)."
+    )
+    if json_path:
+        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(json_path).write_text(json.dumps(out, indent=2) + "\n")
+        print(f"wrote {json_path}")
+    return out

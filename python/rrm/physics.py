@@ -1,0 +1,39 @@
+"""Perceptual collision detection: rigid balls on a static mesh, stepped by Rapier.
+
+Each step every ball collides with exactly one representation of the mesh, chosen from its
+eccentricity on the display from the current gaze: the exact triangles inside the fovea plus a
+margin, a cut of rrm's BVH (its boxes, one compound collider) outside, with hysteresis.
+``depth="auto"`` picks per ball the shallowest cut whose gap under it is below the acuity limit
+at its eccentricity; ``"top"`` (the paper's choice, depth 0) or an integer fixes it.
+
+    scene = rrm.scenes.bunny_rain(bodies=50)
+    world = rrm.physics.World(scene, depth="auto")
+    r = rrm.Renderer(scene, 960, 540)
+    for _ in range(120):
+        world.step(gaze)
+        rrm.physics.sync(world, r)
+        img = r.step()
+"""
+
+from __future__ import annotations
+
+from ._core import World
+
+# The acuity model (rrm-core physics/acuity.rs): MAR(e) = OMEGA0_DEG + SLOPE * e degrees
+# (Guenter et al. 2012).
+OMEGA0_DEG = 1.0 / 48.0
+SLOPE = 0.022
+
+
+def mar_deg(eccentricity_deg: float) -> float:
+    """The acuity limit (minimum angle of resolution, degrees) at an eccentricity."""
+    return OMEGA0_DEG + SLOPE * max(eccentricity_deg, 0.0)
+
+
+def sync(world: World, renderer) -> None:
+    """Moves the renderer's spheres to the world's bodies (same names) for the next frame."""
+    for name, c in zip(world.names, world.positions, strict=True):
+        renderer.set_object(name, center=c)
+
+
+__all__ = ["OMEGA0_DEG", "SLOPE", "World", "mar_deg", "sync"]

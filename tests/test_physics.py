@@ -1,0 +1,301 @@
+"""Perceptual collision detection (rrm.physics) on the Stanford bunny (skipped where the shared
+models are absent) and on a bumpy closed surface made here: real Rapier steps, no mocks."""
+
+import math
+
+import numpy as np
+import pytest
+import rrm
+import trimesh
+from conftest import shared_model
+
+RADIUS = 0.04  # rrm's bunny-rain ball radius (m)
+AWAY = (-5000.0, -5000.0)  # a gaze far off the image: every body is peripheral
+W, H = 1920, 1080
+
+
+def bumpy_mesh() -> rrm.Mesh:
+    """A closed, bumpy surface: an icosphere whose radius is modulated, so faces, edges and
+    vertices point every way (concave edges included)."""
+    s = trimesh.creation.icosphere(subdivisions=3)
+    v = s.vertices * (1.0 + 0.12 * np.sin(5 * s.vertices[:, :1]) * np.cos(4 * s.vertices[:, 2:]))
+    return rrm.Mesh(v, s.faces)
+
+
+def bunny_mesh() -> rrm.Mesh:
+    return rrm.load_mesh(shared_model("stanford-bunny-5k.obj")).capped()
+
+
+@pytest.fixture(params=["bumpy", "bunny"])
+def mesh(request) -> rrm.Mesh:
+    return bumpy_mesh() if request.param == "bumpy" else bunny_mesh()
+
+
+def drop_targets(scene: rrm.Scene, per_kind: int = 10) -> np.ndarray:
+    """Upward-facing vertices, edge midpoints and face centroids of the scene's (world-space)
+    mesh, spread over it: `per_kind` of each, at least 3 ball radii apart."""
+    m = scene.mesh
+    v, f = m.vertices.astype(np.float64), m.faces.astype(np.int64)
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    up = n[:, 1] / np.linalg.norm(n, axis=1) > 0.6
+    faces = f[up]
+    kinds = [v[faces[:, 0]], 0.5 * (v[faces[:, 0]] + v[faces[:, 1]]), v[faces].mean(axis=1)]
+    out: list[np.ndarray] = []
+    rng = np.random.default_rng(0)
+    for pts in kinds:
+        # Only points open to the sky: a ball dropped over one under an overhang would start
+        # inside the mesh.
+        up = np.tile([0.0, 1.0, 0.0], (len(pts), 1))
+        hit = rrm.trace_reference(m, pts + up * 1e-3, up, brute_force=True)["prim"]
+        pts = pts[hit < 0]
+        taken = 0
+        for p in pts[rng.permutation(len(pts))]:
+            if all(np.linalg.norm(p - q) > 3 * RADIUS for q in out):
+                out.append(p)
+                taken += 1
+                if taken == per_kind:
+                    break
+    return np.array(out)
+
+
+def world_with_drops(mesh: rrm.Mesh, **kw) -> rrm.physics.World:
+    """A world over `mesh` on the floor with balls held 0.25 m over its drop targets (those
+    whose ball starts clear of the surface: one near a wall would start overlapping it)."""
+    scene = rrm.Scene.mesh_rain(mesh, 1, 0)
+    starts = drop_targets(scene) + (0, 0.25, 0)
+    probe = rrm.physics.World(scene, mode="exact")
+    for i, p in enumerate(starts):
+        probe.add_ball(f"drop{i}", p, RADIUS)
+    clear = probe.states(AWAY)["surface_m"][1:] > 0.01
+    w = rrm.physics.World(scene, **kw)
+    for i, p in enumerate(starts[clear]):
+        w.add_ball(f"drop{i}", p, RADIUS)
+    w.place("ball0", (3.0, 1.0, 3.0))  # the scene's own ball: out of the way, on the floor
+    return w
+
+
+@pytest.mark.parametrize("kw", [{"mode": "exact"}, {"depth": "top"}, {"depth": "auto"}])
+def test_no_body_penetrates_the_true_surface(mesh, kw):
+    w = world_with_drops(mesh, **kw)
+    worst = worst_coarse = 0.0
+    touched = 0
+    for _ in range(100):
+        w.step(AWAY)
+        s = w.states(AWAY)
+        worst = max(worst, float(-s["surface_m"].min()))
+        coarse = s["depth"] >= 0
+        if coarse.any():
+            worst_coarse = max(worst_coarse, float(-s["surface_m"][coarse].min()))
+        touched = max(touched, int(s["on_mesh"].sum()))
+    assert touched >= 10, "balls landed on the mesh (or its stand-in)"
+    # Resting contacts sink by up to Rapier's allowed error (1 mm) into the 2 mm skin, so they
+    # stay above the surface; 1e-4 m is the f32 noise of the distance query at 1 m.
+    # Coarse bounds contain the mesh: a ball colliding with a cut never reaches the true
+    # surface (1e-4 m: f32 noise of the distance query at 1 m).
+    assert worst_coarse <= 1e-4, f"{kw}: a coarse ball sank {worst_coarse * 1e3:.3f} mm"
+    # Exact contacts (also balls dropped inside the root's box, which may not coarsen while
+    # they overlap it) are computed once per step and linearised: an impact or a fast roll
+    # over concave curvature sinks for a step or two, mostly into the 3 mm skin (Rapier's
+    # resting error is 1 mm). 1.5 mm bounds what reaches the true surface: 0.45 mm measured
+    # on the bumpy surface, 1.2 mm on the bunny.
+    assert worst <= 1.5e-3, f"{kw}: a ball sank {worst * 1e3:.3f} mm into the surface"
+
+
+def test_auto_keeps_every_resting_gap_below_the_acuity_limit(mesh):
+    # The bunny-rain scene with the gaze in the image's corner (the mesh 15-35 degrees out) and
+    # off the image (70-90 degrees: shallow cuts; balls roll off the bumpy sphere otherwise).
+    ratios, depths = [], []
+    for gaze in [(0.0, 0.0), AWAY]:
+        w = rrm.physics.World(rrm.Scene.mesh_rain(mesh, 50, 0), depth="auto")
+        for k in range(300):
+            w.step(gaze)
+            if k < 100:
+                continue
+            s = w.states(gaze)
+            v = np.linalg.norm(s["velocity"], axis=1)
+            rest = (s["depth"] >= 0) & s["on_mesh"] & (v < 0.05)
+            assert (s["surface_m"][rest] >= 0).all(), "resting above the true surface"
+            ratios.extend((s["surface_deg"][rest] / s["limit_deg"][rest]).tolist())
+            depths.extend(s["depth"][rest].tolist())
+    assert len(ratios) >= 100, "balls rest on coarse cuts (body-steps)"
+    # The gap bound the choice uses is sound (a sampled 1-Lipschitz bound plus its cell
+    # radius); 2% covers the body having rolled since the choice was made.
+    assert max(ratios) <= 1.02, f"gaps up to {max(ratios):.2f}x the acuity limit"
+    assert min(depths) < w.tree_depth, "not trivially the deepest cut"
+
+
+def pixel_of_body0(w: rrm.physics.World) -> tuple[float, float]:
+    """Where body 0 is in the image: the gaze at which its eccentricity is smallest (pattern
+    search; eccentricity is convex enough around a point for it)."""
+    x, y, step = W / 2, H / 2, 256.0
+    best = w.states((x, y))["eccentricity_deg"][0]
+    while step > 0.01:
+        moved = False
+        for dx, dy in ((step, 0), (-step, 0), (0, step), (0, -step)):
+            e = w.states((x + dx, y + dy))["eccentricity_deg"][0]
+            if e < best:
+                best, x, y, moved = e, x + dx, y + dy, True
+        if not moved:
+            step /= 2
+    assert best < 0.01
+    return x, y
+
+
+def boundary_gaze(w: rrm.physics.World) -> tuple[float, float]:
+    """A gaze on body 0's image row at exactly the fovea + margin eccentricity (bisection)."""
+    c = w.config
+    boundary = c["fovea_deg"] + c["margin_deg"]
+    px = pixel_of_body0(w)
+    lo, hi = px[0], px[0] + 1500.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        ecc = w.states((mid, px[1]))["eccentricity_deg"][0]
+        lo, hi = (mid, hi) if ecc < boundary else (lo, mid)
+    return lo, px[1]
+
+
+@pytest.mark.parametrize("hysteresis", [1.0, 0.0])
+def test_a_body_on_the_fovea_boundary_does_not_flicker(hysteresis):
+    # A ball resting on the floor beside the mesh; the gaze jitters across the boundary.
+    scene = rrm.Scene.mesh_rain(bumpy_mesh(), 1, 0)
+    w = rrm.physics.World(scene, depth="top", hysteresis_deg=hysteresis)
+    w.place("ball0", (-0.8, RADIUS, 0.5))
+    for _ in range(30):
+        w.step(AWAY)
+    g = boundary_gaze(w)
+    # 0.3 degrees either side: about 11 pixels at 1080p on the default 24-inch display.
+    jitter = 0.3 * W / (2 * math.degrees(math.atan(0.5 * 0.531 / 0.6)))
+    depths = []
+    for k in range(60):
+        gk = (g[0] + (jitter if k % 2 else -jitter), g[1])
+        w.step(gk)
+        depths.append(int(w.states(gk)["depth"][0]))
+    switches = sum(a != b for a, b in zip(depths, depths[1:], strict=False))
+    if hysteresis > 0:
+        assert switches <= 1, f"{switches} switches inside the band"
+    else:
+        assert switches >= 50, "without a band it switches every step (the test can fail)"
+
+
+def test_a_body_entering_the_fovea_settles_without_gaining_energy(mesh):
+    scene = rrm.Scene.mesh_rain(mesh, 1, 0)
+    w = rrm.physics.World(scene, depth="top")
+    # At rest on the top face of the root's box (the mesh stands 1 tall, so the face is at
+    # y = 1), over a point of the surface well below it.
+    low = next(p for p in drop_targets(scene) if 0.5 < p[1] < 0.75)
+    w.place("ball0", (low[0], 1.2, low[2]))
+    for _ in range(120):
+        w.step(AWAY)
+    s0 = w.states(AWAY)
+    assert s0["depth"][0] == 0 and s0["on_mesh"][0], "at rest on the root's box"
+    assert np.linalg.norm(s0["velocity"][0]) < 0.05 and s0["surface_m"][0] > 0.1
+    e0, gap0 = float(s0["energy"][0]), float(s0["surface_m"][0])
+    gaze = pixel_of_body0(w)
+    energies, velocities, surface = [], [s0["velocity"][0]], []
+    for k in range(180):
+        w.step(gaze)
+        s = w.states(gaze)
+        if k == 0:
+            assert s["depth"][0] == -1, "exact from the step the gaze lands on it"
+        energies.append(float(s["energy"][0]))
+        velocities.append(s["velocity"][0])
+        surface.append(float(s["surface_m"][0]))
+    mass = 4 / 3 * math.pi * RADIUS**3
+    # Never above its energy at rest on the box, to 1e-3 m of height (solver noise); being
+    # pushed out of a box would add the box's whole penetration depth.
+    assert max(energies) <= e0 + mass * 9.81 * 1e-3, (e0, max(energies))
+    # No kick at the switch: while it falls through the gap, each step changes its velocity
+    # by gravity alone (g dt; 1e-3 m/s for the solver), until it reaches the surface.
+    steps_to_fall = int(math.sqrt(2 * gap0 / 9.81) / (1 / 60))
+    for a, b in zip(velocities[:steps_to_fall], velocities[1:steps_to_fall], strict=False):
+        assert np.linalg.norm(b - a) <= 9.81 / 60 + 1e-3, (a, b)
+    assert min(surface) < 0.1 * gap0, "it came down from the box onto the true surface"
+
+
+def test_exact_mode_is_bitwise_deterministic(mesh):
+    scene = rrm.Scene.mesh_rain(mesh, 20, 3)
+
+    def run():
+        w = rrm.physics.World(scene, mode="exact")
+        for _ in range(150):
+            w.step((W / 2, H / 2))
+        return w.positions
+
+    a, b = run(), run()
+    assert a.tobytes() == b.tobytes()
+    start = np.array([c for _, c, _ in scene.spheres])
+    assert np.linalg.norm(a - start, axis=1).max() > 0.3, "the balls moved"
+
+
+def test_bad_input_raises_and_changes_nothing():
+    scene = rrm.Scene.mesh_rain(bumpy_mesh(), 2, 0)
+    w = rrm.physics.World(scene)
+    w.step((W / 2, H / 2))
+    before = (w.positions.copy(), w.steps, len(w))
+    with pytest.raises(ValueError, match="finite"):
+        w.add_ball("x", (math.nan, 0, 0), 0.1)
+    with pytest.raises(ValueError, match="finite"):
+        w.add_ball("x", (0, math.inf, 0), 0.1)
+    with pytest.raises(ValueError, match="radius"):
+        w.add_ball("x", (0, 1, 0), 0.0)
+    with pytest.raises(ValueError, match="radius"):
+        w.add_ball("x", (0, 1, 0), -1.0)
+    with pytest.raises(ValueError, match="already"):
+        w.add_ball("ball0", (0, 1, 0), 0.1)
+    with pytest.raises(ValueError, match="finite"):
+        w.step((math.nan, 0.0))
+    with pytest.raises(TypeError):
+        w.step("centre")
+    with pytest.raises(ValueError, match="finite"):
+        w.place("ball0", (math.inf, 0, 0))
+    with pytest.raises(ValueError, match="no body"):
+        w.place("nope", (0, 1, 0))
+    assert (w.positions.tobytes(), w.steps, len(w)) == (before[0].tobytes(), *before[1:])
+
+    with pytest.raises(ValueError, match="bodies"):
+        rrm.Scene.mesh_rain(bumpy_mesh(), 0, 0)
+    with pytest.raises(ValueError, match="no bodies"):
+        rrm.physics.World(rrm.scenes.mesh(bumpy_mesh()))
+    with pytest.raises(ValueError, match="deeper"):
+        rrm.physics.World(scene, depth=w.tree_depth + 1)
+    with pytest.raises(ValueError, match="depth"):
+        rrm.physics.World(scene, depth=-1)
+    with pytest.raises(ValueError, match="depth"):
+        rrm.physics.World(scene, depth="deep")
+    with pytest.raises(TypeError, match="depth"):
+        rrm.physics.World(scene, depth=1.5)
+    with pytest.raises(ValueError, match="mode"):
+        rrm.physics.World(scene, mode="fast")
+    with pytest.raises(ValueError, match="fovea_deg"):
+        rrm.physics.World(scene, fovea_deg=math.nan)
+    m = bumpy_mesh()
+    holed = rrm.Mesh(m.vertices, m.faces[1:])
+    assert m.is_closed and not holed.is_closed
+    with pytest.raises(ValueError, match="not closed"):
+        rrm.physics.World(rrm.Scene.mesh_rain(holed, 1, 0))
+    assert holed.capped().is_closed
+
+
+def test_the_bunny_needs_capping_and_bunny_rain_caps_it():
+    raw = rrm.load_mesh(shared_model("stanford-bunny-5k.obj"))
+    assert not raw.is_closed, "the scanned bunny has holes in its base"
+    with pytest.raises(ValueError, match="not closed"):
+        rrm.physics.World(rrm.Scene.mesh_rain(raw, 1, 0))
+    s = rrm.scenes.bunny_rain(bodies=50, seed=0)
+    assert s.mesh.is_closed and len(s.spheres) == 50
+    assert s.objects[:2] == ["ball0", "ball1"]
+
+
+def test_bodies_are_rendered_where_the_world_puts_them():
+    # 50 spheres reach the shaders (the sphere limit was 16) and follow the world.
+    scene = rrm.Scene.mesh_rain(bumpy_mesh(), 50, 1)
+    w = rrm.physics.World(scene, width=160, height=96)
+    r = rrm.Renderer(scene, 160, 96, device="auto")
+    first = r.render_full()
+    for _ in range(60):
+        w.step((80.0, 48.0))
+    rrm.physics.sync(w, r)
+    moved = r.render_full()
+    assert (first != moved).any(axis=-1).mean() > 0.01, "the balls fell in the image"
+    r.set_object("ball49", center=(50.0, 50.0, 50.0))
+    assert (r.render_full() != moved).any(), "the 50th sphere is drawn"
