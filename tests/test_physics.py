@@ -1,6 +1,7 @@
 """Perceptual collision detection (rrm.physics) on the Stanford bunny (skipped where the shared
 models are absent) and on a bumpy closed surface made here: real Rapier steps, no mocks."""
 
+import json
 import math
 
 import numpy as np
@@ -299,3 +300,27 @@ def test_bodies_are_rendered_where_the_world_puts_them():
     assert (first != moved).any(axis=-1).mean() > 0.01, "the balls fell in the image"
     r.set_object("ball49", center=(50.0, 50.0, 50.0))
     assert (r.render_full() != moved).any(), "the 50th sphere is drawn"
+
+
+def test_bench_physics_writes_every_key(tmp_path):
+    shared_model("stanford-bunny-5k.obj")
+    from rrm.bench_physics import KEYS, run_bench_physics
+
+    out = tmp_path / "physics.json"
+    # A few steps: the command's plumbing, not its figures (those are in BENCHMARKS.md).
+    run_bench_physics(
+        bodies=5, triangles=(5000,), depth="top", steps=5, json_path=str(out), pybullet=False
+    )
+    (rec,) = json.loads(out.read_text())
+    assert set(KEYS) <= set(rec)
+    assert rec["bodies"] == 5 and rec["triangles"] == 5000 and rec["pybullet_ms"] is None
+    assert rec["exact_ms"] > 0 and rec["perceptual_ms"] > 0
+    assert 0.0 <= rec["coarse_fraction"] <= 1.0
+
+
+def test_demo_physics_writes_frames(tmp_path):
+    shared_model("stanford-bunny-5k.obj")
+    from rrm.demo_physics import run_demo_physics
+
+    out = run_demo_physics(str(tmp_path), 96, 64, frames=4, every=2)
+    assert sorted(p.name for p in out.iterdir()) == ["frame_002.png", "frame_004.png"]

@@ -19,15 +19,8 @@ from __future__ import annotations
 
 from ._core import World
 
-# The acuity model (rrm-core physics/acuity.rs): MAR(e) = OMEGA0_DEG + SLOPE * e degrees
-# (Guenter et al. 2012).
-OMEGA0_DEG = 1.0 / 48.0
-SLOPE = 0.022
-
-
-def mar_deg(eccentricity_deg: float) -> float:
-    """The acuity limit (minimum angle of resolution, degrees) at an eccentricity."""
-    return OMEGA0_DEG + SLOPE * max(eccentricity_deg, 0.0)
+# The acuity limit at each body's eccentricity (rrm-core physics/acuity.rs: MAR = 1/48 deg +
+# 0.022 x eccentricity, Guenter et al. 2012) is in World.states()["limit_deg"].
 
 
 def sync(world: World, renderer) -> None:
@@ -36,4 +29,4 @@ def sync(world: World, renderer) -> None:
         renderer.set_object(name, center=c)
 
 
-__all__ = ["OMEGA0_DEG", "SLOPE", "World", "mar_deg", "sync"]
+__all__ = ["World", "sync"]

@@ -239,9 +239,14 @@ fn a_body_that_enters_the_fovea_settles_without_gaining_energy() {
     let base = scene_with(&[]);
     // A ball at rest on the top face of the root's box (depth 0, the paper's "top"), over a
     // point of the surface well below it: the stood mesh is 1 tall, its box's top at y = 1.
-    let low = targets(&base)
-        .into_iter()
-        .find(|p| (0.5..0.75).contains(&p.y))
+    let m = &base.meshes[0].mesh;
+    let low = (0..m.triangle_count())
+        .map(|k| m.triangle(k))
+        .find(|[a, b, c]| {
+            let centre = (*a + *b + *c) / 3.0;
+            (*b - *a).cross(*c - *a).normalize().y > 0.5 && (0.5..0.75).contains(&centre.y)
+        })
+        .map(|t| t.iter().sum::<Vec3>() / 3.0)
         .expect("an upward-facing point half way up");
     let mut w = World::from_scene(
         &scene_with(&[Vec3::new(low.x, 1.2, low.z)]),
