@@ -89,6 +89,16 @@ def lumpy_mirror(nu: int = 96, nv: int = 32, depth: int = 2) -> Scene:
     return Scene.mesh_mirror(Mesh.lumpy_torus(nu, nv), depth)
 
 
+def bunny_rain(
+    bodies: int = 50, triangles: int = 5000, seed: int = 0, path: str | os.PathLike | None = None
+) -> Scene:
+    """The paper's physics scene: ``bodies`` balls held above the bunny on the floor, random for
+    ``seed``, to be dropped by :class:`rrm.physics.World`. The holes in the bunny's base are
+    capped (``Mesh.capped()``): physics needs a closed surface, and the rendered mesh is the same
+    one."""
+    return Scene.mesh_rain(bunny_mesh(path, triangles).capped(), bodies, seed)
+
+
 def mesh(m: Mesh) -> Scene:
     """Any mesh on the textured floor, scaled to stand 1 unit tall."""
     return Scene.mesh_floor(m)
@@ -101,6 +111,7 @@ __all__ = [
     "bunny_mirror",
     "lumpy",
     "lumpy_mirror",
+    "bunny_rain",
     "mesh",
     "models_dir",
     "shared_dir",

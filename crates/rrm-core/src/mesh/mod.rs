@@ -3,6 +3,7 @@
 
 pub mod obj;
 pub mod procedural;
+mod topology;
 
 use crate::error::{invalid, Result};
 use glam::Vec3;
