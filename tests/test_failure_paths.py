@@ -138,6 +138,7 @@ def hide(monkeypatch, *modules):
         ("flip_evaluator", ["eval", "--quick"], "eval"),
         ("matplotlib", ["eval", "--quick"], "eval"),
         ("embreex", ["bench-mesh", "--triangles", "1000", "--size", "32x24"], "bench"),
+        ("pybullet", ["bench-physics", "--steps", "2", "--triangles", "5000"], "bench"),
     ],
 )
 def test_a_missing_extra_is_one_line_and_status_2(

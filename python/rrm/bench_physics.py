@@ -187,6 +187,8 @@ def run_bench_physics(
     pybullet: bool = True,
     seed: int = 0,
 ) -> list[dict]:
+    if pybullet:  # fail before minutes of stepping, not at the first comparison
+        require("pybullet", "the pybullet comparison (rrm bench-physics; --no-pybullet skips it)")
     print(
         f"rrm bench-physics: {bodies} balls on the bunny, {steps} steps at dt = 1/60, "
         f"depth={depth}, synthetic gaze; times are means per step (ms)",
