@@ -2,18 +2,18 @@
 
 import numpy as np
 import rrm
-import trimesh
 
 r = rrm.Renderer(rrm.scenes.whitted(depth=2), width=160, height=96)
 r.configure(group=(3, 4), fovea_deg=5.0)
 r.set_gaze(80.0, 48.0)
 frames = [r.step() for _ in range(12)]
 assert frames[-1].shape == (96, 160, 4) and (frames[-1] == r.render_full()).all()
-ball = trimesh.creation.icosphere(subdivisions=3)  # radius 1 at the origin
-m = rrm.Mesh(ball.vertices, ball.faces)
-o = np.tile([0.0, 0.0, -3.0], (1000, 1))
-d = np.c_[np.linspace(-0.2, 0.2, 1000), np.zeros(1000), np.ones(1000)]
-hits = rrm.trace(m, o, d)
-# Every ray hits the near side of the ball, 2 to 2.1 ray lengths out (facets sit inside it).
-assert (hits["prim"] >= 0).all() and ((hits["t"] > 1.99) & (hits["t"] < 2.1)).all()
-print(f"wheel API: 12 RRM frames equal render_full(); {len(o)} rays hit the ball ({r.adapter})")
+# A mesh made with numpy: the octahedron |x| + |y| + |z| = 1.
+v = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float32)
+f = np.array([[a, b, c] for a in (0, 1) for b in (2, 3) for c in (4, 5)])
+s = np.linspace(-0.2, 0.2, 1000)
+o, d = np.tile([0.0, 0.0, -3.0], (1000, 1)), np.c_[s, np.zeros(1000), np.ones(1000)]
+hits = rrm.trace(rrm.Mesh(v, f), o, d)
+# The ray (s t, 0, t - 3) meets the near faces where |s| t + 3 - t = 1: t = 2 / (1 - |s|).
+np.testing.assert_allclose(hits["t"], 2 / (1 - np.abs(s)), rtol=1e-5)
+print(f"wheel API: 12 RRM frames equal render_full(); {len(o)} rays hit exactly ({r.adapter})")
