@@ -283,7 +283,9 @@ impl PyRenderer {
         readback: bool,
     ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
         let (size, out) = self
-            .with(py, |r| Ok::<_, rrm_core::Error>((r.size(), r.step(readback)?)))
+            .with(py, |r| {
+                Ok::<_, rrm_core::Error>((r.size(), r.step(readback)?))
+            })
             .map_err(to_py)?;
         out.map(|v| self.image(py, size, v)).transpose()
     }
