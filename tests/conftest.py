@@ -12,10 +12,8 @@ W, H = 160, 96
 # CI sets this: there a missing shared file is a failure, never a skip.
 REQUIRE_SHARED = os.environ.get("RRM_REQUIRE_SHARED") == "1"
 # Scenes whose mesh is a file of the shared data (the others need none).
-SHARED_SCENES = {
-    "bunny": "models/stanford-bunny-5k.obj",
-    "bunny-mirror": "models/stanford-bunny-5k.obj",
-}
+BUNNY_5K = "models/stanford-bunny-5k.obj"
+SHARED_SCENES = {"bunny": BUNNY_5K, "bunny-mirror": BUNNY_5K}
 
 
 def shared_file(rel: str) -> Path:
