@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rrm
+import rrm.gaze
 
 # Small images keep the suite fast on lavapipe; the schedule logic is size-independent.
 W, H = 160, 96
@@ -99,3 +100,41 @@ def block_map(r: rrm.Renderer, refreshed: np.ndarray) -> np.ndarray:
     off_any = (blocks == 0).any(-1)
     assert not (on_any & off_any).any(), "a block was refreshed only in part"
     return on_any
+
+
+# ---- gaze recordings -------------------------------------------------------------------------
+
+# The shared recording's display (../shared/gaze/README.md).
+REC_SCREEN = dict(src_size_px=(576, 304), src_screen_m=(0.475, 0.2506), src_distance_m=0.753)
+
+
+def recording() -> Path:
+    return shared_file("gaze/freeview-1000hz-576x304.csv")
+
+
+def generated_recording(path: Path) -> Path:
+    """A stand-in for the real recording, in its format (t_ms,x,y,valid at 1000 Hz on a 576x304
+    screen): 10 s of synthetic fixations and saccades with blinks, written with 3 decimals."""
+    tr = rrm.gaze.synthetic_trace(
+        10.0,
+        1000.0,
+        width=576,
+        height=304,
+        screen_size_m=REC_SCREEN["src_screen_m"],
+        viewing_distance_m=REC_SCREEN["src_distance_m"],
+        blinks_per_min=20.0,
+        seed=3,
+    )
+    rows = zip(tr["t_us"] // 1000, tr["x"], tr["y"], tr["valid"], strict=True)
+    lines = [f"{t},{x:.3f},{y:.3f},{int(v)}" for t, x, y, v in rows]
+    path.write_text("t_ms,x,y,valid\n" + "\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture(params=["recorded", "generated"])
+def trace_file(request, tmp_path) -> Path:
+    """The real recording (skipped without the shared data) and a generated one in its
+    format, so that every test of a recording also runs on a fresh clone."""
+    if request.param == "recorded":
+        return recording()
+    return generated_recording(tmp_path / "generated.csv")

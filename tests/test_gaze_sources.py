@@ -1,5 +1,6 @@
-"""Replay of the real recording, the renderer following a source, the filter stage, and
-`rrm gaze send` driving a receiver from another process."""
+"""Replay of a recording (the real one, and a generated one in its format), the renderer
+following a source, the filter stage, and `rrm gaze send` driving a receiver from another
+process. The `trace_file` fixture (conftest.py) gives both recordings."""
 
 import subprocess
 import sys
@@ -9,9 +10,8 @@ import numpy as np
 import pytest
 import rrm
 import rrm.gaze
-from conftest import H, W
+from conftest import H, W, generated_recording
 from gaze_helpers import Sender, pack, wait_until
-from test_gaze_trace import recording
 
 G = rrm.gaze
 REC_MAP = G.Mapping(tracker_size=(576, 304))
@@ -37,11 +37,11 @@ def reference_saccades(tr, size_px, screen_size_m, viewing_distance_m, threshold
     return len(merged)
 
 
-def test_replay_of_the_real_recording():
-    tr = G.load_trace(recording())
+def test_replay_of_a_recording(trace_file):
+    tr = G.load_trace(trace_file)
     n = len(tr["t_us"])
     t0 = time.monotonic()
-    src = G.ReplaySource(recording(), speed=20.0, mapping=REC_MAP, **REC_GEOMETRY)
+    src = G.ReplaySource(trace_file, speed=20.0, mapping=REC_MAP, **REC_GEOMETRY)
     assert src.samples == n
     seen = []
     while not src.done:
@@ -60,7 +60,7 @@ def test_replay_of_the_real_recording():
     assert last.t_us == rel[-1]
     i = np.flatnonzero(tr["valid"])[-1]
     assert (last.raw_x, last.raw_y) == (tr["x"][i], tr["y"][i])
-    # Paced by the file's clock: 8.6 s of trace cannot play in less than 8.6 / 20 s.
+    # Paced by the file's clock: T s of trace cannot play in less than T / 20 s.
     assert took >= rel[-1] / 1e6 / 20 * 0.99
     # Saccades: against an independent velocity-threshold count on the raw trace.
     n_ref = reference_saccades(tr, (576, 304), **REC_GEOMETRY)
@@ -68,12 +68,12 @@ def test_replay_of_the_real_recording():
     src.close()
 
 
-def test_replay_loops_and_closes():
-    src = G.ReplaySource(recording(), speed=50.0, loop=True, mapping=REC_MAP)
+def test_replay_loops_and_closes(trace_file):
+    src = G.ReplaySource(trace_file, speed=50.0, loop=True, mapping=REC_MAP)
     n = src.samples
     wait_until(lambda: src.stats()["accepted"] > n + 10, "the second lap", 60)
     assert not src.done
-    # Timestamps keep increasing across laps.
+    # Timestamps keep increasing across laps (both recordings last more than 8 s).
     assert src.latest().t_us > 8_000_000
     src.close()
     assert not src.running
@@ -81,7 +81,7 @@ def test_replay_loops_and_closes():
 
 def test_replay_bad_arguments(tmp_path):
     with pytest.raises(ValueError, match="speed"):
-        G.ReplaySource(recording(), speed=0.0)
+        G.ReplaySource(generated_recording(tmp_path / "ok.csv"), speed=0.0)
     with pytest.raises(ValueError, match="cannot read"):
         G.ReplaySource(tmp_path / "none.csv")
     p = tmp_path / "empty.csv"
@@ -227,10 +227,10 @@ def test_cli_send_synthetic_drives_a_receiver(fmt):
         assert 0 <= src.latest().raw_x < 1920
 
 
-def test_cli_send_recording():
+def test_cli_send_recording(trace_file):
     with G.UdpSource(format="native", mapping=REC_MAP) as src:
         p = run_cli(
-            "send", "--port", str(src.port), "--trace", str(recording()), "--duration", "0.3"
+            "send", "--port", str(src.port), "--trace", str(trace_file), "--duration", "0.3"
         )
         assert p.returncode == 0, p.stderr
         wait_until(lambda: src.stats()["accepted"] >= 300, "300 samples")

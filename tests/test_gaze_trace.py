@@ -1,46 +1,11 @@
 """Traces: the synthetic generator, CSV loading (the real 1000 Hz recording) and mapping."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import rrm.gaze
-from conftest import shared_file
-
-# The recording's display (../shared/gaze/README.md).
-REC_SCREEN = dict(src_size_px=(576, 304), src_screen_m=(0.475, 0.2506), src_distance_m=0.753)
-
-
-def recording() -> Path:
-    return shared_file("gaze/freeview-1000hz-576x304.csv")
-
-
-def generated_recording(path: Path) -> Path:
-    """A stand-in for the real recording, in its format (t_ms,x,y,valid at 1000 Hz on a 576x304
-    screen): 10 s of synthetic fixations and saccades with blinks, written with 3 decimals."""
-    tr = rrm.gaze.synthetic_trace(
-        10.0,
-        1000.0,
-        width=576,
-        height=304,
-        screen_size_m=REC_SCREEN["src_screen_m"],
-        viewing_distance_m=REC_SCREEN["src_distance_m"],
-        blinks_per_min=20.0,
-        seed=3,
-    )
-    rows = zip(tr["t_us"] // 1000, tr["x"], tr["y"], tr["valid"], strict=True)
-    lines = [f"{t},{x:.3f},{y:.3f},{int(v)}" for t, x, y, v in rows]
-    path.write_text("t_ms,x,y,valid\n" + "\n".join(lines) + "\n")
-    return path
-
-
-@pytest.fixture(params=["recorded", "generated"])
-def trace_file(request, tmp_path) -> Path:
-    """The real recording (skipped without the shared data) and a generated one."""
-    if request.param == "recorded":
-        return recording()
-    return generated_recording(tmp_path / "generated.csv")
+from conftest import REC_SCREEN
 
 
 def eccentricity_deg(x, y, size_px, screen_m, distance_m):
