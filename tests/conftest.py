@@ -1,3 +1,4 @@
+import functools
 import math
 import os
 from pathlib import Path
@@ -38,12 +39,19 @@ def device() -> str:
     return "auto"
 
 
+@functools.cache
+def _ray_queries() -> tuple[bool, str]:
+    """Whether the default adapter has ray queries, and its name (asked once per session)."""
+    r = rrm.Renderer(rrm.scenes.whitted(0), 8, 8)
+    return r.stats()["ray_queries"], r.adapter
+
+
 def require_ray_queries() -> None:
     """Skips (with the reason) where the adapter has no ray queries; CI, on Mesa 25's lavapipe
     which has them, sets RRM_REQUIRE_RAY_QUERY=1 and fails instead."""
-    r = rrm.Renderer(rrm.scenes.whitted(0), 8, 8)
-    if not r.stats()["ray_queries"]:
-        why = f"'{r.adapter}' has no ray queries (traversal='hardware')"
+    has, adapter = _ray_queries()
+    if not has:
+        why = f"'{adapter}' has no ray queries (traversal='hardware')"
         if os.environ.get("RRM_REQUIRE_RAY_QUERY") == "1":
             pytest.fail(f"RRM_REQUIRE_RAY_QUERY=1 but {why}")
         pytest.skip(why)

@@ -74,6 +74,15 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
     Ok(o)
 }
 
+/// An (H, W, 4) uint8 array of RGBA8 rows.
+fn image<'py>(
+    py: Python<'py>,
+    (w, h): (u32, u32),
+    v: Vec<u8>,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
+}
+
 /// The renderer: a scene, an image size and an adapter. Frames are stepped with `step()`.
 /// Calls from several Python threads take turns on one lock, taken with the GIL released.
 #[pyclass(name = "Renderer", module = "rrm._core", frozen)]
@@ -86,15 +95,6 @@ impl PyRenderer {
     /// (and one waiting for the lock never holds the GIL that the holder needs to return).
     fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Renderer) -> T + Send) -> T {
         py.detach(|| f(&mut self.inner.lock().unwrap_or_else(PoisonError::into_inner)))
-    }
-
-    fn image<'py>(
-        &self,
-        py: Python<'py>,
-        (w, h): (u32, u32),
-        v: Vec<u8>,
-    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
     }
 }
 
@@ -287,7 +287,7 @@ impl PyRenderer {
                 Ok::<_, rrm_core::Error>((r.size(), r.step(readback)?))
             })
             .map_err(to_py)?;
-        out.map(|v| self.image(py, size, v)).transpose()
+        out.map(|v| image(py, size, v)).transpose()
     }
 
     /// A full refresh of the current state, (H, W, 4) uint8; the RRM state is untouched.
@@ -297,7 +297,7 @@ impl PyRenderer {
                 Ok::<_, rrm_core::Error>((r.size(), r.render_full()?))
             })
             .map_err(to_py)?;
-        self.image(py, size, v)
+        image(py, size, v)
     }
 
     /// (H, W) int64: the frame index at which each pixel was last traced, -1 for never.
