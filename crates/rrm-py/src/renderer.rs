@@ -343,6 +343,8 @@ impl PyRenderer {
         d.set_item("gpu_ms", ms)?;
         d.set_item("cpu_ms", s.cpu_ms)?;
         d.set_item("frame_ms", s.frame_ms)?;
+        d.set_item("gaze", s.gaze)?;
+        d.set_item("fovea", s.fovea)?;
         d.set_item("queue_capacity", capacity)?;
         d.set_item("ray_queries", ray_queries)?;
         if let Some(b) = bvh {

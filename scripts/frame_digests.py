@@ -1,0 +1,126 @@
+"""Digests of frames, refresh ages and ray-query hits over a fixed set of configurations.
+
+A refactor that must not change what users see runs this on the build before and after and
+compares the two JSON files (`--compare OLD NEW` prints every configuration that differs):
+
+    python scripts/frame_digests.py --out /tmp/before.json
+    ... rebuild ...
+    python scripts/frame_digests.py --out /tmp/after.json --compare /tmp/before.json
+
+Every configuration is small (160x96 or 192x108) so the whole set runs in about a minute on
+lavapipe. The hardware traversal is included only where the adapter has ray queries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+
+import numpy as np
+
+import rrm
+
+W, H = 192, 108
+STEPS = 14  # more than one cycle of the default N = 12, so every pixel is traced
+
+
+def digest(a: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
+
+
+def scenes() -> dict[str, rrm.Scene]:
+    out = {f"whitted{d}": rrm.scenes.whitted(d) for d in (0, 1, 3)}
+    out["lumpy"] = rrm.scenes.lumpy(48, 16)
+    out["lumpy-mirror"] = rrm.scenes.lumpy_mirror(48, 16)
+    mesh_scene = rrm.scenes.lumpy_mirror(48, 16)
+    for traversal in ("stackless",):
+        out[f"lumpy-mirror-{traversal}"] = mesh_scene.with_mesh_options(traversal=traversal)
+    out["lumpy-spheres"] = rrm.scenes.lumpy(48, 16).with_mesh_options(bounds="sphere")
+    return out
+
+
+def run_renderer(scene: rrm.Scene, **config: object) -> dict[str, str]:
+    r = rrm.Renderer(scene, W, H, device="auto")
+    if config:
+        r.configure(**config)
+    out: dict[str, str] = {}
+    for i in range(STEPS):
+        r.set_gaze(40 + 7 * i, 30 + 3 * i)
+        frame = r.step()
+        if i in (0, 5, STEPS - 1):
+            out[f"step{i}"] = digest(frame)
+    out["last_refresh"] = digest(r.last_refresh())
+    out["full"] = digest(r.render_full())
+    s = r.stats()
+    out["rays"] = str(s["rays"])
+    return out
+
+
+def run_trace(hardware: bool) -> dict[str, str]:
+    mesh = rrm.Mesh.lumpy_torus(64, 24)
+    rng = np.random.default_rng(7)
+    o = rng.normal(size=(20000, 3)).astype(np.float32) * 3
+    d = (-o + rng.normal(size=o.shape).astype(np.float32) * 0.3).astype(np.float32)
+    out = {}
+    for traversal in ("stack", "stackless") + (("hardware",) if hardware else ()):
+        h = rrm.trace(mesh, o, d, traversal=traversal)
+        out[traversal] = digest(np.stack([h["t"], h["u"], h["v"]]).astype(np.float32)) + digest(
+            h["prim"]
+        )
+    return out
+
+
+def collect() -> dict[str, dict[str, str]]:
+    res: dict[str, dict[str, str]] = {}
+    hardware = _ray_queries()
+    for name, scene in scenes().items():
+        res[name] = run_renderer(scene)
+        print(f"  {name}", file=sys.stderr)
+    res["whitted3-degraded"] = run_renderer(rrm.scenes.whitted(3), mode="degraded")
+    res["whitted3-degraded-blur"] = run_renderer(
+        rrm.scenes.whitted(3), mode="degraded", upsample="blur"
+    )
+    res["whitted1-serpentine-4x2"] = run_renderer(
+        rrm.scenes.whitted(1), group=(4, 2), order="serpentine", block=(4, 4)
+    )
+    res["whitted1-nofovea"] = run_renderer(rrm.scenes.whitted(1), fovea_deg=0.0)
+    if hardware:
+        res["lumpy-mirror-hardware"] = run_renderer(
+            rrm.scenes.lumpy_mirror(48, 16).with_mesh_options(traversal="hardware")
+        )
+    res["trace"] = run_trace(hardware)
+    return res
+
+
+def _ray_queries() -> bool:
+    r = rrm.Renderer(rrm.scenes.whitted(0), 16, 16)
+    r.step(readback=False)
+    return bool(r.stats()["ray_queries"])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--compare", help="an earlier output to compare with")
+    a = ap.parse_args()
+    res = collect()
+    with open(a.out, "w") as f:
+        json.dump(res, f, indent=1, sort_keys=True)
+    if not a.compare:
+        return 0
+    with open(a.compare) as f:
+        old = json.load(f)
+    bad = [
+        f"{k}.{field}"
+        for k in sorted(set(old) | set(res))
+        for field in sorted(set(old.get(k, {})) | set(res.get(k, {})))
+        if old.get(k, {}).get(field) != res.get(k, {}).get(field)
+    ]
+    print("identical" if not bad else "DIFFERENT: " + ", ".join(bad))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
