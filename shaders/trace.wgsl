@@ -22,25 +22,19 @@ struct Query {
     _pad2: u32,
 }
 
-const QUERY_WG: u32 = 64u;
-// Workgroups take the rays interleaved in QUERY_SPREAD slices, as the renderer's passes do
-// (shaders/common/schedule.wgsl): a driver that gives each CPU thread a contiguous range of
-// workgroups then gives every thread the same mix of rays that hit and rays that miss. The host
-// pads the dispatch to a multiple of QUERY_SPREAD workgroups.
-const QUERY_SPREAD: u32 = 16u;
-
 @group(0) @binding(0) var<storage, read> q_rays: array<QueryRay>;
 @group(0) @binding(1) var<storage, read_write> q_hits: array<QueryHit>;
 @group(0) @binding(2) var<uniform> query: Query;
 
-@compute @workgroup_size(QUERY_WG)
+// Workgroups take the rays interleaved (linear_id, shaders/common/dispatch.wgsl): a driver that
+// gives each CPU thread a contiguous range of workgroups then gives every thread the same mix of
+// rays that hit and rays that miss.
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     mesh_lane = lid;
-    let w = wid.y * nwg.x + wid.x;
-    let per = nwg.x * nwg.y / QUERY_SPREAD;
-    let i = ((w % QUERY_SPREAD) * per + w / QUERY_SPREAD) * QUERY_WG + lid;
+    let i = linear_id(wid, nwg, lid);
     if (i >= query.count) {
         return;
     }

@@ -14,13 +14,8 @@ struct View {
     _pad: vec2<u32>,
 }
 
-const FOVEA: u32 = 1u;
-const CURSOR: u32 = 2u;
-const AGE: u32 = 4u;
-const PHASE: u32 = 8u;
-const SRGB_TARGET: u32 = 16u;
-const NEVER: u32 = 0xffffffffu;
-const CURSOR_RADIUS: f32 = 7.0;
+// FOVEA, CURSOR, AGE, PHASE, SRGB_TARGET, NEVER and CURSOR_RADIUS come from the prelude that
+// crates/rrm-view/src/display.rs generates from its Rust constants.
 
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var<storage, read> pixels: array<u32>;

@@ -72,24 +72,15 @@ fn bvh_tri(i: u32) -> Tri {
     return t;
 }
 
-const LEAF_COUNT_BITS: u32 = 4u;
-const LEAF_COUNT_MASK: u32 = 15u;
-const STACK_SIZE: u32 = 64u;
 // The traversal stack lives in workgroup memory, one slice per invocation: a function-local
 // array would be zero-filled on every call (WGSL initialises every var), which cost more than
-// the traversal itself on lavapipe. 64 invocations x 64 entries x 4 bytes = 16 KiB, the
-// default workgroup storage limit. Every entry point that traces meshes sets `mesh_lane`.
-const STACK_LANES: u32 = 64u;
-var<workgroup> mesh_stack: array<u32, 4096>;
+// the traversal itself on lavapipe. STACK_LANES (= WG) x STACK_SIZE entries x 4 bytes = 16 KiB,
+// the default workgroup storage limit. Every entry point that traces meshes sets `mesh_lane`.
+var<workgroup> mesh_stack: array<u32, STACK_LANES * STACK_SIZE>;
 var<private> mesh_lane: u32;
-const NO_PRIM: u32 = 0xffffffffu;
-// Robust slab test (Ize 2013): the far distance is scaled by 1 + 2 gamma(3).
-const SLAB_SCALE: f32 = 1.00000036;
-const MIN_DIR: f32 = 1e-20;
-const BIG: f32 = 1e30;
-// Edge functions this small against their products may carry a wrong sign: recomputed exactly.
-const EDGE_REL: f32 = 2.384185791015625e-7; // 2^-22
-const TMAX_SLACK: f32 = 1.000001;
+// NO_PRIM, the leaf encoding and the traversal's epsilons (SLAB_SCALE: Ize 2013's robust slab
+// test; EDGE_REL; TMAX_SLACK; MIN_DIR; SPHERE_WIDEN) come from the Rust prelude, documented in
+// crates/rrm-core/src/bvh.
 
 struct MeshRay {
     o: vec3<f32>,
@@ -197,7 +188,7 @@ fn hit_node(r: MeshRay, n: BvhNode, tmax: f32) -> f32 {
         let f = r.o - n.lo;
         let b = -dot(f, r.d);
         let l = f + b * r.d;
-        let re = rad + 4e-7 * (abs(b) + rad);
+        let re = rad + SPHERE_WIDEN * (abs(b) + rad);
         let disc = re * re - dot(l, l);
         if (disc < 0.0) {
             return -1.0;

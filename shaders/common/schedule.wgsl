@@ -19,19 +19,6 @@ fn div_u(a: u32, b: u32) -> u32 {
 var<private> degraded_unit: bool;
 var<private> degraded_group: vec2<u32>;
 
-// Workgroups take the work interleaved: consecutive workgroup indices get every SPREAD-th slice
-// of it. A driver that hands each CPU thread a contiguous range of workgroups (lavapipe) then
-// still gives every thread the same mix of costly and cheap units: without this, the foveal
-// units (first in the order, and often on the most expensive geometry) all went to one thread
-// and the other sat idle. The host pads every dispatch to a multiple of SPREAD workgroups.
-const SPREAD: u32 = 16u;
-
-fn linear_id(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
-    let w = wid.y * nwg.x + wid.x;
-    let per = nwg.x * nwg.y / SPREAD;
-    return ((w % SPREAD) * per + w / SPREAD) * WG + lid;
-}
-
 // The block (work unit) an invocation of the primary or resolve dispatch traces this frame:
 // foveal units first, then one unit per cycle group. False when it owns none: padding, off
 // screen, or a peripheral block inside the fovea (the foveal units trace it this frame already).

@@ -10,21 +10,8 @@ override HAS_REFLECTION: bool = false;
 override HAS_REFRACTION: bool = false;
 override SHADOWS: bool = true;
 
-const MAX_SPHERES: u32 = 64u;
-const MAX_PLANES: u32 = 4u;
-const MAX_MATERIALS: u32 = 16u;
-const MAX_LEVELS: u32 = 16u;
-// Invocations per workgroup in every pass; the host divides dispatch sizes by the same number.
-const WG: u32 = 64u;
-// Secondary rays add their colour into a per-pixel fixed-point accumulator: integer atomics are
-// order-independent, so a pixel's colour never depends on the order the GPU ran its rays in.
-const FIXED_SCALE: f32 = 65536.0;
-const FIXED_MAX: f32 = 1024.0;
-// In a pixel's first accumulator channel: the primary pass finished the pixel itself (it queued
-// no secondary ray), so the resolve pass skips it. Sums stay below 2^26 per ray, never this.
-const RESOLVED: u32 = 0xffffffffu;
-// Child rays weaker than this are not traced (the same cut-off in the CPU reference).
-const MIN_WEIGHT: f32 = 0.001;
+// The constants (WG, MAX_SPHERES, FIXED_SCALE, RESOLVED, ...) come from the Rust prelude
+// (crates/rrm-core/src/gpu/prelude.rs), where each is documented.
 
 // One frame's schedule and camera (uniform, 144 bytes).
 struct Frame {
@@ -96,7 +83,7 @@ struct Control {
 // Indirect dispatch arguments, [3d..3d+3] = workgroups x, y, z for level d. Two of these
 // alternate by level: a pass cannot bind as storage the buffer it was dispatched from.
 struct DispatchArgs {
-    args: array<atomic<u32>, 48>,
+    args: array<atomic<u32>, 3u * MAX_LEVELS>,
 }
 
 struct PassInfo {

@@ -11,10 +11,10 @@ pub mod physics;
 pub mod query;
 pub mod reference;
 pub mod render;
-pub mod rrm;
 pub mod scene;
+pub mod schedule;
 
 pub use error::{Error, Result};
 pub use render::{FrameStats, Renderer};
-pub use rrm::{Display, RefreshOrder, Schedule, ScheduleConfig};
 pub use scene::{Camera, Scene};
+pub use schedule::{Display, RefreshOrder, Schedule, ScheduleConfig};

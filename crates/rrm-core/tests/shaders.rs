@@ -362,3 +362,87 @@ fn mesh_wgsl_declares_every_chunk_binding_the_host_binds() {
         .collect();
     assert_eq!(found, want);
 }
+
+/// Every WGSL file of the crate, read from disk as a hand would edit it.
+fn wgsl_files() -> Vec<(String, String)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+    let mut out = Vec::new();
+    for dir in [root.clone(), root.join("common")] {
+        for e in std::fs::read_dir(&dir).expect("shaders/") {
+            let p = e.expect("entry").path();
+            if p.extension().is_some_and(|x| x == "wgsl") {
+                let text = std::fs::read_to_string(&p).expect("readable");
+                out.push((p.display().to_string(), text));
+            }
+        }
+    }
+    assert!(out.len() >= 10, "found only {} WGSL files", out.len());
+    out
+}
+
+#[test]
+fn no_wgsl_file_declares_a_constant_the_prelude_defines() {
+    use rrm_core::gpu::prelude::CORE;
+    for (path, text) in wgsl_files() {
+        for c in CORE {
+            for decl in ["const", "override"] {
+                let pattern = format!("{decl} {}:", c.name);
+                assert!(
+                    !text.contains(&pattern),
+                    "{path} declares `{pattern}` by hand; it comes from gpu/prelude.rs"
+                );
+            }
+        }
+    }
+}
+
+/// The value naga evaluated for a module-scope constant.
+fn naga_const(module: &naga::Module, name: &str) -> naga::Literal {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("const {name} is not in the assembled WGSL"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(l) => l,
+        ref e => panic!("const {name}: not a literal after evaluation: {e:?}"),
+    }
+}
+
+#[test]
+fn the_prelude_gives_every_pass_the_exact_rust_values() {
+    use rrm_core::gpu::prelude::{Value, CORE};
+    for pass in Pass::ALL {
+        let module = parse(pass.name(), &shaders::source(pass));
+        for c in CORE {
+            let got = naga_const(&module, c.name);
+            match (c.value, got) {
+                (Value::U32(want), naga::Literal::U32(v)) => {
+                    assert_eq!(v, want, "{}: {} in WGSL", c.name, pass.name())
+                }
+                // Bit for bit: the decimal written must read back as the same f32.
+                (Value::F32(want), naga::Literal::F32(v)) => assert_eq!(
+                    v.to_bits(),
+                    want.to_bits(),
+                    "{}: {v:e} in WGSL, {want:e} in Rust",
+                    c.name
+                ),
+                (want, got) => panic!("{}: Rust {want:?}, WGSL {got:?}", c.name),
+            }
+        }
+    }
+}
+
+#[test]
+fn limits_the_shaders_rely_on_hold() {
+    use rrm_core::bvh::{MAX_LEAF_SIZE, STACK_SIZE};
+    use rrm_core::gpu::types::{MAX_LEVELS, SPREAD};
+    // The stack lives in workgroup memory: one slice per invocation within the 16 KiB default.
+    assert!(WG * STACK_SIZE * 4 <= 16384);
+    // Every secondary level has a counter and dispatch arguments.
+    assert!((rrm_core::scene::MAX_DEPTH as usize) < MAX_LEVELS);
+    assert_eq!(size_of::<DispatchArgsGpu>(), 3 * 4 * MAX_LEVELS);
+    // The leaf count fits its bits and the interleave divides a dispatch evenly.
+    assert_eq!(MAX_LEAF_SIZE, (1 << rrm_core::bvh::LEAF_COUNT_BITS) - 1);
+    assert!(SPREAD.is_power_of_two());
+}

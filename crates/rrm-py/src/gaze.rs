@@ -6,7 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::gaze::{synthetic, Screen, Trace};
-use rrm_core::rrm::Display;
+use rrm_core::schedule::Display;
 
 type Arr<'py> = Bound<'py, PyArray1<f64>>;
 

@@ -6,8 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::render::DebugOptions;
 use rrm_core::render::NEVER;
-use rrm_core::rrm::{Display, Mode, Upsample};
 use rrm_core::scene::{Camera, ObjectUpdate};
+use rrm_core::schedule::{Display, Mode, Upsample};
 use rrm_core::{RefreshOrder, Renderer};
 use std::sync::{Mutex, PoisonError};
 
@@ -351,15 +351,10 @@ impl PyRenderer {
             let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;
             bd.set_item("bindings", b.bindings)?;
-            let traversal = if f.mesh_hardware {
-                "hardware"
-            } else if f.mesh_stackless {
-                "stackless"
-            } else {
-                "stack"
-            };
-            bd.set_item("traversal", traversal)?;
-            bd.set_item("bounds", if f.mesh_spheres { "sphere" } else { "aabb" })?;
+            if let Some(m) = f.mesh {
+                bd.set_item("traversal", m.traversal.name())?;
+                bd.set_item("bounds", m.bounds.name())?;
+            }
             d.set_item("bvh", bd)?;
         }
         Ok(d)

@@ -127,7 +127,7 @@ impl PyScene {
     #[getter]
     fn features(&self) -> Vec<(&'static str, f64)> {
         let chunks = rrm_core::gpu::mesh::MeshChunks::default();
-        rrm_core::gpu::pipelines::constants(&self.inner.features(), chunks)
+        rrm_core::render::constants(&self.inner.features(), chunks)
     }
 
     fn __repr__(&self) -> String {

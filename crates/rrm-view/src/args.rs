@@ -1,6 +1,6 @@
 //! The command line of `rrm-view` (and `rrm view`, which passes its arguments through).
 
-use rrm_core::rrm::Display;
+use rrm_core::schedule::Display;
 use std::path::PathBuf;
 
 pub const USAGE: &str = "\

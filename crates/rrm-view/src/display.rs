@@ -3,6 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use eframe::egui_wgpu::{CallbackResources, CallbackTrait, ScreenDescriptor};
+use rrm_core::gpu::prelude::{self, Const, Value};
 
 const SHADER: &str = include_str!("../../../shaders/view.wgsl");
 
@@ -11,6 +12,45 @@ pub const FLAG_CURSOR: u32 = 2;
 pub const FLAG_AGE: u32 = 4;
 pub const FLAG_PHASE: u32 = 8;
 const FLAG_SRGB_TARGET: u32 = 16;
+/// Radius of the gaze cursor's ring, pixels.
+const CURSOR_RADIUS_PX: f32 = 7.0;
+
+/// The constants view.wgsl shares with this file (gpu::prelude writes them as WGSL).
+const SHARED: &[Const] = &[
+    Const {
+        name: "FOVEA",
+        value: Value::U32(FLAG_FOVEA),
+    },
+    Const {
+        name: "CURSOR",
+        value: Value::U32(FLAG_CURSOR),
+    },
+    Const {
+        name: "AGE",
+        value: Value::U32(FLAG_AGE),
+    },
+    Const {
+        name: "PHASE",
+        value: Value::U32(FLAG_PHASE),
+    },
+    Const {
+        name: "SRGB_TARGET",
+        value: Value::U32(FLAG_SRGB_TARGET),
+    },
+    Const {
+        name: "NEVER",
+        value: Value::U32(rrm_core::gpu::types::NEVER),
+    },
+    Const {
+        name: "CURSOR_RADIUS",
+        value: Value::F32(CURSOR_RADIUS_PX),
+    },
+];
+
+/// The view pass's WGSL: the shared constants, then view.wgsl.
+pub fn shader_source() -> String {
+    prelude::wgsl(SHARED) + SHADER
+}
 /// Width of the fovea's outline, pixels (drawn on the rectangle's own border pixels).
 pub const OUTLINE_PX: u32 = 2;
 
@@ -44,7 +84,7 @@ impl DisplayResources {
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("view"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
         });
         let storage = |binding| wgpu::BindGroupLayoutEntry {
             binding,

@@ -6,7 +6,7 @@ use rrm_core::gaze::{
     clock_ns, synthetic, Checks, Config, Feed, FilterConfig, Format, Mapping, Parsed, Raw,
     ReplaySource, Screen, Source, Trace, UdpSource,
 };
-use rrm_core::rrm::Display;
+use rrm_core::schedule::Display;
 use std::net::{Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::Arc;

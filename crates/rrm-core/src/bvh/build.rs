@@ -7,8 +7,12 @@ use glam::Vec3A;
 use std::time::Instant;
 
 /// Nodes deeper than this are split at the object median, which bounds the depth of any tree by
-/// this plus log2(triangles): the GPU's traversal stack has 64 entries.
+/// this plus log2(triangles): the GPU's traversal stack has STACK_SIZE entries.
 const SAH_DEPTH_LIMIT: u32 = 32;
+const _: () = assert!(
+    SAH_DEPTH_LIMIT + crate::mesh::MAX_TRIANGLES.ilog2() < super::STACK_SIZE,
+    "a tree may outgrow the GPU's traversal stack"
+);
 
 #[derive(Clone, Copy)]
 struct Aabb {

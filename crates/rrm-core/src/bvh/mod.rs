@@ -3,16 +3,19 @@
 
 mod build;
 pub mod cache;
+mod node;
 pub mod traverse;
 
 use crate::error::{invalid, Result};
-pub use crate::gpu::types::{NodeGpu, TriGpu};
 use crate::mesh::Mesh;
+pub use node::{NodeGpu, TriGpu, NO_PRIM};
 
 /// Bits of `NodeGpu::packed` that hold a leaf's triangle count.
 pub const LEAF_COUNT_BITS: u32 = 4;
 pub const MAX_LEAF_SIZE: u32 = (1 << LEAF_COUNT_BITS) - 1;
 pub const MAX_BINS: usize = 32;
+/// Entries of the GPU's traversal stack: the build bounds every tree's depth below it.
+pub const STACK_SIZE: u32 = 64;
 
 /// What bounds each node: boxes, or the bounding spheres the paper's framework used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -67,6 +70,13 @@ impl Traversal {
             Traversal::Hardware => "hardware",
         }
     }
+}
+
+/// How a pipeline traces a mesh: the walk and the node bounds it was compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct MeshFeatures {
+    pub traversal: Traversal,
+    pub bounds: Bounds,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -19,6 +19,9 @@ pub const BIG: f32 = 1e30;
 pub const EDGE_REL: f32 = 1.0 / 4_194_304.0; // 2^-22
 /// The triangle test's early distance cut-off is this much past the limit.
 pub const TMAX_SLACK: f32 = 1.000_001;
+/// A bounding sphere's radius is widened by this fraction of the closest-approach distance (and
+/// the radius), the rounding of Haines et al.'s form.
+pub const SPHERE_WIDEN: f32 = 4e-7;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriHit {
@@ -173,7 +176,7 @@ impl Ray {
                 let f = self.o - lo;
                 let b = -f.dot(self.d);
                 let l = f + b * self.d;
-                let re = r + 4e-7 * (b.abs() + r);
+                let re = r + SPHERE_WIDEN * (b.abs() + r);
                 let disc = re * re - l.dot(l);
                 if disc < 0.0 {
                     return None;

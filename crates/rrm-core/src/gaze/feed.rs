@@ -18,7 +18,7 @@ use super::map::{Mapping, Screen};
 use super::slot::Slot;
 use super::{clock_ns, DropReason, Parsed, Raw, Sample};
 use crate::error::{invalid, Result};
-use crate::rrm::Display;
+use crate::schedule::Display;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 

@@ -1,11 +1,11 @@
 //! Coordinates: tracker units to render pixels, and pixels to visual angle on a physical screen.
 //!
 //! Every screen has its origin at the top-left corner with y growing downwards, and the eye on
-//! the perpendicular through the screen centre (the same geometry `rrm::Display` gives the
+//! the perpendicular through the screen centre (the same geometry `schedule::Display` gives the
 //! schedule).
 
 use crate::error::{invalid, Result};
-use crate::rrm::Display;
+use crate::schedule::Display;
 
 /// A physical screen: its size in pixels (or any tracker unit) and in metres, and the eye's
 /// distance from it.

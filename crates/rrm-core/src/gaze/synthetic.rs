@@ -249,7 +249,7 @@ pub fn generate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rrm::Display;
+    use crate::schedule::Display;
 
     fn screen() -> Screen {
         Screen::new((1920.0, 1080.0), Display::default()).unwrap()

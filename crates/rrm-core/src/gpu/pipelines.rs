@@ -1,23 +1,13 @@
-//! Bind group layouts and compute pipelines, specialised per scene with WGSL override constants.
+//! Bind group layout entries and the one compute-pipeline builder, specialised with WGSL
+//! override constants (the renderer's set is in render/pipelines.rs, the ray queries' in query/).
 
 use super::mesh::{MeshChunks, MAX_MESH_CHUNKS};
 use super::shaders::{source_for, Pass};
+use crate::bvh::{Bounds, MeshFeatures, Traversal};
 use crate::error::{Error, Result};
-use crate::scene::Features;
 use std::borrow::Cow;
 
-pub struct Pipelines {
-    pub globals: wgpu::BindGroupLayout,
-    pub targets: wgpu::BindGroupLayout,
-    pub queues: wgpu::BindGroupLayout,
-    pub mesh: wgpu::BindGroupLayout,
-    pub primary: wgpu::ComputePipeline,
-    /// None when the scene has depth 0: no secondary code is even compiled.
-    pub secondary: Option<wgpu::ComputePipeline>,
-    pub resolve: Option<wgpu::ComputePipeline>,
-}
-
-fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+pub fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
@@ -26,7 +16,7 @@ fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-fn uniform(dynamic: bool) -> wgpu::BindingType {
+pub fn uniform(dynamic: bool) -> wgpu::BindingType {
     wgpu::BindingType::Buffer {
         ty: wgpu::BufferBindingType::Uniform,
         has_dynamic_offset: dynamic,
@@ -34,11 +24,11 @@ fn uniform(dynamic: bool) -> wgpu::BindingType {
     }
 }
 
-fn storage() -> wgpu::BindingType {
+pub fn storage() -> wgpu::BindingType {
     storage_rw(false)
 }
 
-pub(crate) fn storage_rw(read_only: bool) -> wgpu::BindingType {
+pub fn storage_rw(read_only: bool) -> wgpu::BindingType {
     wgpu::BindingType::Buffer {
         ty: wgpu::BufferBindingType::Storage { read_only },
         has_dynamic_offset: false,
@@ -67,7 +57,7 @@ pub fn mesh_layout(device: &wgpu::Device, hardware: bool) -> wgpu::BindGroupLayo
     })
 }
 
-fn b(x: bool) -> f64 {
+pub fn b(x: bool) -> f64 {
     if x {
         1.0
     } else {
@@ -75,20 +65,25 @@ fn b(x: bool) -> f64 {
     }
 }
 
-/// The override constants of mesh.wgsl.
-pub fn mesh_constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
+/// The override constants of mesh.wgsl; `mesh` is None for a pass without meshes.
+pub fn mesh_constants(mesh: Option<MeshFeatures>, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
+    let walk = |t| mesh.is_some_and(|m| m.traversal == t);
     vec![
-        ("HAS_MESH", b(f.has_mesh)),
-        ("MESH_STACKLESS", b(f.mesh_stackless)),
-        ("MESH_SPHERES", b(f.mesh_spheres)),
+        ("HAS_MESH", b(mesh.is_some())),
+        ("MESH_STACKLESS", b(walk(Traversal::Stackless))),
+        (
+            "MESH_SPHERES",
+            b(mesh.is_some_and(|m| m.bounds == Bounds::Sphere)),
+        ),
         ("MESH_SPLIT", b(chunks.split)),
         ("NODE_SHIFT", f64::from(chunks.node_shift)),
         ("TRI_SHIFT", f64::from(chunks.tri_shift)),
     ]
 }
 
-/// Compiles one pass's pipeline, turning validation errors into `Error::Device`.
-/// With `hardware` the pass traces meshes through ray queries (mesh_hardware.wgsl).
+/// Compiles one pass's pipeline, turning validation errors into `Error::Device`. Every pipeline
+/// of the crate is built here. With `hardware` the pass traces meshes through ray queries
+/// (mesh_hardware.wgsl).
 pub fn compute_pipeline(
     device: &wgpu::Device,
     pass: Pass,
@@ -118,79 +113,5 @@ pub fn compute_pipeline(
             "building the {} pipeline failed: {e}",
             pass.name()
         ))),
-    }
-}
-
-/// The override constants for a scene's features and its mesh's split.
-pub fn constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
-    let mut c = vec![
-        ("MAX_DEPTH", f64::from(f.max_depth)),
-        ("NUM_SPHERES", f64::from(f.num_spheres)),
-        ("NUM_PLANES", f64::from(f.num_planes)),
-        ("HAS_REFLECTION", b(f.has_reflection)),
-        ("HAS_REFRACTION", b(f.has_refraction)),
-        ("SHADOWS", b(f.shadows)),
-    ];
-    c.extend(mesh_constants(f, chunks));
-    c
-}
-
-impl Pipelines {
-    pub fn new(device: &wgpu::Device, features: &Features, chunks: MeshChunks) -> Result<Self> {
-        let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries,
-            })
-        };
-        let globals = layout(
-            "globals",
-            &[entry(0, uniform(false)), entry(1, uniform(false))],
-        );
-        let targets = layout(
-            "targets",
-            &[
-                entry(0, storage()),
-                entry(1, storage()),
-                entry(2, storage()),
-            ],
-        );
-        let queues = layout(
-            "queues",
-            &[
-                entry(0, storage()),
-                entry(1, storage()),
-                entry(2, storage()),
-                entry(3, uniform(true)),
-                entry(4, storage()),
-            ],
-        );
-        let mesh = mesh_layout(device, features.mesh_hardware);
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("rrm"),
-            bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues), Some(&mesh)],
-            immediate_size: 0,
-        });
-        let consts = constants(features, chunks);
-        let make =
-            |pass: Pass| compute_pipeline(device, pass, &pl, &consts, features.mesh_hardware);
-        let deep = features.max_depth > 0;
-        Ok(Pipelines {
-            primary: make(Pass::Primary)?,
-            secondary: if deep {
-                Some(make(Pass::Secondary)?)
-            } else {
-                None
-            },
-            resolve: if deep {
-                Some(make(Pass::Resolve)?)
-            } else {
-                None
-            },
-            globals,
-            targets,
-            queues,
-            mesh,
-        })
     }
 }

@@ -1,71 +1,60 @@
-//! WGSL assembly: WGSL has no includes, so each pass is the shared common/ files followed by the
-//! pass's own file.
+//! WGSL assembly: WGSL has no includes, so each pass is the generated prelude of shared
+//! constants (`prelude.rs`), the common/ files it needs, then the pass's own file.
 
-const MESH: (&str, &str) = (
-    "common/mesh.wgsl",
-    include_str!("../../../../shaders/common/mesh.wgsl"),
-);
+use super::prelude;
+
+macro_rules! shader {
+    ($path:literal) => {
+        ($path, include_str!(concat!("../../../../shaders/", $path)))
+    };
+}
+
+type File = (&'static str, &'static str);
+
+const TYPES: File = shader!("common/types.wgsl");
+const DISPATCH: File = shader!("common/dispatch.wgsl");
+const SCHEDULE: File = shader!("common/schedule.wgsl");
+const MESH: File = shader!("common/mesh.wgsl");
+const INTERSECT: File = shader!("common/intersect.wgsl");
+const SHADE: File = shader!("common/shade.wgsl");
 /// The mesh traversal through ray queries, or its stand-in for passes built without them.
-const MESH_HARDWARE: [(&str, &str); 2] = [
-    (
-        "common/mesh_hardware_off.wgsl",
-        include_str!("../../../../shaders/common/mesh_hardware_off.wgsl"),
-    ),
-    (
-        "common/mesh_hardware.wgsl",
-        include_str!("../../../../shaders/common/mesh_hardware.wgsl"),
-    ),
+const MESH_HARDWARE: [File; 2] = [
+    shader!("common/mesh_hardware_off.wgsl"),
+    shader!("common/mesh_hardware.wgsl"),
 ];
 /// WGSL wants extensions enabled before any declaration.
 const RAY_QUERY_ENABLE: &str = "enable wgpu_ray_query;\n";
 
-const COMMON: [(&str, &str); 5] = [
-    (
-        "common/types.wgsl",
-        include_str!("../../../../shaders/common/types.wgsl"),
-    ),
-    (
-        "common/schedule.wgsl",
-        include_str!("../../../../shaders/common/schedule.wgsl"),
-    ),
-    MESH,
-    (
-        "common/intersect.wgsl",
-        include_str!("../../../../shaders/common/intersect.wgsl"),
-    ),
-    (
-        "common/shade.wgsl",
-        include_str!("../../../../shaders/common/shade.wgsl"),
-    ),
-];
+/// What the renderer's passes share: the frame, the schedule, the scene and its shading.
+const RENDERER: [File; 6] = [TYPES, DISPATCH, SCHEDULE, MESH, INTERSECT, SHADE];
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
     Primary,
     Secondary,
     Resolve,
+    /// The spatial-degradation baseline's fill of the untraced peripheral pixels.
+    Upsample,
     /// Ray queries against a mesh (`rrm.trace`): mesh.wgsl alone, without the renderer's state.
     Trace,
 }
 
 impl Pass {
-    pub const ALL: [Pass; 4] = [Pass::Primary, Pass::Secondary, Pass::Resolve, Pass::Trace];
+    pub const ALL: [Pass; 5] = [
+        Pass::Primary,
+        Pass::Secondary,
+        Pass::Resolve,
+        Pass::Upsample,
+        Pass::Trace,
+    ];
 
-    pub fn file(self) -> (&'static str, &'static str) {
+    pub fn file(self) -> File {
         match self {
-            Pass::Primary => (
-                "primary.wgsl",
-                include_str!("../../../../shaders/primary.wgsl"),
-            ),
-            Pass::Secondary => (
-                "secondary.wgsl",
-                include_str!("../../../../shaders/secondary.wgsl"),
-            ),
-            Pass::Resolve => (
-                "resolve.wgsl",
-                include_str!("../../../../shaders/resolve.wgsl"),
-            ),
-            Pass::Trace => ("trace.wgsl", include_str!("../../../../shaders/trace.wgsl")),
+            Pass::Primary => shader!("primary.wgsl"),
+            Pass::Secondary => shader!("secondary.wgsl"),
+            Pass::Resolve => shader!("resolve.wgsl"),
+            Pass::Upsample => shader!("upsample.wgsl"),
+            Pass::Trace => shader!("trace.wgsl"),
         }
     }
 
@@ -74,24 +63,30 @@ impl Pass {
             Pass::Primary => "primary",
             Pass::Secondary => "secondary",
             Pass::Resolve => "resolve",
+            Pass::Upsample => "upsample",
             Pass::Trace => "trace",
         }
     }
+
+    /// Whether the pass traces meshes (and so takes the mesh bind group).
+    pub fn traces(self) -> bool {
+        !matches!(self, Pass::Resolve | Pass::Upsample)
+    }
 }
 
-fn file(name: &str, src: &str) -> String {
+fn file((name, src): File) -> String {
     format!("// ---- {name}\n{src}\n")
 }
 
-/// The common declarations alone, without ray queries (what the layout test reflects).
+/// The prelude and the renderer's common declarations, without ray queries (what the layout
+/// test reflects).
 pub fn common_source() -> String {
-    common(false)
+    prelude::wgsl(prelude::CORE) + &common(&RENDERER, false)
 }
 
-fn common(hardware: bool) -> String {
-    let mut out: String = COMMON.iter().map(|(n, s)| file(n, s)).collect();
-    let (n, s) = MESH_HARDWARE[usize::from(hardware)];
-    out.push_str(&file(n, s));
+fn common(files: &[File], hardware: bool) -> String {
+    let mut out: String = files.iter().map(|&f| file(f)).collect();
+    out.push_str(&file(MESH_HARDWARE[usize::from(hardware)]));
     out
 }
 
@@ -103,14 +98,14 @@ pub fn source(pass: Pass) -> String {
 /// The full WGSL source of one pass; `hardware` traces meshes through ray queries (the device
 /// must have `EXPERIMENTAL_RAY_QUERY`).
 pub fn source_for(pass: Pass, hardware: bool) -> String {
-    let (name, src) = pass.file();
     let common = match pass {
-        Pass::Trace => {
-            let (n, s) = MESH_HARDWARE[usize::from(hardware)];
-            file(MESH.0, MESH.1) + &file(n, s)
-        }
-        _ => common(hardware),
+        Pass::Trace => common(&[DISPATCH, MESH], hardware),
+        _ => common(&RENDERER, hardware),
     };
     let enable = if hardware { RAY_QUERY_ENABLE } else { "" };
-    format!("{enable}{common}// ---- {name}\n{src}")
+    let (name, src) = pass.file();
+    format!(
+        "{enable}{}{common}// ---- {name}\n{src}",
+        prelude::wgsl(prelude::CORE)
+    )
 }

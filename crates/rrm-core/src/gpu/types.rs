@@ -3,14 +3,30 @@
 
 use bytemuck::{Pod, Zeroable};
 
+pub use crate::bvh::{NodeGpu, TriGpu, NO_PRIM};
+
+pub use crate::scene::{MAX_MATERIALS, MAX_PLANES, MAX_SPHERES};
+
+/// Invocations per workgroup in every pass; dispatch sizes are divided by the same number.
 pub const WG: u32 = 64;
-pub const MAX_SPHERES: usize = crate::scene::MAX_SPHERES;
-pub const MAX_PLANES: usize = crate::scene::MAX_PLANES;
-pub const MAX_MATERIALS: usize = crate::scene::MAX_MATERIALS;
+/// Workgroups take the work interleaved in SPREAD slices (shaders/common/dispatch.wgsl); every
+/// dispatch is padded to a multiple of SPREAD workgroups (`gpu::dispatch::dims`).
+pub const SPREAD: u32 = 16;
+/// Counters and dispatch arguments per secondary level: level d <= scene::MAX_DEPTH indexes them.
 pub const MAX_LEVELS: usize = 16;
+const _: () = assert!((crate::scene::MAX_DEPTH as usize) < MAX_LEVELS);
+/// Secondary rays add their colour into a per-pixel fixed-point accumulator: integer atomics
+/// are order-independent, so a pixel's colour never depends on the order its rays ran in.
 pub const FIXED_SCALE: f32 = 65536.0;
+/// Colour channels are clamped to this before the fixed-point conversion.
 pub const FIXED_MAX: f32 = 1024.0;
+/// In a pixel's first accumulator channel: the primary pass finished the pixel itself (it
+/// queued no secondary ray), so the resolve pass skips it. Sums stay below 2^26 per ray.
+pub const RESOLVED: u32 = u32::MAX;
+/// Child rays weaker than this are not traced (the same cut-off in the CPU reference).
 pub const MIN_WEIGHT: f32 = 0.001;
+/// Marks a pixel that has never been traced in `last_refresh`.
+pub const NEVER: u32 = u32::MAX;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -93,7 +109,7 @@ pub struct ControlGpu {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct DispatchArgsGpu {
-    pub args: [u32; 48], // [3d..3d+3]: workgroups x, y, z for level d
+    pub args: [u32; 3 * MAX_LEVELS], // [3d..3d+3]: workgroups x, y, z for level d
 }
 
 impl DispatchArgsGpu {
@@ -129,61 +145,6 @@ const _: () = assert!(std::mem::size_of::<ControlGpu>() == 80);
 const _: () = assert!(std::mem::size_of::<DispatchArgsGpu>() == 192);
 const _: () = assert!(std::mem::size_of::<PassInfoGpu>() == 16);
 
-fn v4(v: glam::Vec3, w: f32) -> [f32; 4] {
-    [v.x, v.y, v.z, w]
-}
-
-impl SceneGpu {
-    pub fn from_scene(s: &crate::scene::Scene) -> Self {
-        let mut g = SceneGpu::zeroed();
-        g.light_pos = v4(s.light.position, 1.0);
-        g.light_color = v4(s.light.color, 0.0);
-        g.sky_top = v4(s.sky_top, 0.0);
-        g.sky_horizon = v4(s.sky_horizon, 0.0);
-        for (dst, sp) in g.spheres.iter_mut().zip(&s.spheres) {
-            dst.center_radius = v4(sp.center, sp.radius);
-            dst.material = [sp.material as u32, 0, 0, 0];
-        }
-        for (dst, p) in g.planes.iter_mut().zip(&s.planes) {
-            dst.origin = v4(p.origin, 1.0);
-            dst.normal = v4(p.normal(), 0.0);
-            dst.u = v4(p.u.normalize(), p.half_extent.0);
-            dst.v = v4(p.v.normalize(), p.half_extent.1);
-            dst.material = [p.material as u32, 0, 0, 0];
-        }
-        for (dst, m) in g.materials.iter_mut().zip(&s.materials) {
-            let (c2, size) = m.checker.unwrap_or((m.albedo, 0.0));
-            dst.albedo = v4(m.albedo, size);
-            dst.albedo2 = v4(c2, 0.0);
-            dst.coef = [m.ambient, m.diffuse, m.specular, m.shininess];
-            dst.optics = [m.reflectivity, m.transparency, m.ior, 0.0];
-        }
-        g
-    }
-}
-
-/// A flattened BVH node (32 bytes), depth-first: the left child of an inner node is the next node.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
-pub struct NodeGpu {
-    pub lo: [f32; 3], // box min corner, or the bounding sphere's centre
-    pub escape: u32,  // the node after this subtree (stackless traversal goes there on a miss)
-    pub hi: [f32; 3], // box max corner, or x: the bounding sphere's radius
-    pub packed: u32,  // leaf: first triangle << 4 | count (1..=15); inner: right child << 4
-}
-
-/// A triangle in BVH order (48 bytes).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
-pub struct TriGpu {
-    pub v0: [f32; 3],
-    pub prim: u32, // index of the face in its mesh, as ray queries report it
-    pub v1: [f32; 3],
-    pub material: u32, // material index
-    pub v2: [f32; 3],
-    pub _pad: u32,
-}
-
 /// A ray query (32 bytes), shaders/trace.wgsl.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
@@ -212,11 +173,6 @@ pub struct QueryGpu {
     pub _pad: [u32; 3],
 }
 
-pub const NO_PRIM: u32 = u32::MAX;
-pub const QUERY_WG: u32 = 64;
-
 const _: () = assert!(std::mem::size_of::<QueryRayGpu>() == 32);
 const _: () = assert!(std::mem::size_of::<QueryHitGpu>() == 16);
 const _: () = assert!(std::mem::size_of::<QueryGpu>() == 16);
-const _: () = assert!(std::mem::size_of::<NodeGpu>() == 32);
-const _: () = assert!(std::mem::size_of::<TriGpu>() == 48);

@@ -15,7 +15,7 @@ pub use world::{
 };
 
 use crate::error::{invalid, Result};
-use crate::rrm::Display;
+use crate::schedule::Display;
 
 /// Which cut of the BVH stands for the mesh outside the fovea.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,7 +95,7 @@ impl Default for Config {
         Config {
             mode: Mode::Perceptual,
             depth: Depth::Auto,
-            fovea_deg: crate::rrm::ScheduleConfig::default().fovea_deg,
+            fovea_deg: crate::schedule::ScheduleConfig::default().fovea_deg,
             margin_deg: DEFAULT_MARGIN_DEG,
             hysteresis_deg: DEFAULT_HYSTERESIS_DEG,
             dt: 1.0 / 60.0,

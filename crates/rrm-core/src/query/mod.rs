@@ -2,15 +2,15 @@
 //! for millions of rays, in batches that fit the device's limits. The CPU versions here are the
 //! tests' oracles.
 
-use crate::bvh::{traverse, Bvh, Traversal};
+use crate::bvh::{traverse, Bvh, MeshFeatures, Traversal};
 use crate::error::{invalid, Error, Result};
+use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::pipelines::{compute_pipeline, mesh_constants, mesh_layout, storage_rw};
 use crate::gpu::shaders::Pass;
-use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM, QUERY_WG};
+use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
-use crate::scene::Features;
 use glam::Vec3;
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -144,7 +144,7 @@ pub struct Tracer {
     mesh_layouts: Vec<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
     query_layout: wgpu::BindGroupLayout,
     /// Per (traversal, sphere bounds, split).
-    pipelines: Mutex<HashMap<(Traversal, bool, MeshChunks), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<(MeshFeatures, MeshChunks), wgpu::ComputePipeline>>,
     /// Batch buffers, kept between calls: allocating (and zero-filling) them each time cost a
     /// third of a 1080p query on lavapipe.
     buffers: Mutex<Option<QueryBuffers>>,
@@ -289,32 +289,20 @@ impl Tracer {
         Ok(&self.mesh_layouts[usize::from(hardware)])
     }
 
-    fn pipeline(
-        &self,
-        traversal: Traversal,
-        spheres: bool,
-        chunks: MeshChunks,
-    ) -> Result<wgpu::ComputePipeline> {
+    fn pipeline(&self, mesh: MeshFeatures, chunks: MeshChunks) -> Result<wgpu::ComputePipeline> {
         let mut cache = self.pipelines.lock().expect("pipeline cache");
-        if let Some(p) = cache.get(&(traversal, spheres, chunks)) {
+        if let Some(p) = cache.get(&(mesh, chunks)) {
             return Ok(p.clone());
         }
-        let hardware = traversal == Traversal::Hardware;
-        let f = Features {
-            has_mesh: true,
-            mesh_stackless: traversal == Traversal::Stackless,
-            mesh_spheres: spheres,
-            mesh_hardware: hardware,
-            ..Features::default()
-        };
+        let hardware = mesh.traversal == Traversal::Hardware;
         let p = compute_pipeline(
             &self.gpu.device,
             Pass::Trace,
             &self.layouts(hardware)?.1,
-            &mesh_constants(&f, chunks),
+            &mesh_constants(Some(mesh), chunks),
             hardware,
         )?;
-        cache.insert((traversal, spheres, chunks), p.clone());
+        cache.insert((mesh, chunks), p.clone());
         Ok(p)
     }
 
@@ -333,11 +321,11 @@ impl Tracer {
                 "traversal 'hardware' needs the mesh uploaded with its acceleration structure",
             ));
         }
-        let pipeline = self.pipeline(
+        let mesh = MeshFeatures {
             traversal,
-            bvh.params.bounds == crate::bvh::Bounds::Sphere,
-            gpu_bvh.chunks,
-        )?;
+            bounds: bvh.params.bounds,
+        };
+        let pipeline = self.pipeline(mesh, gpu_bvh.chunks)?;
         let n = rays.origins.len();
         let mut out = Hits::with_capacity(n);
         if n == 0 {
@@ -360,7 +348,7 @@ impl Tracer {
             let m = batch.min(n - start);
             staged.clear();
             staged.extend((start..start + m).map(|i| rays.gpu(i)));
-            let (wx, wy) = crate::render::dispatch_dims((m as u32).div_ceil(QUERY_WG), max_dim);
+            let (wx, wy) = dispatch::for_invocations(m as u64, max_dim)?;
             let q = QueryGpu {
                 count: m as u32,
                 _pad: [0; 3],

@@ -1,8 +1,8 @@
-//! GPU buffers of a renderer: the persistent targets, the shared scratch (accumulators, ray
-//! queues, control), and the readback staging.
+//! GPU buffers of a renderer: the persistent targets with their frame uniforms, the shared
+//! scratch (accumulators, ray queues, control), and the readback staging.
 
 use crate::error::{Error, Result};
-use crate::gpu::types::{ControlGpu, DispatchArgsGpu, PassInfoGpu, RayGpu, WG};
+use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, PassInfoGpu, RayGpu, WG};
 use crate::gpu::Gpu;
 use wgpu::util::DeviceExt;
 
@@ -13,8 +13,7 @@ pub struct Target {
     pub bind_group: wgpu::BindGroup,
 }
 
-/// Marks a pixel that has never been traced in `last_refresh`.
-pub const NEVER: u32 = u32::MAX;
+pub use crate::gpu::types::NEVER;
 
 /// Dynamic-offset stride of the per-level PassInfo uniforms.
 pub const PASS_STRIDE: u64 = 256;
@@ -84,6 +83,53 @@ impl Target {
             pixels,
             last,
             bind_group,
+        })
+    }
+}
+
+/// What one kind of frame draws into: its frame uniform, the globals bind group over it and the
+/// scene, and its persistent target. `step()` and `render_full()` each have one, so a full
+/// refresh never touches the RRM state.
+pub struct Bundle {
+    pub frame: wgpu::Buffer,
+    pub globals: wgpu::BindGroup,
+    pub target: Target,
+}
+
+impl Bundle {
+    pub fn new(
+        gpu: &Gpu,
+        label: &str,
+        layouts: (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
+        scene: &wgpu::Buffer,
+        pixels_n: u64,
+        accum: &wgpu::Buffer,
+    ) -> Result<Bundle> {
+        let frame = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: std::mem::size_of::<FrameGpu>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let globals = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: layouts.0,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: scene.as_entire_binding(),
+                },
+            ],
+        });
+        let target = Target::new(gpu, layouts.1, pixels_n, accum)?;
+        Ok(Bundle {
+            frame,
+            globals,
+            target,
         })
     }
 }

@@ -1,26 +1,34 @@
-//! The frame loop: primary pass, compacted secondary passes, resolve, persistent buffer, readback.
+//! The frame loop. A configuration's frame is a list of passes (`passes.rs`: primary, one
+//! compacted secondary pass per level, resolve, and the baseline's upsample) built once; a frame
+//! uploads its uniforms, encodes by walking that list, and submits. The persistent buffers keep
+//! the stale periphery between frames.
 
 mod buffers;
+mod pack;
+mod passes;
+mod pipelines;
 mod timing;
-pub mod upsample;
 
 use crate::bvh::cache::{self, CacheOutcome};
 use crate::bvh::BuildStats;
 use crate::error::{check_finite, invalid, Result};
 use crate::gaze::{Feed, Followed, Follower};
+use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
-use crate::gpu::pipelines::Pipelines;
-use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, SceneGpu, MAX_LEVELS, WG};
+use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS};
 use crate::gpu::Gpu;
-use crate::rrm::{FramePlan, Mode, Schedule, ScheduleConfig};
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
-use buffers::{readback_buffer, Scratch, Target, PASS_STRIDE};
+use crate::schedule::{FramePlan, Schedule, ScheduleConfig};
+use buffers::{readback_buffer, Bundle, Scratch, PASS_STRIDE};
 use bytemuck::Zeroable;
 use std::sync::Arc;
 use std::time::Instant;
 use timing::Timer;
 
 pub use buffers::NEVER;
+pub use pack::{frame_gpu, scene_gpu};
+pub use passes::{frame_passes, Dispatch, PassSpec};
+pub use pipelines::constants;
 
 /// What the last rendered frame did.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -77,7 +85,7 @@ pub struct Renderer {
     bvh_info: Option<BvhInfo>,
     scene: Scene,
     features: Features,
-    pipelines: Pipelines,
+    pipelines: pipelines::Pipelines,
     width: u32,
     height: u32,
     schedule: Schedule,
@@ -85,42 +93,37 @@ pub struct Renderer {
     frame: u64,
     scene_dirty: bool,
     scene_buf: wgpu::Buffer,
-    frame_buf: wgpu::Buffer,
-    full_frame_buf: wgpu::Buffer,
-    globals: wgpu::BindGroup,
-    full_globals: wgpu::BindGroup,
+    /// `step()`'s frame uniform and persistent target.
+    rrm: Bundle,
+    /// `render_full()`'s, made on first use.
+    full: Option<Bundle>,
+    /// The passes of `step()` for the current configuration, and of `render_full()`.
+    passes: Arc<[PassSpec]>,
+    full_passes: Arc<[PassSpec]>,
     scratch: Scratch,
-    target: Target,
-    full_target: Option<Target>,
     staging: wgpu::Buffer,
     control_readback: wgpu::Buffer,
     timer: Option<Timer>,
     stats: FrameStats,
-    /// The last frame's schedule and plan while its counters and timestamps are still unread.
-    stats_pending: Option<(Schedule, FramePlan)>,
-    /// The spatial-degradation baseline's pass, built on the first degraded frame.
-    upsample: Option<upsample::Upsample>,
+    /// The last frame's counters and timestamps, still on the GPU until `stats()` reads them.
+    stats_pending: Option<Pending>,
     /// The attached gaze source: `step()` takes its newest sample just before encoding.
     follower: Option<Follower>,
 }
 
-fn uniform_buffer(gpu: &Gpu, label: &str, size: usize) -> wgpu::Buffer {
-    gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: size as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
+/// What `stats()` needs of the last frame to read its counters and name its passes.
+struct Pending {
+    schedule: Schedule,
+    plan: FramePlan,
+    passes: Arc<[PassSpec]>,
 }
 
-/// Workgroup grid for `workgroups`: split over x and y when it exceeds the per-dimension limit,
-/// and padded so that x * y is a multiple of SPREAD (shaders/common/schedule.wgsl interleaves
-/// workgroups in SPREAD slices; padding invocations own no work).
-pub(crate) fn dispatch_dims(workgroups: u32, max: u32) -> (u32, u32) {
-    let max = max - max % SPREAD;
-    let w = workgroups.max(1);
-    let y = w.div_ceil(max);
-    (w.div_ceil(y).next_multiple_of(SPREAD), y)
+/// A frame whose uniforms are written: what encoding and the stats need of it.
+struct Uploaded {
+    full: bool,
+    schedule: Schedule,
+    plan: FramePlan,
+    followed: Option<Followed>,
 }
 
 /// The frame's foveal rectangle in pixels, clipped to the image.
@@ -139,9 +142,6 @@ fn fovea_pixels(s: &Schedule, plan: &FramePlan) -> Option<[u32; 4]> {
     ];
     (r[0] < r[2] && r[1] < r[3]).then(|| r.map(|v| v as u32))
 }
-
-/// The interleave of shaders/common/schedule.wgsl.
-const SPREAD: u32 = 16;
 
 impl Renderer {
     pub fn new(scene: Scene, width: u32, height: u32, device: &str) -> Result<Renderer> {
@@ -183,7 +183,7 @@ impl Renderer {
         scene.validate()?;
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
         let features = scene.features_for(gpu.default_traversal());
-        if features.mesh_hardware {
+        if features.mesh_hardware() {
             gpu.require_ray_queries()?;
         }
         // The BVH first: its size decides how the pipelines address it.
@@ -197,11 +197,11 @@ impl Renderer {
             }
         };
         let chunks = bvh.as_ref().map_or(MeshChunks::default(), |(.., c)| *c);
-        let pipelines = Pipelines::new(&gpu.device, &features, chunks)?;
+        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
             Some((bvh, materials, outcome, ms, chunks)) => {
-                let hw = features.mesh_hardware;
+                let hw = features.mesh_hardware();
                 let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials), chunks, hw)?;
                 let info = BvhInfo {
                     stats: bvh.stats,
@@ -221,39 +221,27 @@ impl Renderer {
             features.max_depth,
             debug.queue_capacity,
         )?;
-        let target = Target::new(&gpu, &pipelines.targets, pixels_n, &scratch.accum)?;
-        let scene_buf = uniform_buffer(&gpu, "scene", std::mem::size_of::<SceneGpu>());
-        let frame_buf = uniform_buffer(&gpu, "frame", std::mem::size_of::<FrameGpu>());
-        let full_frame_buf = uniform_buffer(&gpu, "full frame", std::mem::size_of::<FrameGpu>());
-        let globals_for = |fb: &wgpu::Buffer| {
-            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("globals"),
-                layout: &pipelines.globals,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: fb.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: scene_buf.as_entire_binding(),
-                    },
-                ],
-            })
-        };
-        let globals = globals_for(&frame_buf);
-        let full_globals = globals_for(&full_frame_buf);
+        let scene_buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scene"),
+            size: std::mem::size_of::<SceneGpu>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layouts = (&pipelines.globals, &pipelines.targets);
+        let rrm = Bundle::new(&gpu, "frame", layouts, &scene_buf, pixels_n, &scratch.accum)?;
         let staging = readback_buffer(&gpu, "image readback", pixels_n * 4);
         let control_readback = readback_buffer(
             &gpu,
             "control readback",
             std::mem::size_of::<ControlGpu>() as u64,
         );
-        // primary, the secondary levels, resolve, upsample
-        let timer = Timer::new(&gpu, features.max_depth + 3);
+        let timer = Timer::new(&gpu, passes::max_passes(features.max_depth));
         gpu.take_error()?;
+        let depth = features.max_depth;
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
+            passes: frame_passes(depth, schedule.config.mode).into(),
+            full_passes: frame_passes(depth, ScheduleConfig::full((1, 1)).mode).into(),
             gpu,
             mesh,
             bvh_info,
@@ -266,19 +254,14 @@ impl Renderer {
             frame: 0,
             scene_dirty: true,
             scene_buf,
-            frame_buf,
-            full_frame_buf,
-            globals,
-            full_globals,
+            rrm,
+            full: None,
             scratch,
-            target,
-            full_target: None,
             staging,
             control_readback,
             timer,
             stats: FrameStats::default(),
             stats_pending: None,
-            upsample: None,
             follower: None,
         })
     }
@@ -317,10 +300,23 @@ impl Renderer {
         self.scratch.queue_capacity
     }
 
-    /// Replaces the schedule; takes effect at the next frame. Nothing on the GPU is rebuilt.
+    /// Replaces the schedule; takes effect at the next frame. Nothing on the GPU is rebuilt
+    /// (the baseline's upsample pass is compiled the first time it is chosen).
     pub fn configure(&mut self, config: ScheduleConfig) -> Result<()> {
-        self.schedule = Schedule::new(self.width, self.height, config)?;
+        let schedule = Schedule::new(self.width, self.height, config)?;
+        let passes = frame_passes(self.features.max_depth, schedule.config.mode);
+        for p in &passes {
+            self.pipelines.prepare(&self.gpu.device, p.pass)?;
+        }
+        self.gpu.take_error()?;
+        self.schedule = schedule;
+        self.passes = passes.into();
         Ok(())
+    }
+
+    /// The passes `step()` runs for the current configuration, in order.
+    pub fn passes(&self) -> &[PassSpec] {
+        &self.passes
     }
 
     /// Gaze in image pixels, top-left origin. Off-screen positions are allowed.
@@ -347,7 +343,7 @@ impl Renderer {
     /// The persistent RGBA8 pixels and last-refresh frames of `step()`, one u32 per pixel in
     /// rows, for a window that draws them where they are (storage, read-only).
     pub fn display_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
-        (&self.target.pixels, &self.target.last)
+        (&self.rrm.target.pixels, &self.rrm.target.last)
     }
 
     /// The device the renderer runs on.
@@ -368,37 +364,12 @@ impl Renderer {
         Ok(())
     }
 
-    fn frame_uniform(&self, schedule: &Schedule, plan: &FramePlan, frame: u64) -> FrameGpu {
-        let ip = self.scene.camera.image_plane(self.width, self.height);
-        let v = |a: glam::Vec3| [a.x, a.y, a.z, 0.0];
-        let c = &schedule.config;
-        FrameGpu {
-            eye: v(self.scene.camera.eye),
-            corner: v(ip.corner),
-            du: v(ip.du),
-            dv: v(ip.dv),
-            size: [self.width, self.height],
-            block: [c.block.0, c.block.1],
-            blocks: [schedule.blocks.0, schedule.blocks.1],
-            group: [c.group.0, c.group.1],
-            groups: [schedule.groups.0, schedule.groups.1],
-            cell: [plan.cell.0, plan.cell.1],
-            fovea_origin: [plan.fovea_origin.0, plan.fovea_origin.1],
-            fovea_size: [schedule.fovea_blocks.0, schedule.fovea_blocks.1],
-            frame: frame as u32,
-            queue_capacity: self.scratch.queue_capacity,
-            mode: c.mode.gpu(),
-            upsample: c.upsample.gpu(),
-        }
-    }
-
-    /// Records and submits one frame of `schedule` into `target`; waits for it to finish.
-    fn render(&mut self, full: bool, readback: bool) -> Result<Option<Vec<u8>>> {
-        let t0 = Instant::now();
-        self.gpu.alive()?;
+    /// Writes the scene (when it changed), the frame uniform and the counters' reset: what the
+    /// GPU needs before the frame's passes run.
+    fn upload(&mut self, full: bool) -> Result<Uploaded> {
         if self.scene_dirty {
             self.scene.validate()?;
-            let s = SceneGpu::from_scene(&self.scene);
+            let s = scene_gpu(&self.scene);
             self.gpu
                 .queue
                 .write_buffer(&self.scene_buf, 0, bytemuck::bytes_of(&s));
@@ -413,11 +384,6 @@ impl Renderer {
         } else {
             self.schedule.clone()
         };
-        let degraded = schedule.config.mode == Mode::Degraded;
-        if degraded && self.upsample.is_none() {
-            let up = upsample::Upsample::new(&self.gpu, &self.pipelines, &self.features)?;
-            self.upsample = Some(up);
-        }
         let followed = match (&self.follower, full) {
             (Some(f), false) => {
                 let got = f.take();
@@ -429,27 +395,28 @@ impl Renderer {
             _ => None,
         };
         let plan = schedule.plan(self.gaze, self.frame);
-        let fu = self.frame_uniform(&schedule, &plan, self.frame);
-        if full && self.full_target.is_none() {
+        if full && self.full.is_none() {
             let n = u64::from(self.width) * u64::from(self.height);
-            self.full_target = Some(Target::new(
+            let layouts = (&self.pipelines.globals, &self.pipelines.targets);
+            let b = Bundle::new(
                 &self.gpu,
-                &self.pipelines.targets,
+                "full frame",
+                layouts,
+                &self.scene_buf,
                 n,
                 &self.scratch.accum,
-            )?);
+            )?;
+            self.full = Some(b);
         }
-        let (frame_buf, globals, target) = if full {
-            (
-                &self.full_frame_buf,
-                &self.full_globals,
-                self.full_target.as_ref().expect("created above"),
-            )
-        } else {
-            (&self.frame_buf, &self.globals, &self.target)
-        };
+        let fu = frame_gpu(
+            &self.scene.camera,
+            &schedule,
+            &plan,
+            self.frame,
+            self.scratch.queue_capacity,
+        );
         let q = &self.gpu.queue;
-        q.write_buffer(frame_buf, 0, bytemuck::bytes_of(&fu));
+        q.write_buffer(&self.bundle(full).frame, 0, bytemuck::bytes_of(&fu));
         q.write_buffer(
             &self.scratch.control,
             0,
@@ -458,67 +425,63 @@ impl Renderer {
         for a in &self.scratch.args {
             q.write_buffer(a, 0, bytemuck::bytes_of(&DispatchArgsGpu::reset()));
         }
+        Ok(Uploaded {
+            full,
+            schedule,
+            plan,
+            followed,
+        })
+    }
 
+    fn bundle(&self, full: bool) -> &Bundle {
+        match (full, &self.full) {
+            (true, Some(b)) => b,
+            _ => &self.rrm,
+        }
+    }
+
+    /// Records the frame's passes, walking its pass list, then the copies for readback.
+    fn encode(&self, frame: &Uploaded, readback: bool) -> Result<wgpu::CommandBuffer> {
+        let bundle = self.bundle(frame.full);
+        let passes = if frame.full {
+            &self.full_passes
+        } else {
+            &self.passes
+        };
+        let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+        let s = &frame.schedule;
+        let units = dispatch::for_invocations(s.invocations(), max)?;
+        let blocks = u64::from(s.blocks.0) * u64::from(s.blocks.1);
+        let blocks = dispatch::for_invocations(blocks, max)?;
         let mut enc = self
             .gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        let workgroups = u32::try_from(schedule.invocations().div_ceil(u64::from(WG)))
-            .map_err(|_| invalid("image too large to dispatch"))?;
-        let (wx, wy) = dispatch_dims(
-            workgroups,
-            self.gpu.limits.max_compute_workgroups_per_dimension,
-        );
-        let depth = self.features.max_depth;
-        let mut pass_index = 0u32;
-        let timer = self.timer.as_ref();
-        let mut pass = |enc: &mut wgpu::CommandEncoder,
-                        label: &str,
-                        pipeline: &wgpu::ComputePipeline,
-                        level: u32,
-                        indirect: bool| {
+        for (slot, spec) in passes.iter().enumerate() {
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some(label),
-                timestamp_writes: timer.and_then(|t| t.writes(pass_index)),
+                label: Some(&spec.label),
+                timestamp_writes: self.timer.as_ref().and_then(|t| t.writes(slot as u32)),
             });
-            pass_index += 1;
-            p.set_pipeline(pipeline);
-            p.set_bind_group(0, globals, &[]);
-            p.set_bind_group(1, &target.bind_group, &[]);
+            p.set_pipeline(self.pipelines.get(spec.pass));
+            p.set_bind_group(0, &bundle.globals, &[]);
+            p.set_bind_group(1, &bundle.target.bind_group, &[]);
+            let parity = (spec.level % 2) as usize;
+            let offset = (u64::from(spec.level) * PASS_STRIDE) as u32;
+            p.set_bind_group(2, &self.scratch.queue_groups[parity], &[offset]);
             p.set_bind_group(3, &self.mesh.bind_group, &[]);
-            p.set_bind_group(
-                2,
-                &self.scratch.queue_groups[(level % 2) as usize],
-                &[(u64::from(level) * PASS_STRIDE) as u32],
-            );
-            if indirect {
-                p.dispatch_workgroups_indirect(
-                    &self.scratch.args[(level % 2) as usize],
-                    DispatchArgsGpu::offset(level),
-                );
-            } else {
-                p.dispatch_workgroups(wx, wy, 1);
+            match spec.dispatch {
+                Dispatch::Units => p.dispatch_workgroups(units.0, units.1, 1),
+                Dispatch::Blocks => p.dispatch_workgroups(blocks.0, blocks.1, 1),
+                Dispatch::Indirect => p.dispatch_workgroups_indirect(
+                    &self.scratch.args[parity],
+                    DispatchArgsGpu::offset(spec.level),
+                ),
             }
-        };
-        pass(&mut enc, "primary", &self.pipelines.primary, 0, false);
-        if let (Some(sec), Some(res)) = (&self.pipelines.secondary, &self.pipelines.resolve) {
-            for level in 1..=depth {
-                pass(&mut enc, "secondary", sec, level, true);
-            }
-            pass(&mut enc, "resolve", res, 0, false);
         }
-        if let Some(up) = self.upsample.as_ref().filter(|_| degraded) {
-            let ts = self.timer.as_ref().and_then(|t| t.writes(pass_index));
-            let max = self.gpu.limits.max_compute_workgroups_per_dimension;
-            up.encode(&mut enc, globals, &target.bind_group, &schedule, ts, max);
-            pass_index += 1;
-        }
-        let passes = pass_index;
-        if let Some(t) = self.timer.as_mut() {
-            t.used = passes;
-            t.resolve(&mut enc);
+        if let Some(t) = &self.timer {
+            t.resolve(&mut enc, passes.len() as u32);
         }
         let control_size = std::mem::size_of::<ControlGpu>() as u64;
         enc.copy_buffer_to_buffer(
@@ -528,29 +491,59 @@ impl Renderer {
             0,
             control_size,
         );
-        let bytes = u64::from(self.width) * u64::from(self.height) * 4;
         if readback {
-            enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
+            let bytes = u64::from(self.width) * u64::from(self.height) * 4;
+            enc.copy_buffer_to_buffer(&bundle.target.pixels, 0, &self.staging, 0, bytes);
         }
-        self.gpu.queue.submit([enc.finish()]);
+        Ok(enc.finish())
+    }
+
+    /// Submits an encoded frame, waits for the GPU to finish it and records its stats.
+    fn submit(
+        &mut self,
+        commands: wgpu::CommandBuffer,
+        frame: Uploaded,
+        readback: bool,
+        t0: Instant,
+    ) -> Result<Option<Vec<u8>>> {
+        self.gpu.queue.submit([commands]);
         let cpu_ms = t0.elapsed().as_secs_f64() * 1e3;
         self.gpu.wait()?;
         self.stats = FrameStats {
-            kind: if full { "full" } else { "rrm" },
+            kind: if frame.full { "full" } else { "rrm" },
             frame: self.frame,
             cpu_ms,
             frame_ms: t0.elapsed().as_secs_f64() * 1e3,
             gaze: self.gaze,
-            fovea: fovea_pixels(&schedule, &plan),
-            followed,
+            fovea: fovea_pixels(&frame.schedule, &frame.plan),
+            followed: frame.followed,
             ..FrameStats::default()
         };
-        self.stats_pending = Some((schedule, plan));
+        let passes = if frame.full {
+            self.full_passes.clone()
+        } else {
+            self.passes.clone()
+        };
+        self.stats_pending = Some(Pending {
+            schedule: frame.schedule,
+            plan: frame.plan,
+            passes,
+        });
         if readback {
+            let bytes = u64::from(self.width) * u64::from(self.height) * 4;
             Ok(Some(self.gpu.read_buffer(&self.staging, bytes)?))
         } else {
             Ok(None)
         }
+    }
+
+    /// One frame of `step()` (or `render_full()`): upload, encode, submit.
+    fn render(&mut self, full: bool, readback: bool) -> Result<Option<Vec<u8>>> {
+        let t0 = Instant::now();
+        self.gpu.alive()?;
+        let frame = self.upload(full)?;
+        let commands = self.encode(&frame, readback)?;
+        self.submit(commands, frame, readback, t0)
     }
 
     /// One RRM frame; with `readback`, the persistent buffer as RGBA8 rows.
@@ -575,7 +568,7 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("last_refresh"),
             });
-        enc.copy_buffer_to_buffer(&self.target.last, 0, &self.staging, 0, bytes);
+        enc.copy_buffer_to_buffer(&self.rrm.target.last, 0, &self.staging, 0, bytes);
         self.gpu.queue.submit([enc.finish()]);
         Ok(bytemuck::pod_collect_to_vec(
             &self.gpu.read_buffer(&self.staging, bytes)?,
@@ -591,8 +584,8 @@ impl Renderer {
     /// Statistics of the last frame; reads the GPU counters and timestamps on first use.
     pub fn stats(&mut self) -> Result<FrameStats> {
         self.gpu.alive()?;
-        if let Some((schedule, plan)) = self.stats_pending.take() {
-            self.stats.primary_rays = schedule.traced_pixels(&plan);
+        if let Some(p) = self.stats_pending.take() {
+            self.stats.primary_rays = p.schedule.traced_pixels(&p.plan);
             let size = std::mem::size_of::<ControlGpu>() as u64;
             let c: ControlGpu =
                 bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
@@ -605,38 +598,11 @@ impl Renderer {
                 .collect();
             self.stats.dropped_rays = u64::from(c.dropped);
             if let Some(t) = &self.timer {
-                let ms = t.read_ms(&self.gpu)?;
-                let mut names = vec!["primary".to_string()];
-                names.extend((1..=depth).map(|d| format!("secondary{d}")));
-                if depth > 0 {
-                    names.push("resolve".into());
-                }
-                if schedule.config.mode == Mode::Degraded {
-                    names.push("upsample".into());
-                }
-                self.stats.gpu_ms = names.into_iter().zip(ms).collect();
+                let ms = t.read_ms(&self.gpu, p.passes.len() as u32)?;
+                let names = p.passes.iter().map(|s| s.label.clone());
+                self.stats.gpu_ms = names.zip(ms).collect();
             }
         }
         Ok(self.stats.clone())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::dispatch_dims;
-
-    #[test]
-    fn dispatch_splits_only_past_the_limit_and_pads_to_the_interleave() {
-        assert_eq!(dispatch_dims(100, 65535), (112, 1));
-        assert_eq!(dispatch_dims(1, 65535), (16, 1));
-        let (x, y) = dispatch_dims(200_000, 65535);
-        assert!(x <= 65535 && x * y >= 200_000 && y == 4 && (x * y) % 16 == 0);
-        for w in [1, 15, 16, 17, 65535, 65536, 1_000_003] {
-            let (x, y) = dispatch_dims(w, 65535);
-            assert!(
-                x <= 65535 && x * y >= w && (x * y) % 16 == 0,
-                "{w}: {x} x {y}"
-            );
-        }
     }
 }

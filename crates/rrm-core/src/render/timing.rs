@@ -8,8 +8,6 @@ pub struct Timer {
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
     capacity: u32,
-    /// Passes written by the last frame.
-    pub used: u32,
     period_ns: f64,
 }
 
@@ -37,7 +35,6 @@ impl Timer {
             resolve,
             readback,
             capacity: max_passes,
-            used: 0,
             period_ns: f64::from(gpu.queue.get_timestamp_period()),
         })
     }
@@ -50,18 +47,19 @@ impl Timer {
         })
     }
 
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        if self.used == 0 {
+    /// Records the copy of the first `passes` passes' timestamps for readback.
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder, passes: u32) {
+        let n = 2 * passes.min(self.capacity);
+        if n == 0 {
             return;
         }
-        let n = 2 * self.used;
         encoder.resolve_query_set(&self.set, 0..n, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, u64::from(n) * 8);
     }
 
-    /// Milliseconds of each pass of the last frame.
-    pub fn read_ms(&self, gpu: &Gpu) -> Result<Vec<f64>> {
-        let n = 2 * self.used;
+    /// Milliseconds of each of the first `passes` passes of the last frame.
+    pub fn read_ms(&self, gpu: &Gpu, passes: u32) -> Result<Vec<f64>> {
+        let n = 2 * passes.min(self.capacity);
         let bytes = gpu.read_buffer(&self.readback, u64::from(n) * 8)?;
         let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
         Ok(ticks

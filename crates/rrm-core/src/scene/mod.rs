@@ -5,7 +5,7 @@ mod builtin;
 
 pub use builtin::{mesh_floor, mesh_mirror, mesh_rain, whitted, RAIN_RADIUS};
 
-use crate::bvh::{Bounds, BuildParams, Traversal};
+use crate::bvh::{BuildParams, MeshFeatures, Traversal};
 use crate::error::{check_finite, invalid, Result};
 use crate::mesh::Mesh;
 use glam::Vec3;
@@ -214,11 +214,16 @@ pub struct Features {
     pub has_reflection: bool,
     pub has_refraction: bool,
     pub shadows: bool,
-    pub has_mesh: bool,
-    pub mesh_stackless: bool,
-    pub mesh_spheres: bool,
+    /// How the meshes are traced; None without meshes.
+    pub mesh: Option<MeshFeatures>,
+}
+
+impl Features {
     /// Meshes traced through the device's acceleration structure (ray queries).
-    pub mesh_hardware: bool,
+    pub fn mesh_hardware(&self) -> bool {
+        self.mesh
+            .is_some_and(|m| m.traversal == Traversal::Hardware)
+    }
 }
 
 /// Enough for the paper's physics scene (50 bodies); mirrored in shaders/common/types.wgsl.
@@ -253,20 +258,19 @@ impl Scene {
             has_reflection: depth > 0 && used(&|m| m.reflectivity > 0.0 || m.transparency > 0.0),
             has_refraction: depth > 0 && used(&|m| m.transparency > 0.0),
             shadows: self.shadows,
-            has_mesh: !self.meshes.is_empty(),
-            mesh_stackless: !self.meshes.is_empty()
-                && self.traversal.unwrap_or(Traversal::Stack) == Traversal::Stackless,
-            mesh_spheres: !self.meshes.is_empty() && self.bvh.bounds == Bounds::Sphere,
-            mesh_hardware: !self.meshes.is_empty() && self.traversal == Some(Traversal::Hardware),
+            mesh: (!self.meshes.is_empty()).then_some(MeshFeatures {
+                traversal: self.traversal.unwrap_or(Traversal::Stack),
+                bounds: self.bvh.bounds,
+            }),
         }
     }
 
     /// The features with the traversal resolved for a device kind when the scene leaves it open.
     pub fn features_for(&self, default: Traversal) -> Features {
         let mut f = self.features();
-        let t = self.traversal.unwrap_or(default);
-        f.mesh_stackless = f.has_mesh && t == Traversal::Stackless;
-        f.mesh_hardware = f.has_mesh && t == Traversal::Hardware;
+        if let Some(m) = f.mesh.as_mut() {
+            m.traversal = self.traversal.unwrap_or(default);
+        }
         f
     }
 

@@ -127,7 +127,7 @@ impl Schedule {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rrm::ScheduleConfig;
+    use crate::schedule::ScheduleConfig;
 
     fn degraded(w: u32, h: u32, group: (u32, u32), fovea_deg: f32) -> Schedule {
         let c = ScheduleConfig {

@@ -1,0 +1,119 @@
+//! The renderer's bind group layouts and pipelines, specialised to its scene with WGSL override
+//! constants: a scene without refraction or with depth 0 compiles none of that code.
+
+use crate::error::Result;
+use crate::gpu::mesh::MeshChunks;
+use crate::gpu::pipelines::{
+    b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, uniform,
+};
+use crate::gpu::shaders::Pass;
+use crate::scene::Features;
+
+/// The override constants for a scene's features and its mesh's split.
+pub fn constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
+    let mut c = vec![
+        ("MAX_DEPTH", f64::from(f.max_depth)),
+        ("NUM_SPHERES", f64::from(f.num_spheres)),
+        ("NUM_PLANES", f64::from(f.num_planes)),
+        ("HAS_REFLECTION", b(f.has_reflection)),
+        ("HAS_REFRACTION", b(f.has_refraction)),
+        ("SHADOWS", b(f.shadows)),
+    ];
+    c.extend(mesh_constants(f.mesh, chunks));
+    c
+}
+
+pub struct Pipelines {
+    pub globals: wgpu::BindGroupLayout,
+    pub targets: wgpu::BindGroupLayout,
+    pub queues: wgpu::BindGroupLayout,
+    pub mesh: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    consts: Vec<(&'static str, f64)>,
+    hardware: bool,
+    primary: wgpu::ComputePipeline,
+    /// None when the scene has depth 0: no secondary code is even compiled.
+    secondary: Option<wgpu::ComputePipeline>,
+    resolve: Option<wgpu::ComputePipeline>,
+    /// The spatial-degradation baseline's pass, built on the first degraded frame, so RRM
+    /// renderers never compile it.
+    upsample: Option<wgpu::ComputePipeline>,
+}
+
+impl Pipelines {
+    pub fn new(device: &wgpu::Device, features: &Features, chunks: MeshChunks) -> Result<Self> {
+        let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let globals = layout(
+            "globals",
+            &[entry(0, uniform(false)), entry(1, uniform(false))],
+        );
+        let targets = layout(
+            "targets",
+            &[
+                entry(0, storage()),
+                entry(1, storage()),
+                entry(2, storage()),
+            ],
+        );
+        let queues = layout(
+            "queues",
+            &[
+                entry(0, storage()),
+                entry(1, storage()),
+                entry(2, storage()),
+                entry(3, uniform(true)),
+                entry(4, storage()),
+            ],
+        );
+        let hardware = features.mesh_hardware();
+        let mesh = mesh_layout(device, hardware);
+        // One layout for every pass: a pass that uses fewer groups ignores the others.
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rrm"),
+            bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues), Some(&mesh)],
+            immediate_size: 0,
+        });
+        let consts = constants(features, chunks);
+        let make = |pass| compute_pipeline(device, pass, &pl, &consts, hardware);
+        let deep = features.max_depth > 0;
+        Ok(Pipelines {
+            primary: make(Pass::Primary)?,
+            secondary: deep.then(|| make(Pass::Secondary)).transpose()?,
+            resolve: deep.then(|| make(Pass::Resolve)).transpose()?,
+            upsample: None,
+            globals,
+            targets,
+            queues,
+            mesh,
+            layout: pl,
+            consts,
+            hardware,
+        })
+    }
+
+    /// Builds the pipeline of `pass` now if it is built on demand (the upsample pass).
+    pub fn prepare(&mut self, device: &wgpu::Device, pass: Pass) -> Result<()> {
+        if pass == Pass::Upsample && self.upsample.is_none() {
+            let p = compute_pipeline(device, pass, &self.layout, &self.consts, self.hardware)?;
+            self.upsample = Some(p);
+        }
+        Ok(())
+    }
+
+    /// The pipeline of a pass in the frame's pass list (built, or prepared, by then).
+    pub fn get(&self, pass: Pass) -> &wgpu::ComputePipeline {
+        let p = match pass {
+            Pass::Primary => Some(&self.primary),
+            Pass::Secondary => self.secondary.as_ref(),
+            Pass::Resolve => self.resolve.as_ref(),
+            Pass::Upsample => self.upsample.as_ref(),
+            Pass::Trace => None,
+        };
+        p.expect("the pass list only names pipelines that were built")
+    }
+}
