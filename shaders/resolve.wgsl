@@ -6,23 +6,19 @@
 fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
-    var b: vec2<u32>;
-    if (!scheduled_block(linear_id(wid, nwg, lid), &b)) {
+    var u: WorkUnit;
+    if (!scheduled_unit(linear_id(wid, nwg, lid), &u)) {
         return;
     }
-    for (var k = 0u; k < frame.block.x * frame.block.y; k++) {
+    for (var k = 0u; k < block_pixels(); k++) {
         var px: vec2<u32>;
-        if (!block_pixel(b, k, &px)) {
+        var c: vec3<f32>;
+        if (!unit_pixel(u, k, &px)) {
             continue;
         }
-        let i = px.y * frame.size.x + px.x;
-        let r = atomicLoad(&accum[3u * i]);
-        if (r == RESOLVED) {
-            continue;
+        let i = pixel_index(px);
+        if (accum_take(i, &c)) {
+            pixels[i] = encode(c);
         }
-        let c = vec3<f32>(f32(r),
-                          f32(atomicLoad(&accum[3u * i + 1u])),
-                          f32(atomicLoad(&accum[3u * i + 2u]))) / FIXED_SCALE;
-        pixels[i] = encode(c);
     }
 }

@@ -13,7 +13,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>,
     let r = ray_in[gid.x];
     let c = trace(vec3<f32>(r.ox, r.oy, r.oz), vec3<f32>(r.dx, r.dy, r.dz),
                   vec3<f32>(r.wr, r.wg, r.wb), level, r.pixel);
-    atomicAdd(&accum[3u * r.pixel], to_fixed(c.r));
-    atomicAdd(&accum[3u * r.pixel + 1u], to_fixed(c.g));
-    atomicAdd(&accum[3u * r.pixel + 2u], to_fixed(c.b));
+    accum_add(r.pixel, c);
 }

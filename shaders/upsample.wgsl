@@ -15,7 +15,7 @@ fn sample_y(c: u32) -> u32 {
 }
 
 fn texel(x: u32, y: u32) -> vec4<f32> {
-    return unpack4x8unorm(pixels[y * frame.size.x + x]);
+    return unpack4x8unorm(pixels[pixel_index(vec2<u32>(x, y))]);
 }
 
 @compute @workgroup_size(WG)
@@ -28,16 +28,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     }
     let by = div_u(inv, frame.blocks.x);
     let b = vec2<u32>(inv - by * frame.blocks.x, by);
-    let rel = vec2<i32>(b) - frame.fovea_origin;
-    if (all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size))) {
+    if (in_fovea_block(vec2<i32>(b))) {
         return;  // a foveal block: traced at full resolution this frame
     }
     let cells = vec2<u32>(div_u(frame.size.x + frame.group.x - 1u, frame.group.x),
                           div_u(frame.size.y + frame.group.y - 1u, frame.group.y));
-    for (var k = 0u; k < frame.block.x * frame.block.y; k++) {
-        let ky = div_u(k, frame.block.x);
-        let p = b * frame.block + vec2<u32>(k - ky * frame.block.x, ky);
-        if (any(p >= frame.size)) {
+    for (var k = 0u; k < block_pixels(); k++) {
+        var p: vec2<u32>;
+        if (!block_pixel(b, k, &p)) {
             continue;
         }
         let c = vec2<u32>(div_u(p.x, frame.group.x), div_u(p.y, frame.group.y));
@@ -73,6 +71,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             let bottom = mix(texel(x0, y1), texel(x1, y1), t.x);
             v = mix(top, bottom, t.y);
         }
-        pixels[p.y * frame.size.x + p.x] = pack4x8unorm(v);
+        pixels[pixel_index(p)] = pack4x8unorm(v);
     }
 }

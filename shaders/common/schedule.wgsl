@@ -14,18 +14,30 @@ fn div_u(a: u32, b: u32) -> u32 {
     return q;
 }
 
-// Set by scheduled_block for block_pixel: whether this invocation is a peripheral unit of the
-// spatial-degradation baseline (frame.mode 1), and its cycle group.
-var<private> degraded_unit: bool;
-var<private> degraded_group: vec2<u32>;
+// A work unit: what one invocation of the primary or resolve dispatch traces this frame.
+struct WorkUnit {
+    // The pixel block (RRM, and the fovea of either mode), or for a peripheral unit of the
+    // spatial-degradation baseline (frame.mode 1) its cycle group.
+    block: vec2<u32>,
+    degraded: bool,
+}
 
-// The block (work unit) an invocation of the primary or resolve dispatch traces this frame:
-// foveal units first, then one unit per cycle group. False when it owns none: padding, off
-// screen, or a peripheral block inside the fovea (the foveal units trace it this frame already).
-// One invocation traces a whole block: on CPU backends each invocation has a fixed cost that a
-// one-pixel work unit pays per pixel.
-fn scheduled_block(inv: u32, out_b: ptr<function, vec2<u32>>) -> bool {
-    degraded_unit = false;
+// Whether block b lies in this frame's foveal rectangle.
+fn in_fovea_block(b: vec2<i32>) -> bool {
+    let rel = b - frame.fovea_origin;
+    return all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size));
+}
+
+// Whether pixel p lies in this frame's foveal rectangle (which is block-aligned).
+fn in_fovea_px(p: vec2<u32>) -> bool {
+    return in_fovea_block(vec2<i32>(vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y))));
+}
+
+// The unit invocation `inv` traces this frame: foveal units first, then one unit per cycle
+// group. False when it owns none: padding, off screen, or a peripheral block inside the fovea
+// (the foveal units trace it this frame already). One invocation traces a whole block: on CPU
+// backends each invocation has a fixed cost that a one-pixel work unit pays per pixel.
+fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
     let n_fovea = frame.fovea_size.x * frame.fovea_size.y;
     var b: vec2<i32>;
     if (inv < n_fovea) {
@@ -39,49 +51,53 @@ fn scheduled_block(inv: u32, out_b: ptr<function, vec2<u32>>) -> bool {
         let gy = div_u(g, frame.groups.x);
         let gg = vec2<u32>(g - gy * frame.groups.x, gy);
         if (frame.mode != 0u) {
-            degraded_unit = true;
-            degraded_group = gg;
-            *out_b = gg;
+            *out_u = WorkUnit(gg, true);
             return true;
         }
         b = vec2<i32>(gg * frame.group + frame.cell);
-        let rel = b - frame.fovea_origin;
-        if (all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size))) {
+        if (in_fovea_block(b)) {
             return false;
         }
     }
     if (any(b < vec2<i32>(0)) || any(b >= vec2<i32>(frame.blocks))) {
         return false;
     }
-    *out_b = vec2<u32>(b);
+    *out_u = WorkUnit(vec2<u32>(b), false);
     return true;
 }
 
+// Pixels per block, the length of every unit's pixel loop.
+fn block_pixels() -> u32 {
+    return frame.block.x * frame.block.y;
+}
+
 // Pixel k of block b (row-major inside the block); false where the block overhangs the image.
-// A degraded peripheral unit instead traces pixel frame.cell of each of its bw x bh cells of
-// gw x gh pixels (the same ray count as RRM), clamped into the image, unless the fovea has it.
 fn block_pixel(b: vec2<u32>, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
     let ky = div_u(k, frame.block.x);
-    let kk = vec2<u32>(k - ky * frame.block.x, ky);
-    if (degraded_unit) {
-        let origin = (degraded_group * frame.block + kk) * frame.group;
-        if (any(origin >= frame.size)) {
-            return false;
-        }
-        let p = min(origin + frame.cell, frame.size - vec2<u32>(1u));
-        *out_px = p;
-        return !in_fovea_px(p);
-    }
-    let p = b * frame.block + kk;
+    let p = b * frame.block + vec2<u32>(k - ky * frame.block.x, ky);
     *out_px = p;
     return all(p < frame.size);
 }
 
-// Whether pixel p lies in this frame's foveal rectangle (which is block-aligned).
-fn in_fovea_px(p: vec2<u32>) -> bool {
-    let b = vec2<i32>(vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y)));
-    let rel = b - frame.fovea_origin;
-    return all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size));
+// Pixel k of unit u. A degraded peripheral unit instead traces pixel frame.cell of each of its
+// bw x bh cells of gw x gh pixels (the same ray count as RRM), clamped into the image, unless
+// the fovea has it.
+fn unit_pixel(u: WorkUnit, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
+    if (!u.degraded) {
+        return block_pixel(u.block, k, out_px);
+    }
+    let ky = div_u(k, frame.block.x);
+    let origin = (u.block * frame.block + vec2<u32>(k - ky * frame.block.x, ky)) * frame.group;
+    if (any(origin >= frame.size)) {
+        return false;
+    }
+    let p = min(origin + frame.cell, frame.size - vec2<u32>(1u));
+    *out_px = p;
+    return !in_fovea_px(p);
+}
+
+fn pixel_index(p: vec2<u32>) -> u32 {
+    return p.y * frame.size.x + p.x;
 }
 
 fn camera_ray(px: vec2<u32>) -> vec3<f32> {

@@ -118,12 +118,3 @@ fn encode_channel(c: f32) -> f32 {
 fn encode(c: vec3<f32>) -> u32 {
     return pack4x8unorm(vec4<f32>(encode_channel(c.r), encode_channel(c.g), encode_channel(c.b), 1.0));
 }
-
-fn to_fixed(c: f32) -> u32 {
-    return u32(clamp(c, 0.0, FIXED_MAX) * FIXED_SCALE + 0.5);
-}
-
-// A colour as the accumulator holds it: what the resolve pass would encode.
-fn through_fixed(c: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(f32(to_fixed(c.r)), f32(to_fixed(c.g)), f32(to_fixed(c.b))) / FIXED_SCALE;
-}

@@ -17,6 +17,7 @@ const SCHEDULE: File = shader!("common/schedule.wgsl");
 const MESH: File = shader!("common/mesh.wgsl");
 const INTERSECT: File = shader!("common/intersect.wgsl");
 const SHADE: File = shader!("common/shade.wgsl");
+const ACCUM: File = shader!("common/accum.wgsl");
 /// The mesh traversal through ray queries, or its stand-in for passes built without them.
 const MESH_HARDWARE: [File; 2] = [
     shader!("common/mesh_hardware_off.wgsl"),
@@ -26,7 +27,7 @@ const MESH_HARDWARE: [File; 2] = [
 const RAY_QUERY_ENABLE: &str = "enable wgpu_ray_query;\n";
 
 /// What the renderer's passes share: the frame, the schedule, the scene and its shading.
-const RENDERER: [File; 6] = [TYPES, DISPATCH, SCHEDULE, MESH, INTERSECT, SHADE];
+const RENDERER: [File; 7] = [TYPES, DISPATCH, SCHEDULE, MESH, INTERSECT, SHADE, ACCUM];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
