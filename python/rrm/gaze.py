@@ -56,9 +56,10 @@ from ._core import (
 )
 from ._extras import require
 
-# The renderer's default display: a 24-inch 16:9 screen viewed from 0.6 m (rrm.rrm.Display).
-DEFAULT_SCREEN_M = (0.5313, 0.2989)
-DEFAULT_DISTANCE_M = 0.6
+# The renderer's default display, defined once in Rust (schedule::Display::DEFAULT): a 24-inch
+# 16:9 screen viewed from 0.6 m.
+DEFAULT_SCREEN_M: tuple[float, float] = _core.DEFAULT_SCREEN_SIZE_M
+DEFAULT_DISTANCE_M: float = _core.DEFAULT_VIEWING_DISTANCE_M
 
 # HID usage page "Eye and Head Trackers" (HUTRR74) and its Eye Tracker usage.
 HID_USAGE_PAGE = 0x12
@@ -196,15 +197,16 @@ def hid_devices() -> list[dict[str, Any]]:
     return [d for d in hid.enumerate() if d.get("usage_page") == HID_USAGE_PAGE]
 
 
-class HidSource:
+class HidSource(PushSource):
     """A HID eye tracker read with hidapi on a background thread. Reports are parsed in Rust by
     the device's report descriptor (read from the device unless ``descriptor`` is given) and go
-    through the same checks and filter as every source. Gaze is in micrometres on the tracker's
-    screen, so the default mapping takes ``screen_size_m`` as the tracker screen and renders it
-    at ``render_size`` pixels."""
+    through the same checks and filter as every source: it is a :class:`PushSource` that its
+    reader thread pushes reports into. Gaze is in micrometres on the tracker's screen, so the
+    default mapping takes ``screen_size_m`` as the tracker screen and renders it at
+    ``render_size`` pixels."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         path: bytes | str,
         *,
         descriptor: bytes | None = None,
@@ -214,21 +216,22 @@ class HidSource:
         stale_ms: float = 100.0,
         screen_size_m: Sequence[float] = DEFAULT_SCREEN_M,
         viewing_distance_m: float = DEFAULT_DISTANCE_M,
-    ) -> None:
+    ) -> HidSource:
         hid = _hidapi()
-        self.path = path.encode() if isinstance(path, str) else bytes(path)
+        dev_path = path.encode() if isinstance(path, str) else bytes(path)
         dev = hid.device()
         try:
-            dev.open_path(self.path)
+            dev.open_path(dev_path)
         except OSError as e:
-            raise ValueError(f"cannot open HID device {self.path!r}: {e}") from None
+            raise ValueError(f"cannot open HID device {dev_path!r}: {e}") from None
         try:
             if descriptor is None:
                 descriptor = bytes(dev.get_report_descriptor())
             sw, sh = _pair("screen_size_m", screen_size_m)
             if mapping is None:
                 mapping = Mapping(tracker_size=(sw * 1e6, sh * 1e6), render_size=tuple(render_size))
-            self._source = PushSource(
+            self = super().__new__(
+                cls,
                 descriptor=bytes(descriptor),
                 mapping=mapping,
                 filter=filter,
@@ -239,11 +242,13 @@ class HidSource:
         except BaseException:
             dev.close()
             raise
+        self.path = dev_path
         self._dev = dev
         self._stop = threading.Event()
         self.read_errors = 0
         self._thread = threading.Thread(target=self._run, name="rrm-gaze-hid", daemon=True)
         self._thread.start()
+        return self
 
     def _run(self) -> None:
         while not self._stop.is_set():
@@ -255,37 +260,24 @@ class HidSource:
                     return
                 continue
             if data:
-                self._source.push_report(bytes(data))
-
-    def latest(self) -> Sample | None:
-        return self._source.latest()
+                self.push_report(bytes(data))
 
     def stats(self) -> dict[str, Any]:
-        s = self._source.stats()
+        s = super().stats()
         s["read_errors"] = self.read_errors
         return s
 
     @property
-    def stale(self) -> bool:
-        return self._source.stale
-
-    @property
-    def mapping(self) -> Mapping:
-        return self._source.mapping
+    def running(self) -> bool:
+        return super().running and self._thread.is_alive()
 
     def close(self) -> None:
         if not self._stop.is_set():
             self._stop.set()
             self._thread.join()
             self._dev.close()
-
-    def __enter__(self) -> HidSource:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+        super().close()
 
     def __del__(self) -> None:
-        stop = getattr(self, "_stop", None)
-        if stop is not None:
+        if getattr(self, "_stop", None) is not None:
             self.close()

@@ -10,6 +10,13 @@ use rrm_core::schedule::Display;
 
 type Arr<'py> = Bound<'py, PyArray1<f64>>;
 
+/// The default display of every source (`Display::DEFAULT`), exported to Python.
+pub const DEFAULT_SCREEN_SIZE_M: (f64, f64) = (
+    Display::DEFAULT.width_m as f64,
+    Display::DEFAULT.height_m as f64,
+);
+pub const DEFAULT_VIEWING_DISTANCE_M: f64 = Display::DEFAULT.distance_m as f64;
+
 fn screen(size_px: (f64, f64), size_m: (f64, f64), distance_m: f64) -> PyResult<Screen> {
     let display = Display {
         width_m: size_m.0 as f32,
@@ -42,11 +49,6 @@ pub fn gaze_synthetic_trace<'py>(
     blinks_per_min: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = screen(size_px, screen_size_m, viewing_distance_m)?;
-    if !(blinks_per_min.is_finite() && (0.0..=120.0).contains(&blinks_per_min)) {
-        return Err(PyValueError::new_err(format!(
-            "blinks_per_min must be in [0, 120], got {blinks_per_min}"
-        )));
-    }
     let params = synthetic::Params {
         blinks_per_min,
         ..Default::default()
@@ -105,10 +107,10 @@ pub fn gaze_remap<'py>(
 
 use pyo3::exceptions::PyTypeError;
 use pyo3::types::PyBytes;
-use rrm_core::gaze::hid::{parse_descriptor, Descriptor};
+use rrm_core::gaze::hid::parse_descriptor;
 use rrm_core::gaze::{
-    clock_ns, native, Checks, Config, Feed, FilterConfig, Format, Mapping, OneEuro, Parsed, Raw,
-    ReplaySource, Sample, UdpSource,
+    clock_ns, native, socket_addr, Config, Feed, FilterConfig, Format, Mapping, OneEuro,
+    PushSource, ReplaySource, Sample, Source, UdpSource,
 };
 use std::sync::{Arc, Mutex};
 
@@ -359,33 +361,25 @@ fn config(
         filter: filter.map_or_else(FilterConfig::default, |f| f.inner),
         stale_ms,
     };
-    c.validate().map_err(to_py)?;
     Ok(c)
-}
-
-enum Runner {
-    Udp(UdpSource),
-    Replay(ReplaySource),
-    Push(Option<Descriptor>),
-    Closed,
 }
 
 /// Base of every gaze source: `latest()` (never blocks), `stats()`, `stale`, `close()`.
 #[pyclass(name = "Source", module = "rrm._core", subclass)]
 pub struct PySource {
     pub feed: Arc<Feed>,
-    runner: Mutex<Runner>,
+    source: Mutex<Box<dyn Source>>,
 }
 
 impl PySource {
-    fn new(feed: Arc<Feed>, runner: Runner) -> Self {
+    fn new(source: Box<dyn Source>) -> Self {
         PySource {
-            feed,
-            runner: Mutex::new(runner),
+            feed: source.feed().clone(),
+            source: Mutex::new(source),
         }
     }
-    fn with<R>(&self, f: impl FnOnce(&mut Runner) -> R) -> R {
-        f(&mut self.runner.lock().unwrap_or_else(|e| e.into_inner()))
+    fn with<R>(&self, f: impl FnOnce(&mut Box<dyn Source>) -> R) -> R {
+        f(&mut self.source.lock().unwrap_or_else(|e| e.into_inner()))
     }
 }
 
@@ -403,7 +397,7 @@ impl PySource {
     }
 
     /// Counts: received, accepted, ignored, invalid, lost, saccades, dropped (by reason),
-    /// last_seq, last_drop, stale (and socket_errors for UDP).
+    /// last_seq, last_drop, stale, and the source's own (socket_errors for UDP).
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.feed.stats();
         let d = PyDict::new(py);
@@ -422,25 +416,16 @@ impl PySource {
         d.set_item("last_seq", s.last_seq)?;
         d.set_item("last_drop", s.last_drop)?;
         d.set_item("stale", self.feed.is_stale_at(clock_ns()))?;
-        self.with(|r| {
-            if let Runner::Udp(u) = r {
-                d.set_item("socket_errors", u.socket_errors())
-            } else {
-                Ok(())
-            }
-        })?;
+        for (k, v) in self.with(|s| s.counters()) {
+            d.set_item(k, v)?;
+        }
         Ok(d)
     }
 
     /// Whether the receiver is still running.
     #[getter]
     fn running(&self) -> bool {
-        self.with(|r| match r {
-            Runner::Udp(u) => u.is_running(),
-            Runner::Replay(p) => !p.done(),
-            Runner::Push(_) => true,
-            Runner::Closed => false,
-        })
+        self.with(|s| s.running())
     }
 
     #[getter]
@@ -460,8 +445,7 @@ impl PySource {
     /// Stops the receiver thread (for SMI with a tracker address, after sending ET_EST).
     /// Idempotent; `latest()` keeps returning the last sample.
     fn close(&self, py: Python<'_>) {
-        let r = self.with(|r| std::mem::replace(r, Runner::Closed));
-        py.detach(move || drop(r));
+        py.detach(|| self.with(|s| s.close()));
     }
 
     fn __enter__(slf: Py<Self>) -> Py<Self> {
@@ -469,23 +453,10 @@ impl PySource {
     }
 
     #[pyo3(signature = (*_args))]
-    fn __exit__(&self, py: Python<'_>, _args: &Bound<'_, pyo3::types::PyTuple>) {
-        self.close(py);
+    fn __exit__(slf: &Bound<'_, Self>, _args: &Bound<'_, pyo3::types::PyTuple>) -> PyResult<()> {
+        // Through Python, so a subclass's close() (rrm.gaze.HidSource) runs too.
+        slf.call_method0("close").map(drop)
     }
-}
-
-/// An IP address (or "localhost") and port; host names are not looked up, so a bad one fails at
-/// once instead of waiting on DNS.
-fn resolve(host: &str, port: u16) -> PyResult<std::net::SocketAddr> {
-    let ip: std::net::IpAddr = match host {
-        "localhost" => std::net::Ipv4Addr::LOCALHOST.into(),
-        h => h.parse().map_err(|_| {
-            PyValueError::new_err(format!(
-                "host must be an IP address such as 127.0.0.1, 0.0.0.0 or ::1, got '{h}'"
-            ))
-        })?,
-    };
-    Ok(std::net::SocketAddr::new(ip, port))
 }
 
 fn port(what: &str, p: i64) -> PyResult<u16> {
@@ -509,7 +480,7 @@ impl PyUdpSource {
     #[new]
     #[pyo3(signature = (port = 0, format = "native", host = "127.0.0.1", *, tracker = None,
                         mapping = None, filter = None, stale_ms = 100.0,
-                        screen_size_m = (0.5313, 0.2989), viewing_distance_m = 0.6))]
+                        screen_size_m = DEFAULT_SCREEN_SIZE_M, viewing_distance_m = DEFAULT_VIEWING_DISTANCE_M))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -524,30 +495,21 @@ impl PyUdpSource {
         viewing_distance_m: f64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let fmt = Format::parse(format).map_err(to_py)?;
-        let bind = resolve(host, self::port("port", port)?)?;
-        let tracker = match tracker {
-            None => None,
-            Some(_) if fmt != Format::Smi => {
-                return Err(PyValueError::new_err(
-                    "tracker= is for format='smi' (the iView X command address)",
-                ));
-            }
-            Some((h, p)) => Some(resolve(&h, self::port("tracker port", p)?)?),
-        };
+        let bind = socket_addr(host, self::port("port", port)?).map_err(to_py)?;
+        let tracker = tracker
+            .map(|(h, p)| socket_addr(&h, self::port("tracker port", p)?).map_err(to_py))
+            .transpose()?;
         let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m)?;
         let src = py
             .detach(|| UdpSource::start(bind, fmt, tracker, cfg))
             .map_err(to_py)?;
         let local = src.local_addr();
-        let feed = rrm_core::gaze::Source::feed(&src).clone();
         Ok(
-            PyClassInitializer::from(PySource::new(feed, Runner::Udp(src))).add_subclass(
-                PyUdpSource {
-                    port: local.port(),
-                    host: local.ip().to_string(),
-                    format: fmt.name().into(),
-                },
-            ),
+            PyClassInitializer::from(PySource::new(Box::new(src))).add_subclass(PyUdpSource {
+                port: local.port(),
+                host: local.ip().to_string(),
+                format: fmt.name().into(),
+            }),
         )
     }
 
@@ -570,7 +532,8 @@ pub struct PyReplaySource {
 impl PyReplaySource {
     #[new]
     #[pyo3(signature = (csv_path, speed = 1.0, *, r#loop = false, mapping = None, filter = None,
-                        stale_ms = 100.0, screen_size_m = (0.5313, 0.2989), viewing_distance_m = 0.6))]
+                        stale_ms = 100.0, screen_size_m = DEFAULT_SCREEN_SIZE_M,
+                        viewing_distance_m = DEFAULT_VIEWING_DISTANCE_M))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -587,31 +550,30 @@ impl PyReplaySource {
         let trace = py.detach(|| Trace::load_csv(&csv_path)).map_err(to_py)?;
         let n = trace.len();
         let src = ReplaySource::start(trace, speed, r#loop, cfg).map_err(to_py)?;
-        let feed = rrm_core::gaze::Source::feed(&src).clone();
-        Ok(
-            PyClassInitializer::from(PySource::new(feed, Runner::Replay(src)))
-                .add_subclass(PyReplaySource { samples: n }),
-        )
+        Ok(PyClassInitializer::from(PySource::new(Box::new(src)))
+            .add_subclass(PyReplaySource { samples: n }))
     }
 
     /// The whole trace has been played (never, when looping).
     #[getter]
     fn done(slf: PyRef<'_, Self>) -> bool {
-        slf.as_super()
-            .with(|r| matches!(r, Runner::Replay(p) if p.done()))
+        slf.as_super().with(|s| s.finished())
     }
 }
 
 /// A source fed from Python: samples with `push()`, or HID reports with `push_report()` when
-/// made with a HID report descriptor (rrm.gaze.HidSource uses it).
-#[pyclass(name = "PushSource", module = "rrm._core", extends = PySource)]
-pub struct PyPushSource {}
+/// made with a HID report descriptor (rrm.gaze.HidSource is one).
+#[pyclass(name = "PushSource", module = "rrm._core", extends = PySource, subclass)]
+pub struct PyPushSource {
+    push: Arc<PushSource>,
+}
 
 #[pymethods]
 impl PyPushSource {
     #[new]
     #[pyo3(signature = (*, descriptor = None, mapping = None, filter = None, stale_ms = 100.0,
-                        screen_size_m = (0.5313, 0.2989), viewing_distance_m = 0.6, check_clock = true))]
+                        screen_size_m = DEFAULT_SCREEN_SIZE_M,
+                        viewing_distance_m = DEFAULT_VIEWING_DISTANCE_M, check_clock = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         descriptor: Option<&[u8]>,
@@ -622,30 +584,16 @@ impl PyPushSource {
         viewing_distance_m: f64,
         check_clock: bool,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let desc = match descriptor {
-            None => None,
-            Some(d) => {
-                let p = parse_descriptor(d).map_err(to_py)?;
-                if p.tracking.is_none() {
-                    return Err(PyValueError::new_err(
-                        "the report descriptor has no Tracking Data report with a Sensor Timestamp and a Gaze Point (usage page 0x12)",
-                    ));
-                }
-                Some(p)
-            }
-        };
         let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m)?;
-        let feed = Arc::new(Feed::new(cfg, Checks { clock: check_clock }).map_err(to_py)?);
-        Ok(
-            PyClassInitializer::from(PySource::new(feed, Runner::Push(desc)))
-                .add_subclass(PyPushSource {}),
-        )
+        let push = Arc::new(PushSource::new(cfg, descriptor, check_clock).map_err(to_py)?);
+        Ok(PyClassInitializer::from(PySource::new(Box::new(push.clone())))
+            .add_subclass(PyPushSource { push }))
     }
 
     /// One sample in tracker units; returns whether it was accepted (drops are counted).
     #[pyo3(signature = (x, y, t_us, valid = true, *, seq = None, normalised = false))]
     fn push(
-        slf: PyRef<'_, Self>,
+        &self,
         x: f64,
         y: f64,
         t_us: u64,
@@ -653,44 +601,19 @@ impl PyPushSource {
         seq: Option<u32>,
         normalised: bool,
     ) -> bool {
-        let raw = Raw {
-            t_us,
-            x,
-            y,
-            valid,
-            normalised,
-            seq,
-        };
-        let parsed = if valid && !(x.is_finite() && y.is_finite()) {
-            Parsed::Dropped(rrm_core::gaze::DropReason::NonFinite)
-        } else {
-            Parsed::Sample(raw)
-        };
-        slf.as_super().feed.ingest(parsed, clock_ns())
+        self.push.push(t_us, x, y, valid, seq, normalised)
     }
 
     /// One HID input report (report-id byte first when the device uses ids).
-    fn push_report(slf: PyRef<'_, Self>, report: &[u8]) -> PyResult<bool> {
-        let base = slf.as_super();
-        let parsed = base.with(|r| match r {
-            Runner::Push(Some(d)) => Ok(d.parse_sample(report)),
-            _ => Err(PyTypeError::new_err(
-                "push_report needs a PushSource made with descriptor=",
-            )),
-        })?;
-        Ok(base.feed.ingest(parsed, clock_ns()))
+    fn push_report(&self, report: &[u8]) -> PyResult<bool> {
+        self.push.push_report(report).map_err(to_py)
     }
 }
 
-/// The feed behind a source object: a Source, or anything with a `_source` attribute that is one.
+/// The feed behind a gaze source object.
 pub fn feed_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Feed>> {
     if let Ok(s) = obj.cast::<PySource>() {
         return Ok(s.borrow().feed.clone());
-    }
-    if let Ok(inner) = obj.getattr("_source") {
-        if let Ok(s) = inner.cast::<PySource>() {
-            return Ok(s.borrow().feed.clone());
-        }
     }
     Err(PyTypeError::new_err(format!(
         "attach_gaze needs an rrm.gaze source (UdpSource, ReplaySource, HidSource, PushSource), got {}",
@@ -705,23 +628,9 @@ pub fn gaze_parse_hid_report<'py>(
     descriptor: &[u8],
     report: &[u8],
 ) -> PyResult<Bound<'py, PyDict>> {
-    let d = parse_descriptor(descriptor).map_err(to_py)?;
-    let t = match d.parse_report(report) {
-        Ok(Some(t)) => t,
-        Ok(None) => {
-            return Err(PyValueError::new_err(format!(
-                "report id {} is not the Tracking Data report ({})",
-                report[0],
-                d.tracking.as_ref().map_or(0, |t| t.report_id)
-            )))
-        }
-        Err(rrm_core::gaze::DropReason::Garbage) => {
-            return Err(PyValueError::new_err(
-                "the descriptor has no Tracking Data report with a Sensor Timestamp and a Gaze Point (usage page 0x12)",
-            ))
-        }
-        Err(e) => return Err(PyValueError::new_err(format!("bad report: {}", e.name()))),
-    };
+    let t = parse_descriptor(descriptor)
+        .and_then(|d| d.tracking_data(report))
+        .map_err(to_py)?;
     let out = PyDict::new(py);
     out.set_item("report_id", t.report_id)?;
     out.set_item("timestamp", t.timestamp)?;

@@ -5,29 +5,17 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArr
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rrm_core::bvh::cache::{self, CacheOutcome};
-use rrm_core::bvh::{Bounds, BuildParams, BuildStats, Bvh, Traversal};
-use rrm_core::gpu::mesh::GpuBvh;
-use rrm_core::gpu::types::NO_PRIM;
+use rrm_core::bvh::cache::CacheOutcome;
+use rrm_core::bvh::{Bounds, BuildParams, BuildStats, Traversal};
+use rrm_core::bvh::NO_PRIM;
 use rrm_core::mesh::Mesh;
-use rrm_core::query::{trace_cpu, Hits, Rays, Tracer};
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
-
-struct Built {
-    bvh: Arc<Bvh>,
-    cache: CacheOutcome,
-    ms: f64,
-}
+use rrm_core::query::{trace_cpu, Built, CachedMesh, Hits, Rays};
+use std::sync::Arc;
 
 /// A validated triangle mesh. Degenerate faces are dropped (counted in `dropped`).
 #[pyclass(name = "Mesh", module = "rrm._core", frozen)]
 pub struct PyMesh {
-    pub inner: Arc<Mesh>,
-    params: Mutex<BuildParams>,
-    built: Mutex<Option<Built>>,
-    /// Uploaded BVHs, per device selector.
-    uploaded: Mutex<HashMap<String, Arc<GpuBvh>>>,
+    pub inner: CachedMesh,
 }
 
 fn kind(obj: &Bound<'_, PyAny>) -> String {
@@ -146,96 +134,35 @@ pub fn traversal(t: Option<&str>) -> PyResult<Option<Traversal>> {
     t.map(|s| Traversal::parse(s).map_err(to_py)).transpose()
 }
 
-fn tracer(device: &str) -> PyResult<Arc<Tracer>> {
-    static TRACERS: OnceLock<Mutex<HashMap<String, Arc<Tracer>>>> = OnceLock::new();
-    let mut m = TRACERS
-        .get_or_init(Default::default)
-        .lock()
-        .expect("tracers");
-    if let Some(t) = m.get(device) {
-        return Ok(t.clone());
-    }
-    let t = Arc::new(Tracer::new(device).map_err(to_py)?);
-    m.insert(device.to_string(), t.clone());
-    Ok(t)
-}
-
 impl PyMesh {
     /// A Python mesh over `mesh`, built with `params` on first use.
     pub fn wrap(mesh: Arc<Mesh>, params: BuildParams) -> Self {
         PyMesh {
-            inner: mesh,
-            params: Mutex::new(params),
-            built: Mutex::new(None),
-            uploaded: Mutex::new(HashMap::new()),
+            inner: CachedMesh::new(mesh, params),
         }
     }
 
     pub fn params(&self) -> BuildParams {
-        *self.params.lock().expect("params")
+        self.inner.params()
     }
 
-    /// The BVH for the current parameters, built or loaded from the cache on first use.
-    fn bvh(&self, use_cache: bool) -> rrm_core::Result<Arc<Bvh>> {
-        let p = self.params();
-        let mut b = self.built.lock().expect("bvh");
-        if let Some(built) = b.as_ref() {
-            if built.bvh.params == p {
-                return Ok(built.bvh.clone());
-            }
-        }
-        let dir = if use_cache {
-            cache::default_dir()
-        } else {
-            None
-        };
-        let (bvh, outcome, ms) = cache::load_or_build(&self.inner, p, dir.as_deref())?;
-        let bvh = Arc::new(bvh);
-        *b = Some(Built {
-            bvh: bvh.clone(),
-            cache: outcome,
-            ms,
-        });
-        Ok(bvh)
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        self.inner.mesh()
     }
+}
 
-    fn stats_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let b = self.built.lock().expect("bvh");
-        let built = b.as_ref().expect("built before");
-        let d = bvh_dict(py, &built.bvh.stats, &built.cache, built.ms)?;
-        d.set_item("leaf_size", built.bvh.params.leaf_size)?;
-        d.set_item("bounds", built.bvh.params.bounds.name())?;
-        d.set_item("bins", built.bvh.params.bins)?;
-        d.set_item("bytes", built.bvh.gpu_bytes())?;
-        Ok(d)
-    }
-
-    fn uploaded(
-        &self,
-        t: &Tracer,
-        device: &str,
-        bvh: &Bvh,
-        hardware: bool,
-    ) -> PyResult<Arc<GpuBvh>> {
-        let key = format!("{device}/{:?}/{hardware}", bvh.params);
-        let mut m = self.uploaded.lock().expect("uploads");
-        if let Some(g) = m.get(&key) {
-            return Ok(g.clone());
-        }
-        let g = Arc::new(t.upload(bvh, hardware).map_err(to_py)?);
-        m.insert(key, g.clone());
-        Ok(g)
-    }
+fn stats_dict<'py>(py: Python<'py>, built: &Built) -> PyResult<Bound<'py, PyDict>> {
+    let d = bvh_dict(py, &built.bvh.stats, &built.cache, built.ms)?;
+    d.set_item("leaf_size", built.bvh.params.leaf_size)?;
+    d.set_item("bounds", built.bvh.params.bounds.name())?;
+    d.set_item("bins", built.bvh.params.bins)?;
+    d.set_item("bytes", built.bvh.gpu_bytes())?;
+    Ok(d)
 }
 
 impl From<Mesh> for PyMesh {
     fn from(m: Mesh) -> Self {
-        PyMesh {
-            inner: Arc::new(m),
-            params: Mutex::new(BuildParams::default()),
-            built: Mutex::new(None),
-            uploaded: Mutex::new(HashMap::new()),
-        }
+        PyMesh::wrap(Arc::new(m), BuildParams::default())
     }
 }
 
@@ -277,7 +204,7 @@ impl PyMesh {
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let rows: Vec<Vec<f32>> = self
-            .inner
+            .mesh()
             .vertices()
             .iter()
             .map(|v| v.to_array().to_vec())
@@ -289,38 +216,38 @@ impl PyMesh {
     /// needs a closed surface).
     #[getter]
     fn is_closed(&self) -> bool {
-        self.inner.check_closed().is_ok()
+        self.mesh().check_closed().is_ok()
     }
 
     /// A copy with every hole filled by a fan around its boundary loop's centroid (the
     /// Stanford bunny's base has such holes); ValueError where a boundary is not a simple loop.
     fn capped(&self) -> PyResult<Self> {
-        let m = self.inner.capped().map_err(to_py)?;
+        let m = self.mesh().capped().map_err(to_py)?;
         Ok(PyMesh::wrap(Arc::new(m), self.params()))
     }
 
     /// The kept faces (degenerate ones dropped); `prim` in ray queries indexes these.
     #[getter]
     fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
-        let rows: Vec<Vec<u32>> = self.inner.faces().iter().map(|f| f.to_vec()).collect();
+        let rows: Vec<Vec<u32>> = self.mesh().faces().iter().map(|f| f.to_vec()).collect();
         PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     #[getter]
     fn triangle_count(&self) -> usize {
-        self.inner.triangle_count()
+        self.mesh().triangle_count()
     }
 
     /// Faces dropped as degenerate (repeated vertices or zero area).
     #[getter]
     fn dropped(&self) -> usize {
-        self.inner.dropped()
+        self.mesh().dropped()
     }
 
     /// (min corner, max corner) of the faces' vertices.
     #[getter]
     fn bounds(&self) -> ([f32; 3], [f32; 3]) {
-        let (lo, hi) = self.inner.bounds();
+        let (lo, hi) = self.mesh().bounds();
         (lo.to_array(), hi.to_array())
     }
 
@@ -335,29 +262,29 @@ impl PyMesh {
         bins: i64,
         cache: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let p = build_params(leaf_size, bounds, bins)?;
-        *self.params.lock().expect("params") = p;
-        *self.built.lock().expect("bvh") = None;
-        py.detach(|| self.bvh(cache)).map_err(to_py)?;
-        self.stats_dict(py)
+        self.inner
+            .set_params(build_params(leaf_size, bounds, bins)?)
+            .map_err(to_py)?;
+        let built = py.detach(|| self.inner.bvh(cache)).map_err(to_py)?;
+        stats_dict(py, &built)
     }
 
     /// build_ms, sah_cost, nodes, leaves, max_depth, triangles, bytes, cache, load_ms.
     fn build_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        py.detach(|| self.bvh(true)).map_err(to_py)?;
-        self.stats_dict(py)
+        let built = py.detach(|| self.inner.bvh(true)).map_err(to_py)?;
+        stats_dict(py, &built)
     }
 
     fn __len__(&self) -> usize {
-        self.inner.triangle_count()
+        self.mesh().triangle_count()
     }
 
     fn __repr__(&self) -> String {
         format!(
             "Mesh(vertices={}, triangles={}, dropped={})",
-            self.inner.vertices().len(),
-            self.inner.triangle_count(),
-            self.inner.dropped()
+            self.mesh().vertices().len(),
+            self.mesh().triangle_count(),
+            self.mesh().dropped()
         )
     }
 }
@@ -439,12 +366,8 @@ pub fn trace<'py>(
         directions: &d,
         tmax: t.as_deref(),
     };
-    rays.validate().map_err(to_py)?;
-    let tr = py.detach(|| tracer(device))?;
-    let bvh = py.detach(|| mesh.bvh(true)).map_err(to_py)?;
-    let g = mesh.uploaded(&tr, device, &bvh, trav == Some(Traversal::Hardware))?;
     let hits = py
-        .detach(|| tr.trace(&bvh, &g, trav, &rays))
+        .detach(|| mesh.inner.trace(device, trav, &rays))
         .map_err(to_py)?;
     hits_dict(py, hits)
 }
@@ -472,10 +395,10 @@ pub fn trace_reference<'py>(
     let bvh = if brute_force {
         None
     } else {
-        Some(py.detach(|| mesh.bvh(true)).map_err(to_py)?)
+        Some(py.detach(|| mesh.inner.bvh(true)).map_err(to_py)?.bvh)
     };
     let hits = py
-        .detach(|| trace_cpu(&mesh.inner, bvh.as_deref(), &rays))
+        .detach(|| trace_cpu(mesh.mesh(), bvh.as_deref(), &rays))
         .map_err(to_py)?;
     hits_dict(py, hits)
 }

@@ -30,7 +30,7 @@ impl PyScene {
     /// The paper's Fig. 11c: `mesh` (scaled to stand 1 unit tall) on a checkered floor, depth 0.
     #[staticmethod]
     fn mesh_floor(mesh: &PyMesh) -> Self {
-        let mut s = scene::mesh_floor(&mesh.inner);
+        let mut s = scene::mesh_floor(mesh.mesh());
         s.bvh = mesh.params();
         PyScene { inner: s }
     }
@@ -42,7 +42,7 @@ impl PyScene {
     fn mesh_rain(mesh: &PyMesh, bodies: i64, seed: u64) -> PyResult<Self> {
         let n = usize::try_from(bodies)
             .map_err(|_| PyValueError::new_err(format!("bodies must be >= 1, got {bodies}")))?;
-        let mut s = scene::mesh_rain(&mesh.inner, n, seed).map_err(crate::errors::to_py)?;
+        let mut s = scene::mesh_rain(mesh.mesh(), n, seed).map_err(crate::errors::to_py)?;
         s.bvh = mesh.params();
         Ok(PyScene { inner: s })
     }
@@ -57,7 +57,7 @@ impl PyScene {
                 "depth must be in 1..={max}, got {depth}"
             )));
         }
-        let mut s = scene::mesh_mirror(&mesh.inner, depth as u32);
+        let mut s = scene::mesh_mirror(mesh.mesh(), depth as u32);
         s.bvh = mesh.params();
         Ok(PyScene { inner: s })
     }

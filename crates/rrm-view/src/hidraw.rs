@@ -5,6 +5,7 @@ use rrm_core::gaze::hid::{parse_descriptor, Descriptor};
 use rrm_core::gaze::{clock_ns, Checks, Config, Feed, Source};
 use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// Longest input report read in one go.
@@ -12,11 +13,21 @@ const REPORT_MAX: usize = 4096;
 
 pub struct HidrawSource {
     feed: Arc<Feed>,
+    closed: Arc<AtomicBool>,
+    thread: std::thread::JoinHandle<()>,
 }
 
 impl Source for HidrawSource {
     fn feed(&self) -> &Arc<Feed> {
         &self.feed
+    }
+    fn running(&self) -> bool {
+        !self.closed.load(Ordering::Relaxed) && !self.thread.is_finished()
+    }
+    /// The reader stops delivering at once; its thread ends at the next report (a blocking
+    /// hidraw read cannot be woken portably).
+    fn close(&mut self) {
+        self.closed.store(true, Ordering::Relaxed);
     }
 }
 
@@ -78,21 +89,26 @@ impl HidrawSource {
                 dev.display()
             )
         })?;
-        let f = feed.clone();
-        // The thread blocks in read(); it ends with the process (a hidraw read cannot be
-        // woken portably), and holds nothing but the file and the feed.
-        std::thread::Builder::new()
+        let (f, stop) = (feed.clone(), Arc::new(AtomicBool::new(false)));
+        let closed = stop.clone();
+        // The thread blocks in read(); after close() it ends at the next report, and holds
+        // nothing but the file and the feed.
+        let thread = std::thread::Builder::new()
             .name("rrm-gaze-hidraw".into())
             .spawn(move || {
                 let mut buf = vec![0u8; REPORT_MAX];
                 while let Ok(n) = file.read(&mut buf) {
-                    if n == 0 {
+                    if n == 0 || stop.load(Ordering::Relaxed) {
                         break;
                     }
                     f.ingest(desc.parse_sample(&buf[..n]), clock_ns());
                 }
             })
             .map_err(|e| format!("cannot start the HID thread: {e}"))?;
-        Ok(HidrawSource { feed })
+        Ok(HidrawSource {
+            feed,
+            closed,
+            thread,
+        })
     }
 }

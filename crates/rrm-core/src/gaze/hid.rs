@@ -317,6 +317,9 @@ fn value(f: &Field, data: &[u8]) -> i64 {
     }
 }
 
+const NO_TRACKING: &str = "the report descriptor has no Tracking Data report with a Sensor \
+     Timestamp and a Gaze Point (usage page 0x12)";
+
 impl Descriptor {
     /// Parses an input report (with its report-id byte first when the descriptor uses ids).
     /// Reports of other ids are `Ignored`; short ones are `Truncated`.
@@ -367,6 +370,31 @@ impl Descriptor {
             gaze_y: gy,
             valid: in_range(fx, gx) && in_range(fy, gy),
         }))
+    }
+
+    /// An eye tracker's descriptor: one with a Tracking Data report, or an error saying so.
+    pub fn eye_tracker(desc: &[u8]) -> Result<Descriptor> {
+        let d = parse_descriptor(desc)?;
+        if d.tracking.is_none() {
+            return Err(crate::error::invalid(NO_TRACKING));
+        }
+        Ok(d)
+    }
+
+    /// The Tracking Data of one report, as an error for anything else (another report id, a
+    /// bad report): what a caller that asked for this one report wants.
+    pub fn tracking_data(&self, report: &[u8]) -> Result<TrackingData> {
+        use crate::error::invalid;
+        match self.parse_report(report) {
+            Ok(Some(t)) => Ok(t),
+            Ok(None) => Err(invalid(format!(
+                "report id {} is not the Tracking Data report ({})",
+                report[0],
+                self.tracking.as_ref().map_or(0, |t| t.report_id)
+            ))),
+            Err(DropReason::Garbage) => Err(invalid(NO_TRACKING)),
+            Err(e) => Err(invalid(format!("bad report: {}", e.name()))),
+        }
     }
 
     /// A report as a feed input: gaze in the device's units (micrometres on the screen).

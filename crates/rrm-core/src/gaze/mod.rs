@@ -13,6 +13,7 @@ pub mod follow;
 pub mod hid;
 pub mod map;
 pub mod native;
+pub mod push;
 pub mod replay;
 pub mod slot;
 pub mod smi;
@@ -26,8 +27,9 @@ pub use feed::{Checks, Config, Feed, StatsSnapshot};
 pub use filter::{FilterConfig, OneEuro};
 pub use follow::{Followed, Follower};
 pub use map::{Mapping, Screen};
+pub use push::PushSource;
 pub use replay::{ReplaySource, Trace};
-pub use udp::{Format, UdpSource};
+pub use udp::{socket_addr, Format, UdpSource};
 
 /// One measurement as a parser delivers it, in the tracker's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,11 +148,29 @@ pub fn clock_ns() -> u64 {
     BASE.get_or_init(Instant::now).elapsed().as_nanos() as u64
 }
 
-/// Anything that delivers gaze: it owns a feed the renderer can read without blocking.
+/// Anything that delivers gaze: it owns a feed the renderer can read without blocking. A source
+/// starts receiving when it is made and stops on `close()` or drop.
 pub trait Source: Send {
     fn feed(&self) -> &Arc<Feed>;
 
     fn latest(&self) -> Option<Sample> {
         self.feed().latest()
+    }
+
+    /// Whether the receiver still delivers: false once closed, or when it ended on its own (a
+    /// replay at the end of its trace, a receiver thread that died).
+    fn running(&self) -> bool;
+
+    /// Stops the receiver and waits for it; idempotent. `latest()` keeps the last sample.
+    fn close(&mut self);
+
+    /// The source's own counters beside the feed's (socket errors, say), by name.
+    fn counters(&self) -> Vec<(&'static str, u64)> {
+        Vec::new()
+    }
+
+    /// Whether it delivered all it ever will (a replay that reached the end of its trace).
+    fn finished(&self) -> bool {
+        false
     }
 }

@@ -219,6 +219,15 @@ impl Source for ReplaySource {
     fn feed(&self) -> &Arc<Feed> {
         &self.feed
     }
+    fn running(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+    fn close(&mut self) {
+        ReplaySource::close(self);
+    }
+    fn finished(&self) -> bool {
+        self.done()
+    }
 }
 
 impl Drop for ReplaySource {

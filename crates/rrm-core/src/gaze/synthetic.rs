@@ -136,6 +136,12 @@ pub fn generate(
             "duration_s must be in [0, 86400], got {duration_s}"
         )));
     }
+    if !(params.blinks_per_min.is_finite() && (0.0..=120.0).contains(&params.blinks_per_min)) {
+        return Err(invalid(format!(
+            "blinks_per_min must be in [0, 120], got {}",
+            params.blinks_per_min
+        )));
+    }
     if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 100_000.0) {
         return Err(invalid(format!(
             "rate_hz must be in (0, 100000], got {rate_hz}"

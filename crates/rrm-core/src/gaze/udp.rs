@@ -66,6 +66,11 @@ impl UdpSource {
         tracker: Option<SocketAddr>,
         config: Config,
     ) -> Result<Self> {
+        if tracker.is_some() && format != Format::Smi {
+            return Err(invalid(
+                "a tracker address is for the 'smi' format (the iView X command address)",
+            ));
+        }
         let feed = Arc::new(Feed::new(config, Checks { clock: true })?);
         let socket =
             UdpSocket::bind(bind).map_err(|e| invalid(format!("cannot bind UDP {bind}: {e}")))?;
@@ -155,6 +160,29 @@ impl Source for UdpSource {
     fn feed(&self) -> &Arc<Feed> {
         &self.feed
     }
+    fn running(&self) -> bool {
+        self.is_running()
+    }
+    fn close(&mut self) {
+        UdpSource::close(self);
+    }
+    fn counters(&self) -> Vec<(&'static str, u64)> {
+        vec![("socket_errors", self.socket_errors())]
+    }
+}
+
+/// An IP address (or "localhost") and port. Host names are not looked up, so a bad one fails
+/// at once instead of waiting on DNS.
+pub fn socket_addr(host: &str, port: u16) -> Result<SocketAddr> {
+    let ip: IpAddr = match host {
+        "localhost" => Ipv4Addr::LOCALHOST.into(),
+        h => h.parse().map_err(|_| {
+            invalid(format!(
+                "host must be an IP address such as 127.0.0.1, 0.0.0.0 or ::1, got '{h}'"
+            ))
+        })?,
+    };
+    Ok(SocketAddr::new(ip, port))
 }
 
 impl Drop for UdpSource {

@@ -2,11 +2,17 @@
 //! for millions of rays, in batches that fit the device's limits. The CPU versions here are the
 //! tests' oracles.
 
+mod cached;
+
+pub use cached::{shared_tracer, Built, CachedMesh};
+
 use crate::bvh::{traverse, Bvh, MeshFeatures, Traversal};
 use crate::error::{invalid, Error, Result};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
-use crate::gpu::pipelines::{compute_pipeline, mesh_constants, mesh_layout, storage_rw};
+use crate::gpu::pipelines::{
+    compute_pipeline, entry, mesh_constants, mesh_layout, storage_rw, uniform,
+};
 use crate::gpu::shaders::Pass;
 use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM};
 use crate::gpu::Gpu;
@@ -159,15 +165,6 @@ struct QueryBuffers {
     bind_group: wgpu::BindGroup,
 }
 
-fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty,
-        count: None,
-    }
-}
-
 impl Tracer {
     pub fn new(device: &str) -> Result<Tracer> {
         let gpu = Gpu::open(device)?;
@@ -178,14 +175,7 @@ impl Tracer {
                 entries: &[
                     entry(0, storage_rw(true)),
                     entry(1, storage_rw(false)),
-                    entry(
-                        2,
-                        wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Uniform,
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                    ),
+                    entry(2, uniform(false)),
                 ],
             });
         let mesh_layouts = [false, true][..1 + usize::from(gpu.ray_queries)]

@@ -54,10 +54,19 @@ impl Display {
     }
 }
 
+impl Display {
+    /// The paper's setup: a 24-inch 16:9 monitor viewed from 0.6 m; the one default of every
+    /// API that takes a display (`from_diagonal(24.0, 0.6)`, which a test checks).
+    pub const DEFAULT: Display = Display {
+        width_m: 0.531_312_5,
+        height_m: 0.298_863_26,
+        distance_m: 0.6,
+    };
+}
+
 impl Default for Display {
-    /// The paper's setup: a 24-inch 16:9 monitor viewed from 0.6 m.
     fn default() -> Self {
-        Display::from_diagonal(24.0, 0.6)
+        Display::DEFAULT
     }
 }
 
@@ -357,6 +366,12 @@ impl Schedule {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_default_display_is_the_papers_24_inch_monitor() {
+        assert_eq!(super::Display::DEFAULT, super::Display::from_diagonal(24.0, 0.6));
+    }
+
     use super::*;
 
     #[test]
