@@ -28,6 +28,14 @@ UPSAMPLES = ("nearest", "blur")
 FOVEAE_DEG = (2.5, 5.0, 10.0)
 BLOCK = (2, 2)  # the renderer's default work unit, for every configuration
 
+# What the report compares: the paper's default N and fovea, RRM with its default order against
+# both baseline filters (Config.family names).
+HEADLINE_N = 12
+HEADLINE_FOVEA_DEG = 5.0
+RRM_FAMILY = "RRM serpentine"
+BASELINE_FAMILIES = ("baseline nearest", "baseline blur")
+COMPARED_FAMILIES = (RRM_FAMILY, *BASELINE_FAMILIES)
+
 
 @dataclass(frozen=True)
 class Config:
