@@ -108,20 +108,54 @@ def test_bad_inputs_raise():
         m.masked_mean(np.zeros((4, 4)), np.zeros((4, 5), bool))
 
 
-@pytest.mark.parametrize("gaze", [(80.0, 48.0), (3.0, 90.0), (-40.0, 20.0), (159.0, 0.0)])
-def test_fovea_mask_is_the_renderers_foveal_rectangle(gaze):
+# Where each gaze puts the fovea on the 160x96 image: wholly inside, partly off screen (at each
+# edge and a corner: clipped), or wholly off screen (no fovea).
+FOVEA_GAZES = [
+    ((80.0, 48.0), "inside"),
+    ((3.0, 90.0), "clipped"),
+    ((-5.0, 48.0), "clipped"),
+    ((159.0, 0.0), "clipped"),
+    ((80.0, 100.0), "clipped"),
+    ((169.0, -7.0), "clipped"),
+    ((-40.0, 20.0), "off"),
+    ((80.0, -30.0), "off"),
+    ((800.0, 480.0), "off"),
+]
+
+
+@pytest.mark.parametrize(("gaze", "where"), FOVEA_GAZES, ids=lambda v: str(v))
+def test_the_renderers_foveal_rectangle_is_the_oracles(gaze, where):
+    """stats()["fovea"], which the eval masks with, against conftest.fovea_blocks (the fovea
+    computed here from the configuration) and against what the GPU traced."""
     r = make(3, group=(3, 4), fovea_deg=5.0)
     r.set_gaze(*gaze)
     f = r.frame
     r.step(readback=False)
+    st = r.stats()
+    assert st["gaze"] == r.gaze
     c = r.config
-    mask = m.fovea_rect_mask(
-        r.width, r.height, r.gaze, c["fovea_radius_px"], c["fovea_blocks"], c["block"]
-    )
     bw, bh = c["block"]
     want = np.kron(fovea_blocks(r), np.ones((bh, bw), bool))[: r.height, : r.width]
+    rect = st["fovea"]
+    mask = m.rect_mask(r.width, r.height, rect)
     assert np.array_equal(mask, want)
     assert (r.last_refresh()[mask] == f).all()  # the fovea is traced every frame
+    # Clipped to the image and end exclusive: the whole fovea inside, less of it at an edge.
+    full = (c["fovea_blocks"][0] * bw, c["fovea_blocks"][1] * bh)
+    if where == "off":
+        assert rect is None
+    else:
+        x0, y0, x1, y1 = rect
+        assert 0 <= x0 < x1 <= r.width and 0 <= y0 < y1 <= r.height, rect
+        assert ((x1 - x0, y1 - y0) == full) == (where == "inside"), (rect, full)
     regions = m.region_masks(mask)
     assert np.array_equal(regions["fovea"] | regions["periphery"], regions["overall"])
     assert not (regions["fovea"] & regions["periphery"]).any()
+
+
+def test_no_fovea_without_a_foveal_angle():
+    r = make(0, fovea_deg=0.0)
+    r.set_gaze(80.0, 48.0)
+    r.step(readback=False)
+    assert r.stats()["fovea"] is None
+    assert not m.rect_mask(r.width, r.height, None).any()

@@ -159,26 +159,12 @@ def region_masks(fovea: np.ndarray) -> dict[str, np.ndarray]:
     return {"fovea": fovea, "periphery": ~fovea, "overall": np.ones_like(fovea)}
 
 
-def fovea_rect_mask(
-    width: int,
-    height: int,
-    gaze: tuple[float, float],
-    fovea_radius_px: tuple[float, float],
-    fovea_blocks: tuple[int, int],
-    block: tuple[int, int],
-) -> np.ndarray:
-    """(H, W) bool: the block-aligned foveal rectangle the renderer traces every frame, computed
-    from the configuration as the schedule does (rrm/mod.rs, Schedule::plan)."""
-    bw, bh = block
-    fw, fh = fovea_blocks
+def rect_mask(width: int, height: int, rect: list[int] | None) -> np.ndarray:
+    """(H, W) bool of a rectangle [x0, y0, x1, y1] in pixels, end exclusive, as
+    ``Renderer.stats()["fovea"]`` gives the foveal rectangle it traced (None: no fovea)."""
     m = np.zeros((height, width), dtype=bool)
-    if fw == 0 or fh == 0:
-        return m
-    ox = math.floor((gaze[0] - fovea_radius_px[0]) / bw)
-    oy = math.floor((gaze[1] - fovea_radius_px[1]) / bh)
-    x0, y0 = max(ox * bw, 0), max(oy * bh, 0)
-    x1, y1 = min((ox + fw) * bw, width), min((oy + fh) * bh, height)
-    if x1 > x0 and y1 > y0:
+    if rect is not None:
+        x0, y0, x1, y1 = rect
         m[y0:y1, x0:x1] = True
     return m
 

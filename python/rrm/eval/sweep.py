@@ -12,7 +12,7 @@ import numpy as np
 
 from .._core import Renderer
 from .baseline import BLOCK, Config
-from .metrics import ECC_BINS_DEG, MASKS, Display, fovea_rect_mask, frame_errors, psnr_from_mse
+from .metrics import ECC_BINS_DEG, MASKS, Display, frame_errors, psnr_from_mse, rect_mask
 from .sequences import Sequence as Seq
 
 
@@ -106,7 +106,6 @@ def run_config(
     frames = seq.moving_frames + n + still_tail
     if len(gaze) < frames:
         raise ValueError(f"the gaze covers {len(gaze)} frames, {frames} are needed")
-    c = r.config
     still_full = {0, n - 1, n + still_tail - 1}
     regions = {k: np.full(frames, np.nan) for k in MASKS}
     out = {m: {k: v.copy() for k, v in regions.items()} for m in ("mse", "psnr", "ssim", "flip")}
@@ -115,13 +114,13 @@ def run_config(
     for i in range(frames):
         seq.apply(r, i)
         r.set_gaze(*gaze[i])
-        g = r.gaze
         img = r.step()
-        rays.append(r.stats()["rays"][0])
+        # The gaze and foveal rectangle the renderer used for this frame, as it reports them.
+        st = r.stats()
+        g = st["gaze"]
+        rays.append(st["rays"][0])
         ref = refs[seq.state_frame(i)]
-        fovea = fovea_rect_mask(
-            r.width, r.height, g, c["fovea_radius_px"], c["fovea_blocks"], c["block"]
-        )
+        fovea = rect_mask(r.width, r.height, st["fovea"])
         k = i - seq.moving_frames
         full = (i % stride == stride - 1) if k < 0 else (k in still_full)
         fe = frame_errors(ref, img, fovea, display, g, full=full)
