@@ -57,6 +57,15 @@ def require_ray_queries() -> None:
         pytest.skip(why)
 
 
+def gpu_ms(r: rrm.Renderer) -> dict[str, float]:
+    """The last frame's GPU time per pass; skips (with the reason) where the adapter has no
+    timestamp queries, since then it reports none and a check of the passes would check nothing."""
+    ms = r.stats()["gpu_ms"]
+    if not ms:
+        pytest.skip(f"'{r.adapter}' has no timestamp queries: stats()['gpu_ms'] is empty")
+    return ms
+
+
 def make(depth: int = 3, w: int = W, h: int = H, scene: str = "whitted", **cfg) -> rrm.Renderer:
     """A small renderer of a bench scene: "whitted", "bunny" (a mesh, depth 0) or
     "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles), and

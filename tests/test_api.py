@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import rrm
-from conftest import H, W, make
+from conftest import H, W, gpu_ms, make
 
 
 def test_step_returns_rgba_and_none_without_readback():
@@ -15,16 +15,26 @@ def test_step_returns_rgba_and_none_without_readback():
     assert (r.render_full()[..., 3] == 255).all()
 
 
-def test_stats_report_adapter_rays_and_pass_times():
+def test_stats_report_adapter_rays_and_cpu_times():
     r = make(3)
     r.render_full()
     s = r.stats()
     assert s["adapter"] == r.adapter and s["kind"] == "full"
     assert len(s["rays"]) == 4 and s["rays"][0] == W * H
     assert s["rays"][1] > 0 and s["dropped_rays"] == 0
-    if s["gpu_ms"]:
-        assert set(s["gpu_ms"]) == {"primary", "secondary1", "secondary2", "secondary3", "resolve"}
     assert s["cpu_ms"] > 0 and s["frame_ms"] >= s["cpu_ms"]
+
+
+def test_stats_time_every_pass():
+    r = make(3)
+    r.render_full()
+    assert set(gpu_ms(r)) == {"primary", "secondary1", "secondary2", "secondary3", "resolve"}
+
+
+def test_depth_zero_times_only_the_primary_pass():
+    r = make(0)
+    r.step(readback=False)
+    assert set(gpu_ms(r)) == {"primary"}
 
 
 def test_depth_zero_pipeline_has_no_secondary_passes():
@@ -32,7 +42,6 @@ def test_depth_zero_pipeline_has_no_secondary_passes():
     r.step(readback=False)
     s = r.stats()
     assert s["rays"] == [s["rays"][0]]
-    assert set(s["gpu_ms"]) <= {"primary"}
     f = dict(rrm.scenes.whitted(0).features)
     assert f["MAX_DEPTH"] == 0 and f["HAS_REFRACTION"] == 0 and f["HAS_REFLECTION"] == 0
     f3 = dict(rrm.scenes.whitted(3).features)

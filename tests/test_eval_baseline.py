@@ -4,7 +4,7 @@ oracle of its sampling and upsampling."""
 import numpy as np
 import pytest
 import rrm
-from conftest import fovea_blocks
+from conftest import fovea_blocks, gpu_ms
 
 W, H = 161, 97  # odd sizes: the last cells and groups overhang the image
 
@@ -107,12 +107,11 @@ def test_n1_degraded_is_the_full_render():
 def test_upsample_pass_is_timed_only_in_degraded_mode():
     r = renderer((3, 4), "nearest")
     r.step(readback=False)
-    names = list(r.stats()["gpu_ms"])
+    names = list(gpu_ms(r))
     r.configure(mode="rrm")
     r.step(readback=False)
-    rrm_names = list(r.stats()["gpu_ms"])
-    if names:  # adapters without timestamp queries report no pass times
-        assert names[-1] == "upsample" and "upsample" not in rrm_names
+    rrm_names = list(gpu_ms(r))
+    assert names[-1] == "upsample" and "upsample" not in rrm_names
 
 
 def test_bad_modes_raise_and_change_nothing():

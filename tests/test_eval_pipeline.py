@@ -101,10 +101,13 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     configs = baseline.default_configs(quick=True)
     assert len(everies[0]) == len(configs)
     assert 0 < len(everies[1]) <= len(configs)
-    for row in (r for t in everies for r in t):
+    every_row = [r for t in everies for r in t]
+    for row in every_row:
         assert float(row["speedup"]) > 0 and float(row["ideal"]) >= 1.0
-        if row["family"].startswith("RRM"):
-            assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
+    rrm_rows = [r for r in every_row if r["family"].startswith("RRM")]
+    assert rrm_rows
+    for row in rrm_rows:
+        assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
     assert {"N", "RRM FLIP", "nearest FLIP"} <= set(tables[0][0])
     pngs = [p for p in md.split("(") if p.split(")")[0].endswith(".png")]
     assert len(pngs) >= 4

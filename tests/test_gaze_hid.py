@@ -6,6 +6,7 @@ import os
 import struct
 import subprocess
 import sys
+import types
 
 import pytest
 import rrm.gaze
@@ -119,7 +120,20 @@ def test_push_source_with_a_descriptor_maps_micrometres_to_pixels():
 def test_hid_devices_lists_only_eye_trackers():
     devs = G.hid_devices()
     assert isinstance(devs, list)
+    if not devs:
+        pytest.skip("no HID eye tracker attached (hid_devices() is empty)")
     assert all(d["usage_page"] == 0x12 for d in devs)
+
+
+def test_hid_devices_keeps_only_the_eye_tracker_usage_page(monkeypatch):
+    # The filter on an enumeration given here, so it is checked without a device attached.
+    listed = [
+        {"path": b"/dev/hidraw0", "usage_page": 0x12, "usage": 0x01},
+        {"path": b"/dev/hidraw1", "usage_page": 0x01, "usage": 0x06},  # a keyboard
+        {"path": b"/dev/hidraw2"},  # a backend that reports no usage page
+    ]
+    monkeypatch.setattr(G, "_hidapi", lambda: types.SimpleNamespace(enumerate=lambda: listed))
+    assert G.hid_devices() == listed[:1]
 
 
 def test_missing_hidapi_is_a_clear_error():

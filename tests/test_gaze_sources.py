@@ -54,6 +54,9 @@ def test_replay_of_a_recording(trace_file):
     st = src.stats()
     assert (st["received"], st["accepted"]) == (n, n)
     assert st["invalid"] == int((~tr["valid"]).sum())
+    # Polled about every millisecond over the replay's half a second: many distinct samples, or
+    # the order check below would compare nothing.
+    assert len(set(seen)) > 10, f"only {len(set(seen))} distinct samples seen during the replay"
     assert np.all(np.diff(seen) >= 0), "latest() went back in time"
     last = src.latest()
     rel = tr["t_us"] - tr["t_us"][0]

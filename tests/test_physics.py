@@ -79,16 +79,19 @@ def world_with_drops(mesh: rrm.Mesh, **kw) -> rrm.physics.World:
 def test_no_body_penetrates_the_true_surface(mesh, kw):
     w = world_with_drops(mesh, **kw)
     worst = worst_coarse = 0.0
-    touched = 0
+    touched = coarse_seen = 0
     for _ in range(100):
         w.step(AWAY)
         s = w.states(AWAY)
         worst = max(worst, float(-s["surface_m"].min()))
         coarse = s["depth"] >= 0
+        coarse_seen += int(coarse.sum())
         if coarse.any():
             worst_coarse = max(worst_coarse, float(-s["surface_m"][coarse].min()))
         touched = max(touched, int(s["on_mesh"].sum()))
     assert touched >= 10, "balls landed on the mesh (or its stand-in)"
+    # Exact mode never uses a cut; the others must, or the coarse bound below checks nothing.
+    assert (coarse_seen > 0) == (kw != {"mode": "exact"}), f"{kw}: {coarse_seen} coarse body-steps"
     # Resting contacts sink by up to Rapier's allowed error (1 mm) into the 2 mm skin, so they
     # stay above the surface; 1e-4 m is the f32 noise of the distance query at 1 m.
     # Coarse bounds contain the mesh: a ball colliding with a cut never reaches the true

@@ -143,6 +143,7 @@ def test_first_frames_show_only_what_was_traced():
     assert (age == 0).any() and (age == -1).any()
     img = r.step()
     never = r.last_refresh() == -1
+    assert never.any()  # two frames of twelve: most of the periphery is still untraced
     # Never-traced pixels keep the buffer's initial zeros: nothing is invented.
     assert (img[never] == 0).all()
 
