@@ -34,6 +34,17 @@ def shared_file(rel: str) -> Path:
     return path
 
 
+# The seed of the tests' random data. No expected value may depend on it: a test whose numbers
+# do (a tolerance measured on particular data) keeps its own seed and says so.
+TEST_SEED = 20261216
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A fresh generator per test, so a test's data does not depend on which tests ran first."""
+    return np.random.default_rng(TEST_SEED)
+
+
 @pytest.fixture(scope="session")
 def device() -> str:
     return "auto"

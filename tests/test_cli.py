@@ -8,8 +8,8 @@ from rrm.cli import main
 from rrm.png import write_png
 
 
-def test_png_round_trip(tmp_path):
-    img = np.random.default_rng(1).integers(0, 256, (7, 5, 4), dtype=np.uint8)
+def test_png_round_trip(tmp_path, rng):
+    img = rng.integers(0, 256, (7, 5, 4), dtype=np.uint8)
     data = write_png(tmp_path / "a.png", img).read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     w, h = struct.unpack(">II", data[16:24])

@@ -7,15 +7,13 @@ import pytest
 from conftest import fovea_blocks, make
 from rrm.eval import metrics as m
 
-rng = np.random.default_rng(7)
 
-
-def image(h=48, w=64, lo=0, hi=256):
+def image(rng, h=48, w=64, lo=0, hi=256):
     return rng.integers(lo, hi, size=(h, w, 3), dtype=np.uint8)
 
 
-def test_identical_images_have_the_perfect_scores():
-    a = image()
+def test_identical_images_have_the_perfect_scores(rng):
+    a = image(rng)
     assert m.psnr(a, a) == math.inf
     assert m.ssim(a, a) == 1.0  # numerator and denominator are the same float expression
     assert m.flip(a, a, ppd=30.0) == 0.0
@@ -25,14 +23,14 @@ def test_identical_images_have_the_perfect_scores():
 
 
 @pytest.mark.parametrize("d", [1, 5, 20])
-def test_uniform_offset_gives_the_known_psnr(d):
-    a = image(hi=256 - d)  # no clipping, so every channel differs by exactly d
+def test_uniform_offset_gives_the_known_psnr(rng, d):
+    a = image(rng, hi=256 - d)  # no clipping, so every channel differs by exactly d
     b = a + np.uint8(d)
     assert m.psnr(a, b) == pytest.approx(20 * math.log10(255 / d), abs=1e-9)
 
 
-def test_psnr_over_masks():
-    a = image()
+def test_psnr_over_masks(rng):
+    a = image(rng)
     b = a.copy()
     b[:16, :32] = np.clip(a[:16, :32].astype(int) + 0, 0, 255)
     b[:16, :32, 0] ^= 4  # flips one bit: an error of exactly 4 in one channel of three
@@ -54,19 +52,19 @@ def test_ssim_of_constant_images_is_the_luminance_term():
     assert m.ssim(a, b) == pytest.approx(want, abs=1e-9)
 
 
-def test_ssim_window_and_noise():
+def test_ssim_window_and_noise(rng):
     g = m.gaussian_window()
     assert len(g) == 11 and g.sum() == pytest.approx(1.0)
     assert g[5] / g[4] == pytest.approx(math.exp(1 / (2 * 1.5**2)))  # sigma 1.5
-    a = image()
+    a = image(rng)
     noisy = np.clip(a.astype(int) + rng.integers(-40, 41, a.shape), 0, 255).astype(np.uint8)
     s = m.ssim(a, noisy)
     assert 0.0 < s < 0.99
     assert m.ssim(noisy, a) == pytest.approx(s)  # symmetric
 
 
-def test_flip_grows_with_the_error_and_black_white_is_near_one():
-    a = image(lo=60, hi=190)
+def test_flip_grows_with_the_error_and_black_white_is_near_one(rng):
+    a = image(rng, lo=60, hi=190)
     e = [m.flip(a, a + np.uint8(d), ppd=30.0) for d in (2, 10, 40)]
     assert 0 < e[0] < e[1] < e[2]
     black = np.zeros((32, 32, 3), np.uint8)
@@ -96,10 +94,10 @@ def test_eccentricity_from_the_display_geometry():
     assert ecc[540, 1359] == pytest.approx(deg(399.5, 0.5), rel=1e-9)
 
 
-def test_bad_inputs_raise():
-    a = image()
+def test_bad_inputs_raise(rng):
+    a = image(rng)
     with pytest.raises(ValueError):
-        m.psnr(a, image(h=10))
+        m.psnr(a, image(rng, h=10))
     with pytest.raises(ValueError):
         m.psnr(a.astype(np.float32), a)
     with pytest.raises(ValueError):

@@ -170,10 +170,10 @@ def test_filter_smooths_fixations_and_detects_saccades():
     np.testing.assert_allclose(filtered["off"], tr["x"], atol=1e-6)
 
 
-def test_one_euro_filter_object():
+def test_one_euro_filter_object(rng):
     f = G.OneEuroFilter(min_cutoff=1.0, beta=0.0, d_cutoff=1.0)
     t = np.arange(2000) / 1000.0
-    x = np.random.default_rng(2).normal(0.0, 1.0, len(t))
+    x = rng.normal(0.0, 1.0, len(t))
     y = f.filter(t, x)
     # At 1 Hz and 1 kHz a first-order low-pass keeps ~sqrt(2 pi fc dt / 2) = 0.056 of the sd.
     assert np.std(y[500:]) < 0.1 * np.std(x[500:])

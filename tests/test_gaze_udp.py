@@ -93,6 +93,7 @@ BAD = {
     "bad_timestamp_backwards": pack(11, 999_000, 300.0, 400.0),
     "duplicate": pack(10, 1_001_000, 300.0, 400.0),
     "out_of_order": pack(9, 1_001_000, 300.0, 400.0),
+    # A fixed table entry (parametrize needs it before fixtures exist), so its own seed.
     "garbage": bytes(random.Random(3).getrandbits(8) for _ in range(32)),
 }
 

@@ -163,8 +163,7 @@ def test_cache_hit_and_rebuild_after_corruption(monkeypatch, tmp_path):
 # ---- ray queries -------------------------------------------------------------------------
 
 
-def random_rays(n, seed=0, spread=3.0):
-    rng = np.random.default_rng(seed)
+def random_rays(rng, n, spread=3.0):
     o = rng.normal(size=(n, 3))
     o = o / np.linalg.norm(o, axis=1, keepdims=True) * spread
     d = rng.normal(size=(n, 3)) * (0.15 * spread) - o  # towards the centre, with scatter
@@ -176,21 +175,21 @@ def random_rays(n, seed=0, spread=3.0):
 @pytest.mark.parametrize("bounds", ["aabb", "sphere"])
 # The teapot has sliver triangles; the bunny is the paper's mesh.
 @pytest.mark.parametrize("name", ["stanford-bunny-5k.obj", "teapot.obj"])
-def test_trace_matches_the_brute_force_oracle(traversal, bounds, name):
-    check_trace_against_oracle(rrm.load_mesh(model(name)), bounds, traversal)
+def test_trace_matches_the_brute_force_oracle(traversal, bounds, name, rng):
+    check_trace_against_oracle(rrm.load_mesh(model(name)), bounds, traversal, rng)
 
 
 @pytest.mark.parametrize(("traversal", "bounds"), TRAVERSALS)
-def test_trace_of_a_generated_mesh_matches_the_brute_force_oracle(traversal, bounds):
+def test_trace_of_a_generated_mesh_matches_the_brute_force_oracle(traversal, bounds, rng):
     if traversal == "hardware":
         require_ray_queries()
-    check_trace_against_oracle(lumpy(), bounds, traversal)
+    check_trace_against_oracle(lumpy(), bounds, traversal, rng)
 
 
-def check_trace_against_oracle(m: rrm.Mesh, bounds: str, traversal: str):
+def check_trace_against_oracle(m: rrm.Mesh, bounds: str, traversal: str, rng):
     m.build(bounds=bounds)
     lo, hi = (np.array(x) for x in m.bounds)
-    o, d = random_rays(20_000, spread=float(np.linalg.norm(hi - lo)))
+    o, d = random_rays(rng, 20_000, spread=float(np.linalg.norm(hi - lo)))
     o += (lo + hi) / 2
     gpu = rrm.trace(m, o, d, traversal=traversal)
     cpu = rrm.trace_reference(m, o, d, brute_force=True)

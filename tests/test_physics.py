@@ -42,6 +42,8 @@ def drop_targets(scene: rrm.Scene, per_kind: int = 10) -> np.ndarray:
     faces = f[up]
     kinds = [v[faces[:, 0]], 0.5 * (v[faces[:, 0]] + v[faces[:, 1]]), v[faces].mean(axis=1)]
     out: list[np.ndarray] = []
+    # Its own seed, not the rng fixture's: the penetration bounds of the tests were measured on
+    # the drops this choice makes.
     rng = np.random.default_rng(0)
     for pts in kinds:
         # Only points open to the sky: a ball dropped over one under an overhang would start
