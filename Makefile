@@ -1,7 +1,9 @@
 # The two commands (README): `make demo` and `make test`. Each sets up everything it needs on a
 # fresh Debian machine: lavapipe (Mesa's CPU Vulkan, 24.1 or newer) when there is no GPU, a
 # virtualenv with the Python tools, and a release build of the extension. `make test` also
-# builds the wheel and checks it alone in a fresh virtualenv (scripts/check-wheel.sh).
+# checks python/rrm/_core.pyi against the built extension (mypy.stubtest; 1.18 or newer, which
+# knows the stub's @disjoint_base) and builds the wheel and checks it alone in a fresh
+# virtualenv (scripts/check-wheel.sh).
 
 PY      ?= python3
 VENV    := .venv
@@ -21,6 +23,7 @@ test: build x11
 	$(VENV)/bin/ruff check python tests scripts benchmarks
 	$(VENV)/bin/ruff format --check python tests scripts benchmarks
 	RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q tests
+	$(VPY) -m mypy.stubtest rrm._core --allowlist scripts/stubtest-allowlist.txt
 	bash scripts/check-wheel.sh
 
 bench: build
@@ -64,7 +67,7 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
 	$(VPY) -m pip install -q "maturin>=1.7,<2" "numpy>=1.24" "pytest>=8" "pytest-benchmark>=4" "ruff>=0.6" \
-		"trimesh>=4" "embreex>=2.17" "pybullet>=3.2" "hidapi>=0.14" "flip-evaluator>=1.7" "matplotlib>=3.8"
+		"mypy>=1.18" "trimesh>=4" "embreex>=2.17" "pybullet>=3.2" "hidapi>=0.14" "flip-evaluator>=1.7" "matplotlib>=3.8"
 	touch $@
 
 setup: vulkan $(VENV)/.installed

@@ -1,15 +1,48 @@
 import os
 from collections.abc import Sequence
+from typing import final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import disjoint_base
+
+# Tuple defaults are written `...` with the value in a comment: PyO3's text signatures show
+# them as `...`, and stubtest compares every other default with the extension's.
+
+__all__ = [
+    "DeviceError",
+    "FilterConfig",
+    "Mapping",
+    "Mesh",
+    "OneEuroFilter",
+    "PushSource",
+    "Renderer",
+    "ReplaySource",
+    "Sample",
+    "Scene",
+    "Source",
+    "UdpSource",
+    "World",
+    "adapters",
+    "gaze_clock_ns",
+    "gaze_hid_example",
+    "gaze_load_trace",
+    "gaze_native_datagram",
+    "gaze_parse_hid_report",
+    "gaze_remap",
+    "gaze_synthetic_trace",
+    "trace",
+    "trace_reference",
+    "view_main",
+]
 
 class DeviceError(RuntimeError): ...
 
 def adapters() -> list[dict[str, str]]: ...
 
+@final
 class Mesh:
-    def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike) -> None: ...
+    def __new__(cls, vertices: npt.ArrayLike, faces: npt.ArrayLike) -> Mesh: ...
     @staticmethod
     def lumpy_torus(nu: int = 96, nv: int = 32) -> Mesh: ...
     @property
@@ -67,6 +100,7 @@ def gaze_native_datagram(
 ) -> bytes: ...
 def gaze_clock_ns() -> int: ...
 
+@final
 class Sample:
     @property
     def x(self) -> float: ...
@@ -91,14 +125,15 @@ class Sample:
     @property
     def available_ns(self) -> int: ...
 
+@final
 class Mapping:
-    def __init__(
-        self,
-        tracker_size: tuple[float, float] = (1920.0, 1080.0),
-        window_offset: tuple[float, float] = (0.0, 0.0),
+    def __new__(
+        cls,
+        tracker_size: tuple[float, float] = ...,  # (1920.0, 1080.0)
+        window_offset: tuple[float, float] = ...,  # (0.0, 0.0)
         window_size: tuple[float, float] | None = None,
         render_size: tuple[float, float] | None = None,
-    ) -> None: ...
+    ) -> Mapping: ...
     @property
     def tracker_size(self) -> tuple[float, float]: ...
     @property
@@ -109,9 +144,10 @@ class Mapping:
     def render_size(self) -> tuple[float, float]: ...
     def to_render(self, x: float, y: float, normalised: bool = False) -> tuple[float, float]: ...
 
+@final
 class FilterConfig:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         enabled: bool = True,
         min_cutoff: float = 1.0,
@@ -121,19 +157,21 @@ class FilterConfig:
         velocity_cutoff_hz: float = 40.0,
         saccade_passthrough: bool = True,
         reset_gap_ms: float = 100.0,
-    ) -> None: ...
+    ) -> FilterConfig: ...
     def as_dict(self) -> dict[str, float | bool]: ...
 
+@final
 class OneEuroFilter:
-    def __init__(
-        self, min_cutoff: float = 1.0, beta: float = 0.3, d_cutoff: float = 1.0
-    ) -> None: ...
+    def __new__(
+        cls, min_cutoff: float = 1.0, beta: float = 0.3, d_cutoff: float = 1.0
+    ) -> OneEuroFilter: ...
     def __call__(self, t_s: float, x: float) -> float: ...
     def filter(
         self, t_s: npt.NDArray[np.float64], x: npt.NDArray[np.float64]
     ) -> npt.NDArray[np.float64]: ...
     def reset(self) -> None: ...
 
+@disjoint_base
 class Source:
     def latest(self) -> Sample | None: ...
     @property
@@ -149,9 +187,10 @@ class Source:
     def __enter__(self) -> Source: ...
     def __exit__(self, *args: object) -> None: ...
 
+@final
 class UdpSource(Source):
-    def __init__(
-        self,
+    def __new__(
+        cls,
         port: int = 0,
         format: str = "native",
         host: str = "127.0.0.1",
@@ -160,9 +199,9 @@ class UdpSource(Source):
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
-        screen_size_m: tuple[float, float] = (0.5313, 0.2989),
+        screen_size_m: tuple[float, float] = ...,  # (0.5313, 0.2989)
         viewing_distance_m: float = 0.6,
-    ) -> None: ...
+    ) -> UdpSource: ...
     @property
     def port(self) -> int: ...
     @property
@@ -170,9 +209,10 @@ class UdpSource(Source):
     @property
     def format(self) -> str: ...
 
+@final
 class ReplaySource(Source):
-    def __init__(
-        self,
+    def __new__(
+        cls,
         csv_path: str | os.PathLike[str],
         speed: float = 1.0,
         *,
@@ -180,26 +220,27 @@ class ReplaySource(Source):
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
-        screen_size_m: tuple[float, float] = (0.5313, 0.2989),
+        screen_size_m: tuple[float, float] = ...,  # (0.5313, 0.2989)
         viewing_distance_m: float = 0.6,
-    ) -> None: ...
+    ) -> ReplaySource: ...
     @property
     def samples(self) -> int: ...
     @property
     def done(self) -> bool: ...
 
+@final
 class PushSource(Source):
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         descriptor: bytes | None = None,
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
-        screen_size_m: tuple[float, float] = (0.5313, 0.2989),
+        screen_size_m: tuple[float, float] = ...,  # (0.5313, 0.2989)
         viewing_distance_m: float = 0.6,
         check_clock: bool = True,
-    ) -> None: ...
+    ) -> PushSource: ...
     def push(
         self,
         x: float,
@@ -223,6 +264,7 @@ def gaze_remap(
     dst_distance_m: float,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 
+@final
 class Scene:
     @staticmethod
     def whitted(depth: int = 3) -> Scene: ...
@@ -253,15 +295,16 @@ class Scene:
     @property
     def features(self) -> list[tuple[str, float]]: ...
 
+@final
 class Renderer:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scene: Scene,
         width: int = 1920,
         height: int = 1080,
         device: str = "auto",
         debug: dict[str, int] | None = None,
-    ) -> None: ...
+    ) -> Renderer: ...
     def configure(
         self,
         *,
@@ -317,9 +360,10 @@ def view_main(args: list[str]) -> None:
     RuntimeError with the viewer's message on failure. One window event loop per process:
     `rrm.view()` runs it in a child process."""
 
+@final
 class World:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scene: Scene,
         *,
         mode: str = "perceptual",
@@ -334,7 +378,7 @@ class World:
         height: int = 1080,
         screen_size_m: tuple[float, float] | None = None,
         viewing_distance_m: float | None = None,
-    ) -> None: ...
+    ) -> World: ...
     def step(self, gaze: Sequence[float]) -> None: ...
     @property
     def positions(self) -> npt.NDArray[np.float32]: ...
