@@ -19,7 +19,6 @@ import json
 import sys
 
 import numpy as np
-
 import rrm
 
 W, H = 192, 108
