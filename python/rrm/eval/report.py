@@ -27,8 +27,8 @@ from .sweep import ErrorResult
 # Decimals: errors (FLIP, SSIM) and ratios (speedups, efficiency; PSNR in dB).
 DIGITS = 3
 RATIO_DIGITS = 2
-# Measured speedup over ideal above this is timing noise, not a real gain (5%: more than the
-# run-to-run spread of the frame-time means on a quiet machine).
+# Measured over ideal speedup above this is flagged as timing noise: a frame cannot beat its
+# ray count, and the 5% margin keeps ordinary jitter of the means from flagging every run.
 EFFICIENCY_NOISE = 1.05
 FOVEA = f"{HEADLINE_FOVEA_DEG:g} degree"  # as the headings name the headline fovea
 
