@@ -34,6 +34,17 @@ def shared_file(rel: str) -> Path:
     return path
 
 
+# The seed of the tests' random data. No expected value may depend on it: a test whose numbers
+# do (a tolerance measured on particular data) keeps its own seed and says so.
+TEST_SEED = 20261216
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A fresh generator per test, so a test's data does not depend on which tests ran first."""
+    return np.random.default_rng(TEST_SEED)
+
+
 @pytest.fixture(scope="session")
 def device() -> str:
     return "auto"
@@ -55,6 +66,15 @@ def require_ray_queries() -> None:
         if os.environ.get("RRM_REQUIRE_RAY_QUERY") == "1":
             pytest.fail(f"RRM_REQUIRE_RAY_QUERY=1 but {why}")
         pytest.skip(why)
+
+
+def gpu_ms(r: rrm.Renderer) -> dict[str, float]:
+    """The last frame's GPU time per pass; skips (with the reason) where the adapter has no
+    timestamp queries, since then it reports none and a check of the passes would check nothing."""
+    ms = r.stats()["gpu_ms"]
+    if not ms:
+        pytest.skip(f"'{r.adapter}' has no timestamp queries: stats()['gpu_ms'] is empty")
+    return ms
 
 
 def make(depth: int = 3, w: int = W, h: int = H, scene: str = "whitted", **cfg) -> rrm.Renderer:

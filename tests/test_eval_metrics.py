@@ -7,15 +7,13 @@ import pytest
 from conftest import fovea_blocks, make
 from rrm.eval import metrics as m
 
-rng = np.random.default_rng(7)
 
-
-def image(h=48, w=64, lo=0, hi=256):
+def image(rng, h=48, w=64, lo=0, hi=256):
     return rng.integers(lo, hi, size=(h, w, 3), dtype=np.uint8)
 
 
-def test_identical_images_have_the_perfect_scores():
-    a = image()
+def test_identical_images_have_the_perfect_scores(rng):
+    a = image(rng)
     assert m.psnr(a, a) == math.inf
     assert m.ssim(a, a) == 1.0  # numerator and denominator are the same float expression
     assert m.flip(a, a, ppd=30.0) == 0.0
@@ -25,14 +23,14 @@ def test_identical_images_have_the_perfect_scores():
 
 
 @pytest.mark.parametrize("d", [1, 5, 20])
-def test_uniform_offset_gives_the_known_psnr(d):
-    a = image(hi=256 - d)  # no clipping, so every channel differs by exactly d
+def test_uniform_offset_gives_the_known_psnr(rng, d):
+    a = image(rng, hi=256 - d)  # no clipping, so every channel differs by exactly d
     b = a + np.uint8(d)
     assert m.psnr(a, b) == pytest.approx(20 * math.log10(255 / d), abs=1e-9)
 
 
-def test_psnr_over_masks():
-    a = image()
+def test_psnr_over_masks(rng):
+    a = image(rng)
     b = a.copy()
     b[:16, :32] = np.clip(a[:16, :32].astype(int) + 0, 0, 255)
     b[:16, :32, 0] ^= 4  # flips one bit: an error of exactly 4 in one channel of three
@@ -54,19 +52,19 @@ def test_ssim_of_constant_images_is_the_luminance_term():
     assert m.ssim(a, b) == pytest.approx(want, abs=1e-9)
 
 
-def test_ssim_window_and_noise():
+def test_ssim_window_and_noise(rng):
     g = m.gaussian_window()
     assert len(g) == 11 and g.sum() == pytest.approx(1.0)
     assert g[5] / g[4] == pytest.approx(math.exp(1 / (2 * 1.5**2)))  # sigma 1.5
-    a = image()
+    a = image(rng)
     noisy = np.clip(a.astype(int) + rng.integers(-40, 41, a.shape), 0, 255).astype(np.uint8)
     s = m.ssim(a, noisy)
     assert 0.0 < s < 0.99
     assert m.ssim(noisy, a) == pytest.approx(s)  # symmetric
 
 
-def test_flip_grows_with_the_error_and_black_white_is_near_one():
-    a = image(lo=60, hi=190)
+def test_flip_grows_with_the_error_and_black_white_is_near_one(rng):
+    a = image(rng, lo=60, hi=190)
     e = [m.flip(a, a + np.uint8(d), ppd=30.0) for d in (2, 10, 40)]
     assert 0 < e[0] < e[1] < e[2]
     black = np.zeros((32, 32, 3), np.uint8)
@@ -96,10 +94,10 @@ def test_eccentricity_from_the_display_geometry():
     assert ecc[540, 1359] == pytest.approx(deg(399.5, 0.5), rel=1e-9)
 
 
-def test_bad_inputs_raise():
-    a = image()
+def test_bad_inputs_raise(rng):
+    a = image(rng)
     with pytest.raises(ValueError):
-        m.psnr(a, image(h=10))
+        m.psnr(a, image(rng, h=10))
     with pytest.raises(ValueError):
         m.psnr(a.astype(np.float32), a)
     with pytest.raises(ValueError):
@@ -108,20 +106,54 @@ def test_bad_inputs_raise():
         m.masked_mean(np.zeros((4, 4)), np.zeros((4, 5), bool))
 
 
-@pytest.mark.parametrize("gaze", [(80.0, 48.0), (3.0, 90.0), (-40.0, 20.0), (159.0, 0.0)])
-def test_fovea_mask_is_the_renderers_foveal_rectangle(gaze):
+# Where each gaze puts the fovea on the 160x96 image: wholly inside, partly off screen (at each
+# edge and a corner: clipped), or wholly off screen (no fovea).
+FOVEA_GAZES = [
+    ((80.0, 48.0), "inside"),
+    ((3.0, 90.0), "clipped"),
+    ((-5.0, 48.0), "clipped"),
+    ((159.0, 0.0), "clipped"),
+    ((80.0, 100.0), "clipped"),
+    ((169.0, -7.0), "clipped"),
+    ((-40.0, 20.0), "off"),
+    ((80.0, -30.0), "off"),
+    ((800.0, 480.0), "off"),
+]
+
+
+@pytest.mark.parametrize(("gaze", "where"), FOVEA_GAZES, ids=lambda v: str(v))
+def test_the_renderers_foveal_rectangle_is_the_oracles(gaze, where):
+    """stats()["fovea"], which the eval masks with, against conftest.fovea_blocks (the fovea
+    computed here from the configuration) and against what the GPU traced."""
     r = make(3, group=(3, 4), fovea_deg=5.0)
     r.set_gaze(*gaze)
     f = r.frame
     r.step(readback=False)
+    st = r.stats()
+    assert st["gaze"] == r.gaze
     c = r.config
-    mask = m.fovea_rect_mask(
-        r.width, r.height, r.gaze, c["fovea_radius_px"], c["fovea_blocks"], c["block"]
-    )
     bw, bh = c["block"]
     want = np.kron(fovea_blocks(r), np.ones((bh, bw), bool))[: r.height, : r.width]
+    rect = st["fovea"]
+    mask = m.rect_mask(r.width, r.height, rect)
     assert np.array_equal(mask, want)
     assert (r.last_refresh()[mask] == f).all()  # the fovea is traced every frame
+    # Clipped to the image and end exclusive: the whole fovea inside, less of it at an edge.
+    full = (c["fovea_blocks"][0] * bw, c["fovea_blocks"][1] * bh)
+    if where == "off":
+        assert rect is None
+    else:
+        x0, y0, x1, y1 = rect
+        assert 0 <= x0 < x1 <= r.width and 0 <= y0 < y1 <= r.height, rect
+        assert ((x1 - x0, y1 - y0) == full) == (where == "inside"), (rect, full)
     regions = m.region_masks(mask)
     assert np.array_equal(regions["fovea"] | regions["periphery"], regions["overall"])
     assert not (regions["fovea"] & regions["periphery"]).any()
+
+
+def test_no_fovea_without_a_foveal_angle():
+    r = make(0, fovea_deg=0.0)
+    r.set_gaze(80.0, 48.0)
+    r.step(readback=False)
+    assert r.stats()["fovea"] is None
+    assert not m.rect_mask(r.width, r.height, None).any()

@@ -54,6 +54,9 @@ def test_replay_of_a_recording(trace_file):
     st = src.stats()
     assert (st["received"], st["accepted"]) == (n, n)
     assert st["invalid"] == int((~tr["valid"]).sum())
+    # Polled about every millisecond over the replay's half a second: many distinct samples, or
+    # the order check below would compare nothing.
+    assert len(set(seen)) > 10, f"only {len(set(seen))} distinct samples seen during the replay"
     assert np.all(np.diff(seen) >= 0), "latest() went back in time"
     last = src.latest()
     rel = tr["t_us"] - tr["t_us"][0]
@@ -167,10 +170,10 @@ def test_filter_smooths_fixations_and_detects_saccades():
     np.testing.assert_allclose(filtered["off"], tr["x"], atol=1e-6)
 
 
-def test_one_euro_filter_object():
+def test_one_euro_filter_object(rng):
     f = G.OneEuroFilter(min_cutoff=1.0, beta=0.0, d_cutoff=1.0)
     t = np.arange(2000) / 1000.0
-    x = np.random.default_rng(2).normal(0.0, 1.0, len(t))
+    x = rng.normal(0.0, 1.0, len(t))
     y = f.filter(t, x)
     # At 1 Hz and 1 kHz a first-order low-pass keeps ~sqrt(2 pi fc dt / 2) = 0.056 of the sd.
     assert np.std(y[500:]) < 0.1 * np.std(x[500:])

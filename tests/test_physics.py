@@ -42,6 +42,8 @@ def drop_targets(scene: rrm.Scene, per_kind: int = 10) -> np.ndarray:
     faces = f[up]
     kinds = [v[faces[:, 0]], 0.5 * (v[faces[:, 0]] + v[faces[:, 1]]), v[faces].mean(axis=1)]
     out: list[np.ndarray] = []
+    # Its own seed, not the rng fixture's: the penetration bounds of the tests were measured on
+    # the drops this choice makes.
     rng = np.random.default_rng(0)
     for pts in kinds:
         # Only points open to the sky: a ball dropped over one under an overhang would start
@@ -79,16 +81,19 @@ def world_with_drops(mesh: rrm.Mesh, **kw) -> rrm.physics.World:
 def test_no_body_penetrates_the_true_surface(mesh, kw):
     w = world_with_drops(mesh, **kw)
     worst = worst_coarse = 0.0
-    touched = 0
+    touched = coarse_seen = 0
     for _ in range(100):
         w.step(AWAY)
         s = w.states(AWAY)
         worst = max(worst, float(-s["surface_m"].min()))
         coarse = s["depth"] >= 0
+        coarse_seen += int(coarse.sum())
         if coarse.any():
             worst_coarse = max(worst_coarse, float(-s["surface_m"][coarse].min()))
         touched = max(touched, int(s["on_mesh"].sum()))
     assert touched >= 10, "balls landed on the mesh (or its stand-in)"
+    # Exact mode never uses a cut; the others must, or the coarse bound below checks nothing.
+    assert (coarse_seen > 0) == (kw != {"mode": "exact"}), f"{kw}: {coarse_seen} coarse body-steps"
     # Resting contacts sink by up to Rapier's allowed error (1 mm) into the 2 mm skin, so they
     # stay above the surface; 1e-4 m is the f32 noise of the distance query at 1 m.
     # Coarse bounds contain the mesh: a ball colliding with a cut never reaches the true
