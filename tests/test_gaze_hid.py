@@ -203,3 +203,49 @@ def test_virtual_device_through_uhid():
     finally:
         os.write(fd, uhid_event(UHID_DESTROY, b""))
         os.close(fd)
+
+
+# ---- HidSource's reader thread over a stand-in hidapi device ------------------------------
+
+
+class _FakeHidDevice:
+    """hidapi's device interface over a list of reports: the reader thread, the Rust parsing and
+    the feed are the real ones; only the USB side is replaced (the /dev/uhid test covers it)."""
+
+    def __init__(self, reports):
+        self.reports = list(reports)
+        self.closed = False
+
+    def open_path(self, path):
+        if path != b"/dev/fake-tracker":
+            raise OSError("no such device")
+
+    def get_report_descriptor(self):
+        desc, _ = rrm._core.gaze_hid_example(0, 0, 0)
+        return list(desc)
+
+    def read(self, size, timeout_ms):
+        return list(self.reports.pop(0)) if self.reports else []
+
+    def close(self):
+        self.closed = True
+
+
+def test_hid_source_is_a_push_source_the_renderer_can_follow(monkeypatch, device):
+    now_us = rrm.gaze.clock_ns() // 1000
+    # Gaze at (265.65 mm, 149.4 mm): the centre of the default 24-inch screen, in micrometres.
+    w_um, h_um = (round(v * 1e6) for v in rrm.gaze.DEFAULT_SCREEN_M)
+    reports = [rrm._core.gaze_hid_example(now_us + 1000 * k, w_um // 2, h_um // 2)[1] for k in range(5)]
+    dev = _FakeHidDevice(reports)
+    monkeypatch.setattr(G, "_hidapi", lambda: types.SimpleNamespace(device=lambda: dev))
+    with pytest.raises(ValueError, match="cannot open HID device"):
+        G.HidSource("/dev/other")
+    r = rrm.Renderer(rrm.scenes.whitted(0), 64, 36, device=device)
+    with G.HidSource("/dev/fake-tracker", render_size=(64, 36), stale_ms=10_000.0) as src:
+        assert isinstance(src, rrm.gaze.PushSource)
+        wait_until(lambda: src.stats()["accepted"] == 5, "the five reports through the reader")
+        r.attach_gaze(src)
+        r.step(readback=False)
+        assert r.gaze == pytest.approx((32.0, 18.0), abs=0.5)
+        assert src.stats()["read_errors"] == 0 and src.running
+    assert dev.closed and not src.running

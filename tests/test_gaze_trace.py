@@ -117,8 +117,10 @@ def test_map_trace_keeps_eccentricity(trace_file):
     d = rrm.gaze.map_trace(
         {"x": np.array([x1]), "y": np.array([152.0])}, **REC_SCREEN, width=1920, height=1080
     )
-    x_expect = 960 + 0.6 * math.tan(math.radians(1)) / 0.5313 * 1920
-    assert d["x"][0] == pytest.approx(x_expect, abs=1e-6)
+    w_m, d_m = rrm.gaze.DEFAULT_SCREEN_M[0], rrm.gaze.DEFAULT_DISTANCE_M
+    x_expect = 960 + d_m * math.tan(math.radians(1)) / w_m * 1920
+    # 1e-5 px: the display geometry is held in f32 (6e-8 relative) over a 38 px offset.
+    assert d["x"][0] == pytest.approx(x_expect, abs=1e-5)
 
 
 def test_load_trace_errors(tmp_path):

@@ -6,10 +6,12 @@ import numpy as np
 import numpy.typing as npt
 from typing_extensions import disjoint_base
 
-# Tuple defaults are written `...` with the value in a comment: PyO3's text signatures show
-# them as `...`, and stubtest compares every other default with the extension's.
+# Defaults that are tuples or named constants are written `...` with the value in a comment:
+# PyO3's text signatures show them as `...`, and stubtest compares every other default.
 
 __all__ = [
+    "DEFAULT_SCREEN_SIZE_M",
+    "DEFAULT_VIEWING_DISTANCE_M",
     "DeviceError",
     "FilterConfig",
     "Mapping",
@@ -35,6 +37,11 @@ __all__ = [
     "trace_reference",
     "view_main",
 ]
+
+# The default display of every API that takes one (rrm_core's Display::DEFAULT): a 24-inch 16:9
+# monitor viewed from 0.6 m.
+DEFAULT_SCREEN_SIZE_M: tuple[float, float]
+DEFAULT_VIEWING_DISTANCE_M: float
 
 class DeviceError(RuntimeError): ...
 
@@ -199,8 +206,8 @@ class UdpSource(Source):
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
-        screen_size_m: tuple[float, float] = ...,  # (0.5313, 0.2989)
-        viewing_distance_m: float = 0.6,
+        screen_size_m: tuple[float, float] = ...,  # DEFAULT_SCREEN_SIZE_M
+        viewing_distance_m: float = ...,  # DEFAULT_VIEWING_DISTANCE_M
     ) -> UdpSource: ...
     @property
     def port(self) -> int: ...
@@ -220,15 +227,14 @@ class ReplaySource(Source):
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
-        screen_size_m: tuple[float, float] = ...,  # (0.5313, 0.2989)
-        viewing_distance_m: float = 0.6,
+        screen_size_m: tuple[float, float] = ...,  # DEFAULT_SCREEN_SIZE_M
+        viewing_distance_m: float = ...,  # DEFAULT_VIEWING_DISTANCE_M
     ) -> ReplaySource: ...
     @property
     def samples(self) -> int: ...
     @property
     def done(self) -> bool: ...
 
-@final
 class PushSource(Source):
     def __new__(
         cls,
@@ -237,8 +243,8 @@ class PushSource(Source):
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
-        screen_size_m: tuple[float, float] = ...,  # (0.5313, 0.2989)
-        viewing_distance_m: float = 0.6,
+        screen_size_m: tuple[float, float] = ...,  # DEFAULT_SCREEN_SIZE_M
+        viewing_distance_m: float = ...,  # DEFAULT_VIEWING_DISTANCE_M
         check_clock: bool = True,
     ) -> PushSource: ...
     def push(

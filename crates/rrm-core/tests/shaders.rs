@@ -432,17 +432,3 @@ fn the_prelude_gives_every_pass_the_exact_rust_values() {
         }
     }
 }
-
-#[test]
-fn limits_the_shaders_rely_on_hold() {
-    use rrm_core::bvh::{MAX_LEAF_SIZE, STACK_SIZE};
-    use rrm_core::gpu::types::{MAX_LEVELS, SPREAD};
-    // The stack lives in workgroup memory: one slice per invocation within the 16 KiB default.
-    assert!(WG * STACK_SIZE * 4 <= 16384);
-    // Every secondary level has a counter and dispatch arguments.
-    assert!((rrm_core::scene::MAX_DEPTH as usize) < MAX_LEVELS);
-    assert_eq!(size_of::<DispatchArgsGpu>(), 3 * 4 * MAX_LEVELS);
-    // The leaf count fits its bits and the interleave divides a dispatch evenly.
-    assert_eq!(MAX_LEAF_SIZE, (1 << rrm_core::bvh::LEAF_COUNT_BITS) - 1);
-    assert!(SPREAD.is_power_of_two());
-}

@@ -11,6 +11,7 @@ pyo3::create_exception!(
 pub fn to_py(e: rrm_core::Error) -> PyErr {
     match e {
         rrm_core::Error::InvalidArgument(m) => PyValueError::new_err(m),
+        rrm_core::Error::Unsupported(m) => PyTypeError::new_err(m),
         rrm_core::Error::Device(m) => DeviceError::new_err(m),
     }
 }

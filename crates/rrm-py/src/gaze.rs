@@ -368,17 +368,18 @@ fn config(
 #[pyclass(name = "Source", module = "rrm._core", subclass)]
 pub struct PySource {
     pub feed: Arc<Feed>,
-    source: Mutex<Box<dyn Source>>,
+    /// None once closed: dropping the source frees what it held (a UDP port).
+    source: Mutex<Option<Box<dyn Source>>>,
 }
 
 impl PySource {
     fn new(source: Box<dyn Source>) -> Self {
         PySource {
             feed: source.feed().clone(),
-            source: Mutex::new(source),
+            source: Mutex::new(Some(source)),
         }
     }
-    fn with<R>(&self, f: impl FnOnce(&mut Box<dyn Source>) -> R) -> R {
+    fn with<R>(&self, f: impl FnOnce(&mut Option<Box<dyn Source>>) -> R) -> R {
         f(&mut self.source.lock().unwrap_or_else(|e| e.into_inner()))
     }
 }
@@ -416,7 +417,7 @@ impl PySource {
         d.set_item("last_seq", s.last_seq)?;
         d.set_item("last_drop", s.last_drop)?;
         d.set_item("stale", self.feed.is_stale_at(clock_ns()))?;
-        for (k, v) in self.with(|s| s.counters()) {
+        for (k, v) in self.with(|s| s.as_ref().map(|s| s.counters()).unwrap_or_default()) {
             d.set_item(k, v)?;
         }
         Ok(d)
@@ -425,7 +426,7 @@ impl PySource {
     /// Whether the receiver is still running.
     #[getter]
     fn running(&self) -> bool {
-        self.with(|s| s.running())
+        self.with(|s| s.as_ref().is_some_and(|s| s.running()))
     }
 
     #[getter]
@@ -445,7 +446,12 @@ impl PySource {
     /// Stops the receiver thread (for SMI with a tracker address, after sending ET_EST).
     /// Idempotent; `latest()` keeps returning the last sample.
     fn close(&self, py: Python<'_>) {
-        py.detach(|| self.with(|s| s.close()));
+        let source = self.with(Option::take);
+        py.detach(move || {
+            if let Some(mut s) = source {
+                s.close();
+            }
+        });
     }
 
     fn __enter__(slf: Py<Self>) -> Py<Self> {
@@ -557,7 +563,8 @@ impl PyReplaySource {
     /// The whole trace has been played (never, when looping).
     #[getter]
     fn done(slf: PyRef<'_, Self>) -> bool {
-        slf.as_super().with(|s| s.finished())
+        slf.as_super()
+            .with(|s| s.as_ref().is_some_and(|s| s.finished()))
     }
 }
 
@@ -586,8 +593,10 @@ impl PyPushSource {
     ) -> PyResult<PyClassInitializer<Self>> {
         let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m)?;
         let push = Arc::new(PushSource::new(cfg, descriptor, check_clock).map_err(to_py)?);
-        Ok(PyClassInitializer::from(PySource::new(Box::new(push.clone())))
-            .add_subclass(PyPushSource { push }))
+        Ok(
+            PyClassInitializer::from(PySource::new(Box::new(push.clone())))
+                .add_subclass(PyPushSource { push }),
+        )
     }
 
     /// One sample in tracker units; returns whether it was accepted (drops are counted).

@@ -14,7 +14,10 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DeviceError", m.py().get_type::<errors::DeviceError>())?;
     m.add("DEFAULT_SCREEN_SIZE_M", gaze::DEFAULT_SCREEN_SIZE_M)?;
-    m.add("DEFAULT_VIEWING_DISTANCE_M", gaze::DEFAULT_VIEWING_DISTANCE_M)?;
+    m.add(
+        "DEFAULT_VIEWING_DISTANCE_M",
+        gaze::DEFAULT_VIEWING_DISTANCE_M,
+    )?;
     m.add_class::<scene::PyScene>()?;
     m.add_class::<renderer::PyRenderer>()?;
     m.add_class::<mesh::PyMesh>()?;

@@ -207,11 +207,6 @@ impl PyRenderer {
 
     /// Gaze in image pixels, top-left origin; off-screen positions are allowed.
     fn set_gaze(&self, py: Python<'_>, x: f64, y: f64) -> PyResult<()> {
-        if !(x.is_finite() && y.is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "gaze must be finite, got ({x}, {y})"
-            )));
-        }
         self.with(py, |r| r.set_gaze(x as f32, y as f32))
             .map_err(to_py)
     }

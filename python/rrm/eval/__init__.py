@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M
 from .._extras import require
 from ..scenes import models_dir
 from .baseline import GROUPS, Config, default_configs
@@ -36,8 +37,8 @@ class Settings:
     of foveal positions."""
 
     size: tuple[int, int] = (640, 360)
-    screen_size_m: tuple[float, float] = (0.5313, 0.2989)
-    viewing_distance_m: float = 0.6
+    screen_size_m: tuple[float, float] = DEFAULT_SCREEN_SIZE_M
+    viewing_distance_m: float = DEFAULT_VIEWING_DISTANCE_M
     moving_frames: int = 120
     still_tail: int = 2
     stride: int = 10

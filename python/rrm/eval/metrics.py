@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M
 from .._extras import require
 
 MASKS = ("fovea", "periphery", "overall")
@@ -29,8 +30,8 @@ class Display:
 
     width_px: int
     height_px: int
-    screen_size_m: tuple[float, float] = (0.5313, 0.2989)  # the paper's 24-inch 16:9 monitor
-    viewing_distance_m: float = 0.6
+    screen_size_m: tuple[float, float] = DEFAULT_SCREEN_SIZE_M  # the paper's 24-inch monitor
+    viewing_distance_m: float = DEFAULT_VIEWING_DISTANCE_M
 
     @property
     def pixels_per_degree(self) -> float:

@@ -3,7 +3,7 @@
 
 use super::hid::Descriptor;
 use super::{clock_ns, Checks, Config, DropReason, Feed, Parsed, Raw, Source};
-use crate::error::{invalid, Result};
+use crate::error::{Error, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -27,7 +27,15 @@ impl PushSource {
     }
 
     /// One sample in tracker units; whether it was accepted (a drop is counted by reason).
-    pub fn push(&self, t_us: u64, x: f64, y: f64, valid: bool, seq: Option<u32>, normalised: bool) -> bool {
+    pub fn push(
+        &self,
+        t_us: u64,
+        x: f64,
+        y: f64,
+        valid: bool,
+        seq: Option<u32>,
+        normalised: bool,
+    ) -> bool {
         let parsed = if valid && !(x.is_finite() && y.is_finite()) {
             Parsed::Dropped(DropReason::NonFinite)
         } else {
@@ -46,7 +54,9 @@ impl PushSource {
     /// One HID input report (report-id byte first when the device uses ids).
     pub fn push_report(&self, report: &[u8]) -> Result<bool> {
         let d = self.descriptor.as_ref().ok_or_else(|| {
-            invalid("push_report needs a PushSource made with a HID report descriptor")
+            Error::Unsupported(
+                "push_report needs a PushSource made with a HID report descriptor".into(),
+            )
         })?;
         Ok(self.feed.ingest(d.parse_sample(report), clock_ns()))
     }

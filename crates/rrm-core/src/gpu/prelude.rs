@@ -38,6 +38,12 @@ const fn f(name: &'static str, v: f32) -> Const {
     }
 }
 
+// The traversal stack lives in workgroup memory, one slice per invocation, within the 16 KiB
+// every device offers (shaders/common/mesh.wgsl).
+const _: () = assert!(WG * STACK_SIZE * 4 <= 16384);
+// linear_id splits a dispatch into SPREAD equal slices.
+const _: () = assert!(SPREAD.is_power_of_two());
+
 /// The constants of the renderer's and the ray queries' shaders.
 pub const CORE: &[Const] = &[
     u("WG", WG),

@@ -142,7 +142,7 @@ const _: () = assert!(std::mem::size_of::<MaterialGpu>() == 64);
 const _: () = assert!(std::mem::size_of::<SceneGpu>() == 3456);
 const _: () = assert!(std::mem::size_of::<RayGpu>() == 40);
 const _: () = assert!(std::mem::size_of::<ControlGpu>() == 80);
-const _: () = assert!(std::mem::size_of::<DispatchArgsGpu>() == 192);
+const _: () = assert!(std::mem::size_of::<DispatchArgsGpu>() == 12 * MAX_LEVELS);
 const _: () = assert!(std::mem::size_of::<PassInfoGpu>() == 16);
 
 /// A ray query (32 bytes), shaders/trace.wgsl.

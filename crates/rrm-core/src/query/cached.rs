@@ -92,7 +92,13 @@ impl CachedMesh {
     }
 
     /// The BVH uploaded to `tracer`'s device (with its acceleration structure for `hardware`).
-    fn uploaded(&self, tracer: &Tracer, device: &str, bvh: &Bvh, hardware: bool) -> Result<Arc<GpuBvh>> {
+    fn uploaded(
+        &self,
+        tracer: &Tracer,
+        device: &str,
+        bvh: &Bvh,
+        hardware: bool,
+    ) -> Result<Arc<GpuBvh>> {
         let key = (device.to_string(), bvh.params, hardware);
         let mut m = lock(&self.uploads);
         if let Some(g) = m.get(&key) {

@@ -58,7 +58,7 @@ impl Display {
     /// The paper's setup: a 24-inch 16:9 monitor viewed from 0.6 m; the one default of every
     /// API that takes a display (`from_diagonal(24.0, 0.6)`, which a test checks).
     pub const DEFAULT: Display = Display {
-        width_m: 0.531_312_5,
+        width_m: 0.531_312_47,
         height_m: 0.298_863_26,
         distance_m: 0.6,
     };
@@ -369,7 +369,10 @@ mod tests {
 
     #[test]
     fn the_default_display_is_the_papers_24_inch_monitor() {
-        assert_eq!(super::Display::DEFAULT, super::Display::from_diagonal(24.0, 0.6));
+        assert_eq!(
+            super::Display::DEFAULT,
+            super::Display::from_diagonal(24.0, 0.6)
+        );
     }
 
     use super::*;
