@@ -235,7 +235,9 @@ def test_hid_source_is_a_push_source_the_renderer_can_follow(monkeypatch, device
     now_us = rrm.gaze.clock_ns() // 1000
     # Gaze at (265.65 mm, 149.4 mm): the centre of the default 24-inch screen, in micrometres.
     w_um, h_um = (round(v * 1e6) for v in rrm.gaze.DEFAULT_SCREEN_M)
-    reports = [rrm._core.gaze_hid_example(now_us + 1000 * k, w_um // 2, h_um // 2)[1] for k in range(5)]
+    reports = [
+        rrm._core.gaze_hid_example(now_us + 1000 * k, w_um // 2, h_um // 2)[1] for k in range(5)
+    ]
     dev = _FakeHidDevice(reports)
     monkeypatch.setattr(G, "_hidapi", lambda: types.SimpleNamespace(device=lambda: dev))
     with pytest.raises(ValueError, match="cannot open HID device"):

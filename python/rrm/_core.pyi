@@ -235,6 +235,7 @@ class ReplaySource(Source):
     @property
     def done(self) -> bool: ...
 
+@disjoint_base
 class PushSource(Source):
     def __new__(
         cls,
