@@ -14,9 +14,12 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 (cd "$tmp" && apt-get download -q "mesa-vulkan-drivers=$old" >/dev/null 2>&1 && dpkg -x ./*.deb root)
 lib="$tmp/root/usr/lib/x86_64-linux-gnu/libvulkan_lvp.so"
+# The ICD file is lvp_icd.x86_64.json up to Mesa 22 and lvp_icd.json from Mesa 24 on.
+icd_of() { ls "$1"/lvp_icd*.json 2>/dev/null | head -1; }
 sed "s|\"library_path\": \"[^\"]*\"|\"library_path\": \"$lib\"|" \
-    "$tmp/root/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" > "$tmp/old.json"
-new=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
+    "$(icd_of "$tmp/root/usr/share/vulkan/icd.d")" > "$tmp/old.json"
+new=$(icd_of /usr/share/vulkan/icd.d)
+[ -n "$new" ] || { echo "no installed lavapipe ICD in /usr/share/vulkan/icd.d" >&2; exit 2; }
 for round in 1 2; do
     for icd in "$tmp/old.json" "$new"; do
         echo "== round $round, $(VK_ICD_FILENAMES=$icd "$py" -m rrm adapters)"
