@@ -301,6 +301,22 @@ def test_generated_mesh_scene_defaults_and_errors():
     assert (b["traversal"], b["bounds"], b["bindings"]) == ("stack", "aabb", 2)
 
 
+def test_auto_traversal_is_the_device_kinds_measured_choice():
+    # "auto" is the default spelled out: on lavapipe the ordered stack (BENCHMARKS.md, "Meshes").
+    r = rrm.Renderer(rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="auto"), 32, 24)
+    r.render_full()
+    assert r.stats()["bvh"]["traversal"] == "stack"
+    m = rrm.Mesh.lumpy_torus(32, 8)
+    o = np.tile(np.float32([[0.0, 0.0, 3.0]]), (64, 1))
+    d = np.float32([[np.sin(a) * 0.4, np.cos(a) * 0.4, -1.0] for a in np.linspace(0, 6.2, 64)])
+    auto, stack = rrm.trace(m, o, d, traversal="auto"), rrm.trace(m, o, d, traversal="stack")
+    assert np.isfinite(auto["t"]).any()  # some rays hit, so the comparison means something
+    for k in ("t", "prim", "u", "v"):
+        np.testing.assert_array_equal(auto[k], stack[k])
+    with pytest.raises(ValueError, match="'auto', 'stack'"):
+        rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="fastest")
+
+
 MESH_SCENES = {
     "bunny": lambda: rrm.scenes.bunny(),
     "bunny-mirror": lambda: rrm.scenes.bunny_mirror(),

@@ -131,7 +131,9 @@ pub fn build_params(leaf_size: i64, bounds: &str, bins: i64) -> PyResult<BuildPa
 }
 
 pub fn traversal(t: Option<&str>) -> PyResult<Option<Traversal>> {
-    t.map(|s| Traversal::parse(s).map_err(to_py)).transpose()
+    Ok(t.map(|s| Traversal::parse_choice(s).map_err(to_py))
+        .transpose()?
+        .flatten())
 }
 
 impl PyMesh {

@@ -63,8 +63,9 @@ impl PyScene {
     }
 
     /// A copy with other mesh settings: `traversal` "stack" | "stackless" | "hardware" (ray
-    /// queries through the device's acceleration structure; None: the device's
-    /// default), and the BVH's `bounds` "aabb" | "sphere", `leaf_size` and `bins`.
+    /// queries through the device's acceleration structure) | "auto" (or None: the faster one
+    /// on the device's kind, measured in BENCHMARKS.md), and the BVH's `bounds` "aabb" |
+    /// "sphere", `leaf_size` and `bins`.
     #[pyo3(signature = (*, traversal = None, bounds = None, leaf_size = None, bins = None))]
     fn with_mesh_options(
         &self,

@@ -63,6 +63,17 @@ impl Traversal {
             ))),
         }
     }
+    /// A traversal or "auto" (None: the device kind's faster one, `Gpu::default_traversal`).
+    pub fn parse_choice(s: &str) -> Result<Option<Traversal>> {
+        match s {
+            "auto" => Ok(None),
+            _ => Traversal::parse(s).map(Some).map_err(|_| {
+                invalid(format!(
+                    "traversal must be 'auto', 'stack', 'stackless' or 'hardware', got '{s}'"
+                ))
+            }),
+        }
+    }
     pub fn name(self) -> &'static str {
         match self {
             Traversal::Stack => "stack",

@@ -76,7 +76,9 @@ pub struct GpuBvh {
 }
 
 impl Gpu {
-    /// The faster traversal on this kind of device (BENCHMARKS.md has the figures).
+    /// The faster traversal on this kind of device, what "auto" picks. On lavapipe the ordered
+    /// stack beats the stackless walk and the ray queries in every measured row (BENCHMARKS.md,
+    /// "Meshes"); no other kind has been measured yet, so it stays the stack everywhere.
     pub fn default_traversal(&self) -> Traversal {
         Traversal::Stack
     }
