@@ -17,13 +17,16 @@ pub const DEFAULT_SCREEN_SIZE_M: (f64, f64) = (
 );
 pub const DEFAULT_VIEWING_DISTANCE_M: f64 = Display::DEFAULT.distance_m as f64;
 
-fn screen(size_px: (f64, f64), size_m: (f64, f64), distance_m: f64) -> PyResult<Screen> {
-    let display = Display {
+fn display(size_m: (f64, f64), distance_m: f64) -> Display {
+    Display {
         width_m: size_m.0 as f32,
         height_m: size_m.1 as f32,
         distance_m: distance_m as f32,
-    };
-    Screen::new(size_px, display).map_err(to_py)
+    }
+}
+
+fn screen(size_px: (f64, f64), size_m: (f64, f64), distance_m: f64) -> PyResult<Screen> {
+    Screen::new(size_px, display(size_m, distance_m)).map_err(to_py)
 }
 
 fn trace_dict<'py>(py: Python<'py>, t: Trace) -> PyResult<Bound<'py, PyDict>> {
@@ -350,18 +353,14 @@ fn config(
     stale_ms: f64,
     screen_size_m: (f64, f64),
     viewing_distance_m: f64,
-) -> PyResult<Config> {
-    let c = Config {
+) -> Config {
+    // Checked where the source's feed is made (Feed::new).
+    Config {
         mapping: mapping.map_or_else(Mapping::default, |m| m.inner),
-        display: Display {
-            width_m: screen_size_m.0 as f32,
-            height_m: screen_size_m.1 as f32,
-            distance_m: viewing_distance_m as f32,
-        },
+        display: display(screen_size_m, viewing_distance_m),
         filter: filter.map_or_else(FilterConfig::default, |f| f.inner),
         stale_ms,
-    };
-    Ok(c)
+    }
 }
 
 /// Base of every gaze source: `latest()` (never blocks), `stats()`, `stale`, `close()`.
@@ -505,7 +504,7 @@ impl PyUdpSource {
         let tracker = tracker
             .map(|(h, p)| socket_addr(&h, self::port("tracker port", p)?).map_err(to_py))
             .transpose()?;
-        let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m)?;
+        let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m);
         let src = py
             .detach(|| UdpSource::start(bind, fmt, tracker, cfg))
             .map_err(to_py)?;
@@ -552,7 +551,7 @@ impl PyReplaySource {
         screen_size_m: (f64, f64),
         viewing_distance_m: f64,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m)?;
+        let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m);
         let trace = py.detach(|| Trace::load_csv(&csv_path)).map_err(to_py)?;
         let n = trace.len();
         let src = ReplaySource::start(trace, speed, r#loop, cfg).map_err(to_py)?;
@@ -591,7 +590,7 @@ impl PyPushSource {
         viewing_distance_m: f64,
         check_clock: bool,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m)?;
+        let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m);
         let push = Arc::new(PushSource::new(cfg, descriptor, check_clock).map_err(to_py)?);
         Ok(
             PyClassInitializer::from(PySource::new(Box::new(push.clone())))

@@ -3,8 +3,8 @@
 //! staleness and the drop counts are the same as in Python.
 
 use rrm_core::gaze::{
-    clock_ns, synthetic, Checks, Config, Feed, FilterConfig, Format, Mapping, Parsed, Raw,
-    ReplaySource, Screen, Source, Trace, UdpSource,
+    clock_ns, synthetic, Config, Feed, FilterConfig, Format, Mapping, PushSource, ReplaySource,
+    Screen, Source, Trace, UdpSource,
 };
 use rrm_core::schedule::Display;
 use std::net::{Ipv4Addr, SocketAddr};
@@ -79,7 +79,8 @@ pub struct GazeInput {
     pub name: String,
     /// Dropping it stops the receiver thread.
     _keep: Option<Box<dyn Source>>,
-    mouse: bool,
+    /// The pointer's source, which the app pushes into.
+    mouse: Option<Arc<PushSource>>,
 }
 
 fn config(mapping: Mapping, display: Display, filter: FilterConfig) -> Config {
@@ -112,12 +113,12 @@ impl GazeInput {
             ..FilterConfig::default()
         };
         let cfg = config(tracker_mapping(render, render), display, filter);
-        let feed = Feed::new(cfg, Checks { clock: true }).map_err(|e| e.to_string())?;
+        let push = Arc::new(PushSource::new(cfg, None, true).map_err(|e| e.to_string())?);
         Ok(GazeInput {
-            feed: Arc::new(feed),
+            feed: push.feed().clone(),
             name: "mouse".into(),
             _keep: None,
-            mouse: true,
+            mouse: Some(push),
         })
     }
 
@@ -168,28 +169,19 @@ impl GazeInput {
             feed: keep.feed().clone(),
             name,
             _keep: Some(keep),
-            mouse: false,
+            mouse: None,
         })
     }
 
     /// With the mouse, one sample at the pointer (render pixels), stamped now.
     pub fn push_pointer(&self, x: f64, y: f64) {
-        if !self.mouse {
-            return;
+        if let Some(p) = &self.mouse {
+            p.push(clock_ns() / 1000, x, y, true, None, false);
         }
-        let raw = Raw {
-            t_us: clock_ns() / 1000,
-            x,
-            y,
-            valid: true,
-            normalised: false,
-            seq: None,
-        };
-        self.feed.ingest(Parsed::Sample(raw), clock_ns());
     }
 
     pub fn is_mouse(&self) -> bool {
-        self.mouse
+        self.mouse.is_some()
     }
 }
 

@@ -1,7 +1,7 @@
 //! A HID eye tracker read through Linux hidraw: the report descriptor from sysfs, input reports
 //! from `/dev/hidrawN` on a background thread, parsed by the core (usage page 0x12).
 
-use rrm_core::gaze::hid::{parse_descriptor, Descriptor};
+use rrm_core::gaze::hid::Descriptor;
 use rrm_core::gaze::{clock_ns, Checks, Config, Feed, Source};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ fn descriptor_of(dev: &Path) -> Result<Descriptor, String> {
         .join("device/report_descriptor");
     let bytes = std::fs::read(&sys)
         .map_err(|e| format!("cannot read the report descriptor {}: {e}", sys.display()))?;
-    parse_descriptor(&bytes).map_err(|e| e.to_string())
+    Descriptor::eye_tracker(&bytes).map_err(|e| format!("{}: {e}", dev.display()))
 }
 
 /// The first hidraw device whose descriptor has a Tracking Data report.
@@ -52,9 +52,7 @@ fn find() -> Result<(PathBuf, Descriptor), String> {
     for n in names {
         let dev = Path::new("/dev").join(&n);
         if let Ok(d) = descriptor_of(&dev) {
-            if d.tracking.is_some() {
-                return Ok((dev, d));
-            }
+            return Ok((dev, d));
         }
     }
     Err(
@@ -70,13 +68,6 @@ impl HidrawSource {
             Some(p) => (p.to_path_buf(), descriptor_of(p)?),
             None => find()?,
         };
-        if desc.tracking.is_none() {
-            return Err(format!(
-                "{} has no Tracking Data report with a Sensor Timestamp and a Gaze Point \
-                 (usage page 0x12)",
-                dev.display()
-            ));
-        }
         // HID gaze points are micrometres on the screen.
         let d = config.display;
         let um = (f64::from(d.width_m) * 1e6, f64::from(d.height_m) * 1e6);
