@@ -41,12 +41,13 @@ bench-py: build
 eval: build
 	$(VPY) -m rrm eval --out out/eval
 
-# The live view's tests run a real window on a virtual X server, driven by xdotool.
+# The live view's tests run a real window on a virtual X server, driven by xdotool (openbox:
+# fullscreen and minimising are requests to a window manager).
 x11:
-	@if ! command -v Xvfb >/dev/null || ! command -v xdotool >/dev/null; then \
-		echo "installing Xvfb and xdotool ..."; \
+	@if ! command -v Xvfb >/dev/null || ! command -v xdotool >/dev/null || ! command -v openbox >/dev/null; then \
+		echo "installing Xvfb, xdotool and openbox ..."; \
 		if [ "$$(id -u)" = 0 ]; then S=; else S=sudo; fi; \
-		$$S apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$S apt-get install -y -qq xvfb xauth xdotool; \
+		$$S apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$S apt-get install -y -qq xvfb xauth xdotool openbox; \
 	fi
 
 # The README's picture of the window: the Whitted scene under synthetic gaze, overlays on.

@@ -132,3 +132,33 @@ def test_bad_depth():
         rrm.scenes.whitted(-1)
     with pytest.raises(ValueError, match="depth"):
         rrm.scenes.whitted(99)
+
+
+def test_scenes_pickle_and_round_trip_through_bytes():
+    """A scene survives pickling (its bytes, meshes included) and renders the same image: what
+    `rrm.view(scene)` and multiprocessing rely on."""
+    import pickle
+
+    mesh = rrm.Mesh.lumpy_torus(24, 8)
+    scene = rrm.scenes.mesh(mesh).with_mesh_options(traversal="stackless", leaf_size=2)
+    for s in [rrm.scenes.whitted(2), scene]:
+        back = pickle.loads(pickle.dumps(s))
+        assert back.to_bytes() == s.to_bytes()
+        assert (back.depth, back.triangles, back.objects) == (s.depth, s.triangles, s.objects)
+        a = rrm.Renderer(s, W, H, device="cpu").render_full()
+        b = rrm.Renderer(back, W, H, device="cpu").render_full()
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        (b"", "not an rrm scene"),
+        (b"PK\x03\x04 not a scene", "not an rrm scene"),
+        (rrm.scenes.whitted(1).to_bytes()[:-3], "not a complete rrm scene"),
+        (rrm.scenes.whitted(1).to_bytes() + b"\0", "past its end"),
+    ],
+)
+def test_bad_scene_bytes_raise_value_error(data, match):
+    with pytest.raises(ValueError, match=match):
+        rrm.Scene.from_bytes(data)

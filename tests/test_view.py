@@ -6,6 +6,7 @@ there these tests never skip."""
 
 from __future__ import annotations
 
+import json
 import os
 import socket
 import subprocess
@@ -14,14 +15,16 @@ import time
 import numpy as np
 import pytest
 import rrm
-from gaze_helpers import Sender, pack
+from gaze_helpers import Sender, pack, wait_until
 from rrm.png import read_png
 from view_helpers import (
     CONDITION_S,
     FIRST_FRAME_S,
+    SCREEN,
     Viewer,
     Xvfb,
     close_window,
+    cpu_seconds,
     missing_tools,
     near,
     viewer_cmd,
@@ -48,6 +51,22 @@ def xvfb():
     x = Xvfb()
     yield x
     x.close()
+
+
+@pytest.fixture
+def xvfb_wm(tmp_path):
+    """An X server of its own with a window manager (openbox) on it."""
+    missing = missing_tools("openbox")
+    if missing:
+        if os.environ.get("RRM_REQUIRE_XVFB"):
+            pytest.fail(f"RRM_REQUIRE_XVFB is set but {', '.join(missing)} is missing")
+        pytest.skip(f"needs {' and '.join(missing)} (make test installs them)")
+    x = Xvfb()
+    try:
+        x.start_wm(tmp_path)
+        yield x
+    finally:
+        x.close()
 
 
 def free_udp_port() -> int:
@@ -227,6 +246,32 @@ def test_rrm_view_returns_and_can_be_called_again(xvfb, tmp_path, monkeypatch):
         rrm.view("cornell", frames=1)
 
 
+def test_rrm_view_shows_a_scene_object(xvfb, tmp_path, monkeypatch):
+    """An rrm.Scene of a generated mesh, passed to the child process as its bytes: the window
+    shows exactly its render_full() (full refresh, no overlays)."""
+    for k, val in xvfb.env().items():
+        monkeypatch.setenv(k, val)
+    scene = rrm.scenes.mesh(rrm.Mesh.lumpy_torus(48, 16))
+    log, shot = tmp_path / "scene.jsonl", tmp_path / "scene.png"
+    rrm.view(
+        scene,
+        gaze="synthetic:1",
+        size=(W, H),
+        mode="full",
+        overlays=(),
+        frames=2,
+        stats_json=str(log),
+        screenshot=str(shot),
+        device="cpu",
+    )
+    x, y, w, h = json.loads(log.read_text().splitlines()[-1])["image"]
+    view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
+    ref = rrm.Renderer(scene, W, H, device="cpu").render_full()[..., :3].astype(int)
+    assert np.abs(view - ref).max() <= PIXEL_TOL
+    with pytest.raises(TypeError, match="rrm.Scene"):
+        rrm.view(42)
+
+
 def test_a_resized_window_re_creates_the_render_at_the_new_size(xvfb, tmp_path):
     v = Viewer(xvfb, tmp_path, "--gaze", "mouse", "--window", "800x600")
     try:
@@ -241,6 +286,50 @@ def test_a_resized_window_re_creates_the_render_at_the_new_size(xvfb, tmp_path):
         v.xdotool("windowsize", "--sync", wid, "640", "480")
         v.wait_record(lambda r: r["image"][2:] == [w0 - 160, 480], "a frame after shrinking")
         close_window(xvfb.display, int(wid))
+        code, err = v.wait_exit()
+        assert code == 0, err
+    finally:
+        v.kill()
+
+
+# Minimised, eframe runs no UI pass and the viewer renders nothing (a frame already under way
+# may finish); a spinning loop would use a whole core. Measured over IDLE_S, it may use at most
+# IDLE_CPU of one core: far below a render loop's, far above an idle process's.
+IDLE_S = 2.0
+IDLE_CPU = 0.15
+
+
+def test_f11_fullscreen_and_a_minimised_window_that_does_not_spin(xvfb_wm, tmp_path):
+    v = Viewer(xvfb_wm, tmp_path, "--gaze", "mouse", "--window", "800x600")
+    try:
+        first = first_record(v)
+        windowed = first["image"][2:]
+        wid = v.window()
+        v.xdotool("windowfocus", "--sync", wid)
+        # F11: the window fills the screen and the render follows it at 1:1.
+        v.xdotool("key", "F11")
+        sw, sh = (int(n) for n in SCREEN.split("x")[:2])
+        full = v.wait_record(lambda r: r["image"][3] == sh, "a fullscreen frame after F11")
+        assert full["image"][2] == windowed[0] + (sw - 800)
+        v.xdotool("key", "F11")
+        v.wait_record(lambda r: r["image"][2:] == windowed, "the window size back after F11")
+        # Minimised: no frames and no spinning; restored: frames again.
+        # --sync: xdotool returns once the window manager has iconified (unmapped) the window.
+        v.xdotool("windowminimize", "--sync", wid)
+        n0, c0 = len(v.records()), cpu_seconds(v.proc.pid)
+        t0 = time.monotonic()
+        time.sleep(IDLE_S)  # the measurement interval itself, not a synchronisation
+        cpu = (cpu_seconds(v.proc.pid) - c0) / (time.monotonic() - t0)
+        assert len(v.records()) <= n0 + 1, "frames were rendered while minimised"
+        assert cpu <= IDLE_CPU, f"minimised, the viewer used {cpu:.0%} of a core"
+        # Restored: new frames. The one pending at the minimise is written first, so wait for
+        # a frame past it.
+        last = v.records()[-1]["frame"]
+        v.xdotool("windowactivate", "--sync", wid)
+        wait_until(
+            lambda: v.records()[-1]["frame"] >= last + 2, "a frame after restoring", CONDITION_S
+        )
+        close_window(xvfb_wm.display, int(wid))
         code, err = v.wait_exit()
         assert code == 0, err
     finally:

@@ -24,8 +24,15 @@ FIRST_FRAME_S = 120.0
 CONDITION_S = 60.0
 
 
-def missing_tools() -> list[str]:
-    return [t for t in ("Xvfb", "xdotool") if shutil.which(t) is None]
+def missing_tools(*extra: str) -> list[str]:
+    return [t for t in ("Xvfb", "xdotool", *extra) if shutil.which(t) is None]
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process `pid` so far (/proc/PID/stat fields 14 and 15)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 class Xvfb:
@@ -56,6 +63,7 @@ class Xvfb:
             self.proc.kill()
             raise RuntimeError(f"Xvfb failed to start (displayfd gave {num!r})")
         self.display = f":{num}"
+        self._wm: list[subprocess.Popen] = []
 
     def env(self, **extra: str) -> dict[str, str]:
         e = dict(os.environ)
@@ -66,9 +74,27 @@ class Xvfb:
         return e
 
     def close(self) -> None:
+        for wm in self._wm:
+            wm.terminate()
+            wm.wait(timeout=10)
         self.proc.terminate()
         self.proc.wait(timeout=10)
         os.close(self._fd)
+
+    def start_wm(self, tmp: Path) -> None:
+        """Openbox on this display: fullscreen and minimising are requests to a window manager
+        (EWMH), which bare Xvfb has none of. Returns once openbox has started (it runs its
+        --startup command after taking the screen)."""
+        ready = tmp / "openbox-ready"
+        self._wm.append(
+            subprocess.Popen(
+                ["openbox", "--startup", f"touch {ready}"],
+                env=self.env(),
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        wait_until(lambda: ready.exists(), "openbox to start", XVFB_START_S)
 
 
 def viewer_cmd(*args: str) -> list[str]:
@@ -230,6 +256,7 @@ __all__ = [
     "Viewer",
     "Xvfb",
     "close_window",
+    "cpu_seconds",
     "fovea_centre",
     "missing_tools",
     "near",

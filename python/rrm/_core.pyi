@@ -1,5 +1,5 @@
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import final
 
 import numpy as np
@@ -301,6 +301,10 @@ class Scene:
     def objects(self) -> list[str]: ...
     @property
     def features(self) -> list[tuple[str, float]]: ...
+    def to_bytes(self) -> bytes: ...
+    @staticmethod
+    def from_bytes(data: bytes) -> Scene: ...
+    def __reduce__(self) -> tuple[Callable[[bytes], Scene], tuple[bytes]]: ...
 
 @final
 class Renderer:

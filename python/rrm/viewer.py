@@ -6,6 +6,10 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
+from pathlib import Path
+
+from ._core import Scene
 
 # Settings that are pairs on the command line (AxB).
 _PAIRS = {"size", "window", "group", "block", "screen_size_m", "tracker_size"}
@@ -34,8 +38,8 @@ def args(
     """The viewer's command line for these settings (see `rrm view --help`)."""
     if not isinstance(scene, (str, os.PathLike)):
         raise TypeError(
-            "scene must be a name ('whitted', 'bunny', 'bunny-mirror') or an OBJ file path, "
-            f"got {type(scene).__name__}"
+            "scene must be an rrm.Scene, a name ('whitted', 'bunny', 'bunny-mirror'), an OBJ "
+            f"file path or a .rrmscene file, got {type(scene).__name__}"
         )
     out = ["--scene", os.fspath(scene), "--gaze", str(gaze)]
     for name, value in settings.items():
@@ -43,8 +47,11 @@ def args(
     return out
 
 
-def view(scene: str | os.PathLike = "whitted", gaze: str = "mouse", **settings: object) -> None:
-    """Opens the live view and blocks until its window closes.
+def view(
+    scene: Scene | str | os.PathLike = "whitted", gaze: str = "mouse", **settings: object
+) -> None:
+    """Opens the live view of ``scene`` (an ``rrm.Scene``, or what ``rrm view --scene`` takes)
+    and blocks until its window closes.
 
     ``gaze``: "mouse", "udp:PORT", "smi:PORT", "hid[:PATH]", "replay:CSV[@SPEED]",
     "synthetic[:SEED]". ``settings``: size=(w, h), group=(gw, gh), block=(bw, bh), order,
@@ -53,8 +60,14 @@ def view(scene: str | os.PathLike = "whitted", gaze: str = "mouse", **settings: 
     "immediate"), device, frames, screenshot, stats_json. Raises ViewError with the viewer's
     message when it fails (unknown scene, port in use, no display, ...).
     """
-    argv = [sys.executable, "-m", "rrm", "view", *args(scene, gaze, **settings)]
-    p = subprocess.run(argv, stderr=subprocess.PIPE, text=True)
+    with tempfile.TemporaryDirectory(prefix="rrm-view-") as tmp:
+        if isinstance(scene, Scene):
+            # The child process gets the scene as a file of its bytes (meshes included).
+            path = Path(tmp) / "scene.rrmscene"
+            path.write_bytes(scene.to_bytes())
+            scene = path
+        argv = [sys.executable, "-m", "rrm", "view", *args(scene, gaze, **settings)]
+        p = subprocess.run(argv, stderr=subprocess.PIPE, text=True)
     if p.returncode != 0:
         msg = p.stderr.strip().splitlines()
         raise ViewError(msg[-1] if msg else f"the viewer exited with status {p.returncode}")

@@ -1,6 +1,7 @@
 use crate::mesh::PyMesh;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
 use rrm_core::scene::{self, Scene};
 
 /// A scene description; build one with `rrm.scenes`.
@@ -129,6 +130,30 @@ impl PyScene {
     fn features(&self) -> Vec<(&'static str, f64)> {
         let chunks = rrm_core::gpu::mesh::MeshChunks::default();
         rrm_core::render::constants(&self.inner.features(), chunks)
+    }
+
+    /// The whole scene as bytes (meshes included): `Scene.from_bytes` reads it back, in this
+    /// process or another; a file of it (`.rrmscene`) opens in `rrm view --scene FILE`.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.inner.to_bytes())
+    }
+
+    /// The scene `to_bytes` wrote; ValueError for anything else.
+    #[staticmethod]
+    fn from_bytes(data: &[u8]) -> PyResult<Self> {
+        let inner = Scene::from_bytes(data).map_err(crate::errors::to_py)?;
+        Ok(PyScene { inner })
+    }
+
+    /// Pickling (multiprocessing, `rrm.view` in a child process) goes through `to_bytes`.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let py = slf.py();
+        Ok((
+            slf.get_type().getattr("from_bytes")?,
+            (slf.get().to_bytes(py),),
+        ))
     }
 
     fn __repr__(&self) -> String {

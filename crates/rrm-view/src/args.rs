@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 pub const USAGE: &str = "\
 usage: rrm-view [options]
-  --scene NAME|FILE       whitted (default), bunny, bunny-mirror, or an OBJ mesh file
+  --scene NAME|FILE       whitted (default), bunny, bunny-mirror, an OBJ mesh file, or a
+                          .rrmscene file (Python: open(f, 'wb').write(scene.to_bytes()))
   --depth D               secondary ray levels (default: the scene's)
   --gaze SPEC             mouse (default), udp:PORT, smi:PORT, hid[:PATH], replay:CSV[@SPEED],
                           synthetic[:SEED]

@@ -1,4 +1,5 @@
-//! Scenes by name (the built-in ones) or from an OBJ mesh file.
+//! Scenes by name (the built-in ones), from an OBJ mesh file, or from a scene file that
+//! `Scene.to_bytes()` wrote (`.rrmscene`; `rrm.view(scene)` passes its scene that way).
 
 use rrm_core::mesh::obj;
 use rrm_core::scene::{self, Scene, MAX_DEPTH};
@@ -30,6 +31,12 @@ fn models_dir() -> PathBuf {
     PathBuf::from("../shared/models")
 }
 
+fn has_extension(path: &Path, ext: &str) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
 fn load(path: &Path) -> Result<rrm_core::mesh::Mesh, String> {
     if !path.is_file() {
         return Err(format!(
@@ -37,12 +44,7 @@ fn load(path: &Path) -> Result<rrm_core::mesh::Mesh, String> {
             path.display()
         ));
     }
-    if path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_lowercase)
-        != Some("obj".into())
-    {
+    if !has_extension(path, "obj") {
         return Err(format!(
             "{}: the viewer reads OBJ meshes; convert others with trimesh or use rrm.view()",
             path.display()
@@ -72,6 +74,16 @@ pub fn build(name: &str, depth: Option<u32>) -> Result<Scene, String> {
                 scene::mesh_mirror(&mesh, d)
             })
         }
+        file if has_extension(Path::new(file), scene::FILE_EXTENSION) => {
+            let bytes = std::fs::read(file)
+                .map_err(|e| format!("cannot read the scene file {file}: {e}"))?;
+            let mut s = Scene::from_bytes(&bytes)
+                .map_err(|e| format!("cannot read the scene file {file}: {e}"))?;
+            if let Some(d) = depth {
+                s.max_depth = d;
+            }
+            Ok(s)
+        }
         file if file.contains('.') || file.contains('/') => {
             let mesh = load(Path::new(file))?;
             Ok(match depth.unwrap_or(0) {
@@ -80,8 +92,9 @@ pub fn build(name: &str, depth: Option<u32>) -> Result<Scene, String> {
             })
         }
         _ => Err(format!(
-            "unknown scene '{name}'; use {} or an OBJ mesh file",
-            BUILTIN.join(", ")
+            "unknown scene '{name}'; use {}, an OBJ mesh file or a .{} scene file",
+            BUILTIN.join(", "),
+            scene::FILE_EXTENSION
         )),
     }
 }
@@ -100,5 +113,22 @@ mod tests {
             .contains("no such file"));
         assert!(build("whitted", Some(99)).unwrap_err().contains("depth"));
         assert_eq!(build("whitted", Some(1)).unwrap().max_depth, 1);
+    }
+
+    #[test]
+    fn scene_files_load_with_their_depth_or_the_one_given() {
+        let dir = std::env::temp_dir().join(format!("rrm-view-scenes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("w.rrmscene");
+        let w = scene::whitted(2);
+        std::fs::write(&path, w.to_bytes()).unwrap();
+        let p = path.to_str().unwrap();
+        assert_eq!(build(p, None).unwrap(), w);
+        assert_eq!(build(p, Some(0)).unwrap().max_depth, 0);
+        std::fs::write(&path, b"RRMSCENE").unwrap();
+        assert!(build(p, None)
+            .unwrap_err()
+            .contains("cannot read the scene file"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -74,6 +74,13 @@ impl Mesh {
         })
     }
 
+    /// The same mesh with the count of faces its source dropped (a mesh read back from a
+    /// scene file was validated when first built).
+    pub(crate) fn with_dropped(mut self, dropped: usize) -> Mesh {
+        self.dropped += dropped;
+        self
+    }
+
     pub fn vertices(&self) -> &[Vec3] {
         &self.vertices
     }

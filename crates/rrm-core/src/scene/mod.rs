@@ -2,8 +2,10 @@
 //! and a sky.
 
 mod builtin;
+mod serial;
 
 pub use builtin::{mesh_floor, mesh_mirror, mesh_rain, whitted, RAIN_RADIUS};
+pub use serial::EXTENSION as FILE_EXTENSION;
 
 use crate::bvh::{BuildParams, MeshFeatures, Traversal};
 use crate::error::{check_finite, invalid, Result};
