@@ -32,6 +32,7 @@ bench: build
 	$(VPY) -m rrm bench-mesh
 	cargo bench -p rrm-core --bench frame
 	cargo bench -p rrm-core --bench bvh
+	cargo bench -p rrm-core --bench frame_storage
 
 # pytest-benchmark: step() at 1080p, full refresh against RRM and the degraded baseline.
 bench-py: build
