@@ -119,6 +119,17 @@ fn draw_frame(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
 }
 ";
 
+// A plain blit: what a compositor does, and what llvmpipe has a fast path for.
+const TEXTURE_BLIT: &str = "
+@group(0) @binding(0) var pixels: texture_2d<f32>;
+@group(0) @binding(3) var nearest: sampler;
+
+@fragment
+fn draw_frame(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureSample(pixels, nearest, pos.xy / vec2<f32>(p.size));
+}
+";
+
 fn size() -> (u32, u32) {
     std::env::var("RRM_BENCH_SIZE")
         .ok()
@@ -288,6 +299,7 @@ fn main() {
     let tw_m = module(&gpu, TEXTURE_WRITE);
     let tl_m = module(&gpu, TEXTURE_LOAD);
     let ts_m = module(&gpu, TEXTURE_SAMPLE);
+    let tb_m = module(&gpu, TEXTURE_BLIT);
 
     let compute = |m: &wgpu::ShaderModule, f: &Frame, p: &wgpu::Buffer| {
         let pipe = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -301,7 +313,8 @@ fn main() {
         let bg = bind(dev, &pipe.get_bind_group_layout(0), &f.write, p, None);
         (pipe, bg)
     };
-    let draw = |m: &wgpu::ShaderModule, f: &Frame, s: Option<&wgpu::Sampler>| {
+    // `slots`: how many of the frame's two bindings the shader reads.
+    let draw = |m: &wgpu::ShaderModule, f: &Frame, slots: usize, s: Option<&wgpu::Sampler>| {
         let pipe = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("read"),
             layout: None,
@@ -323,7 +336,13 @@ fn main() {
             multiview_mask: None,
             cache: None,
         });
-        let bg = bind(dev, &pipe.get_bind_group_layout(0), &f.read, rrm, s);
+        let bg = bind(
+            dev,
+            &pipe.get_bind_group_layout(0),
+            &f.read[..slots],
+            rrm,
+            s,
+        );
         (pipe, bg)
     };
 
@@ -398,11 +417,18 @@ fn main() {
         (
             "window draw (read per fragment)",
             vec![
-                ("buffer", Box::new(draw_pass(&draw(&br_m, &buf, None)))),
-                ("textureLoad", Box::new(draw_pass(&draw(&tl_m, &tex, None)))),
+                ("buffer", Box::new(draw_pass(&draw(&br_m, &buf, 2, None)))),
+                (
+                    "textureLoad",
+                    Box::new(draw_pass(&draw(&tl_m, &tex, 2, None))),
+                ),
                 (
                     "textureSample",
-                    Box::new(draw_pass(&draw(&ts_m, &tex, Some(sampler)))),
+                    Box::new(draw_pass(&draw(&ts_m, &tex, 2, Some(sampler)))),
+                ),
+                (
+                    "blit",
+                    Box::new(draw_pass(&draw(&tb_m, &tex, 1, Some(sampler)))),
                 ),
             ],
         ),
@@ -446,24 +472,21 @@ fn main() {
 fn bind(
     dev: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
-    frame: &[wgpu::BindingResource<'static>; 2],
+    frame: &[wgpu::BindingResource<'static>],
     params: &wgpu::Buffer,
     sampler: Option<&wgpu::Sampler>,
 ) -> wgpu::BindGroup {
-    let mut entries = vec![
-        wgpu::BindGroupEntry {
-            binding: 0,
-            resource: frame[0].clone(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 1,
-            resource: frame[1].clone(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 2,
-            resource: params.as_entire_binding(),
-        },
-    ];
+    let mut entries: Vec<_> = (0..)
+        .zip(frame)
+        .map(|(binding, r)| wgpu::BindGroupEntry {
+            binding,
+            resource: r.clone(),
+        })
+        .collect();
+    entries.push(wgpu::BindGroupEntry {
+        binding: 2,
+        resource: params.as_entire_binding(),
+    });
     if let Some(s) = sampler {
         entries.push(wgpu::BindGroupEntry {
             binding: 3,
