@@ -15,6 +15,7 @@ import time
 import numpy as np
 import pytest
 import rrm
+from conftest import BUNNY_5K, shared_file
 from gaze_helpers import Sender, pack, wait_until
 from rrm.png import read_png
 from view_helpers import (
@@ -290,6 +291,64 @@ def test_a_resized_window_re_creates_the_render_at_the_new_size(xvfb, tmp_path):
         assert code == 0, err
     finally:
         v.kill()
+
+
+def test_physics_in_the_window_is_the_core_world_stepped_once_per_frame(xvfb, tmp_path):
+    """Balls falling on a generated mesh (a scene file of Scene.mesh_rain): with exact
+    collisions and full refresh, the last frame is render_full() of an rrm.physics.World
+    stepped as many times; with perceptual collisions some balls use the coarse cut."""
+    scene = rrm.Scene.mesh_rain(rrm.Mesh.lumpy_torus(48, 16), bodies=12, seed=3)
+    path = tmp_path / "rain.rrmscene"
+    path.write_bytes(scene.to_bytes())
+    frames = 40
+    common = ("--scene", str(path), "--size", f"{W}x{H}", "--gaze", "synthetic:1")
+    shot = tmp_path / "rain.png"
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *common,
+        *("--physics", "exact", "--mode", "full", "--overlays", "none"),
+        *("--frames", str(frames), "--screenshot", str(shot)),
+    )
+    try:
+        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
+    finally:
+        v.kill()
+    assert code == 0, err
+    recs = v.records()
+    assert len(recs) == frames
+    assert all(r["physics_ms"] > 0 and r["coarse_bodies"] == 0 for r in recs)
+    world = rrm.physics.World(scene, mode="exact", width=W, height=H)
+    start = world.positions.copy()
+    for _ in range(frames):
+        world.step((W / 2, H / 2))  # exact collisions do not depend on the gaze
+    assert np.abs(world.positions - start).max() > 0.1, "the balls did not fall"
+    r = rrm.Renderer(scene, W, H, device="cpu")
+    rrm.physics.sync(world, r)
+    ref = r.render_full()[..., :3].astype(int)
+    x, y, w, h = recs[-1]["image"]
+    view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
+    assert np.abs(view - ref).max() <= PIXEL_TOL
+    # Perceptual: the balls away from the gaze collide with the coarse cut.
+    v = Viewer(xvfb, tmp_path, *common, "--physics", "perceptual", "--frames", "10")
+    try:
+        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
+    finally:
+        v.kill()
+    assert code == 0, err
+    assert max(r["coarse_bodies"] for r in v.records()) > 0
+
+
+def test_bunny_rain_drops_its_balls_with_perceptual_physics_by_default(xvfb, tmp_path):
+    shared_file(BUNNY_5K)
+    v = Viewer(xvfb, tmp_path, "--scene", "bunny-rain", "--size", f"{W}x{H}", "--frames", "5")
+    try:
+        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
+    finally:
+        v.kill()
+    assert code == 0, err
+    recs = v.records()
+    assert len(recs) == 5 and all(r["coarse_bodies"] is not None for r in recs)
 
 
 # Minimised, eframe runs no UI pass and the viewer renders nothing (a frame already under way

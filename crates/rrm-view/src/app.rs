@@ -5,6 +5,7 @@
 use crate::args::{Options, Overlays, ViewMode};
 use crate::display::{self, DisplayResources, FrameCallback, ViewGpu};
 use crate::gaze_input::{GazeInput, GazeSpec};
+use crate::physics::{self, Rain};
 use crate::stats_log::{Record, StatsLog};
 use crate::{scenes, screenshot};
 use eframe::egui;
@@ -45,6 +46,8 @@ pub struct ViewerApp {
     opts: Options,
     gpu: Gpu,
     renderer: Renderer,
+    /// The falling balls, when `--physics` is on for the scene.
+    rain: Option<Rain>,
     generation: u64,
     gaze: GazeInput,
     /// The settings the renderer runs with, and the panel's (applied between frames).
@@ -125,6 +128,14 @@ impl ViewerApp {
         renderer
             .attach_gaze(Some(gaze.feed.clone()))
             .map_err(|e| e.to_string())?;
+        let rain = Rain::new(
+            renderer.scene(),
+            opts.physics
+                .unwrap_or_else(|| physics::default_mode(&opts.scene)),
+            size,
+            opts.display,
+            opts.fovea_deg,
+        )?;
         let log = opts
             .stats_json
             .as_deref()
@@ -134,6 +145,7 @@ impl ViewerApp {
             overlays: opts.overlays,
             gpu,
             renderer,
+            rain,
             generation: 0,
             gaze,
             applied: Panel {
@@ -177,6 +189,16 @@ impl ViewerApp {
             self.renderer.scene().clone()
         };
         let cfg = schedule_config(&self.panel)?;
+        let display = cfg.display;
+        let rain = if scene_changed {
+            let mode = self
+                .opts
+                .physics
+                .unwrap_or_else(|| physics::default_mode(&self.panel.scene));
+            Rain::new(&scene, mode, size, display, cfg.fovea_deg)?
+        } else {
+            self.rain.take()
+        };
         let mut r = Renderer::with_gpu(scene, size.0, size.1, self.gpu.clone())
             .map_err(|e| e.to_string())?;
         r.configure(cfg).map_err(|e| e.to_string())?;
@@ -188,6 +210,10 @@ impl ViewerApp {
         r.set_gaze(self.renderer.gaze().0, self.renderer.gaze().1)
             .map_err(|e| e.to_string())?;
         self.renderer = r;
+        self.rain = rain;
+        if let Some(rain) = &mut self.rain {
+            rain.set_view(size, display)?;
+        }
         self.generation += 1;
         Ok(())
     }
@@ -211,7 +237,14 @@ impl ViewerApp {
             let size = self.renderer.size();
             self.rebuild(size, true)
         } else {
-            schedule_config(p).and_then(|c| self.renderer.configure(c).map_err(|e| e.to_string()))
+            schedule_config(p).and_then(|c| {
+                let display = c.display;
+                self.renderer.configure(c).map_err(|e| e.to_string())?;
+                match &mut self.rain {
+                    Some(rain) => rain.set_view(self.renderer.size(), display),
+                    None => Ok(()),
+                }
+            })
         };
         match result {
             Ok(()) => {
@@ -410,11 +443,22 @@ impl ViewerApp {
             g.age_ms.map_or("-".into(), |a| format!("{a:.1} ms")),
             if g.stale { "  STALE (fovea holds)" } else { "" }
         ));
+        if let Some(r) = &self.rain {
+            ui.label(format!(
+                "physics {:.2} ms  {}/{} balls on the coarse cut",
+                r.step_ms,
+                r.coarse_bodies,
+                r.len()
+            ));
+        }
         frame_graph(ui, &self.history);
     }
 
     /// One RRM frame, and its record.
     fn step(&mut self) -> Result<(), String> {
+        if let Some(rain) = &mut self.rain {
+            rain.step(&mut self.renderer)?;
+        }
         self.renderer.step(false).map_err(|e| e.to_string())?;
         self.stats = self.renderer.stats().map_err(|e| e.to_string())?;
         self.shown += 1;
@@ -438,6 +482,8 @@ impl ViewerApp {
             paused: self.paused,
             image: self.image_px,
             rays: s.primary_rays + s.secondary_rays.iter().sum::<u64>(),
+            physics_ms: self.rain.as_ref().map(|r| r.step_ms),
+            coarse_bodies: self.rain.as_ref().map(|r| r.coarse_bodies),
             ..Record::default()
         });
         Ok(())

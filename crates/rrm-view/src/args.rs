@@ -1,12 +1,17 @@
 //! The command line of `rrm-view` (and `rrm view`, which passes its arguments through).
 
+use crate::physics::PhysicsMode;
 use rrm_core::schedule::Display;
 use std::path::PathBuf;
 
 pub const USAGE: &str = "\
 usage: rrm-view [options]
-  --scene NAME|FILE       whitted (default), bunny, bunny-mirror, an OBJ mesh file, or a
-                          .rrmscene file (Python: open(f, 'wb').write(scene.to_bytes()))
+  --scene NAME|FILE       whitted (default), bunny, bunny-mirror, bunny-rain (50 balls falling
+                          on the bunny), an OBJ mesh file, or a .rrmscene file (Python:
+                          open(f, 'wb').write(scene.to_bytes()))
+  --physics MODE          off, exact or perceptual (coarse collisions outside the fovea): the
+                          scene's spheres fall onto its mesh (default: perceptual for
+                          bunny-rain, off otherwise)
   --depth D               secondary ray levels (default: the scene's)
   --gaze SPEC             mouse (default), udp:PORT, smi:PORT, hid[:PATH], replay:CSV[@SPEED],
                           synthetic[:SEED]
@@ -123,6 +128,8 @@ impl Overlays {
 pub struct Options {
     pub scene: String,
     pub depth: Option<u32>,
+    /// None: the scene's default (`crate::physics::default_mode`).
+    pub physics: Option<PhysicsMode>,
     pub gaze: String,
     pub tracker_size: Option<(u32, u32)>,
     pub size: Option<(u32, u32)>,
@@ -146,6 +153,7 @@ impl Default for Options {
         Options {
             scene: "whitted".into(),
             depth: None,
+            physics: None,
             gaze: "mouse".into(),
             tracker_size: None,
             size: None,
@@ -211,6 +219,7 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
         match flag {
             "--scene" => o.scene = value()?,
             "--depth" => o.depth = Some(number(flag, &value()?)?),
+            "--physics" => o.physics = Some(PhysicsMode::parse(&value()?)?),
             "--gaze" => o.gaze = value()?,
             "--tracker-size" => o.tracker_size = Some(size(flag, &value()?)?),
             "--size" => o.size = Some(size(flag, &value()?)?),

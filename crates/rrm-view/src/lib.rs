@@ -7,6 +7,7 @@ pub mod args;
 pub mod display;
 pub mod gaze_input;
 mod hidraw;
+pub mod physics;
 pub mod scenes;
 mod screenshot;
 pub mod stats_log;

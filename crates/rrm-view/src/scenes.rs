@@ -5,7 +5,11 @@ use rrm_core::mesh::obj;
 use rrm_core::scene::{self, Scene, MAX_DEPTH};
 use std::path::{Path, PathBuf};
 
-pub const BUILTIN: [&str; 3] = ["whitted", "bunny", "bunny-mirror"];
+pub const BUILTIN: [&str; 4] = ["whitted", "bunny", "bunny-mirror", RAIN];
+/// The paper's physics scene: balls held above the 5k bunny, dropped by `--physics`.
+pub const RAIN: &str = "bunny-rain";
+const RAIN_BODIES: usize = 50;
+const RAIN_SEED: u64 = 0;
 /// The paper's 5,000-triangle bunny, in the shared models folder.
 const BUNNY_FILE: &str = "stanford-bunny-5k.obj";
 /// Depths of the built-in scenes when none is given.
@@ -73,6 +77,18 @@ pub fn build(name: &str, depth: Option<u32>) -> Result<Scene, String> {
             } else {
                 scene::mesh_mirror(&mesh, d)
             })
+        }
+        RAIN => {
+            // Physics needs a closed surface: the bunny's base holes are capped, as in Python.
+            let mesh = load(&models_dir().join(BUNNY_FILE))?
+                .capped()
+                .map_err(|e| e.to_string())?;
+            let mut s =
+                scene::mesh_rain(&mesh, RAIN_BODIES, RAIN_SEED).map_err(|e| e.to_string())?;
+            if let Some(d) = depth {
+                s.max_depth = d;
+            }
+            Ok(s)
         }
         file if has_extension(Path::new(file), scene::FILE_EXTENSION) => {
             let bytes = std::fs::read(file)

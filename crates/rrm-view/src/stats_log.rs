@@ -29,6 +29,10 @@ pub struct Record {
     /// The image on the window, physical pixels [x, y, width, height].
     pub image: [u32; 4],
     pub rays: u64,
+    /// The physics step before this frame (wall time), and its balls on a coarse cut; None
+    /// without `--physics`.
+    pub physics_ms: Option<f64>,
+    pub coarse_bodies: Option<u32>,
 }
 
 fn num(v: f64) -> String {
@@ -50,7 +54,8 @@ impl Record {
             "{{\"frame\": {}, \"gaze\": [{}, {}], \"fovea\": {fovea}, \"cpu_ms\": {}, \
              \"gpu_ms\": {}, \"present_ms\": {}, \"frame_ms\": {}, \"gaze_age_ms\": {}, \
              \"gaze_stale\": {}, \"gaze_drops\": {}, \"mode\": \"{}\", \"overlays\": [{}], \
-             \"paused\": {}, \"image\": [{}, {}, {}, {}], \"rays\": {}}}",
+             \"paused\": {}, \"image\": [{}, {}, {}, {}], \"rays\": {}, \"physics_ms\": {}, \
+             \"coarse_bodies\": {}}}",
             self.frame,
             num(f64::from(self.gaze.0)),
             num(f64::from(self.gaze.1)),
@@ -69,6 +74,8 @@ impl Record {
             self.image[2],
             self.image[3],
             self.rays,
+            self.physics_ms.map_or("null".into(), num),
+            self.coarse_bodies.map_or("null".into(), |n| n.to_string()),
         )
     }
 }

@@ -397,6 +397,25 @@ impl World {
         Ok(())
     }
 
+    /// The image and display the eccentricities are measured on, when the view changes (a
+    /// resized window); the simulation goes on unchanged.
+    pub fn set_view(
+        &mut self,
+        width: u32,
+        height: u32,
+        display: crate::schedule::Display,
+    ) -> Result<()> {
+        let config = Config {
+            width,
+            height,
+            display,
+            ..self.config
+        };
+        config.validate()?;
+        self.config = config;
+        Ok(())
+    }
+
     pub fn steps(&self) -> u64 {
         self.steps
     }

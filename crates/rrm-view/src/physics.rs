@@ -1,0 +1,104 @@
+//! Falling balls in the window (`--physics`, on by default for `--scene bunny-rain`): the core's
+//! perceptual physics stepped once per rendered frame with the gaze the last frame used, its
+//! balls moved through the renderer's dynamic-object path before the frame is traced.
+
+use rrm_core::physics::{Config, Depth, Mode, World};
+use rrm_core::scene::{ObjectUpdate, Scene};
+use rrm_core::schedule::Display;
+use rrm_core::Renderer;
+use std::time::Instant;
+
+/// `--physics`: off, or the collision mode of every ball.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PhysicsMode {
+    Off,
+    Exact,
+    Perceptual,
+}
+
+impl PhysicsMode {
+    pub fn parse(s: &str) -> Result<PhysicsMode, String> {
+        match s {
+            "off" => Ok(PhysicsMode::Off),
+            "exact" => Ok(PhysicsMode::Exact),
+            "perceptual" => Ok(PhysicsMode::Perceptual),
+            _ => Err(format!("--physics is off, exact or perceptual, got '{s}'")),
+        }
+    }
+}
+
+/// What `--physics` is when not given: on for the scene made for it.
+pub fn default_mode(scene: &str) -> PhysicsMode {
+    if scene == crate::scenes::RAIN {
+        PhysicsMode::Perceptual
+    } else {
+        PhysicsMode::Off
+    }
+}
+
+pub struct Rain {
+    world: World,
+    /// Wall time of the last step (ms), and how many balls collided with a coarse cut.
+    pub step_ms: f64,
+    pub coarse_bodies: u32,
+}
+
+impl Rain {
+    /// The world of `scene` (its spheres fall onto its meshes), or None when `mode` is off.
+    pub fn new(
+        scene: &Scene,
+        mode: PhysicsMode,
+        size: (u32, u32),
+        display: Display,
+        fovea_deg: f32,
+    ) -> Result<Option<Rain>, String> {
+        let mode = match mode {
+            PhysicsMode::Off => return Ok(None),
+            PhysicsMode::Exact => Mode::Exact,
+            PhysicsMode::Perceptual => Mode::Perceptual,
+        };
+        let config = Config {
+            mode,
+            depth: Depth::Auto,
+            fovea_deg,
+            width: size.0,
+            height: size.1,
+            display,
+            ..Config::default()
+        };
+        let world = World::from_scene(scene, config).map_err(|e| format!("--physics: {e}"))?;
+        Ok(Some(Rain {
+            world,
+            step_ms: 0.0,
+            coarse_bodies: 0,
+        }))
+    }
+
+    pub fn len(&self) -> usize {
+        self.world.len()
+    }
+
+    pub fn set_view(&mut self, size: (u32, u32), display: Display) -> Result<(), String> {
+        self.world
+            .set_view(size.0, size.1, display)
+            .map_err(|e| e.to_string())
+    }
+
+    /// One step of the world, then the balls where it put them.
+    pub fn step(&mut self, renderer: &mut Renderer) -> Result<(), String> {
+        let t = Instant::now();
+        self.world
+            .step(renderer.gaze())
+            .map_err(|e| e.to_string())?;
+        self.step_ms = t.elapsed().as_secs_f64() * 1e3;
+        self.coarse_bodies = self.world.timing().coarse_bodies;
+        for (name, c) in self.world.names().iter().zip(self.world.positions()) {
+            let u = ObjectUpdate {
+                center: Some(c),
+                radius: None,
+            };
+            renderer.update_object(name, u).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}
