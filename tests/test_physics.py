@@ -100,11 +100,10 @@ def test_no_body_penetrates_the_true_surface(mesh, kw):
     # surface (1e-4 m: f32 noise of the distance query at 1 m).
     assert worst_coarse <= 1e-4, f"{kw}: a coarse ball sank {worst_coarse * 1e3:.3f} mm"
     # Exact contacts (also balls dropped inside the root's box, which may not coarsen while
-    # they overlap it) are computed once per step and linearised: an impact or a fast roll
-    # over concave curvature sinks for a step or two, mostly into the 3 mm skin (Rapier's
-    # resting error is 1 mm). 1.5 mm bounds what reaches the true surface: 0.45 mm measured
-    # on the bumpy surface, 1.2 mm on the bunny.
-    assert worst <= 1.5e-3, f"{kw}: a ball sank {worst * 1e3:.3f} mm into the surface"
+    # they overlap it) are soft and linearised once per step, so an impact can press a ball
+    # about a millimetre into the surface; the world puts such a ball back on the surface after
+    # each step (World::keep_out), so none is inside when a step ends (1e-4 m, as above).
+    assert worst <= 1e-4, f"{kw}: a ball sank {worst * 1e3:.3f} mm into the surface"
 
 
 def test_auto_keeps_every_resting_gap_below_the_acuity_limit(mesh):

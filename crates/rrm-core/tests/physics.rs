@@ -109,11 +109,11 @@ fn no_body_penetrates_the_true_surface_dropped_on_vertices_edges_and_faces() {
             worst_coarse <= 1e-4,
             "{mode:?} {depth:?}: coarse ball sank {worst_coarse} m"
         );
-        // Exact contacts are linearised once per step: an impact or a fast roll over concave
-        // curvature sinks for a step or two, mostly into the 3 mm skin; 1.5 mm bounds what
-        // reaches the true surface (tests/test_physics.py measures 0.45 and 1.2 mm).
+        // Exact contacts are soft and linearised once per step: an impact can press a ball
+        // about a millimetre in, and the world puts it back on the surface after the step
+        // (World::keep_out); 1e-4 m as above.
         assert!(
-            worst <= 1.5e-3,
+            worst <= 1e-4,
             "{mode:?} {depth:?}: a ball sank {worst} m into the surface"
         );
     }

@@ -107,7 +107,7 @@ pub struct BodyState {
 /// Timings of the last step (ms).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepTiming {
-    /// The whole step: the choice plus Rapier's step.
+    /// The whole step: the choice, Rapier's step and the keep-out correction.
     pub step_ms: f64,
     /// The per-body choice of representation (0 in exact mode).
     pub choose_ms: f64,
@@ -476,6 +476,7 @@ impl World {
         };
         let t1 = Instant::now();
         self.pw.step();
+        self.keep_out();
         let t2 = Instant::now();
         self.timing = StepTiming {
             step_ms: (t2 - t0).as_secs_f64() * 1e3,
@@ -491,6 +492,42 @@ impl World {
         };
         self.steps += 1;
         Ok(())
+    }
+
+    /// Rapier's contacts are soft and linearised once per step: an impact, a fast roll over
+    /// concave curvature or a ball landing on a resting one can press an exact-mode ball up to
+    /// about a millimetre past the contact skin into the true surface for a step or two. After
+    /// each step, such a ball is put back on the surface and its inward velocity removed
+    /// (which takes energy out, never adds it). Balls on a coarse cut cannot be inside (the cut
+    /// contains the mesh) and sleeping ones have not moved, so neither is queried.
+    fn keep_out(&mut self) {
+        let exact = self.exact();
+        for b in &self.balls {
+            if b.fine != exact {
+                continue;
+            }
+            let rb = &mut self.pw.bodies[b.body];
+            if rb.is_sleeping() {
+                continue;
+            }
+            let p = rb.translation();
+            let Some(proj) = self
+                .truth
+                .project_local_point_with_max_dist(p, false, b.radius)
+            else {
+                continue;
+            };
+            let to = p - proj.point;
+            let d = to.length();
+            // The outward normal at the nearest point: towards the centre when it is outside.
+            let n = if proj.is_inside { -to } else { to } / d;
+            if !n.is_finite() || (!proj.is_inside && d >= b.radius) {
+                continue;
+            }
+            rb.set_translation(proj.point + n * b.radius, true);
+            let v = rb.linvel();
+            rb.set_linvel(v - n * v.dot(n).min(0.0), true);
+        }
     }
 
     /// At creation: every body as coarse as it may be with no gaze on it.
