@@ -3,8 +3,13 @@
 // gw x gh cell at offset frame.cell (clamped into the image). It reads only sample pixels and
 // writes only the others, so it never reads what it writes. Blur (frame.upsample 1) is a tent
 // filter: bilinear weights between the four nearest samples, on the display-encoded values.
-// One invocation per pixel block over the whole image: this full-screen pass every frame is the
-// post-processing cost of spatial degradation that RRM avoids (the paper's Fig. 8).
+//
+// One invocation per cell, adjacent cells adjacent in the dispatch: it reads its own sample and
+// (for blur) the eight around it once, then writes the cell's other pixels, skipping those in the
+// fovea. This full-screen pass every frame is the post-processing cost of spatial degradation
+// that RRM avoids (the paper's Fig. 8); per cell rather than per pixel block, each sample is
+// read once per cell instead of once per pixel, and the cell needs one division, not two per
+// pixel.
 
 fn sample_x(c: u32) -> u32 {
     return min(c * frame.group.x + frame.cell.x, frame.size.x - 1u);
@@ -18,59 +23,70 @@ fn texel(x: u32, y: u32) -> vec4<f32> {
     return unpack4x8unorm(pixels[pixel_index(vec2<u32>(x, y))]);
 }
 
+// The weight of the far sample for coordinate p between samples at a and b (0 when they meet).
+fn tent(p: u32, a: u32, b: u32) -> f32 {
+    if (b > a) {
+        return clamp((f32(p) - f32(a)) / f32(b - a), 0.0, 1.0);
+    }
+    return 0.0;
+}
+
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let inv = linear_id(wid, nwg, lid);
-    if (inv >= frame.blocks.x * frame.blocks.y) {
-        return;
-    }
-    let by = div_u(inv, frame.blocks.x);
-    let b = vec2<u32>(inv - by * frame.blocks.x, by);
-    if (in_fovea_block(vec2<i32>(b))) {
-        return;  // a foveal block: traced at full resolution this frame
-    }
     let cells = vec2<u32>(div_u(frame.size.x + frame.group.x - 1u, frame.group.x),
                           div_u(frame.size.y + frame.group.y - 1u, frame.group.y));
-    for (var k = 0u; k < block_pixels(); k++) {
-        var p: vec2<u32>;
-        if (!block_pixel(b, k, &p)) {
-            continue;
+    if (inv >= cells.x * cells.y) {
+        return;
+    }
+    let cy = div_u(inv, cells.x);
+    let c = vec2<u32>(inv - cy * cells.x, cy);
+    let p0 = c * frame.group;
+    let p1 = min(p0 + frame.group, frame.size);
+    // The foveal rectangle in pixels (block-aligned); a cell wholly inside it has nothing to do.
+    let f0 = frame.fovea_origin * vec2<i32>(frame.block);
+    let f1 = f0 + vec2<i32>(frame.fovea_size * frame.block);
+    if (all(vec2<i32>(p0) >= f0) && all(vec2<i32>(p1) <= f1)) {
+        return;
+    }
+    let s = vec2<u32>(sample_x(c.x), sample_y(c.y));
+    // Blur's samples: the cell's own and its neighbours', clamped at the image's edge cells.
+    let lo = vec2<u32>(max(c, vec2<u32>(1u)) - vec2<u32>(1u));
+    let hi = min(c + vec2<u32>(1u), cells - vec2<u32>(1u));
+    let xs = vec3<u32>(sample_x(lo.x), s.x, sample_x(hi.x));
+    let ys = vec3<u32>(sample_y(lo.y), s.y, sample_y(hi.y));
+    var near: array<array<vec4<f32>, 3>, 3>;  // [row][column]
+    if (frame.upsample != 0u) {
+        for (var j = 0u; j < 3u; j++) {
+            for (var i = 0u; i < 3u; i++) {
+                near[j][i] = texel(xs[i], ys[j]);
+            }
         }
-        let c = vec2<u32>(div_u(p.x, frame.group.x), div_u(p.y, frame.group.y));
-        let s = vec2<u32>(sample_x(c.x), sample_y(c.y));
-        if (all(p == s)) {
-            continue;  // the sample itself
+    }
+    let own = pixels[pixel_index(s)];
+    for (var y = p0.y; y < p1.y; y++) {
+        // Rows above the sample lie between the row of samples above and this one (unless
+        // this is the top cell); the others between this one and the next.
+        let up = y < s.y && c.y > 0u;
+        let ty = select(tent(y, s.y, ys.z), tent(y, ys.x, s.y), up);
+        let j0 = select(1u, 0u, up);
+        for (var x = p0.x; x < p1.x; x++) {
+            let p = vec2<u32>(x, y);
+            if (all(p == s) || (all(vec2<i32>(p) >= f0) && all(vec2<i32>(p) < f1))) {
+                continue;  // the sample itself, or a foveal pixel (traced this frame)
+            }
+            if (frame.upsample == 0u) {
+                pixels[pixel_index(p)] = own;
+                continue;
+            }
+            let left = x < s.x && c.x > 0u;
+            let tx = select(tent(x, s.x, xs.z), tent(x, xs.x, s.x), left);
+            let i0 = select(1u, 0u, left);
+            let top = mix(near[j0][i0], near[j0][i0 + 1u], tx);
+            let bottom = mix(near[j0 + 1u][i0], near[j0 + 1u][i0 + 1u], tx);
+            pixels[pixel_index(p)] = pack4x8unorm(mix(top, bottom, ty));
         }
-        var v: vec4<f32>;
-        if (frame.upsample == 0u) {
-            v = texel(s.x, s.y);
-        } else {
-            // The sample at or left of (above) p, and the next one; p's weight between them.
-            var c0 = c;
-            if (p.x < s.x && c.x > 0u) {
-                c0.x = c.x - 1u;
-            }
-            if (p.y < s.y && c.y > 0u) {
-                c0.y = c.y - 1u;
-            }
-            let c1 = min(c0 + vec2<u32>(1u), cells - vec2<u32>(1u));
-            let x0 = sample_x(c0.x);
-            let x1 = sample_x(c1.x);
-            let y0 = sample_y(c0.y);
-            let y1 = sample_y(c1.y);
-            var t = vec2<f32>(0.0);
-            if (x1 > x0) {
-                t.x = clamp((f32(p.x) - f32(x0)) / f32(x1 - x0), 0.0, 1.0);
-            }
-            if (y1 > y0) {
-                t.y = clamp((f32(p.y) - f32(y0)) / f32(y1 - y0), 0.0, 1.0);
-            }
-            let top = mix(texel(x0, y0), texel(x1, y0), t.x);
-            let bottom = mix(texel(x0, y1), texel(x1, y1), t.x);
-            v = mix(top, bottom, t.y);
-        }
-        pixels[pixel_index(p)] = pack4x8unorm(v);
     }
 }

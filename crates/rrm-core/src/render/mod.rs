@@ -451,8 +451,8 @@ impl Renderer {
         let max = self.gpu.limits.max_compute_workgroups_per_dimension;
         let s = &frame.schedule;
         let units = dispatch::for_invocations(s.invocations(), max)?;
-        let blocks = u64::from(s.blocks.0) * u64::from(s.blocks.1);
-        let blocks = dispatch::for_invocations(blocks, max)?;
+        let (cx, cy) = s.degraded_cells();
+        let cells = dispatch::for_invocations(u64::from(cx) * u64::from(cy), max)?;
         let mut enc = self
             .gpu
             .device
@@ -473,7 +473,7 @@ impl Renderer {
             p.set_bind_group(3, &self.mesh.bind_group, &[]);
             match spec.dispatch {
                 Dispatch::Units => p.dispatch_workgroups(units.0, units.1, 1),
-                Dispatch::Blocks => p.dispatch_workgroups(blocks.0, blocks.1, 1),
+                Dispatch::Cells => p.dispatch_workgroups(cells.0, cells.1, 1),
                 Dispatch::Indirect => p.dispatch_workgroups_indirect(
                     &self.scratch.args[parity],
                     DispatchArgsGpu::offset(spec.level),

@@ -10,8 +10,8 @@ use crate::schedule::Mode;
 pub enum Dispatch {
     /// One invocation per scheduled work unit (`Schedule::invocations`).
     Units,
-    /// One invocation per pixel block of the whole image.
-    Blocks,
+    /// One invocation per degraded cell (gw x gh pixels) of the whole image.
+    Cells,
     /// Sized on the GPU by the previous level, which counted the rays it queued.
     Indirect,
 }
@@ -44,7 +44,7 @@ pub fn frame_passes(depth: u32, mode: Mode) -> Vec<PassSpec> {
         v.push(spec("resolve".into(), Pass::Resolve, Dispatch::Units, 0));
     }
     if mode == Mode::Degraded {
-        v.push(spec("upsample".into(), Pass::Upsample, Dispatch::Blocks, 0));
+        v.push(spec("upsample".into(), Pass::Upsample, Dispatch::Cells, 0));
     }
     v
 }
