@@ -31,6 +31,18 @@ def test_bench_prints_the_table(capsys):
         assert ideal > 1.0 and speedup > 0
 
 
+def test_bench_degraded_prints_the_baseline_against_full_refresh(capsys):
+    assert (
+        main(["bench", "--size", "96x64", "--depth", "0", "--grid", "1x1", "--mode", "degraded"])
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "degraded N=12" in out and "degraded ms" in out
+    (row,) = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+    # The baseline traces one ray per 3x4 cell outside the fovea, as RRM does per group.
+    assert float(row[4].rstrip("x")) > 1.0 and row[-1] == "-"
+
+
 def test_demo_writes_images_and_resolves(tmp_path, capsys):
     assert (
         main(["demo", "--out", str(tmp_path), "--size", "128x72", "--frames", "24", "--no-bench"])

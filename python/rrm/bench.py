@@ -1,5 +1,6 @@
 """Frame-rate benchmark with the paper's method: the frame time averaged over foveal positions on
-a grid covering the screen, full refresh and RRM measured side by side in one run."""
+a grid covering the screen, full refresh and RRM (or the spatial-degradation baseline, `mode=
+"degraded"`) measured side by side in one run."""
 
 from __future__ import annotations
 
@@ -86,28 +87,33 @@ def bench_depth(
     full_frames: int = 2,
     log=None,
     scene: str = "whitted",
+    mode: str = "rrm",
 ) -> tuple[BenchRow, str]:
+    """Full refresh against `mode` ("rrm", or "degraded": the same rays spread one per cell and
+    upsampled), interleaved per foveal position."""
     r = Renderer(make_scene(scene, depth), width, height, device=device)
     r.configure(fovea_deg=fovea_deg, order=order)
     if block is not None:
         r.configure(block=block)
     n = group[0] * group[1]
     # Warm up both schedules: the first dispatches compile the pipelines in the driver.
-    for g in ((1, 1), group):
-        r.configure(group=g)
+    for g, m in (((1, 1), "rrm"), (group, mode)):
+        r.configure(group=g, mode=m)
         r.step(readback=False)
     if log:
+        what = "RRM" if mode == "rrm" else "the degraded baseline"
         log(
-            f"  depth {depth}: full refresh and RRM (N={n}) at {grid[0]}x{grid[1]} foveal positions"
+            f"  depth {depth}: full refresh and {what} (N={n}) at {grid[0]}x{grid[1]} "
+            "foveal positions"
         )
     full: tuple[list, list, list] = ([], [], [])
     rrm: tuple[list, list, list] = ([], [], [])
     # Interleaved per foveal position, so drift in the machine's speed affects both alike.
     for gx, gy in gaze_grid(width, height, *grid):
         r.set_gaze(gx, gy)
-        r.configure(group=(1, 1))
+        r.configure(group=(1, 1), mode="rrm")
         _time_frames(r, full_frames, *full)
-        r.configure(group=group)
+        r.configure(group=group, mode=mode)
         _time_frames(r, n, *rrm)  # one full cycle
     mean = [float(np.mean(x)) for x in (*full, *rrm)]
     row = BenchRow(depth, 1e3 * mean[0], 1e3 * mean[3], mean[1], mean[4], mean[5])
@@ -126,6 +132,7 @@ def run_bench(
     block: tuple[int, int] | None = None,
     out=None,
     scene: str = "whitted",
+    mode: str = "rrm",
 ) -> list[BenchRow]:
     out = out or sys.stdout  # looked up per call, so a redirected stdout is honoured
 
@@ -135,22 +142,34 @@ def run_bench(
     rows, adapter = [], "?"
     for d in depths:
         row, adapter = bench_depth(
-            d, width, height, group, order, fovea_deg, grid, device, block, log=log, scene=scene
+            d,
+            width,
+            height,
+            group,
+            order,
+            fovea_deg,
+            grid,
+            device,
+            block,
+            log=log,
+            scene=scene,
+            mode=mode,
         )
         rows.append(row)
     n = group[0] * group[1]
     print(
-        f"rrm bench: {scene} scene, {width}x{height}, N={n} ({group[0]}x{group[1]}, {order}), "
-        f"fovea {fovea_deg} deg, {grid[0]}x{grid[1]} foveal positions\nadapter: {adapter}",
+        f"rrm bench: {scene} scene, {width}x{height}, {mode} N={n} "
+        f"({group[0]}x{group[1]}, {order}), fovea {fovea_deg} deg, "
+        f"{grid[0]}x{grid[1]} foveal positions\nadapter: {adapter}",
         file=out,
     )
     print(
-        f"{'depth':>5} {'full ms':>9} {'rrm ms':>8} {'speedup':>8} {'ideal':>7} "
+        f"{'depth':>5} {'full ms':>9} {mode + ' ms':>8} {'speedup':>8} {'ideal':>7} "
         f"{'efficiency':>10} {'cpu ms':>7} {'paper':>6}",
         file=out,
     )
     for row in rows:
-        paper = PAPER_SPEEDUP.get((scene, row.depth))
+        paper = PAPER_SPEEDUP.get((scene, row.depth)) if mode == "rrm" else None
         print(
             f"{row.depth:>5} {row.full_ms:>9.1f} {row.rrm_ms:>8.2f} {row.speedup:>7.2f}x "
             f"{row.ideal:>6.2f}x {row.efficiency:>10.2f} {row.cpu_ms:>7.3f} "

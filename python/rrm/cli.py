@@ -50,6 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--fovea-deg", type=float, default=5.0)
     b.add_argument("--grid", type=_pair, default=(4, 3), help="foveal positions NXxNY")
     b.add_argument("--device", default="auto")
+    b.add_argument(
+        "--mode",
+        choices=("rrm", "degraded"),
+        default="rrm",
+        help="against full refresh: RRM (default) or the spatial-degradation baseline",
+    )
 
     bm = sub.add_parser("bench-mesh", help="BVH build and ray throughput on meshes vs Embree")
     bm.add_argument(
@@ -124,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
                 a.device,
                 a.block,
                 scene=a.scene,
+                mode=a.mode,
             )
         elif a.cmd == "bench-mesh":
             from .bench_mesh import run_bench_mesh
