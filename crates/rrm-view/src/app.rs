@@ -448,7 +448,7 @@ impl ViewerApp {
                 "physics {:.2} ms  {}/{} balls on the coarse cut",
                 r.step_ms,
                 r.coarse_bodies,
-                r.len()
+                r.balls()
             ));
         }
         frame_graph(ui, &self.history);

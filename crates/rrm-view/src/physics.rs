@@ -74,7 +74,8 @@ impl Rain {
         }))
     }
 
-    pub fn len(&self) -> usize {
+    /// How many balls fall.
+    pub fn balls(&self) -> usize {
         self.world.len()
     }
 
