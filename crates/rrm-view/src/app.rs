@@ -190,14 +190,15 @@ impl ViewerApp {
         };
         let cfg = schedule_config(&self.panel)?;
         let display = cfg.display;
-        let rain = if scene_changed {
+        // A new scene gets a new world; nothing is replaced until everything is built.
+        let new_rain = if scene_changed {
             let mode = self
                 .opts
                 .physics
                 .unwrap_or_else(|| physics::default_mode(&self.panel.scene));
-            Rain::new(&scene, mode, size, display, cfg.fovea_deg)?
+            Some(Rain::new(&scene, mode, size, display, cfg.fovea_deg)?)
         } else {
-            self.rain.take()
+            None
         };
         let mut r = Renderer::with_gpu(scene, size.0, size.1, self.gpu.clone())
             .map_err(|e| e.to_string())?;
@@ -210,7 +211,9 @@ impl ViewerApp {
         r.set_gaze(self.renderer.gaze().0, self.renderer.gaze().1)
             .map_err(|e| e.to_string())?;
         self.renderer = r;
-        self.rain = rain;
+        if let Some(rain) = new_rain {
+            self.rain = rain;
+        }
         if let Some(rain) = &mut self.rain {
             rain.set_view(size, display)?;
         }
