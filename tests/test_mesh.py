@@ -13,11 +13,12 @@ def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
     return rrm.Mesh(s.vertices, s.faces)
 
 
-# Every traversal of the WGSL BVH with both bounds, and the device's own acceleration structure
-# (ray queries; the BVH's bounds do not apply to it).
-TRAVERSALS = [(t, b) for t in ("stack", "stackless") for b in ("aabb", "sphere")] + [
-    ("hardware", "aabb")
+# Every traversal of the WGSL BVH with both bounds (the wide BVH quantises boxes, so boxes only),
+# and the device's own acceleration structure (ray queries; the BVH's bounds do not apply to it).
+WGSL_TRAVERSALS = [(t, b) for t in ("stack", "stackless") for b in ("aabb", "sphere")] + [
+    ("wide", "aabb")
 ]
+TRAVERSALS = [*WGSL_TRAVERSALS, ("hardware", "aabb")]
 
 
 def model(name: str):
@@ -171,8 +172,7 @@ def random_rays(rng, n, spread=3.0):
     return o, d
 
 
-@pytest.mark.parametrize("traversal", ["stack", "stackless"])
-@pytest.mark.parametrize("bounds", ["aabb", "sphere"])
+@pytest.mark.parametrize(("traversal", "bounds"), WGSL_TRAVERSALS)
 # The teapot has sliver triangles; the bunny is the paper's mesh.
 @pytest.mark.parametrize("name", ["stanford-bunny-5k.obj", "teapot.obj"])
 def test_trace_matches_the_brute_force_oracle(traversal, bounds, name, rng):
@@ -315,6 +315,17 @@ def test_auto_traversal_is_the_device_kinds_measured_choice():
         np.testing.assert_array_equal(auto[k], stack[k])
     with pytest.raises(ValueError, match="'auto', 'stack'"):
         rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="fastest")
+
+
+def test_the_wide_bvh_refuses_sphere_bounds():
+    m = rrm.Mesh.lumpy_torus(32, 8)
+    m.build(bounds="sphere")
+    o, d = np.float32([[0.0, 0.0, 3.0]]), np.float32([[0.0, 0.0, -1.0]])
+    with pytest.raises(ValueError, match="'wide' quantises boxes"):
+        rrm.trace(m, o, d, traversal="wide")
+    s = rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="wide", bounds="sphere")
+    with pytest.raises(ValueError, match="'wide' quantises boxes"):
+        rrm.Renderer(s, 32, 24)
 
 
 MESH_SCENES = {

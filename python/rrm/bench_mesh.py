@@ -154,9 +154,10 @@ def run_bench_mesh(
                 emb = (len(o) / et / 1e6, eprim)
             for bounds in ("aabb", "sphere"):
                 m.build(bounds=bounds)
-                for trav in ("stack", "stackless", "hardware"):
-                    if trav == "hardware" and bounds != "aabb":
-                        continue  # the device's own tree: the BVH's bounds do not apply
+                for trav in ("stack", "stackless", "wide", "hardware"):
+                    if trav in ("wide", "hardware") and bounds != "aabb":
+                        # The wide BVH quantises boxes; the device's own tree has its own.
+                        continue
                     try:
                         trace(m, o[:4096], d[:4096], device=device, traversal=trav)
                         t, h = _best(

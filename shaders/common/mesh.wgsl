@@ -3,7 +3,8 @@
 // Self-contained, so the ray-query pass can use it without the renderer's declarations.
 
 override HAS_MESH: bool = false;
-// Stackless traversal through escape indices (the paper's) instead of the ordered stack.
+// Stackless traversal through escape indices (the paper's) instead of the ordered stack; the
+// wide BVH's walk is mesh_wide.wgsl (MESH_WIDE).
 override MESH_STACKLESS: bool = false;
 // Bounding spheres (the paper's) instead of boxes.
 override MESH_SPHERES: bool = false;
@@ -247,6 +248,9 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
         return mesh_intersect_hardware(o, d, tmax, any_hit);
     }
     let r = mesh_ray(o, d);
+    if (MESH_WIDE) {
+        return mesh_intersect_wide(r, tmax, any_hit);
+    }
     if (MESH_STACKLESS) {
         let end = bvh_node(0).escape;
         var i = 0u;

@@ -1,9 +1,10 @@
-//! BVH build time on the 69,451-triangle Stanford bunny (one core), boxes and spheres.
+//! BVH build time on the 69,451-triangle Stanford bunny (one core), boxes and spheres, and the
+//! collapse of the box BVH into the wide BVH (`Traversal::Wide`).
 //! The mesh is read from ../shared/models beside the repository ($RRM_MODELS, or $RRM_SHARED
 //! for the shared folder, override it).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rrm_core::bvh::{Bounds, BuildParams, Bvh};
+use rrm_core::bvh::{Bounds, BuildParams, Bvh, WideBvh};
 use std::path::PathBuf;
 
 fn bunny() -> rrm_core::mesh::Mesh {
@@ -30,6 +31,20 @@ fn build(c: &mut Criterion) {
         println!("{} bounds: SAH cost {sah:.2}", bounds.name());
         g.bench_function(bounds.name(), |b| b.iter(|| Bvh::build(&m, p).unwrap()));
     }
+    g.finish();
+    let bvh = Bvh::build(&m, BuildParams::default()).unwrap();
+    let w = WideBvh::collapse(&bvh).unwrap();
+    println!(
+        "wide: {} nodes, {} bytes (the BVH2: {} nodes, {} bytes), depth {}",
+        w.nodes.len(),
+        w.node_bytes(),
+        bvh.nodes.len(),
+        std::mem::size_of_val(bvh.nodes.as_slice()),
+        w.stats.max_depth
+    );
+    let mut g = c.benchmark_group("bvh_collapse_69k");
+    g.sample_size(20);
+    g.bench_function("wide", |b| b.iter(|| WideBvh::collapse(&bvh).unwrap()));
     g.finish();
 }
 

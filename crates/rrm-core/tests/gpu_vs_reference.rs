@@ -94,6 +94,8 @@ fn check_mesh(s: scene::Scene, what: &str) {
         .into_iter()
         .flat_map(|t| [(t, Bounds::Aabb), (t, Bounds::Sphere)])
         .collect();
+    // The wide BVH quantises boxes: it has no sphere bounds.
+    combos.push((Traversal::Wide, Bounds::Aabb));
     if hw {
         combos.push((Traversal::Hardware, Bounds::Aabb));
     } else {

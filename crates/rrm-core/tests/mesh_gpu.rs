@@ -3,7 +3,7 @@
 //! brute-force CPU reference.
 
 use glam::Vec3;
-use rrm_core::bvh::{Bounds, BuildParams, Bvh, Traversal};
+use rrm_core::bvh::{Bounds, BuildParams, Bvh, Traversal, WideBvh};
 use rrm_core::gpu::types::NO_PRIM;
 use rrm_core::mesh::procedural::lumpy_torus;
 use rrm_core::mesh::{icosphere, Mesh};
@@ -51,12 +51,13 @@ fn hardware() -> bool {
     has
 }
 
-/// Every traversal and bounds of the WGSL BVH, then the device's own acceleration structure
-/// where it has one (bounds do not apply to it).
+/// Every traversal and bounds of the WGSL BVH (the wide BVH has quantised boxes only), then
+/// the device's own acceleration structure where it has one (bounds do not apply to it).
 fn combos() -> Vec<(Traversal, Bounds)> {
     let mut c = vec![
         (Traversal::Stack, Bounds::Aabb),
         (Traversal::Stackless, Bounds::Aabb),
+        (Traversal::Wide, Bounds::Aabb),
         (Traversal::Stack, Bounds::Sphere),
         (Traversal::Stackless, Bounds::Sphere),
     ];
@@ -80,9 +81,7 @@ fn build(m: &Mesh, bounds: Bounds) -> Bvh {
 /// `rays` against a fresh BVH of `m`, on the GPU.
 fn gpu_trace(m: &Mesh, traversal: Traversal, bounds: Bounds, rays: &Rays) -> rrm_core::query::Hits {
     let bvh = build(m, bounds);
-    let g = tracer()
-        .upload(&bvh, traversal == Traversal::Hardware)
-        .unwrap();
+    let g = tracer().upload(&bvh, traversal).unwrap();
     tracer().trace(&bvh, &g, Some(traversal), rays).unwrap()
 }
 
@@ -122,9 +121,7 @@ fn gpu_queries_match_the_cpu_oracle() {
         let bvh = build(&m, bounds);
         let cpu = trace_cpu(&m, Some(&bvh), &rays).unwrap();
         assert_eq!(cpu, oracle, "CPU BVH ({bounds:?}) differs from brute force");
-        let g = tracer()
-            .upload(&bvh, traversal == Traversal::Hardware)
-            .unwrap();
+        let g = tracer().upload(&bvh, traversal).unwrap();
         let gpu = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
         let mut differ = 0;
         for i in 0..n {
@@ -257,12 +254,11 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
     // offset points to: none may hit the face it left, at scales 2^-8 .. 2^8.
     let base = perturbed_icosphere(3, 9);
     let mut rng = Rng(23);
-    let traversals = [Traversal::Stack, Traversal::Hardware];
-    for (traversal, e) in traversals[..1 + usize::from(hardware())]
+    let traversals = [Traversal::Stack, Traversal::Wide, Traversal::Hardware];
+    for (traversal, e) in traversals[..2 + usize::from(hardware())]
         .iter()
         .flat_map(|&t| (-8..=8).step_by(2).map(move |e| (t, e)))
     {
-        let hw = traversal == Traversal::Hardware;
         let s = (e as f32).exp2();
         let v = base
             .vertices()
@@ -271,7 +267,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
             .collect();
         let m = Mesh::new(v, base.faces().to_vec()).unwrap();
         let bvh = build(&m, Bounds::Aabb);
-        let g = tracer().upload(&bvh, hw).unwrap();
+        let g = tracer().upload(&bvh, traversal).unwrap();
         let center = Vec3::new(3.0, -2.0, 1.0) * s;
         let n = 20_000;
         let (mut o, mut d) = (vec![], vec![]);
@@ -341,7 +337,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
 fn bad_rays_are_rejected() {
     let m = icosphere(1);
     let bvh = build(&m, Bounds::Aabb);
-    let g = tracer().upload(&bvh, false).unwrap();
+    let g = tracer().upload(&bvh, Traversal::Stack).unwrap();
     let o = [[0.0f32; 3]];
     for (d, tmax) in [
         ([0.0f32, 0.0, 0.0], None),
@@ -381,9 +377,10 @@ fn rays_around(n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
 
 #[test]
 fn a_mesh_split_over_bindings_traces_exactly_as_one() {
-    // 20,000 triangles with 512 KiB bindings: 8,192 triangles and 16,384 nodes per binding, so
-    // the triangles span three bindings and the nodes two, the layout a mesh past the device's
-    // limit gets. The BVH and the traversal are the same, so the hits must be identical.
+    // 20,000 triangles with 384 KiB bindings: 8,192 triangles and 8,192 32-byte node slots per
+    // binding (a wide node takes two), so the triangles span three bindings and the nodes two
+    // or more, the layout a mesh past the device's limit gets. The BVH and the traversal are
+    // the same, so the hits must be identical.
     let m = lumpy_torus(200, 50);
     let (o, d) = rays_around(40_000, 5);
     let rays = Rays {
@@ -393,15 +390,17 @@ fn a_mesh_split_over_bindings_traces_exactly_as_one() {
     };
     for (traversal, bounds) in combos() {
         let bvh = build(&m, bounds);
-        let hw = traversal == Traversal::Hardware;
-        let whole = tracer().upload(&bvh, hw).unwrap();
-        let split = tracer().upload_split(&bvh, Some(512 << 10), hw).unwrap();
+        let whole = tracer().upload(&bvh, traversal).unwrap();
+        let split = tracer()
+            .upload_split(&bvh, Some(384 << 10), traversal)
+            .unwrap();
         assert!(!whole.chunks.split && split.chunks.split);
-        assert_eq!(split.buffer_count(), 3 + bvh.nodes.len().div_ceil(1 << 14));
-        assert!(
-            bvh.nodes.len() > 1 << 14,
-            "the nodes must span two bindings"
-        );
+        let slots = match traversal {
+            Traversal::Wide => WideBvh::collapse(&bvh).unwrap().slots().len(),
+            _ => bvh.nodes.len(),
+        };
+        assert_eq!(split.buffer_count(), 3 + slots.div_ceil(1 << 13));
+        assert!(slots > 1 << 13, "the nodes must span two bindings");
         let a = tracer()
             .trace(&bvh, &whole, Some(traversal), &rays)
             .unwrap();
@@ -419,7 +418,7 @@ fn a_split_too_large_for_the_bindings_is_an_error() {
     let bvh = build(&m, Bounds::Aabb);
     // 64 KiB bindings hold 1,024 triangles each: 20,000 would need 20 of them.
     let e = tracer()
-        .upload_split(&bvh, Some(64 << 10), false)
+        .upload_split(&bvh, Some(64 << 10), Traversal::Stack)
         .err()
         .expect("too large");
     let msg = e.to_string();
@@ -437,24 +436,35 @@ fn a_mesh_past_the_binding_limit_traces_like_the_cpu_traversal() {
     assert_eq!(m.triangle_count(), 3_500_000);
     let bvh = build(&m, Bounds::Aabb);
     let limit = tracer().gpu.limits.max_storage_buffer_binding_size;
-    let g = tracer().upload(&bvh, false).unwrap();
-    let tri_bytes =
-        (m.triangle_count() * std::mem::size_of::<rrm_core::gpu::types::TriGpu>()) as u64;
-    assert_eq!(g.chunks.split, tri_bytes > limit);
     let (o, d) = rays_around(20_000, 9);
     let rays = Rays {
         origins: &o,
         directions: &d,
         tmax: None,
     };
-    let gpu = tracer()
-        .trace(&bvh, &g, Some(Traversal::Stack), &rays)
-        .unwrap();
     let cpu = trace_cpu(&m, Some(&bvh), &rays).unwrap();
     let hits = cpu.prim.iter().filter(|&&p| p != NO_PRIM).count();
     assert!(hits > 5_000, "{hits} hits");
+    let tri_bytes =
+        (m.triangle_count() * std::mem::size_of::<rrm_core::gpu::types::TriGpu>()) as u64;
+    for traversal in [Traversal::Stack, Traversal::Wide] {
+        let g = tracer().upload(&bvh, traversal).unwrap();
+        assert_eq!(g.chunks.split, tri_bytes > limit);
+        let gpu = tracer().trace(&bvh, &g, Some(traversal), &rays).unwrap();
+        compare_past_the_limit(&bvh, &g, &gpu, &cpu, traversal);
+    }
+}
+
+/// `gpu` against the CPU traversal's `cpu` hits on the mesh past the binding limit.
+fn compare_past_the_limit(
+    bvh: &Bvh,
+    g: &rrm_core::gpu::mesh::GpuBvh,
+    gpu: &rrm_core::query::Hits,
+    cpu: &rrm_core::query::Hits,
+    traversal: Traversal,
+) {
     // Faces stored past the first binding must be hit too, or the split was never exercised.
-    let mut slot = vec![0usize; m.triangle_count()];
+    let mut slot = vec![0usize; bvh.tris.len()];
     for (i, t) in bvh.tris.iter().enumerate() {
         slot[t.prim as usize] = i;
     }
@@ -465,16 +475,25 @@ fn a_mesh_past_the_binding_limit_traces_like_the_cpu_traversal() {
             .iter()
             .any(|&p| p != NO_PRIM && slot[p as usize] >= first));
     }
+    let n = cpu.prim.len();
     let mut differ = 0;
-    for i in 0..o.len() {
+    for i in 0..n {
         if gpu.prim[i] != cpu.prim[i] {
             differ += 1;
         } else if cpu.prim[i] != NO_PRIM {
             // The tolerance of gpu_queries_match_the_cpu_oracle: WGSL's 2.5 ulp division.
             let rel = (gpu.t[i] - cpu.t[i]).abs() / cpu.t[i];
-            assert!(rel < 1e-5, "ray {i}: t {} vs {}", gpu.t[i], cpu.t[i]);
+            assert!(
+                rel < 1e-5,
+                "{traversal:?} ray {i}: t {} vs {}",
+                gpu.t[i],
+                cpu.t[i]
+            );
         }
     }
     // Shared edges may go either way when t rounds differently: at most 1 in 10^4 (2 here).
-    assert!(differ * 10_000 <= o.len(), "{differ} rays hit another face");
+    assert!(
+        differ * 10_000 <= n,
+        "{traversal:?}: {differ} rays hit another face"
+    );
 }

@@ -339,6 +339,35 @@ fn gpu_struct_layouts_match_rust_mirrors() {
 }
 
 #[test]
+fn wide_nodes_lie_in_the_slot_fields_wide_node_reads() {
+    // mesh_wide.wgsl's wide_node(k) reads node slots 2k + 2 (a) and 2k + 3 (b) as BvhNode:
+    // origin = a.lo, meta = a.escape, qlo = a.hi, child 0 = a.packed, qhi = b.lo,
+    // child 1 = b.escape, children 2 and 3 = b.hi.xy. WideNodeGpu must put them there.
+    use rrm_core::bvh::WideNodeGpu as W;
+    let n = size_of::<NodeGpu>();
+    for (field, got, want) in [
+        ("origin", offset_of!(W, origin), offset_of!(NodeGpu, lo)),
+        ("meta", offset_of!(W, meta), offset_of!(NodeGpu, escape)),
+        ("qlo", offset_of!(W, qlo), offset_of!(NodeGpu, hi)),
+        ("child0", offset_of!(W, child0), offset_of!(NodeGpu, packed)),
+        ("qhi", offset_of!(W, qhi), n + offset_of!(NodeGpu, lo)),
+        (
+            "child1",
+            offset_of!(W, child1),
+            n + offset_of!(NodeGpu, escape),
+        ),
+        (
+            "child23",
+            offset_of!(W, child23),
+            n + offset_of!(NodeGpu, hi),
+        ),
+    ] {
+        assert_eq!(got, want, "WideNodeGpu::{field}");
+    }
+    assert_eq!(size_of::<W>(), 2 * n);
+}
+
+#[test]
 fn mesh_wgsl_declares_every_chunk_binding_the_host_binds() {
     // gpu/mesh.rs binds MAX_MESH_CHUNKS chunks of nodes and of triangles, interleaved, in group
     // 3; mesh.wgsl must declare exactly those, of the node and triangle types.

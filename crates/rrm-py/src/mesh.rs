@@ -347,7 +347,8 @@ fn hits_dict<'py>(py: Python<'py>, h: Hits) -> PyResult<Bound<'py, PyDict>> {
 
 /// Closest hits of rays against `mesh` on the GPU: a dict of numpy arrays `t` (inf for a
 /// miss), `prim` (face index, -1 for a miss), `u`, `v` (barycentrics of the face's 2nd and 3rd
-/// vertex). Directions need not be unit length; t is measured along them.
+/// vertex). Directions need not be unit length; t is measured along them. `traversal` as
+/// `Scene.with_mesh_options` takes it ("stack", "stackless", "wide", "hardware", "auto").
 #[pyfunction]
 #[pyo3(signature = (mesh, origins, directions, tmax = None, *, device = "auto", traversal = None))]
 pub fn trace<'py>(

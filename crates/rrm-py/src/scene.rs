@@ -62,7 +62,8 @@ impl PyScene {
         Ok(PyScene { inner: s })
     }
 
-    /// A copy with other mesh settings: `traversal` "stack" | "stackless" | "hardware" (ray
+    /// A copy with other mesh settings: `traversal` "stack" | "stackless" | "wide" (the BVH
+    /// collapsed to four wide with quantised boxes; bounds "aabb" only) | "hardware" (ray
     /// queries through the device's acceleration structure) | "auto" (or None: the faster one
     /// on the device's kind, measured in BENCHMARKS.md), and the BVH's `bounds` "aabb" |
     /// "sphere", `leaf_size` and `bins`.

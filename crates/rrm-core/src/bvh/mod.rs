@@ -5,10 +5,12 @@ mod build;
 pub mod cache;
 mod node;
 pub mod traverse;
+pub mod wide;
 
 use crate::error::{invalid, Result};
 use crate::mesh::Mesh;
 pub use node::{NodeGpu, TriGpu, NO_PRIM};
+pub use wide::{WideBvh, WideNodeGpu};
 
 /// Bits of `NodeGpu::packed` that hold a leaf's triangle count.
 pub const LEAF_COUNT_BITS: u32 = 4;
@@ -25,12 +27,14 @@ pub enum Bounds {
 }
 
 /// How the GPU walks the tree: an ordered stack (nearer child first), stackless through the
-/// escape indices (the paper's layout), or the device's own acceleration structure through ray
-/// queries (the RT cores of a GPU that has them; `Gpu::ray_queries` says whether it can).
+/// escape indices (the paper's layout), the tree collapsed to four wide with quantised child
+/// boxes (`wide`, ordered like the stack), or the device's own acceleration structure through
+/// ray queries (the RT cores of a GPU that has them; `Gpu::ray_queries` says whether it can).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Traversal {
     Stack,
     Stackless,
+    Wide,
     Hardware,
 }
 
@@ -57,9 +61,10 @@ impl Traversal {
         match s {
             "stack" => Ok(Traversal::Stack),
             "stackless" | "escape" => Ok(Traversal::Stackless),
+            "wide" => Ok(Traversal::Wide),
             "hardware" => Ok(Traversal::Hardware),
             _ => Err(invalid(format!(
-                "traversal must be 'stack', 'stackless' or 'hardware', got '{s}'"
+                "traversal must be 'stack', 'stackless', 'wide' or 'hardware', got '{s}'"
             ))),
         }
     }
@@ -69,7 +74,8 @@ impl Traversal {
             "auto" => Ok(None),
             _ => Traversal::parse(s).map(Some).map_err(|_| {
                 invalid(format!(
-                    "traversal must be 'auto', 'stack', 'stackless' or 'hardware', got '{s}'"
+                    "traversal must be 'auto', 'stack', 'stackless', 'wide' or 'hardware', got \
+                     '{s}'"
                 ))
             }),
         }
@@ -78,9 +84,17 @@ impl Traversal {
         match self {
             Traversal::Stack => "stack",
             Traversal::Stackless => "stackless",
+            Traversal::Wide => "wide",
             Traversal::Hardware => "hardware",
         }
     }
+    /// Every traversal, in the order the benchmarks list them.
+    pub const ALL: [Traversal; 4] = [
+        Traversal::Stack,
+        Traversal::Stackless,
+        Traversal::Wide,
+        Traversal::Hardware,
+    ];
 }
 
 /// How a pipeline traces a mesh: the walk and the node bounds it was compiled for.

@@ -195,8 +195,8 @@ impl Gpu {
             return Ok(());
         }
         Err(Error::InvalidArgument(format!(
-            "traversal 'hardware' needs ray queries, which '{}' does not offer: use 'stack' or \
-             'stackless'",
+            "traversal 'hardware' needs ray queries, which '{}' does not offer: use 'stack', \
+             'stackless' or 'wide'",
             self.info.name
         )))
     }

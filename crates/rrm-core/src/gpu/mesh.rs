@@ -6,8 +6,9 @@ use super::accel::Accel;
 use super::pipelines::TLAS_BINDING;
 use super::types::{NodeGpu, TriGpu};
 use super::Gpu;
-use crate::bvh::{Bvh, Traversal};
+use crate::bvh::{Bvh, Traversal, WideBvh};
 use crate::error::{Error, Result};
+use std::borrow::Cow;
 use wgpu::util::DeviceExt;
 
 /// Bindings per array (nodes, triangles) in group 3; mesh.wgsl declares this many of each.
@@ -73,6 +74,14 @@ pub struct GpuBvh {
     pub chunks: MeshChunks,
     /// The device's acceleration structure, for `Traversal::Hardware`.
     accel: Option<Accel>,
+    /// The node bindings hold the wide BVH (`Traversal::Wide`), not the BVH2.
+    wide: bool,
+}
+
+/// What the node bindings hold: the BVH2's nodes, or with `wide` its wide BVH's, two 32-byte
+/// slots a node (bvh/wide.rs).
+fn node_slots<'a>(bvh: &'a Bvh, wide: Option<&WideBvh>) -> Cow<'a, [NodeGpu]> {
+    wide.map_or(Cow::Borrowed(&bvh.nodes), |w| Cow::Owned(w.slots()))
 }
 
 impl Gpu {
@@ -83,13 +92,19 @@ impl Gpu {
         Traversal::Stack
     }
 
-    /// How `bvh` is split over this device's storage bindings (`limit` overrides the device's
-    /// binding size, for tests of the split on small meshes).
-    pub fn mesh_chunks(&self, bvh: &Bvh, limit: Option<u64>) -> Result<MeshChunks> {
+    /// How `bvh` (or its `wide` BVH's nodes, for `Traversal::Wide`) is split over this device's
+    /// storage bindings (`limit` overrides the device's binding size, for tests of the split on
+    /// small meshes).
+    pub fn mesh_chunks(
+        &self,
+        bvh: &Bvh,
+        wide: Option<&WideBvh>,
+        limit: Option<u64>,
+    ) -> Result<MeshChunks> {
         let max = self.limits.max_storage_buffer_binding_size;
         MeshChunks::for_limit(
             limit.map_or(max, |l| l.min(max)),
-            bvh.nodes.len(),
+            node_slots(bvh, wide).len(),
             bvh.tris.len(),
             &self.info.name,
         )
@@ -97,13 +112,15 @@ impl Gpu {
 }
 
 impl GpuBvh {
-    /// Uploads `bvh` split as `chunks` says; `materials[prim]` is each face's material (None:
-    /// all 0). With `hardware` it also builds the device's acceleration structure (the
-    /// layout must be `mesh_layout(device, true)`).
+    /// Uploads `bvh` (with `wide`, its wide BVH's nodes in place of its own) split as `chunks`
+    /// says; `materials[prim]` is each face's material (None: all 0). With `hardware` it also
+    /// builds the device's acceleration structure (the layout must be `mesh_layout(device,
+    /// true)`).
     pub fn upload(
         gpu: &Gpu,
         layout: &wgpu::BindGroupLayout,
         bvh: &Bvh,
+        wide: Option<&WideBvh>,
         materials: Option<&[u32]>,
         chunks: MeshChunks,
         hardware: bool,
@@ -126,14 +143,17 @@ impl GpuBvh {
         } else {
             None
         };
-        Ok(Self::from_chunks(
+        let nodes = node_slots(bvh, wide);
+        let mut g = Self::from_chunks(
             gpu,
             layout,
-            bvh.nodes.chunks(split(bvh.nodes.len(), chunks.node_shift)),
+            nodes.chunks(split(nodes.len(), chunks.node_shift)),
             tris.chunks(split(tris.len(), chunks.tri_shift)),
             chunks,
             accel,
-        ))
+        );
+        g.wide = wide.is_some();
+        Ok(g)
     }
 
     /// A placeholder for scenes without meshes: the pipelines bind group 3 even when the code
@@ -207,6 +227,7 @@ impl GpuBvh {
             bind_group,
             chunks,
             accel,
+            wide: false,
         }
     }
 
@@ -218,5 +239,15 @@ impl GpuBvh {
     /// Whether it has the device's acceleration structure (`Traversal::Hardware`).
     pub fn has_accel(&self) -> bool {
         self.accel.is_some()
+    }
+
+    /// Whether `traversal` can walk what was uploaded: the wide walk reads only wide nodes,
+    /// the others only the BVH2's, and the hardware walk needs the acceleration structure.
+    pub fn supports(&self, traversal: Traversal) -> bool {
+        match traversal {
+            Traversal::Wide => self.wide,
+            Traversal::Hardware => self.has_accel(),
+            Traversal::Stack | Traversal::Stackless => !self.wide,
+        }
     }
 }

@@ -65,12 +65,13 @@ pub fn b(x: bool) -> f64 {
     }
 }
 
-/// The override constants of mesh.wgsl; `mesh` is None for a pass without meshes.
+/// The override constants of mesh.wgsl and mesh_wide.wgsl; `mesh` is None for a pass without meshes.
 pub fn mesh_constants(mesh: Option<MeshFeatures>, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
     let walk = |t| mesh.is_some_and(|m| m.traversal == t);
     vec![
         ("HAS_MESH", b(mesh.is_some())),
         ("MESH_STACKLESS", b(walk(Traversal::Stackless))),
+        ("MESH_WIDE", b(walk(Traversal::Wide))),
         (
             "MESH_SPHERES",
             b(mesh.is_some_and(|m| m.bounds == Bounds::Sphere)),

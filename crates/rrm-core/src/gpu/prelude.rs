@@ -3,6 +3,7 @@
 //! `tests/shaders.rs` checks that, and that naga reads back the very values Rust holds.
 
 use crate::bvh::traverse::{BIG, EDGE_REL, MIN_DIR, SLAB_SCALE, SPHERE_WIDEN, TMAX_SLACK};
+use crate::bvh::wide::WIDE_MASK_BITS;
 use crate::bvh::{LEAF_COUNT_BITS, MAX_LEAF_SIZE, NO_PRIM, STACK_SIZE};
 use crate::gpu::types::{
     FIXED_MAX, FIXED_SCALE, MAX_LEVELS, MIN_WEIGHT, NEVER, RESOLVED, SPREAD, WG,
@@ -63,6 +64,8 @@ pub const CORE: &[Const] = &[
     u("STACK_SIZE", STACK_SIZE),
     // One stack slice per invocation of a workgroup (shaders/common/mesh.wgsl).
     u("STACK_LANES", WG),
+    // A wide walk's stack entry: node << WIDE_MASK_BITS | children still to visit.
+    u("WIDE_MASK_BITS", WIDE_MASK_BITS),
     f("SLAB_SCALE", SLAB_SCALE),
     f("MIN_DIR", MIN_DIR),
     f("BIG", BIG),

@@ -15,6 +15,7 @@ const TYPES: File = shader!("common/types.wgsl");
 const DISPATCH: File = shader!("common/dispatch.wgsl");
 const SCHEDULE: File = shader!("common/schedule.wgsl");
 const MESH: File = shader!("common/mesh.wgsl");
+const MESH_WIDE: File = shader!("common/mesh_wide.wgsl");
 const INTERSECT: File = shader!("common/intersect.wgsl");
 const SHADE: File = shader!("common/shade.wgsl");
 const ACCUM: File = shader!("common/accum.wgsl");
@@ -27,7 +28,9 @@ const MESH_HARDWARE: [File; 2] = [
 const RAY_QUERY_ENABLE: &str = "enable wgpu_ray_query;\n";
 
 /// What the renderer's passes share: the frame, the schedule, the scene and its shading.
-const RENDERER: [File; 7] = [TYPES, DISPATCH, SCHEDULE, MESH, INTERSECT, SHADE, ACCUM];
+const RENDERER: [File; 8] = [
+    TYPES, DISPATCH, SCHEDULE, MESH, MESH_WIDE, INTERSECT, SHADE, ACCUM,
+];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
@@ -100,7 +103,7 @@ pub fn source(pass: Pass) -> String {
 /// must have `EXPERIMENTAL_RAY_QUERY`).
 pub fn source_for(pass: Pass, hardware: bool) -> String {
     let common = match pass {
-        Pass::Trace => common(&[DISPATCH, MESH], hardware),
+        Pass::Trace => common(&[DISPATCH, MESH, MESH_WIDE], hardware),
         _ => common(&RENDERER, hardware),
     };
     let enable = if hardware { RAY_QUERY_ENABLE } else { "" };

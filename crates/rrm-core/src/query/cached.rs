@@ -26,8 +26,8 @@ pub struct CachedMesh {
     mesh: Arc<Mesh>,
     params: Mutex<BuildParams>,
     built: Mutex<Option<Built>>,
-    /// Per device selector, build parameters and acceleration structure.
-    uploads: Mutex<HashMap<(String, BuildParams, bool), Arc<GpuBvh>>>,
+    /// Per device selector, build parameters and what the traversal reads (`upload_kind`).
+    uploads: Mutex<HashMap<(String, BuildParams, Traversal), Arc<GpuBvh>>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -91,20 +91,25 @@ impl CachedMesh {
         Ok(built)
     }
 
-    /// The BVH uploaded to `tracer`'s device (with its acceleration structure for `hardware`).
+    /// The BVH uploaded to `tracer`'s device for `traversal`.
     fn uploaded(
         &self,
         tracer: &Tracer,
         device: &str,
         bvh: &Bvh,
-        hardware: bool,
+        traversal: Traversal,
     ) -> Result<Arc<GpuBvh>> {
-        let key = (device.to_string(), bvh.params, hardware);
+        // The stack and the stackless walk read the same upload.
+        let kind = match traversal {
+            Traversal::Stackless => Traversal::Stack,
+            t => t,
+        };
+        let key = (device.to_string(), bvh.params, kind);
         let mut m = lock(&self.uploads);
         if let Some(g) = m.get(&key) {
             return Ok(g.clone());
         }
-        let g = Arc::new(tracer.upload(bvh, hardware)?);
+        let g = Arc::new(tracer.upload(bvh, kind)?);
         m.insert(key, g.clone());
         Ok(g)
     }
@@ -114,8 +119,8 @@ impl CachedMesh {
         rays.validate()?;
         let tracer = shared_tracer(device)?;
         let bvh = self.bvh(true)?.bvh;
-        let hardware = traversal == Some(Traversal::Hardware);
-        let g = self.uploaded(&tracer, device, &bvh, hardware)?;
-        tracer.trace(&bvh, &g, traversal, rays)
+        let traversal = traversal.unwrap_or_else(|| tracer.gpu.default_traversal());
+        let g = self.uploaded(&tracer, device, &bvh, traversal)?;
+        tracer.trace(&bvh, &g, Some(traversal), rays)
     }
 }

@@ -6,7 +6,7 @@ mod cached;
 
 pub use cached::{shared_tracer, Built, CachedMesh};
 
-use crate::bvh::{traverse, Bvh, MeshFeatures, Traversal};
+use crate::bvh::{traverse, Bvh, MeshFeatures, Traversal, WideBvh};
 use crate::error::{invalid, Error, Result};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
@@ -251,10 +251,10 @@ impl Tracer {
         }
     }
 
-    /// Uploads `bvh`; with `hardware` also the device's acceleration structure, which
-    /// `Traversal::Hardware` needs.
-    pub fn upload(&self, bvh: &Bvh, hardware: bool) -> Result<GpuBvh> {
-        self.upload_split(bvh, None, hardware)
+    /// Uploads `bvh` for `traversal`: the wide walk gets the wide BVH's nodes in place of the
+    /// BVH2's, the hardware walk the device's acceleration structure too.
+    pub fn upload(&self, bvh: &Bvh, traversal: Traversal) -> Result<GpuBvh> {
+        self.upload_split(bvh, None, traversal)
     }
 
     /// `upload` with storage bindings of at most `max_binding_bytes` (None: the device's
@@ -263,11 +263,25 @@ impl Tracer {
         &self,
         bvh: &Bvh,
         max_binding_bytes: Option<u64>,
-        hardware: bool,
+        traversal: Traversal,
     ) -> Result<GpuBvh> {
-        let chunks = self.gpu.mesh_chunks(bvh, max_binding_bytes)?;
+        let hardware = traversal == Traversal::Hardware;
+        let wide = (traversal == Traversal::Wide)
+            .then(|| WideBvh::collapse(bvh))
+            .transpose()?;
+        let chunks = self
+            .gpu
+            .mesh_chunks(bvh, wide.as_ref(), max_binding_bytes)?;
         let layout = &self.layouts(hardware)?.0;
-        let g = GpuBvh::upload(&self.gpu, layout, bvh, None, chunks, hardware)?;
+        let g = GpuBvh::upload(
+            &self.gpu,
+            layout,
+            bvh,
+            wide.as_ref(),
+            None,
+            chunks,
+            hardware,
+        )?;
         self.gpu.take_error()?;
         Ok(g)
     }
@@ -306,10 +320,12 @@ impl Tracer {
     ) -> Result<Hits> {
         rays.validate()?;
         let traversal = traversal.unwrap_or_else(|| self.gpu.default_traversal());
-        if traversal == Traversal::Hardware && !gpu_bvh.has_accel() {
-            return Err(invalid(
-                "traversal 'hardware' needs the mesh uploaded with its acceleration structure",
-            ));
+        if !gpu_bvh.supports(traversal) {
+            return Err(invalid(format!(
+                "traversal '{}' cannot walk this upload: upload the mesh for it \
+                 (Tracer::upload with that traversal)",
+                traversal.name()
+            )));
         }
         let mesh = MeshFeatures {
             traversal,

@@ -10,7 +10,7 @@ mod pipelines;
 mod timing;
 
 use crate::bvh::cache::{self, CacheOutcome};
-use crate::bvh::BuildStats;
+use crate::bvh::{BuildStats, Traversal, WideBvh};
 use crate::error::{check_finite, invalid, Result};
 use crate::gaze::{Feed, Followed, Follower};
 use crate::gpu::dispatch;
@@ -71,7 +71,7 @@ pub struct DebugOptions {
 pub struct BvhInfo {
     pub stats: BuildStats,
     pub cache: CacheOutcome,
-    /// Time to load or build it in this process.
+    /// Time to load or build it in this process (and to collapse it, for `Traversal::Wide`).
     pub ms: f64,
     /// Bytes of the GPU buffers.
     pub gpu_bytes: u64,
@@ -192,21 +192,28 @@ impl Renderer {
             Some((m, materials)) => {
                 let (bvh, outcome, ms) =
                     cache::load_or_build(&m, scene.bvh, cache::default_dir().as_deref())?;
-                let chunks = gpu.mesh_chunks(&bvh, debug.max_binding_bytes)?;
-                Some((bvh, materials, outcome, ms, chunks))
+                let wide = features
+                    .mesh
+                    .is_some_and(|f| f.traversal == Traversal::Wide)
+                    .then(|| WideBvh::collapse(&bvh))
+                    .transpose()?;
+                let chunks = gpu.mesh_chunks(&bvh, wide.as_ref(), debug.max_binding_bytes)?;
+                Some((bvh, wide, materials, outcome, ms, chunks))
             }
         };
         let chunks = bvh.as_ref().map_or(MeshChunks::default(), |(.., c)| *c);
         let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
-            Some((bvh, materials, outcome, ms, chunks)) => {
+            Some((bvh, wide, materials, outcome, ms, chunks)) => {
                 let hw = features.mesh_hardware();
-                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, Some(&materials), chunks, hw)?;
+                let (w, mats) = (wide.as_ref(), Some(materials.as_slice()));
+                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, w, mats, chunks, hw)?;
                 let info = BvhInfo {
                     stats: bvh.stats,
                     cache: outcome,
-                    ms,
+                    // The wide BVH is collapsed from the (cached) BVH2 each time.
+                    ms: ms + wide.map_or(0.0, |w| w.stats.collapse_ms),
                     gpu_bytes: g.bytes,
                     bindings: g.buffer_count(),
                 };
