@@ -413,6 +413,30 @@ fn a_mesh_split_over_bindings_traces_exactly_as_one() {
 }
 
 #[test]
+fn a_traversal_refuses_an_upload_made_for_another() {
+    // The wide walk reads wide nodes, the others the BVH2's: the same bindings, so a mismatch
+    // must be an error rather than a walk through the wrong layout.
+    let bvh = build(&icosphere(2), Bounds::Aabb);
+    let rays = Rays {
+        origins: &[[0.0, 0.0, 3.0]],
+        directions: &[[0.0, 0.0, -1.0]],
+        tmax: None,
+    };
+    let stack = tracer().upload(&bvh, Traversal::Stack).unwrap();
+    let wide = tracer().upload(&bvh, Traversal::Wide).unwrap();
+    for (g, t) in [(&stack, Traversal::Wide), (&wide, Traversal::Stack)] {
+        let e = tracer()
+            .trace(&bvh, g, Some(t), &rays)
+            .expect_err("refused");
+        assert!(e.to_string().contains(t.name()), "{e}");
+    }
+    let hit = tracer()
+        .trace(&bvh, &wide, Some(Traversal::Wide), &rays)
+        .unwrap();
+    assert!((hit.t[0] - 2.0).abs() < 0.1, "t {}", hit.t[0]);
+}
+
+#[test]
 fn a_split_too_large_for_the_bindings_is_an_error() {
     let m = lumpy_torus(200, 50);
     let bvh = build(&m, Bounds::Aabb);

@@ -88,13 +88,6 @@ impl Traversal {
             Traversal::Hardware => "hardware",
         }
     }
-    /// Every traversal, in the order the benchmarks list them.
-    pub const ALL: [Traversal; 4] = [
-        Traversal::Stack,
-        Traversal::Stackless,
-        Traversal::Wide,
-        Traversal::Hardware,
-    ];
 }
 
 /// How a pipeline traces a mesh: the walk and the node bounds it was compiled for.

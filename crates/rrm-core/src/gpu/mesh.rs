@@ -87,7 +87,8 @@ fn node_slots<'a>(bvh: &'a Bvh, wide: Option<&WideBvh>) -> Cow<'a, [NodeGpu]> {
 impl Gpu {
     /// The faster traversal on this kind of device, what "auto" picks. On lavapipe the ordered
     /// stack beats the stackless walk and the ray queries in every measured row (BENCHMARKS.md,
-    /// "Meshes"); no other kind has been measured yet, so it stays the stack everywhere.
+    /// "Meshes") and ties with the wide BVH (0.99-1.01x, "A wide BVH"), which also takes no
+    /// sphere bounds; no other kind has been measured yet, so it stays the stack everywhere.
     pub fn default_traversal(&self) -> Traversal {
         Traversal::Stack
     }

@@ -26,7 +26,8 @@ pub struct CachedMesh {
     mesh: Arc<Mesh>,
     params: Mutex<BuildParams>,
     built: Mutex<Option<Built>>,
-    /// Per device selector, build parameters and what the traversal reads (`upload_kind`).
+    /// Per device selector, build parameters and traversal (the stack and stackless walks
+    /// share one upload, keyed as the stack).
     uploads: Mutex<HashMap<(String, BuildParams, Traversal), Arc<GpuBvh>>>,
 }
 
