@@ -129,12 +129,7 @@ def test_screenshot_shows_the_fovea_outline_and_the_exact_frame_inside_it(xvfb, 
         *("--gaze", f"replay:{trace}", "--size", f"{W}x{H}", "--overlays", "fovea"),
         *("--frames", str(frames), "--screenshot", str(shot)),
     )
-    try:
-        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
-    finally:
-        v.kill()
-    assert code == 0, err
-    recs = v.records()
+    recs = v.run_to_end()
     assert len(recs) == frames
     last = recs[-1]
     assert near(last, (gx, gy), BLOCK)
@@ -310,12 +305,7 @@ def test_physics_in_the_window_is_the_core_world_stepped_once_per_frame(xvfb, tm
         *("--physics", "exact", "--mode", "full", "--overlays", "none"),
         *("--frames", str(frames), "--screenshot", str(shot)),
     )
-    try:
-        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
-    finally:
-        v.kill()
-    assert code == 0, err
-    recs = v.records()
+    recs = v.run_to_end()
     assert len(recs) == frames
     assert all(r["physics_ms"] > 0 and r["coarse_bodies"] == 0 for r in recs)
     world = rrm.physics.World(scene, mode="exact", width=W, height=H)
@@ -331,23 +321,13 @@ def test_physics_in_the_window_is_the_core_world_stepped_once_per_frame(xvfb, tm
     assert np.abs(view - ref).max() <= PIXEL_TOL
     # Perceptual: the balls away from the gaze collide with the coarse cut.
     v = Viewer(xvfb, tmp_path, *common, "--physics", "perceptual", "--frames", "10")
-    try:
-        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
-    finally:
-        v.kill()
-    assert code == 0, err
-    assert max(r["coarse_bodies"] for r in v.records()) > 0
+    assert max(r["coarse_bodies"] for r in v.run_to_end()) > 0
 
 
 def test_bunny_rain_drops_its_balls_with_perceptual_physics_by_default(xvfb, tmp_path):
     shared_file(BUNNY_5K)
     v = Viewer(xvfb, tmp_path, "--scene", "bunny-rain", "--size", f"{W}x{H}", "--frames", "5")
-    try:
-        code, err = v.wait_exit(FIRST_FRAME_S + CONDITION_S)
-    finally:
-        v.kill()
-    assert code == 0, err
-    recs = v.records()
+    recs = v.run_to_end()
     assert len(recs) == 5 and all(r["coarse_bodies"] is not None for r in recs)
 
 

@@ -181,6 +181,15 @@ class Viewer:
             raise
         return self.proc.returncode, err.decode()
 
+    def run_to_end(self) -> list[dict]:
+        """For a run with --frames: waits for it to end, asserts status 0, returns its log."""
+        try:
+            code, err = self.wait_exit(FIRST_FRAME_S + CONDITION_S)
+        finally:
+            self.kill()
+        assert code == 0, err
+        return self.records()
+
     def kill(self) -> None:
         if self.proc.poll() is None:
             self.proc.kill()

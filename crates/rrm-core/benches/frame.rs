@@ -2,19 +2,11 @@
 //! 5 degree fovea) side by side, at depth 0 and 3. RRM_BENCH_SIZE=WxH changes the image size
 //! (default 960x540 to keep a run short on lavapipe; `rrm bench` does the 1080p figures).
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use rrm_core::{scene, Renderer, ScheduleConfig};
 use std::time::{Duration, Instant};
-
-fn size() -> (u32, u32) {
-    std::env::var("RRM_BENCH_SIZE")
-        .ok()
-        .and_then(|s| {
-            let (w, h) = s.split_once('x')?;
-            Some((w.parse().ok()?, h.parse().ok()?))
-        })
-        .unwrap_or((960, 540))
-}
 
 /// Gaze positions on a 4 x 3 grid, the paper's averaging over foveal positions.
 fn gazes(w: u32, h: u32) -> Vec<(f32, f32)> {
@@ -25,7 +17,7 @@ fn gazes(w: u32, h: u32) -> Vec<(f32, f32)> {
 }
 
 fn frames(c: &mut Criterion) {
-    let (w, h) = size();
+    let (w, h) = common::size((960, 540));
     for depth in [0, 3] {
         let mut r = Renderer::new(scene::whitted(depth), w, h, "auto").expect("renderer");
         let rrm = ScheduleConfig::default();

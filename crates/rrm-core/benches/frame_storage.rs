@@ -11,6 +11,8 @@
 //!
 //! RRM_BENCH_SIZE=WxH changes the size; RRM_DEVICE picks the adapter (default "auto").
 
+mod common;
+
 use rrm_core::gpu::Gpu;
 use std::time::Instant;
 
@@ -130,16 +132,6 @@ fn draw_frame(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
 }
 ";
 
-fn size() -> (u32, u32) {
-    std::env::var("RRM_BENCH_SIZE")
-        .ok()
-        .and_then(|s| {
-            let (w, h) = s.split_once('x')?;
-            Some((w.parse().ok()?, h.parse().ok()?))
-        })
-        .unwrap_or((1920, 1080))
-}
-
 fn module(gpu: &Gpu, body: &str) -> wgpu::ShaderModule {
     let src = format!(
         "const WG: u32 = {WG}u;\nconst BLOCK: u32 = {BLOCK}u;\nconst GX: u32 = {}u;\n\
@@ -252,7 +244,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let (w, h) = size();
+    let (w, h) = common::size((1920, 1080));
     let selector = std::env::var("RRM_DEVICE").unwrap_or_else(|_| "auto".into());
     let gpu = Gpu::open(&selector).expect("adapter");
     let dev = &gpu.device;
