@@ -22,8 +22,11 @@ impl Writer {
     fn u32(&mut self, x: u32) {
         self.0.extend(x.to_le_bytes());
     }
+    fn u64(&mut self, x: u64) {
+        self.0.extend(x.to_le_bytes());
+    }
     fn len(&mut self, n: usize) {
-        self.0.extend((n as u64).to_le_bytes());
+        self.u64(n as u64);
     }
     fn f32(&mut self, x: f32) {
         self.0.extend(x.to_le_bytes());
@@ -61,10 +64,13 @@ impl Reader<'_> {
     fn u32(&mut self) -> Result<u32> {
         Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
     }
+    fn u64(&mut self) -> Result<u64> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
     /// A count of items of `item` bytes each, checked against what is left so that a corrupt
     /// count cannot ask for a huge allocation.
     fn len(&mut self, item: usize) -> Result<usize> {
-        let n = u64::from_le_bytes(self.take(8)?.try_into().unwrap());
+        let n = self.u64()?;
         let left = (self.data.len() - self.at) as u64;
         if n.saturating_mul(item.max(1) as u64) > left {
             return Err(invalid(format!(
@@ -142,7 +148,7 @@ impl Scene {
         for m in &self.meshes {
             w.str(&m.name);
             w.u32(m.material as u32);
-            w.len(m.mesh.dropped());
+            w.u64(m.mesh.dropped() as u64);
             w.len(m.mesh.vertices().len());
             m.mesh.vertices().iter().for_each(|&v| w.vec3(v));
             w.len(m.mesh.faces().len());
@@ -225,7 +231,9 @@ impl Scene {
             .map(|_| {
                 let name = r.str()?;
                 let material = r.index()?;
-                let dropped = r.len(0)?;
+                // A count of faces, not of items that follow: no length check.
+                let dropped = usize::try_from(r.u64()?)
+                    .map_err(|_| invalid("rrm scene: a dropped-face count past usize"))?;
                 let vertices = (0..r.len(12)?)
                     .map(|_| Ok(r.vec3()?.to_array()))
                     .collect::<Result<Vec<_>>>()?;
@@ -283,7 +291,18 @@ mod tests {
         let mut mirror = mesh_mirror(&icosphere(2), 2);
         mirror.traversal = Some(Traversal::Stackless);
         mirror.bvh.leaf_size = 2;
-        for s in [whitted(3), mirror] {
+        // A mesh that dropped more degenerate faces than the file has bytes after the count.
+        let degenerate = Mesh::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            std::iter::once([0, 1, 2])
+                .chain(std::iter::repeat_n([0, 0, 1], 5000))
+                .collect(),
+        )
+        .unwrap();
+        assert_eq!(degenerate.dropped(), 5000);
+        let mut dropped = mesh_mirror(&icosphere(1), 1);
+        dropped.meshes[0].mesh = Arc::new(degenerate);
+        for s in [whitted(3), mirror, dropped] {
             let back = Scene::from_bytes(&s.to_bytes()).unwrap();
             assert_eq!(back, s);
         }
