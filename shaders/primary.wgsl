@@ -1,7 +1,8 @@
-// Primary pass: one invocation per scheduled work unit (the foveal blocks and this frame's block
-// of every cycle group), tracing the unit's pixels in turn. A pixel that queued no secondary ray
-// (every pixel at depth 0) gets its display-ready colour here; otherwise the local colour starts
-// the pixel's accumulator and the resolve pass finishes it.
+// Primary pass: one invocation per scheduled work unit (the foveal blocks, this frame's block
+// of every cycle group, and with reprojection the holes it left), tracing the unit's pixels in
+// turn. A pixel that queued no secondary ray (every pixel at depth 0) gets its display-ready
+// colour here; otherwise the local colour starts the pixel's accumulator and the resolve pass
+// finishes it.
 
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>,
@@ -31,5 +32,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             accum_start(i, c);
         }
         last_refresh[i] = frame.frame;
+        if (frame.reproject != 0u) {
+            surface[i] = primary_surface;
+        }
     }
 }

@@ -327,6 +327,7 @@ class Renderer:
         viewing_distance_m: float | None = None,
         mode: str | None = None,
         upsample: str | None = None,
+        reproject: bool | None = None,
     ) -> None: ...
     @property
     def config(self) -> dict[str, object]: ...

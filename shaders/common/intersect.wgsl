@@ -51,6 +51,7 @@ struct Hit {
     t: f32,
     normal: vec3<f32>,   // geometric normal, outward
     material: u32,
+    object: u32,         // SURF_SPHERE + i, SURF_PLANE + i or SURF_STATIC (a mesh): what moves it
     hit: bool,
 }
 
@@ -64,6 +65,7 @@ fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {
             h.hit = true;
             h.t = t;
             h.material = scene.spheres[i].material.x;
+            h.object = SURF_SPHERE + i;
             h.normal = (o + t * d - scene.spheres[i].center_radius.xyz) / scene.spheres[i].center_radius.w;
         }
     }
@@ -73,6 +75,7 @@ fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {
             h.hit = true;
             h.t = t;
             h.material = scene.planes[i].material.x;
+            h.object = SURF_PLANE + i;
             h.normal = scene.planes[i].normal.xyz;
         }
     }
@@ -83,6 +86,7 @@ fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {
             h.hit = true;
             h.t = mh.t;
             h.material = tr.material;
+            h.object = SURF_STATIC;
             h.normal = tri_normal(tr);
         }
     }

@@ -16,10 +16,12 @@ fn div_u(a: u32, b: u32) -> u32 {
 
 // A work unit: what one invocation of the primary or resolve dispatch traces this frame.
 struct WorkUnit {
-    // The pixel block (RRM, and the fovea of either mode), or for a peripheral unit of the
-    // spatial-degradation baseline (frame.mode 1) its cycle group.
+    // The pixel block (RRM, and the fovea of either mode), for a peripheral unit of the
+    // spatial-degradation baseline (frame.mode 1) its cycle group, and for a unit of holes
+    // (reprojection) x is its first entry in the hole list.
     block: vec2<u32>,
     degraded: bool,
+    holes: bool,
 }
 
 // Whether block b lies in this frame's foveal rectangle.
@@ -37,7 +39,15 @@ fn in_fovea_px(p: vec2<u32>) -> bool {
 // group. False when it owns none: padding, off screen, or a peripheral block inside the fovea
 // (the foveal units trace it this frame already). One invocation traces a whole block: on CPU
 // backends each invocation has a fixed cost that a one-pixel work unit pays per pixel.
+//
+// With reprojection, invocations from frame.hole_base on take block_pixels() holes each: the
+// pixels the reprojection pass left empty (the dispatch is sized on the GPU by that pass).
 fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
+    if (frame.reproject != 0u && inv >= frame.hole_base) {
+        let first = (inv - frame.hole_base) * block_pixels();
+        *out_u = WorkUnit(vec2<u32>(first, 0u), false, true);
+        return first < atomicLoad(&control.holes);
+    }
     let n_fovea = frame.fovea_size.x * frame.fovea_size.y;
     var b: vec2<i32>;
     if (inv < n_fovea) {
@@ -51,7 +61,7 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
         let gy = div_u(g, frame.groups.x);
         let gg = vec2<u32>(g - gy * frame.groups.x, gy);
         if (frame.mode != 0u) {
-            *out_u = WorkUnit(gg, true);
+            *out_u = WorkUnit(gg, true, false);
             return true;
         }
         b = vec2<i32>(gg * frame.group + frame.cell);
@@ -62,7 +72,7 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
     if (any(b < vec2<i32>(0)) || any(b >= vec2<i32>(frame.blocks))) {
         return false;
     }
-    *out_u = WorkUnit(vec2<u32>(b), false);
+    *out_u = WorkUnit(vec2<u32>(b), false, false);
     return true;
 }
 
@@ -79,10 +89,19 @@ fn block_pixel(b: vec2<u32>, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
     return all(p < frame.size);
 }
 
-// Pixel k of unit u. A degraded peripheral unit instead traces pixel frame.cell of each of its
-// bw x bh cells of gw x gh pixels (the same ray count as RRM), clamped into the image, unless
-// the fovea has it.
+// Pixel k of unit u: of its block, or its k-th hole. A degraded peripheral unit instead traces
+// pixel frame.cell of each of its bw x bh cells of gw x gh pixels (the same ray count as RRM),
+// clamped into the image, unless the fovea has it.
 fn unit_pixel(u: WorkUnit, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
+    if (u.holes) {
+        let j = u.block.x + k;
+        if (j >= atomicLoad(&control.holes)) {
+            return false;
+        }
+        let h = holes[j];
+        *out_px = vec2<u32>(h & 0xFFFFu, h >> 16u);
+        return true;
+    }
     if (!u.degraded) {
         return block_pixel(u.block, k, out_px);
     }

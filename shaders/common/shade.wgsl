@@ -46,6 +46,9 @@ fn shade_local(p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, m: Material) -> vec3<f3
 // Whether this invocation queued a ray for its current pixel (primary.wgsl resets it).
 var<private> queued_ray: bool;
 
+// What the current pixel's primary ray hit (surface.wgsl), with reprojection on.
+var<private> primary_surface: vec4<f32>;
+
 fn push_ray(level: u32, o: vec3<f32>, d: vec3<f32>, w: vec3<f32>, pixel: u32) {
     let i = atomicAdd(&control.count[level], 1u);
     if (i >= frame.queue_capacity) {
@@ -69,6 +72,9 @@ fn max3(v: vec3<f32>) -> f32 {
 // (level + 1) while the depth allows.
 fn trace(o: vec3<f32>, d: vec3<f32>, w: vec3<f32>, level: u32, pixel: u32) -> vec3<f32> {
     let h = closest_hit(o, d);
+    if (level == 0u && frame.reproject != 0u) {
+        primary_surface = surface_record(o, d, h.hit, h.t, h.object);
+    }
     if (!h.hit) {
         return w * sky(d);
     }

@@ -13,7 +13,7 @@ override SHADOWS: bool = true;
 // The constants (WG, MAX_SPHERES, FIXED_SCALE, RESOLVED, ...) come from the Rust prelude
 // (crates/rrm-core/src/gpu/prelude.rs), where each is documented.
 
-// One frame's schedule and camera (uniform, 144 bytes).
+// One frame's schedule and camera (uniform, 160 bytes).
 struct Frame {
     eye: vec4<f32>,            // xyz camera position
     corner: vec4<f32>,         // xyz direction from the eye to the top-left corner of the image plane
@@ -31,6 +31,10 @@ struct Frame {
     queue_capacity: u32,       // rays each secondary queue holds
     mode: u32,                 // 0 RRM; 1 spatial-degradation baseline (cell = traced pixel in each group-sized cell)
     upsample: u32,             // baseline upsample: 0 nearest, 1 blur (tent filter)
+    reproject: u32,            // 1: stale pixels are reprojected and record their surface
+    hole_base: u32,            // first invocation of the primary and resolve passes that traces holes
+    _pad0: u32,
+    _pad1: u32,
 }
 
 struct Sphere {
@@ -77,7 +81,9 @@ struct Ray {
 struct Control {
     count: array<atomic<u32>, MAX_LEVELS>,    // [d]: rays queued for secondary level d
     dropped: atomic<u32>,                     // rays lost to a full queue
-    _pad0: u32, _pad1: u32, _pad2: u32,
+    holes: atomic<u32>,                       // pixels reprojection left empty, traced this frame
+    filled: atomic<u32>,                      // gaps reprojection filled from a neighbour
+    _pad0: u32,
 }
 
 // Indirect dispatch arguments, [3d..3d+3] = workgroups x, y, z for level d. Two of these
@@ -97,6 +103,8 @@ struct PassInfo {
 @group(1) @binding(0) var<storage, read_write> pixels: array<u32>;         // persistent RGBA8, never cleared
 @group(1) @binding(1) var<storage, read_write> last_refresh: array<u32>;   // frame each pixel was last traced
 @group(1) @binding(2) var<storage, read_write> accum: array<atomic<u32>>;  // 3 fixed-point channels per pixel
+@group(1) @binding(3) var<storage, read_write> surface: array<vec4<f32>>;  // what each pixel shows (surface.wgsl)
+@group(1) @binding(4) var<storage, read_write> holes: array<u32>;          // this frame's holes, x | y << 16
 
 @group(2) @binding(0) var<storage, read_write> ray_in: array<Ray>;
 @group(2) @binding(1) var<storage, read_write> ray_out: array<Ray>;

@@ -115,6 +115,10 @@ fn mirrors() -> Vec<Mirror> {
                 ("queue_capacity", offset_of!(FrameGpu, queue_capacity)),
                 ("mode", offset_of!(FrameGpu, mode)),
                 ("upsample", offset_of!(FrameGpu, upsample)),
+                ("reproject", offset_of!(FrameGpu, reproject)),
+                ("hole_base", offset_of!(FrameGpu, hole_base)),
+                ("_pad0", offset_of!(FrameGpu, _pad)),
+                ("_pad1", offset_of!(FrameGpu, _pad) + U32),
             ],
         },
         Mirror {
@@ -187,9 +191,9 @@ fn mirrors() -> Vec<Mirror> {
             members: vec![
                 ("count", offset_of!(ControlGpu, count)),
                 ("dropped", offset_of!(ControlGpu, dropped)),
+                ("holes", offset_of!(ControlGpu, holes)),
+                ("filled", offset_of!(ControlGpu, filled)),
                 ("_pad0", offset_of!(ControlGpu, _pad)),
-                ("_pad1", offset_of!(ControlGpu, _pad) + U32),
-                ("_pad2", offset_of!(ControlGpu, _pad) + 2 * U32),
             ],
         },
         Mirror {

@@ -131,7 +131,7 @@ impl PyRenderer {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
                         screen_size_m = None, viewing_distance_m = None, mode = None,
-                        upsample = None))]
+                        upsample = None, reproject = None))]
     fn configure(
         &self,
         py: Python<'_>,
@@ -143,6 +143,7 @@ impl PyRenderer {
         viewing_distance_m: Option<f64>,
         mode: Option<&str>,
         upsample: Option<&str>,
+        reproject: Option<bool>,
     ) -> PyResult<()> {
         let mut c = self.with(py, |r| r.schedule().config.clone());
         if let Some(g) = group {
@@ -182,6 +183,9 @@ impl PyRenderer {
         if let Some(u) = upsample {
             c.upsample = Upsample::parse(u).map_err(to_py)?;
         }
+        if let Some(r) = reproject {
+            c.reproject = r;
+        }
         self.with(py, move |r| r.configure(c)).map_err(to_py)
     }
 
@@ -202,6 +206,7 @@ impl PyRenderer {
         d.set_item("viewing_distance_m", c.display.distance_m)?;
         d.set_item("mode", c.mode.name())?;
         d.set_item("upsample", c.upsample.name())?;
+        d.set_item("reproject", c.reproject)?;
         Ok(d)
     }
 
@@ -331,6 +336,8 @@ impl PyRenderer {
         rays.extend(&s.secondary_rays);
         d.set_item("rays", rays)?;
         d.set_item("dropped_rays", s.dropped_rays)?;
+        d.set_item("holes", s.holes)?;
+        d.set_item("filled", s.filled)?;
         let ms = PyDict::new(py);
         for (name, v) in &s.gpu_ms {
             ms.set_item(name, v)?;

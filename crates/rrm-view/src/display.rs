@@ -76,8 +76,9 @@ pub struct DisplayResources {
     layout: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
     srgb: bool,
-    /// The renderer generation whose buffers `bind_group` holds.
-    bound: Option<(u64, wgpu::BindGroup)>,
+    /// The renderer generation and pixel buffer the bind group holds (with reprojection the
+    /// renderer alternates between two targets).
+    bound: Option<(u64, wgpu::Buffer, wgpu::BindGroup)>,
 }
 
 impl DisplayResources {
@@ -162,7 +163,8 @@ impl DisplayResources {
 /// One frame's draw: the view parameters and the renderer's buffers.
 pub struct FrameCallback {
     pub view: ViewGpu,
-    /// Bumped whenever the renderer is re-created, so the bind group is rebuilt only then.
+    /// Bumped whenever the renderer is re-created; the bind group is rebuilt only then and
+    /// when the buffers change (reprojection alternates two).
     pub generation: u64,
     pub pixels: wgpu::Buffer,
     pub last: wgpu::Buffer,
@@ -185,7 +187,9 @@ impl CallbackTrait for FrameCallback {
             v.flags |= FLAG_SRGB_TARGET;
         }
         queue.write_buffer(&r.uniform, 0, bytemuck::bytes_of(&v));
-        if r.bound.as_ref().map(|b| b.0) != Some(self.generation) {
+        let current =
+            |b: &(u64, wgpu::Buffer, wgpu::BindGroup)| b.0 == self.generation && b.1 == self.pixels;
+        if !r.bound.as_ref().is_some_and(current) {
             let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("view"),
                 layout: &r.layout,
@@ -204,7 +208,7 @@ impl CallbackTrait for FrameCallback {
                     },
                 ],
             });
-            r.bound = Some((self.generation, bg));
+            r.bound = Some((self.generation, self.pixels.clone(), bg));
         }
         Vec::new()
     }
@@ -218,7 +222,7 @@ impl CallbackTrait for FrameCallback {
         let Some(r) = resources.get::<DisplayResources>() else {
             return;
         };
-        let Some((_, bg)) = &r.bound else { return };
+        let Some((_, _, bg)) = &r.bound else { return };
         pass.set_pipeline(&r.pipeline);
         pass.set_bind_group(0, bg, &[]);
         pass.draw(0..3, 0..1);

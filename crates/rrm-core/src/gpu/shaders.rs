@@ -19,6 +19,8 @@ const MESH_WIDE: File = shader!("common/mesh_wide.wgsl");
 const INTERSECT: File = shader!("common/intersect.wgsl");
 const SHADE: File = shader!("common/shade.wgsl");
 const ACCUM: File = shader!("common/accum.wgsl");
+const SURFACE: File = shader!("common/surface.wgsl");
+const REPROJECT: File = shader!("common/reproject.wgsl");
 /// The mesh traversal through ray queries, or its stand-in for passes built without them.
 const MESH_HARDWARE: [File; 2] = [
     shader!("common/mesh_hardware_off.wgsl"),
@@ -28,9 +30,11 @@ const MESH_HARDWARE: [File; 2] = [
 const RAY_QUERY_ENABLE: &str = "enable wgpu_ray_query;\n";
 
 /// What the renderer's passes share: the frame, the schedule, the scene and its shading.
-const RENDERER: [File; 8] = [
-    TYPES, DISPATCH, SCHEDULE, MESH, MESH_WIDE, INTERSECT, SHADE, ACCUM,
+const RENDERER: [File; 9] = [
+    TYPES, DISPATCH, SCHEDULE, MESH, MESH_WIDE, INTERSECT, SHADE, ACCUM, SURFACE,
 ];
+/// What the reprojection passes need: no tracing, so no mesh (its group 3 is theirs).
+const REPROJECTION: [File; 5] = [TYPES, DISPATCH, SCHEDULE, SURFACE, REPROJECT];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
@@ -39,16 +43,23 @@ pub enum Pass {
     Resolve,
     /// The spatial-degradation baseline's fill of the untraced peripheral pixels.
     Upsample,
+    /// Reprojection of the stale pixels: the z-test, the claim, and the gather with its holes.
+    ReprojectDepth,
+    ReprojectClaim,
+    ReprojectGather,
     /// Ray queries against a mesh (`rrm.trace`): mesh.wgsl alone, without the renderer's state.
     Trace,
 }
 
 impl Pass {
-    pub const ALL: [Pass; 5] = [
+    pub const ALL: [Pass; 8] = [
         Pass::Primary,
         Pass::Secondary,
         Pass::Resolve,
         Pass::Upsample,
+        Pass::ReprojectDepth,
+        Pass::ReprojectClaim,
+        Pass::ReprojectGather,
         Pass::Trace,
     ];
 
@@ -58,6 +69,9 @@ impl Pass {
             Pass::Secondary => shader!("secondary.wgsl"),
             Pass::Resolve => shader!("resolve.wgsl"),
             Pass::Upsample => shader!("upsample.wgsl"),
+            Pass::ReprojectDepth => shader!("reproject_depth.wgsl"),
+            Pass::ReprojectClaim => shader!("reproject_claim.wgsl"),
+            Pass::ReprojectGather => shader!("reproject_gather.wgsl"),
             Pass::Trace => shader!("trace.wgsl"),
         }
     }
@@ -68,13 +82,24 @@ impl Pass {
             Pass::Secondary => "secondary",
             Pass::Resolve => "resolve",
             Pass::Upsample => "upsample",
+            Pass::ReprojectDepth => "reproject_depth",
+            Pass::ReprojectClaim => "reproject_claim",
+            Pass::ReprojectGather => "reproject_gather",
             Pass::Trace => "trace",
         }
     }
 
     /// Whether the pass traces meshes (and so takes the mesh bind group).
     pub fn traces(self) -> bool {
-        !matches!(self, Pass::Resolve | Pass::Upsample)
+        !matches!(self, Pass::Resolve | Pass::Upsample) && !self.reprojects()
+    }
+
+    /// Whether the pass is one of reprojection's (group 3 is its own, not the mesh).
+    pub fn reprojects(self) -> bool {
+        matches!(
+            self,
+            Pass::ReprojectDepth | Pass::ReprojectClaim | Pass::ReprojectGather
+        )
     }
 }
 
@@ -102,8 +127,10 @@ pub fn source(pass: Pass) -> String {
 /// The full WGSL source of one pass; `hardware` traces meshes through ray queries (the device
 /// must have `EXPERIMENTAL_RAY_QUERY`).
 pub fn source_for(pass: Pass, hardware: bool) -> String {
+    let hardware = hardware && pass.traces();
     let common = match pass {
         Pass::Trace => common(&[DISPATCH, MESH, MESH_WIDE], hardware),
+        p if p.reprojects() => REPROJECTION.iter().map(|&f| file(f)).collect(),
         _ => common(&RENDERER, hardware),
     };
     let enable = if hardware { RAY_QUERY_ENABLE } else { "" };

@@ -27,6 +27,21 @@ pub const RESOLVED: u32 = u32::MAX;
 pub const MIN_WEIGHT: f32 = 0.001;
 /// Marks a pixel that has never been traced in `last_refresh`.
 pub const NEVER: u32 = u32::MAX;
+/// Reprojection's per-pixel surface ids (shaders/common/surface.wgsl): nothing recorded, the sky,
+/// a static mesh, then one id per sphere and one per plane, so a point follows its object.
+pub const SURF_NONE: u32 = 0;
+pub const SURF_SKY: u32 = 1;
+pub const SURF_STATIC: u32 = 2;
+pub const SURF_SPHERE: u32 = 3;
+pub const SURF_PLANE: u32 = SURF_SPHERE + MAX_SPHERES as u32;
+/// The sky's depth in reprojection's z-test: behind every surface.
+pub const SKY_DEPTH: f32 = 1e30;
+/// Pixels per invocation of the full-screen reprojection passes.
+pub const REPROJECT_SPAN: u32 = 8;
+/// A pixel nothing landed on whose two neighbours (left and right, or above and below) did,
+/// at depths within this fraction, is a gap where one surface spread out (the camera came
+/// closer or turned), not a disocclusion: it takes a neighbour's pixel instead of a new ray.
+pub const GAP_DEPTH_REL: f32 = 0.02;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -47,6 +62,9 @@ pub struct FrameGpu {
     pub queue_capacity: u32, // rays each secondary queue holds
     pub mode: u32, // 0 RRM; 1 spatial-degradation baseline (cell = traced pixel in each group-sized cell)
     pub upsample: u32, // baseline upsample: 0 nearest, 1 blur (tent filter)
+    pub reproject: u32, // 1: stale pixels are reprojected and record their surface
+    pub hole_base: u32, // first invocation of the primary and resolve passes that traces holes
+    pub _pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -102,7 +120,9 @@ pub struct RayGpu {
 pub struct ControlGpu {
     pub count: [u32; MAX_LEVELS], // [d]: rays queued for secondary level d
     pub dropped: u32,             // rays lost to a full queue
-    pub _pad: [u32; 3],
+    pub holes: u32,               // pixels reprojection left empty, traced this frame
+    pub filled: u32,              // gaps reprojection filled from a neighbour
+    pub _pad: u32,
 }
 
 /// Indirect dispatch arguments; two alternate by level (see types.wgsl).
@@ -135,7 +155,7 @@ pub struct PassInfoGpu {
     pub _pad: [u32; 3],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameGpu>() == 144);
+const _: () = assert!(std::mem::size_of::<FrameGpu>() == 160);
 const _: () = assert!(std::mem::size_of::<SphereGpu>() == 32);
 const _: () = assert!(std::mem::size_of::<PlaneGpu>() == 80);
 const _: () = assert!(std::mem::size_of::<MaterialGpu>() == 64);

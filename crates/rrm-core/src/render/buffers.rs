@@ -6,10 +6,13 @@ use crate::gpu::types::{ControlGpu, DispatchArgsGpu, FrameGpu, PassInfoGpu, RayG
 use crate::gpu::Gpu;
 use wgpu::util::DeviceExt;
 
-/// A persistent image: display-ready RGBA8 and the frame each pixel was last traced.
+/// A persistent image: display-ready RGBA8, the frame each pixel was last traced, and with
+/// reprojection what each pixel shows (shaders/common/surface.wgsl).
 pub struct Target {
     pub pixels: wgpu::Buffer,
     pub last: wgpu::Buffer,
+    /// 16 bytes per pixel with reprojection, a placeholder without.
+    pub surface: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -17,6 +20,9 @@ pub use crate::gpu::types::NEVER;
 
 /// Dynamic-offset stride of the per-level PassInfo uniforms.
 pub const PASS_STRIDE: u64 = 256;
+
+/// Bytes of a target's surface record per pixel.
+pub const SURFACE_BYTES: u64 = 16;
 
 pub fn storage_buffer(
     gpu: &Gpu,
@@ -40,13 +46,17 @@ pub fn storage_buffer(
     }))
 }
 
+/// What a target's bind group holds besides its own buffers.
+pub struct Shared<'a> {
+    pub layout: &'a wgpu::BindGroupLayout,
+    pub accum: &'a wgpu::Buffer,
+    /// The hole list of reprojection, or a placeholder.
+    pub holes: &'a wgpu::Buffer,
+}
+
 impl Target {
-    pub fn new(
-        gpu: &Gpu,
-        layout: &wgpu::BindGroupLayout,
-        pixels_n: u64,
-        accum: &wgpu::Buffer,
-    ) -> Result<Target> {
+    /// A target without reprojection's surface record (`with_surface` adds it).
+    pub fn new(gpu: &Gpu, shared: &Shared, pixels_n: u64) -> Result<Target> {
         let pixels = storage_buffer(
             gpu,
             "pixels",
@@ -61,30 +71,49 @@ impl Target {
                 contents: &vec![0xFF; (pixels_n * 4) as usize],
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             });
-        let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("targets"),
-            layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: pixels.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: last.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: accum.as_entire_binding(),
-                },
-            ],
-        });
+        let surface = storage_buffer(gpu, "surface", SURFACE_BYTES, wgpu::BufferUsages::empty())?;
+        let bind_group = bind(gpu, shared, &pixels, &last, &surface);
         Ok(Target {
             pixels,
             last,
+            surface,
             bind_group,
         })
     }
+
+    /// Gives the target its surface record (all SURF_NONE) and binds `shared`'s hole list.
+    pub fn with_surface(&mut self, gpu: &Gpu, shared: &Shared, pixels_n: u64) -> Result<()> {
+        self.surface = storage_buffer(
+            gpu,
+            "surface",
+            pixels_n * SURFACE_BYTES,
+            wgpu::BufferUsages::COPY_DST,
+        )?;
+        self.bind_group = bind(gpu, shared, &self.pixels, &self.last, &self.surface);
+        Ok(())
+    }
+}
+
+fn bind(
+    gpu: &Gpu,
+    shared: &Shared,
+    pixels: &wgpu::Buffer,
+    last: &wgpu::Buffer,
+    surface: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    let entries: Vec<_> = [pixels, last, shared.accum, surface, shared.holes]
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("targets"),
+        layout: shared.layout,
+        entries: &entries,
+    })
 }
 
 /// What one kind of frame draws into: its frame uniform, the globals bind group over it and the
@@ -100,10 +129,10 @@ impl Bundle {
     pub fn new(
         gpu: &Gpu,
         label: &str,
-        layouts: (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
+        globals: &wgpu::BindGroupLayout,
         scene: &wgpu::Buffer,
+        shared: &Shared,
         pixels_n: u64,
-        accum: &wgpu::Buffer,
     ) -> Result<Bundle> {
         let frame = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
@@ -113,7 +142,7 @@ impl Bundle {
         });
         let globals = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("globals"),
-            layout: layouts.0,
+            layout: globals,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -125,7 +154,7 @@ impl Bundle {
                 },
             ],
         });
-        let target = Target::new(gpu, layouts.1, pixels_n, accum)?;
+        let target = Target::new(gpu, shared, pixels_n)?;
         Ok(Bundle {
             frame,
             globals,
@@ -137,6 +166,8 @@ impl Bundle {
 /// Scratch shared by every frame: nothing in it survives from one frame to the next.
 pub struct Scratch {
     pub accum: wgpu::Buffer,
+    /// What a target binds as its hole list until reprojection makes the real one.
+    pub no_holes: wgpu::Buffer,
     pub control: wgpu::Buffer,
     /// Level d is dispatched from `args[d % 2]` and counts level d + 1 into the other one.
     pub args: [wgpu::Buffer; 2],
@@ -253,6 +284,7 @@ impl Scratch {
             group(&queues[0], &queues[1], &args[0]),
         ];
         Ok(Scratch {
+            no_holes: storage_buffer(gpu, "no holes", 4, wgpu::BufferUsages::empty())?,
             accum,
             control,
             args,

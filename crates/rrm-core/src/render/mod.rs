@@ -7,6 +7,7 @@ mod buffers;
 mod pack;
 mod passes;
 mod pipelines;
+mod reproject;
 mod timing;
 
 use crate::bvh::cache::{self, CacheOutcome};
@@ -15,11 +16,11 @@ use crate::error::{check_finite, invalid, Result};
 use crate::gaze::{Feed, Followed, Follower};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
-use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS};
+use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS, REPROJECT_SPAN, WG};
 use crate::gpu::Gpu;
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
 use crate::schedule::{FramePlan, Schedule, ScheduleConfig};
-use buffers::{readback_buffer, Bundle, Scratch, PASS_STRIDE};
+use buffers::{readback_buffer, Bundle, Scratch, Shared, Target, PASS_STRIDE};
 use bytemuck::Zeroable;
 use std::sync::Arc;
 use std::time::Instant;
@@ -40,6 +41,11 @@ pub struct FrameStats {
     /// Rays traced by secondary level 1, 2, ... (counted on the GPU).
     pub secondary_rays: Vec<u64>,
     pub dropped_rays: u64,
+    /// Pixels reprojection left empty (disocclusions, the screen edge), traced this frame;
+    /// included in `primary_rays`.
+    pub holes: u64,
+    /// Gaps reprojection filled from a neighbour instead (shaders/reproject_gather.wgsl).
+    pub filled: u64,
     /// GPU time of each pass, from timestamp queries; empty where the adapter has none.
     pub gpu_ms: Vec<(String, f64)>,
     /// CPU time to schedule, encode and submit the frame.
@@ -109,6 +115,10 @@ pub struct Renderer {
     stats_pending: Option<Pending>,
     /// The attached gaze source: `step()` takes its newest sample just before encoding.
     follower: Option<Follower>,
+    /// Reprojection's buffers and second target, made when it is first turned on.
+    reprojection: Option<reproject::Reprojection>,
+    /// Whether the newest RRM frame is in `reprojection.alt` rather than `rrm.target`.
+    flipped: bool,
 }
 
 /// What `stats()` needs of the last frame to read its counters and name its passes.
@@ -121,6 +131,8 @@ struct Pending {
 /// A frame whose uniforms are written: what encoding and the stats need of it.
 struct Uploaded {
     full: bool,
+    /// An RRM frame with reprojection: it reads the newest target and writes the other.
+    reprojecting: bool,
     schedule: Schedule,
     plan: FramePlan,
     followed: Option<Followed>,
@@ -234,8 +246,19 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let layouts = (&pipelines.globals, &pipelines.targets);
-        let rrm = Bundle::new(&gpu, "frame", layouts, &scene_buf, pixels_n, &scratch.accum)?;
+        let shared = Shared {
+            layout: &pipelines.targets,
+            accum: &scratch.accum,
+            holes: &scratch.no_holes,
+        };
+        let rrm = Bundle::new(
+            &gpu,
+            "frame",
+            &pipelines.globals,
+            &scene_buf,
+            &shared,
+            pixels_n,
+        )?;
         let staging = readback_buffer(&gpu, "image readback", pixels_n * 4);
         let control_readback = readback_buffer(
             &gpu,
@@ -247,8 +270,8 @@ impl Renderer {
         let depth = features.max_depth;
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
-            passes: frame_passes(depth, schedule.config.mode).into(),
-            full_passes: frame_passes(depth, ScheduleConfig::full((1, 1)).mode).into(),
+            passes: frame_passes(depth, schedule.config.mode, false).into(),
+            full_passes: frame_passes(depth, ScheduleConfig::full((1, 1)).mode, false).into(),
             gpu,
             mesh,
             bvh_info,
@@ -270,6 +293,8 @@ impl Renderer {
             stats: FrameStats::default(),
             stats_pending: None,
             follower: None,
+            reprojection: None,
+            flipped: false,
         })
     }
 
@@ -308,17 +333,75 @@ impl Renderer {
     }
 
     /// Replaces the schedule; takes effect at the next frame. Nothing on the GPU is rebuilt
-    /// (the baseline's upsample pass is compiled the first time it is chosen).
+    /// (the baseline's upsample pass and reprojection are made the first time they are chosen).
     pub fn configure(&mut self, config: ScheduleConfig) -> Result<()> {
         let schedule = Schedule::new(self.width, self.height, config)?;
-        let passes = frame_passes(self.features.max_depth, schedule.config.mode);
+        let reproject = schedule.config.reproject;
+        if reproject {
+            let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+            reproject::unit_workgroups(&schedule, max)?;
+        }
+        let passes = frame_passes(self.features.max_depth, schedule.config.mode, reproject);
         for p in &passes {
             self.pipelines.prepare(&self.gpu.device, p.pass)?;
         }
+        if reproject && self.reprojection.is_none() {
+            let shared = Shared {
+                layout: &self.pipelines.targets,
+                accum: &self.scratch.accum,
+                holes: &self.scratch.no_holes,
+            };
+            let n = u64::from(self.width) * u64::from(self.height);
+            let r = reproject::Reprojection::new(
+                &self.gpu,
+                &self.pipelines.reproject,
+                &shared,
+                &mut self.rrm.target,
+                n,
+            )?;
+            self.reprojection = Some(r);
+        }
         self.gpu.take_error()?;
+        if reproject && !self.schedule.config.reproject {
+            self.forget_surfaces();
+        }
         self.schedule = schedule;
         self.passes = passes.into();
         Ok(())
+    }
+
+    /// Clears both targets' surface records: while reprojection was off nothing kept them, so
+    /// its first frame traces every pixel it does not schedule (nothing lands anywhere).
+    fn forget_surfaces(&self) {
+        let Some(r) = &self.reprojection else {
+            return;
+        };
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("forget surfaces"),
+            });
+        enc.clear_buffer(&self.rrm.target.surface, 0, None);
+        enc.clear_buffer(&r.alt.surface, 0, None);
+        self.gpu.queue.submit([enc.finish()]);
+    }
+
+    /// The target a frame writes: `render_full()`'s own, the newest RRM one, or for a
+    /// reprojecting frame the other one.
+    fn written(&self, full: bool, reprojecting: bool) -> &Target {
+        if full {
+            return &self.bundle(true).target;
+        }
+        match (&self.reprojection, self.flipped ^ reprojecting) {
+            (Some(r), true) => &r.alt,
+            _ => &self.rrm.target,
+        }
+    }
+
+    /// The target holding the newest RRM frame.
+    fn newest(&self) -> &Target {
+        self.written(false, false)
     }
 
     /// The passes `step()` runs for the current configuration, in order.
@@ -349,8 +432,10 @@ impl Renderer {
 
     /// The persistent RGBA8 pixels and last-refresh frames of `step()`, one u32 per pixel in
     /// rows, for a window that draws them where they are (storage, read-only).
+    /// With reprojection frames alternate between two targets: ask again after each frame.
     pub fn display_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
-        (&self.rrm.target.pixels, &self.rrm.target.last)
+        let t = self.newest();
+        (&t.pixels, &t.last)
     }
 
     /// The device the renderer runs on.
@@ -404,25 +489,41 @@ impl Renderer {
         let plan = schedule.plan(self.gaze, self.frame);
         if full && self.full.is_none() {
             let n = u64::from(self.width) * u64::from(self.height);
-            let layouts = (&self.pipelines.globals, &self.pipelines.targets);
+            let shared = Shared {
+                layout: &self.pipelines.targets,
+                accum: &self.scratch.accum,
+                holes: &self.scratch.no_holes,
+            };
             let b = Bundle::new(
                 &self.gpu,
                 "full frame",
-                layouts,
+                &self.pipelines.globals,
                 &self.scene_buf,
+                &shared,
                 n,
-                &self.scratch.accum,
             )?;
             self.full = Some(b);
         }
+        let q = &self.gpu.queue;
+        let reprojecting = !full && schedule.config.reproject;
+        // The holes' units follow the scheduled ones in the primary dispatch, from this index.
+        let hole_base = match (&self.reprojection, reprojecting) {
+            (Some(r), true) => {
+                let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+                let x = reproject::unit_workgroups(&schedule, max)?;
+                q.write_buffer(&r.args, 0, bytemuck::bytes_of(&[x, 1, 1, 0]));
+                x * WG
+            }
+            _ => 0,
+        };
         let fu = frame_gpu(
             &self.scene.camera,
             &schedule,
             &plan,
             self.frame,
             self.scratch.queue_capacity,
+            hole_base,
         );
-        let q = &self.gpu.queue;
         q.write_buffer(&self.bundle(full).frame, 0, bytemuck::bytes_of(&fu));
         q.write_buffer(
             &self.scratch.control,
@@ -434,6 +535,7 @@ impl Renderer {
         }
         Ok(Uploaded {
             full,
+            reprojecting,
             schedule,
             plan,
             followed,
@@ -450,6 +552,7 @@ impl Renderer {
     /// Records the frame's passes, walking its pass list, then the copies for readback.
     fn encode(&self, frame: &Uploaded, readback: bool) -> Result<wgpu::CommandBuffer> {
         let bundle = self.bundle(frame.full);
+        let target = self.written(frame.full, frame.reprojecting);
         let passes = if frame.full {
             &self.full_passes
         } else {
@@ -460,12 +563,17 @@ impl Renderer {
         let units = dispatch::for_invocations(s.invocations(), max)?;
         let (cx, cy) = s.degraded_cells();
         let cells = dispatch::for_invocations(u64::from(cx) * u64::from(cy), max)?;
+        let pixels = u64::from(self.width) * u64::from(self.height);
+        let spans = dispatch::for_invocations(pixels.div_ceil(u64::from(REPROJECT_SPAN)), max)?;
         let mut enc = self
             .gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
+        if let Some(r) = self.reprojection.as_ref().filter(|_| frame.reprojecting) {
+            enc.clear_buffer(&r.landing, 0, None);
+        }
         for (slot, spec) in passes.iter().enumerate() {
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(&spec.label),
@@ -473,18 +581,27 @@ impl Renderer {
             });
             p.set_pipeline(self.pipelines.get(spec.pass));
             p.set_bind_group(0, &bundle.globals, &[]);
-            p.set_bind_group(1, &bundle.target.bind_group, &[]);
+            p.set_bind_group(1, &target.bind_group, &[]);
             let parity = (spec.level % 2) as usize;
             let offset = (u64::from(spec.level) * PASS_STRIDE) as u32;
             p.set_bind_group(2, &self.scratch.queue_groups[parity], &[offset]);
-            p.set_bind_group(3, &self.mesh.bind_group, &[]);
-            match spec.dispatch {
-                Dispatch::Units => p.dispatch_workgroups(units.0, units.1, 1),
-                Dispatch::Cells => p.dispatch_workgroups(cells.0, cells.1, 1),
-                Dispatch::Indirect => p.dispatch_workgroups_indirect(
+            let reprojection = self.reprojection.as_ref().filter(|_| frame.reprojecting);
+            match (reprojection, spec.pass.reprojects()) {
+                (Some(r), true) => p.set_bind_group(3, &r.groups[usize::from(self.flipped)], &[]),
+                _ => p.set_bind_group(3, &self.mesh.bind_group, &[]),
+            }
+            match (spec.dispatch, reprojection) {
+                (Dispatch::Units, _) => p.dispatch_workgroups(units.0, units.1, 1),
+                (Dispatch::Cells, _) => p.dispatch_workgroups(cells.0, cells.1, 1),
+                (Dispatch::Spans, _) => p.dispatch_workgroups(spans.0, spans.1, 1),
+                (Dispatch::Indirect, _) => p.dispatch_workgroups_indirect(
                     &self.scratch.args[parity],
                     DispatchArgsGpu::offset(spec.level),
                 ),
+                (Dispatch::UnitsAndHoles, Some(r)) => p.dispatch_workgroups_indirect(&r.args, 0),
+                (Dispatch::UnitsAndHoles, None) => {
+                    unreachable!("a frame's pass list takes holes only while it reprojects")
+                }
             }
         }
         if let Some(t) = &self.timer {
@@ -500,7 +617,7 @@ impl Renderer {
         );
         if readback {
             let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-            enc.copy_buffer_to_buffer(&bundle.target.pixels, 0, &self.staging, 0, bytes);
+            enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
         }
         Ok(enc.finish())
     }
@@ -515,6 +632,7 @@ impl Renderer {
     ) -> Result<Option<Vec<u8>>> {
         self.gpu.queue.submit([commands]);
         let cpu_ms = t0.elapsed().as_secs_f64() * 1e3;
+        self.flipped ^= frame.reprojecting;
         self.gpu.wait()?;
         self.stats = FrameStats {
             kind: if frame.full { "full" } else { "rrm" },
@@ -575,7 +693,7 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("last_refresh"),
             });
-        enc.copy_buffer_to_buffer(&self.rrm.target.last, 0, &self.staging, 0, bytes);
+        enc.copy_buffer_to_buffer(&self.newest().last, 0, &self.staging, 0, bytes);
         self.gpu.queue.submit([enc.finish()]);
         Ok(bytemuck::pod_collect_to_vec(
             &self.gpu.read_buffer(&self.staging, bytes)?,
@@ -592,10 +710,12 @@ impl Renderer {
     pub fn stats(&mut self) -> Result<FrameStats> {
         self.gpu.alive()?;
         if let Some(p) = self.stats_pending.take() {
-            self.stats.primary_rays = p.schedule.traced_pixels(&p.plan);
             let size = std::mem::size_of::<ControlGpu>() as u64;
             let c: ControlGpu =
                 bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
+            self.stats.holes = u64::from(c.holes);
+            self.stats.filled = u64::from(c.filled);
+            self.stats.primary_rays = p.schedule.traced_pixels(&p.plan) + self.stats.holes;
             let depth = self.features.max_depth as usize;
             // count[] is what each level tried to queue; past the capacity rays were dropped.
             let cap = self.scratch.queue_capacity;

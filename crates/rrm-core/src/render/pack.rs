@@ -38,13 +38,15 @@ pub fn scene_gpu(s: &Scene) -> SceneGpu {
     g
 }
 
-/// The frame uniform for `plan` of `schedule` at frame index `frame`, seen by `camera`.
+/// The frame uniform for `plan` of `schedule` at frame index `frame`, seen by `camera`; with
+/// reprojection the primary dispatch's holes start at invocation `hole_base`.
 pub fn frame_gpu(
     camera: &Camera,
     schedule: &Schedule,
     plan: &FramePlan,
     frame: u64,
     queue_capacity: u32,
+    hole_base: u32,
 ) -> FrameGpu {
     let (width, height) = (schedule.width, schedule.height);
     let ip = camera.image_plane(width, height);
@@ -68,5 +70,8 @@ pub fn frame_gpu(
         queue_capacity,
         mode: c.mode.gpu(),
         upsample: c.upsample.gpu(),
+        reproject: u32::from(c.reproject),
+        hole_base,
+        _pad: [0; 2],
     }
 }

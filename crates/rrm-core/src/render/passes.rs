@@ -14,6 +14,10 @@ pub enum Dispatch {
     Cells,
     /// Sized on the GPU by the previous level, which counted the rays it queued.
     Indirect,
+    /// One invocation per REPROJECT_SPAN pixels of the whole image.
+    Spans,
+    /// The scheduled units, then the holes reprojection left: sized on the GPU by the gather.
+    UnitsAndHoles,
 }
 
 /// One pass of a frame.
@@ -27,31 +31,57 @@ pub struct PassSpec {
     pub level: u32,
 }
 
-/// The passes of one frame, in order; a pass's timestamp slot is its index.
-pub fn frame_passes(depth: u32, mode: Mode) -> Vec<PassSpec> {
-    let spec = |label: String, pass, dispatch, level| PassSpec {
-        label,
+/// The passes of one frame, in order; a pass's timestamp slot is its index. With `reproject`
+/// the stale pixels move first and the primary and resolve passes also take the holes.
+pub fn frame_passes(depth: u32, mode: Mode, reproject: bool) -> Vec<PassSpec> {
+    let spec = |label: &str, pass, dispatch, level| PassSpec {
+        label: label.into(),
         pass,
         dispatch,
         level,
     };
-    let mut v = vec![spec("primary".into(), Pass::Primary, Dispatch::Units, 0)];
+    let mut v = Vec::new();
+    let units = if reproject {
+        v.push(spec(
+            "reproject_depth",
+            Pass::ReprojectDepth,
+            Dispatch::Spans,
+            0,
+        ));
+        v.push(spec(
+            "reproject_claim",
+            Pass::ReprojectClaim,
+            Dispatch::Spans,
+            0,
+        ));
+        v.push(spec(
+            "reproject_gather",
+            Pass::ReprojectGather,
+            Dispatch::Spans,
+            0,
+        ));
+        Dispatch::UnitsAndHoles
+    } else {
+        Dispatch::Units
+    };
+    v.push(spec("primary", Pass::Primary, units, 0));
     if depth > 0 {
         for level in 1..=depth {
             let label = format!("secondary{level}");
-            v.push(spec(label, Pass::Secondary, Dispatch::Indirect, level));
+            v.push(spec(&label, Pass::Secondary, Dispatch::Indirect, level));
         }
-        v.push(spec("resolve".into(), Pass::Resolve, Dispatch::Units, 0));
+        v.push(spec("resolve", Pass::Resolve, units, 0));
     }
     if mode == Mode::Degraded {
-        v.push(spec("upsample".into(), Pass::Upsample, Dispatch::Cells, 0));
+        v.push(spec("upsample", Pass::Upsample, Dispatch::Cells, 0));
     }
     v
 }
 
 /// The most passes a frame of a `depth` scene has (the timestamp slots it needs).
 pub fn max_passes(depth: u32) -> u32 {
-    frame_passes(depth, Mode::Degraded).len() as u32
+    let n = |m, r| frame_passes(depth, m, r).len() as u32;
+    n(Mode::Degraded, false).max(n(Mode::Rrm, true))
 }
 
 #[cfg(test)]
@@ -60,16 +90,36 @@ mod tests {
 
     #[test]
     fn a_frame_is_primary_levels_resolve_and_the_baseline_upsample() {
-        let names =
-            |d, m| -> Vec<String> { frame_passes(d, m).into_iter().map(|p| p.label).collect() };
-        assert_eq!(names(0, Mode::Rrm), ["primary"]);
+        let names = |d, m, r| -> Vec<String> {
+            frame_passes(d, m, r).into_iter().map(|p| p.label).collect()
+        };
+        assert_eq!(names(0, Mode::Rrm, false), ["primary"]);
         assert_eq!(
-            names(2, Mode::Rrm),
+            names(2, Mode::Rrm, false),
             ["primary", "secondary1", "secondary2", "resolve"]
         );
-        assert_eq!(names(0, Mode::Degraded), ["primary", "upsample"]);
-        assert_eq!(max_passes(3), 6);
-        let levels: Vec<u32> = frame_passes(3, Mode::Rrm).iter().map(|p| p.level).collect();
+        assert_eq!(names(0, Mode::Degraded, false), ["primary", "upsample"]);
+        assert_eq!(
+            names(1, Mode::Rrm, true),
+            [
+                "reproject_depth",
+                "reproject_claim",
+                "reproject_gather",
+                "primary",
+                "secondary1",
+                "resolve"
+            ]
+        );
+        assert_eq!(max_passes(3), 8);
+        let levels: Vec<u32> = frame_passes(3, Mode::Rrm, false)
+            .iter()
+            .map(|p| p.level)
+            .collect();
         assert_eq!(levels, [0, 1, 2, 3, 0]);
+        let holes = frame_passes(2, Mode::Rrm, true);
+        assert!(holes
+            .iter()
+            .filter(|p| matches!(p.pass, Pass::Primary | Pass::Resolve))
+            .all(|p| p.dispatch == Dispatch::UnitsAndHoles));
     }
 }

@@ -4,23 +4,28 @@
 use crate::error::Result;
 use crate::gpu::mesh::MeshChunks;
 use crate::gpu::pipelines::{
-    b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, uniform,
+    b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, storage_rw, uniform,
 };
 use crate::gpu::shaders::Pass;
 use crate::scene::Features;
 
 /// The override constants for a scene's features and its mesh's split.
 pub fn constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
-    let mut c = vec![
+    let mut c = scene_constants(f);
+    c.extend(mesh_constants(f.mesh, chunks));
+    c
+}
+
+/// Those of types.wgsl alone: what the reprojection passes, which include no mesh code, take.
+fn scene_constants(f: &Features) -> Vec<(&'static str, f64)> {
+    vec![
         ("MAX_DEPTH", f64::from(f.max_depth)),
         ("NUM_SPHERES", f64::from(f.num_spheres)),
         ("NUM_PLANES", f64::from(f.num_planes)),
         ("HAS_REFLECTION", b(f.has_reflection)),
         ("HAS_REFRACTION", b(f.has_refraction)),
         ("SHADOWS", b(f.shadows)),
-    ];
-    c.extend(mesh_constants(f.mesh, chunks));
-    c
+    ]
 }
 
 pub struct Pipelines {
@@ -28,8 +33,12 @@ pub struct Pipelines {
     pub targets: wgpu::BindGroupLayout,
     pub queues: wgpu::BindGroupLayout,
     pub mesh: wgpu::BindGroupLayout,
+    /// Group 3 of the reprojection passes: the last frame's target, landing and hole arguments.
+    pub reproject: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
+    reproject_layout: wgpu::PipelineLayout,
     consts: Vec<(&'static str, f64)>,
+    scene_consts: Vec<(&'static str, f64)>,
     hardware: bool,
     primary: wgpu::ComputePipeline,
     /// None when the scene has depth 0: no secondary code is even compiled.
@@ -38,6 +47,8 @@ pub struct Pipelines {
     /// The spatial-degradation baseline's pass, built on the first degraded frame, so RRM
     /// renderers never compile it.
     upsample: Option<wgpu::ComputePipeline>,
+    /// Reprojection's three passes, built when it is first turned on.
+    reprojection: Option<[wgpu::ComputePipeline; 3]>,
 }
 
 impl Pipelines {
@@ -58,6 +69,8 @@ impl Pipelines {
                 entry(0, storage()),
                 entry(1, storage()),
                 entry(2, storage()),
+                entry(3, storage()),
+                entry(4, storage()),
             ],
         );
         let queues = layout(
@@ -78,6 +91,26 @@ impl Pipelines {
             bind_group_layouts: &[Some(&globals), Some(&targets), Some(&queues), Some(&mesh)],
             immediate_size: 0,
         });
+        let reproject = layout(
+            "reproject",
+            &[
+                entry(0, storage_rw(true)),
+                entry(1, storage_rw(true)),
+                entry(2, storage_rw(true)),
+                entry(3, storage()),
+                entry(4, storage()),
+            ],
+        );
+        let reproject_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rrm reprojection"),
+            bind_group_layouts: &[
+                Some(&globals),
+                Some(&targets),
+                Some(&queues),
+                Some(&reproject),
+            ],
+            immediate_size: 0,
+        });
         let consts = constants(features, chunks);
         let make = |pass| compute_pipeline(device, pass, &pl, &consts, hardware);
         let deep = features.max_depth > 0;
@@ -86,21 +119,35 @@ impl Pipelines {
             secondary: deep.then(|| make(Pass::Secondary)).transpose()?,
             resolve: deep.then(|| make(Pass::Resolve)).transpose()?,
             upsample: None,
+            reprojection: None,
             globals,
             targets,
             queues,
             mesh,
+            reproject,
             layout: pl,
+            reproject_layout,
             consts,
+            scene_consts: scene_constants(features),
             hardware,
         })
     }
 
-    /// Builds the pipeline of `pass` now if it is built on demand (the upsample pass).
+    /// Builds the pipeline of `pass` now if it is built on demand (the upsample and the
+    /// reprojection passes).
     pub fn prepare(&mut self, device: &wgpu::Device, pass: Pass) -> Result<()> {
         if pass == Pass::Upsample && self.upsample.is_none() {
             let p = compute_pipeline(device, pass, &self.layout, &self.consts, self.hardware)?;
             self.upsample = Some(p);
+        }
+        if pass.reprojects() && self.reprojection.is_none() {
+            let (l, c) = (&self.reproject_layout, &self.scene_consts);
+            let make = |p| compute_pipeline(device, p, l, c, false);
+            self.reprojection = Some([
+                make(Pass::ReprojectDepth)?,
+                make(Pass::ReprojectClaim)?,
+                make(Pass::ReprojectGather)?,
+            ]);
         }
         Ok(())
     }
@@ -112,6 +159,9 @@ impl Pipelines {
             Pass::Secondary => self.secondary.as_ref(),
             Pass::Resolve => self.resolve.as_ref(),
             Pass::Upsample => self.upsample.as_ref(),
+            Pass::ReprojectDepth => self.reprojection.as_ref().map(|r| &r[0]),
+            Pass::ReprojectClaim => self.reprojection.as_ref().map(|r| &r[1]),
+            Pass::ReprojectGather => self.reprojection.as_ref().map(|r| &r[2]),
             Pass::Trace => None,
         };
         p.expect("the pass list only names pipelines that were built")

@@ -159,6 +159,9 @@ pub struct ScheduleConfig {
     /// RRM, or the spatial-degradation baseline with the same ray budget (degraded.rs).
     pub mode: Mode,
     pub upsample: Upsample,
+    /// Move the stale pixels to where their surface is now, and trace the pixels nothing lands
+    /// on (RRM only: the baseline keeps no stale pixels).
+    pub reproject: bool,
 }
 
 impl Default for ScheduleConfig {
@@ -171,6 +174,7 @@ impl Default for ScheduleConfig {
             display: Display::default(),
             mode: Mode::Rrm,
             upsample: Upsample::Nearest,
+            reproject: false,
         }
     }
 }
@@ -186,6 +190,7 @@ impl ScheduleConfig {
             display: Display::default(),
             mode: Mode::Rrm,
             upsample: Upsample::Nearest,
+            reproject: false,
         }
     }
 }
@@ -250,6 +255,11 @@ impl Schedule {
             )));
         }
         config.display.validate()?;
+        if config.reproject && config.mode != Mode::Rrm {
+            return Err(invalid(
+                "reproject applies to mode 'rrm': the degraded baseline keeps no stale pixels",
+            ));
+        }
         let cells = config.order.cells(gw, gh)?;
         let blocks = (width.div_ceil(bw), height.div_ceil(bh));
         let groups = (blocks.0.div_ceil(gw), blocks.1.div_ceil(gh));

@@ -1,0 +1,102 @@
+//! Reprojection's GPU state (shaders/reproject_*.wgsl), made the first time it is turned on: a
+//! second persistent target, so a reprojecting frame reads the newest one and writes the other
+//! (a gather cannot move pixels in place); the scatter's landing buffer; the hole list; and the
+//! indirect arguments of the primary and resolve passes, which the gather grows by the holes.
+
+use super::buffers::{storage_buffer, Shared, Target};
+use crate::error::Result;
+use crate::gpu::dispatch;
+use crate::gpu::types::{SPREAD, WG};
+use crate::gpu::Gpu;
+use crate::schedule::Schedule;
+
+pub struct Reprojection {
+    /// The second target.
+    pub alt: Target,
+    /// The primary and resolve passes' workgroups [x, 1, 1].
+    pub args: wgpu::Buffer,
+    /// Group 3 of the reprojection passes: `[0]` reads the bundle's target (the frame writes
+    /// `alt`), `[1]` reads `alt`.
+    pub groups: [wgpu::BindGroup; 2],
+    // Held with the bind groups that use them.
+    /// Cleared before each reprojecting frame's scatter (0 is empty).
+    pub landing: wgpu::Buffer,
+    _holes: wgpu::Buffer,
+}
+
+impl Reprojection {
+    /// Gives `target` (the bundle's) its surface record and makes the rest.
+    pub fn new(
+        gpu: &Gpu,
+        layout: &wgpu::BindGroupLayout,
+        shared: &Shared,
+        target: &mut Target,
+        pixels_n: u64,
+    ) -> Result<Reprojection> {
+        let holes = storage_buffer(gpu, "holes", pixels_n * 4, wgpu::BufferUsages::empty())?;
+        let shared = Shared {
+            holes: &holes,
+            ..*shared
+        };
+        target.with_surface(gpu, &shared, pixels_n)?;
+        let mut alt = Target::new(gpu, &shared, pixels_n)?;
+        alt.with_surface(gpu, &shared, pixels_n)?;
+        let landing = storage_buffer(gpu, "landing", pixels_n * 8, wgpu::BufferUsages::COPY_DST)?;
+        let args = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("hole dispatch args"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::INDIRECT
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = |prev: &Target| {
+            let entries: Vec<_> = [&prev.pixels, &prev.last, &prev.surface, &landing, &args]
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("reproject"),
+                layout,
+                entries: &entries,
+            })
+        };
+        let groups = [group(target), group(&alt)];
+        Ok(Reprojection {
+            alt,
+            args,
+            groups,
+            _holes: holes,
+            landing,
+        })
+    }
+}
+
+/// The scheduled units' workgroups of a reprojecting frame, in one dispatch row (the gather
+/// adds the holes' after them): an error where the units and every pixel as a hole would not
+/// fit the device's per-dimension limit.
+pub fn unit_workgroups(s: &Schedule, max: u32) -> Result<u32> {
+    let (x, y) = dispatch::for_invocations(s.invocations(), max)?;
+    let block = u64::from(s.config.block.0 * s.config.block.1);
+    let pixels = u64::from(s.width) * u64::from(s.height);
+    let hole_units = pixels.div_ceil(block);
+    let hole_wg = hole_units
+        .div_ceil(u64::from(WG))
+        .next_multiple_of(u64::from(SPREAD));
+    if y > 1 || u64::from(x) + hole_wg > u64::from(max) {
+        return Err(crate::error::invalid(format!(
+            "reprojection at {} x {} with {} x {} blocks needs {} workgroups in one dispatch \
+             row, more than this device's {max}: use larger blocks",
+            s.width,
+            s.height,
+            s.config.block.0,
+            s.config.block.1,
+            u64::from(x) * u64::from(y) + hole_wg
+        )));
+    }
+    Ok(x)
+}

@@ -1,0 +1,118 @@
+"""What reprojection costs and what it buys: plain RRM and RRM with reprojection on two renderers
+stepping the same moving sequence (the eval's Whitted swing), frame by frame interleaved, timed
+side by side; with the reprojection passes' GPU times, the holes traced and the gaps filled,
+and each one's error against the full render of the same frame.
+
+    python -m rrm.bench_reproject [--size 1920x1080] [--depth 3] [--frames 48]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from . import scenes
+from ._core import Renderer
+from .eval.sequences import whitted_sequence
+
+# A pixel counts as wrong when a channel is off by more than this (of 255): well above the
+# sRGB rounding of equal colours, below any visible edge.
+WRONG_LEVELS = 8
+REPROJECT_PASSES = ("reproject_depth", "reproject_claim", "reproject_gather")
+
+
+def _pair(s: str) -> tuple[int, int]:
+    w, h = s.lower().split("x")
+    return int(w), int(h)
+
+
+def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:
+    seq = whitted_sequence(depth, moving_frames=10_000)  # moving all along
+    rs = {}
+    for name, rp in (("plain", False), ("reproject", True)):
+        r = Renderer(scenes.whitted(depth), width, height, device=device)
+        r.configure(reproject=rp)
+        rs[name] = r
+    n = rs["plain"].config["n"]
+    ms: dict[str, list[float]] = {k: [] for k in rs}
+    rays: dict[str, list[int]] = {k: [] for k in rs}
+    wrong: dict[str, list[float]] = {k: [] for k in rs}
+    passes: dict[str, list[float]] = {p: [] for p in REPROJECT_PASSES}
+    holes, filled = [], []
+    for i in range(n + frames):
+        measured = i >= n  # the first cycle fills both buffers
+        check = measured and (i - n) % every == every - 1
+        for name, r in rs.items():
+            seq.apply(r, i)
+            t = time.perf_counter()
+            img = r.step(readback=check)
+            dt = time.perf_counter() - t
+            if not measured:
+                continue
+            s = r.stats()
+            ms[name].append(1e3 * dt)
+            rays[name].append(int(s["rays"][0]))
+            if name == "reproject":
+                holes.append(int(s["holes"]))
+                filled.append(int(s["filled"]))
+                for p, v in s["gpu_ms"].items():
+                    if p in passes:
+                        passes[p].append(v)
+            if check:
+                full = r.render_full()
+                d = np.abs(img[..., :3].astype(np.int16) - full[..., :3].astype(np.int16))
+                wrong[name].append(float((d.max(axis=2) > WRONG_LEVELS).mean()))
+        if measured and (i - n) % 12 == 0:
+            print(f"  frame {i - n + 1}/{frames}", file=sys.stderr, flush=True)
+    out = {
+        "adapter": rs["plain"].adapter,
+        "size": [width, height],
+        "depth": depth,
+        "n": n,
+        "frames": frames,
+        "plain_ms": float(np.mean(ms["plain"])),
+        "reproject_ms": float(np.mean(ms["reproject"])),
+        "plain_rays": float(np.mean(rays["plain"])),
+        "reproject_rays": float(np.mean(rays["reproject"])),
+        "holes": float(np.mean(holes)),
+        "filled": float(np.mean(filled)),
+        "pass_ms": {p: float(np.mean(v)) if v else None for p, v in passes.items()},
+        "plain_wrong": float(np.mean(wrong["plain"])),
+        "reproject_wrong": float(np.mean(wrong["reproject"])),
+    }
+    out["cost"] = out["reproject_ms"] / out["plain_ms"] - 1.0
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m rrm.bench_reproject", description=__doc__)
+    p.add_argument("--size", type=_pair, default=(1920, 1080))
+    p.add_argument("--depth", type=int, default=3)
+    p.add_argument("--frames", type=int, default=48, help="measured frames (after one cycle)")
+    p.add_argument("--every", type=int, default=12, help="compare with render_full every K")
+    p.add_argument("--device", default="auto")
+    a = p.parse_args(argv)
+    r = run(a.size[0], a.size[1], a.depth, a.frames, a.every, a.device)
+    w, h = r["size"]
+    print(f"rrm bench_reproject: whitted depth {r['depth']}, {w}x{h}, N={r['n']}, camera moving")
+    print(f"adapter: {r['adapter']}")
+    print(f"{'':>10} {'frame ms':>9} {'rays':>9} {'wrong px':>9}")
+    for k in ("plain", "reproject"):
+        print(f"{k:>10} {r[k + '_ms']:>9.2f} {r[k + '_rays']:>9.0f} {100 * r[k + '_wrong']:>8.2f}%")
+    passes = ", ".join(
+        f"{p.removeprefix('reproject_')} {v:.2f}" for p, v in r["pass_ms"].items() if v is not None
+    )
+    print(
+        f"reprojection costs {100 * r['cost']:+.1f}% of a plain frame (passes, GPU ms: "
+        f"{passes or 'no timestamps'}); holes traced {r['holes']:.0f}, gaps filled "
+        f"{r['filled']:.0f} per frame; wrong px = a channel off by > {WRONG_LEVELS} "
+        "against render_full()"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

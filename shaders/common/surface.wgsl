@@ -1,0 +1,79 @@
+// What a pixel shows, for reprojection (frame.reproject 1): the primary hit in the coordinates of
+// the object that carries it, so the point follows that object when it moves. surface[i].w holds
+// the id (SURF_* from the Rust prelude) as bits, xyz:
+//   SURF_SKY         the ray's unit direction (a point at infinity: only the camera's turn moves it)
+//   SURF_STATIC      the world point (meshes are static)
+//   SURF_SPHERE + k  (p - centre) / radius of sphere k, so it follows a move and a resize
+//   SURF_PLANE + k   p - origin of plane k
+//   SURF_NONE        nothing recorded: the pixel was never traced with reprojection on
+
+// The surface record of a primary ray from o along unit d that hit `object` at distance t, or
+// missed everything (`hit` false).
+fn surface_record(o: vec3<f32>, d: vec3<f32>, hit: bool, t: f32, object: u32) -> vec4<f32> {
+    if (!hit) {
+        return vec4<f32>(d, bitcast<f32>(SURF_SKY));
+    }
+    let p = o + t * d;
+    var local = p;
+    if (object >= SURF_PLANE) {
+        local = p - scene.planes[object - SURF_PLANE].origin.xyz;
+    } else if (object >= SURF_SPHERE) {
+        let s = scene.spheres[object - SURF_SPHERE].center_radius;
+        local = (p - s.xyz) / s.w;
+    }
+    return vec4<f32>(local, bitcast<f32>(object));
+}
+
+// Where a recorded surface is now, as seen from the current eye: w 1 for a point (xyz relative
+// to the eye), w 0 for a direction (the sky); false for no record.
+fn surface_now(r: vec4<f32>, out_v: ptr<function, vec4<f32>>) -> bool {
+    let id = bitcast<u32>(r.w);
+    if (id == SURF_NONE) {
+        return false;
+    }
+    if (id == SURF_SKY) {
+        *out_v = vec4<f32>(r.xyz, 0.0);
+        return true;
+    }
+    var p = r.xyz;
+    if (id >= SURF_PLANE) {
+        p += scene.planes[id - SURF_PLANE].origin.xyz;
+    } else if (id >= SURF_SPHERE) {
+        let s = scene.spheres[id - SURF_SPHERE].center_radius;
+        p = s.xyz + s.w * r.xyz;
+    }
+    *out_v = vec4<f32>(p - frame.eye.xyz, 1.0);
+    return true;
+}
+
+// The pixel a vector from the eye projects to through this frame's image plane, and its depth
+// (distance along the view axis in units of the image-plane distance; SKY_DEPTH for the sky).
+// The inverse of camera_ray: v = s (corner + fx du + fy dv) with du, dv orthogonal.
+fn project(v: vec4<f32>, out_px: ptr<function, vec2<u32>>, out_depth: ptr<function, f32>) -> bool {
+    let axis = cross(frame.du.xyz, frame.dv.xyz);
+    let s = dot(v.xyz, axis) / dot(frame.corner.xyz, axis);
+    // Behind the eye, or so close to its plane that the division would overflow.
+    if (!(s > 1e-6 * length(v.xyz))) {
+        return false;
+    }
+    let r = v.xyz / s - frame.corner.xyz;
+    let fx = dot(r, frame.du.xyz) / dot(frame.du.xyz, frame.du.xyz);
+    let fy = dot(r, frame.dv.xyz) / dot(frame.dv.xyz, frame.dv.xyz);
+    if (!(fx >= 0.0 && fy >= 0.0 && fx < f32(frame.size.x) && fy < f32(frame.size.y))) {
+        return false;
+    }
+    *out_px = min(vec2<u32>(u32(fx), u32(fy)), frame.size - vec2<u32>(1u));
+    *out_depth = select(SKY_DEPTH, s, v.w > 0.0);
+    return true;
+}
+
+// Whether the primary pass traces pixel p this frame anyway (RRM: the fovea and this frame's
+// block of every cycle group), so nothing needs to move there.
+fn traced_now(p: vec2<u32>) -> bool {
+    let b = vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y));
+    if (in_fovea_block(vec2<i32>(b))) {
+        return true;
+    }
+    let g = vec2<u32>(div_u(b.x, frame.group.x), div_u(b.y, frame.group.y));
+    return all(b - g * frame.group == frame.cell);
+}

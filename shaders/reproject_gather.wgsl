@@ -1,0 +1,79 @@
+// Reprojection, pass 3 of 3: every pixel this frame does not trace takes the colour, age and
+// surface of the source that claimed it. One that nothing landed on is either a gap where a
+// surface spread out (both neighbours on a line got that surface: it takes the first one's) or
+// a disocclusion or the screen edge: those join the hole list, which the primary pass traces
+// this frame.
+
+@group(3) @binding(3) var<storage, read_write> landing: array<u32>;
+
+// The source of pixel i's neighbour at a (in the image), with its depth; 0 for none.
+fn neighbour(a: vec2<i32>, out_depth: ptr<function, f32>) -> u32 {
+    if (any(a < vec2<i32>(0)) || any(a >= vec2<i32>(frame.size))) {
+        return 0u;
+    }
+    let j = pixel_index(vec2<u32>(a));
+    *out_depth = bitcast<f32>(~landing[2u * j]);
+    return landing[2u * j + 1u];
+}
+
+// The source a gap at p takes: the first of two opposite neighbours that both got a source at
+// depths within GAP_DEPTH_REL; 0 for a hole.
+fn gap_source(p: vec2<u32>) -> u32 {
+    let c = vec2<i32>(p);
+    let axes = array<vec2<i32>, 2>(vec2<i32>(1, 0), vec2<i32>(0, 1));
+    for (var k = 0u; k < 2u; k++) {
+        var da: f32;
+        var db: f32;
+        let a = neighbour(c - axes[k], &da);
+        let b = neighbour(c + axes[k], &db);
+        if (a != 0u && b != 0u && abs(da - db) <= GAP_DEPTH_REL * min(da, db)) {
+            return a;
+        }
+    }
+    return 0u;
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(workgroup_id) wid: vec3<u32>,
+        @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let first = span_start(wid, nwg, lid);
+    let n = pixel_count();
+    // Holes per SPREAD workgroups of hole units: the dispatch grows by SPREAD at a time.
+    let per_spread = SPREAD * WG * block_pixels();
+    var y = div_u(first, frame.size.x);
+    var x = first - y * frame.size.x;
+    for (var k = 0u; k < REPROJECT_SPAN; k++) {
+        let i = first + k;
+        if (i >= n) {
+            return;
+        }
+        let px = vec2<u32>(x, y);
+        x += 1u;
+        if (x == frame.size.x) {
+            x = 0u;
+            y += 1u;
+        }
+        if (traced_now(px)) {
+            continue;
+        }
+        var src = landing[2u * i + 1u];
+        if (src == 0u) {
+            src = gap_source(px);
+            if (src != 0u) {
+                atomicAdd(&control.filled, 1u);
+            }
+        }
+        if (src != 0u) {
+            pixels[i] = prev_pixels[src - 1u];
+            last_refresh[i] = prev_last[src - 1u];
+            surface[i] = prev_surface[src - 1u];
+        } else {
+            let j = atomicAdd(&control.holes, 1u);
+            holes[j] = px.x | (px.y << 16u);
+            if (j % per_spread == 0u) {
+                atomicAdd(&hole_args[0], SPREAD);
+            }
+        }
+    }
+}

@@ -1,0 +1,153 @@
+"""Reprojection (`configure(reproject=True)`): stale pixels move to where their surface is now,
+checked against `render_full()` of the same state and from what the GPU wrote (`last_refresh`)."""
+
+import numpy as np
+import pytest
+from conftest import H, W, make
+
+EYE = (0.0, 1.6, 5.5)  # the Whitted scene's own view
+TARGET = (0.0, 0.9, 0.0)
+# A sideways step of the camera, eye and target together (a pure translation): about 10 pixels
+# at the spheres, more on the near floor, at 160 x 96 (plain RRM then matches only 82%).
+STEP = 0.4
+# A reprojected pixel carries the colour of a surface point up to half a pixel (a full pixel
+# where a gap took its neighbour's) from the one the full render samples there, so it is
+# compared with the full render's 3 x 3 neighbourhood; this many levels (of 255) allow for the
+# sRGB rounding and the smooth diffuse shading across one pixel.
+NEIGHBOUR_LEVELS = 6
+
+
+def converged(depth: int, reproject: bool = True, **cfg):
+    """A renderer whose buffer equals the full render at the scene's own view."""
+    r = make(depth, reproject=reproject, **cfg)
+    for _ in range(r.config["n"] + 1):
+        r.step(readback=False)
+    return r
+
+
+def neighbour_match(img: np.ndarray, full: np.ndarray) -> np.ndarray:
+    """Per pixel: whether some pixel of full's 3 x 3 neighbourhood is within NEIGHBOUR_LEVELS."""
+    a = img[..., :3].astype(np.int16)
+    f = np.pad(full[..., :3].astype(np.int16), ((1, 1), (1, 1), (0, 0)), mode="edge")
+    best = np.full(a.shape[:2], 255, np.int16)
+    for dy in range(3):
+        for dx in range(3):
+            d = np.abs(a - f[dy : dy + H, dx : dx + W]).max(axis=2)
+            best = np.minimum(best, d)
+    return best <= NEIGHBOUR_LEVELS
+
+
+def translate(r, dx: float) -> None:
+    r.set_camera(eye=(EYE[0] + dx, *EYE[1:]), target=(TARGET[0] + dx, *TARGET[1:]))
+
+
+def test_a_camera_translation_moves_the_stale_pixels_to_the_full_render():
+    # Depth 0: no mirror or glass, whose view-dependent shading would drift (measured by
+    # python -m rrm.bench_reproject instead).
+    got = {}
+    for rp in (False, True):
+        r = converged(0, reproject=rp)
+        translate(r, STEP)
+        img = r.step()
+        frame = r.frame - 1
+        stale = r.last_refresh() != frame
+        full = r.render_full()
+        got[rp] = neighbour_match(img, full)[stale].mean()
+        if rp:
+            # Everything traced this frame, holes included, is the full render exactly.
+            fresh = ~stale
+            assert np.array_equal(img[fresh], full[fresh])
+    assert got[True] >= 0.99, f"reprojected pixels matching the full render: {got[True]:.4f}"
+    # The same check fails without reprojection: the test can tell the two apart.
+    assert got[False] < 0.9, f"plain RRM matched {got[False]:.4f}: the step is too small"
+
+
+def test_disocclusions_are_traced_in_the_same_frame():
+    r = converged(0)
+    translate(r, STEP)
+    img = r.step()
+    s = r.stats()
+    frame = r.frame - 1
+    traced = r.last_refresh() == frame
+    full = r.render_full()
+    # The camera moved right: the scene moves left on screen and the right edge shows what no
+    # pixel saw before, so it is traced now; only the sky (at infinity, so a translation does
+    # not move it) is reprojected there, and exactly.
+    edge = traced[:, -1]
+    assert edge.sum() >= H // 4, "the newly exposed screen edge was not traced"
+    assert np.array_equal(img[~edge, -1], full[~edge, -1])
+    assert s["holes"] > 0
+    # Every traced pixel is counted, holes included in the ray count.
+    assert traced.sum() == s["rays"][0]
+
+
+def test_a_moving_spheres_stale_pixels_follow_it():
+    wrong = {}
+    for rp in (False, True):
+        r = converged(0, reproject=rp)
+        before = r.render_full()
+        r.set_object("glass", center=(1.05, 0.8, 1.0))  # 0.2 to the right of its place
+        img = r.step()
+        full = r.render_full()
+        moved = np.abs(before[..., :3].astype(np.int16) - full[..., :3]).max(axis=2) > 8
+        assert moved.sum() > 100, "the sphere did not move on screen"
+        wrong[rp] = (~neighbour_match(img, full))[moved].mean()
+    # Without reprojection much of the region the sphere swept shows it where it was.
+    assert wrong[False] > 0.25, wrong
+    assert wrong[True] < 0.1 * wrong[False], wrong
+
+
+@pytest.mark.parametrize("depth", [0, 3])
+def test_a_still_scene_stays_byte_identical_to_the_full_render(depth):
+    r = make(depth, reproject=True)
+    n = r.config["n"]
+    for i in range(6):  # moving, with reflections and refraction at depth 3
+        translate(r, 0.05 * i)
+        r.set_gaze(20.0 + 20 * i, 40.0)
+        r.step(readback=False)
+    for _ in range(n):  # then still for one cycle
+        img = r.step()
+    assert np.array_equal(img, r.render_full())
+
+
+def test_reprojection_is_deterministic():
+    imgs = []
+    for _ in range(2):
+        r = converged(3)
+        for i in range(3):
+            translate(r, 0.1 * (i + 1))
+            img = r.step()
+        imgs.append(img)
+    assert np.array_equal(imgs[0], imgs[1])
+
+
+def test_turning_it_on_traces_what_nothing_recorded_and_off_keeps_rrm():
+    r = converged(0, reproject=False)
+    r.configure(reproject=True)
+    r.step(readback=False)
+    # Nothing was recorded while it was off: every pixel is traced in the first frame.
+    assert (r.last_refresh() == r.frame - 1).all()
+    r.configure(reproject=False)
+    r.step(readback=False)
+    assert r.stats()["holes"] == 0
+    r.configure(reproject=True)
+    r.step(readback=False)
+    assert (r.last_refresh() == r.frame - 1).all(), "records kept while off were trusted"
+    for _ in range(r.config["n"]):
+        img = r.step()
+    assert np.array_equal(img, r.render_full())
+
+
+def test_bad_values_raise_and_change_nothing():
+    r = make(0)
+    before = dict(r.config)
+    with pytest.raises(TypeError):
+        r.configure(reproject="yes")
+    with pytest.raises(ValueError, match="reproject applies to mode 'rrm'"):
+        r.configure(reproject=True, mode="degraded")
+    assert r.config == before
+    r.configure(reproject=True)
+    with pytest.raises(ValueError, match="reproject applies to mode 'rrm'"):
+        r.configure(mode="degraded")
+    assert r.config["reproject"] is True and r.config["mode"] == "rrm"
+    r.step(readback=False)
