@@ -38,9 +38,15 @@ bench: build
 bench-py: build
 	$(VPY) -m pytest benchmarks -q --benchmark-columns=mean,stddev,rounds
 
-# Speed against error: the report in out/eval (under 15 minutes on the 2-core lavapipe machine).
-eval: build
+# Speed against error: the report in out/eval (under 20 minutes on the 2-core lavapipe machine,
+# FovVideoVDP included). pyfvvdp (CC BY-NC 4.0, with PyTorch: some GB) is installed here only,
+# not by `make test`, whose FovVideoVDP tests skip without it.
+eval: build $(VENV)/.vdp-installed
 	$(VPY) -m rrm eval --out out/eval
+
+$(VENV)/.vdp-installed: $(VENV)/.installed
+	$(VPY) -m pip install -q "pyfvvdp>=1.2"
+	touch $@
 
 # The live view's tests run a real window on a virtual X server, driven by xdotool (openbox:
 # fullscreen and minimising are requests to a window manager).

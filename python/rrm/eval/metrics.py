@@ -8,11 +8,13 @@ averaged over masks (fovea, periphery, overall):
   image's size and can be masked; the mask mean is the mean of the map over the mask.
 - FLIP (LDR-FLIP, Andersson et al. 2020) through the `flip-evaluator` package, with the pixels per
   degree of the display geometry.
-- FovVideoVDP (Mantiuk et al. 2021) through `pyfvvdp`, only where it is installed (`fovvdp`).
+- FovVideoVDP (Mantiuk et al. 2021) through `pyfvvdp` (the optional extra rrm[vdp]), on a whole
+  sequence, foveated on the gaze of every frame, on the same display geometry (`fovvdp`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -233,29 +235,85 @@ def frame_errors(
 
 
 def fovvdp_available() -> bool:
+    """Whether `pyfvvdp` (the optional extra rrm[vdp]) can be imported."""
     try:
         import pyfvvdp  # noqa: F401
-    except Exception:
+    except ImportError:
         return False
     return True
 
 
+# FovVideoVDP's photometry: a 24-inch SDR monitor (pyfvvdp's "standard_fhd": 200 cd/m^2 peak,
+# contrast 1000:1, office light of 250 lux), the paper's kind of screen. Its geometry, which
+# sets the pixels per degree and the eccentricity of every pixel, is the eval's own (`Display`).
+FOVVDP_PHOTOMETRY = "standard_fhd"
+
+
+def fovvdp_geometry(display: Display):
+    """pyfvvdp's display geometry for `display`: its resolution, its width's field of view at its
+    viewing distance (so the width in metres and the pixels per degree are the eval's), square
+    pixels. Not a named display: that would place a smaller image in the middle of a larger
+    screen."""
+    pyfvvdp = require("pyfvvdp", "FovVideoVDP (rrm eval)")
+    w_m = display.screen_size_m[0]
+    fov_h = 2.0 * math.degrees(math.atan(w_m / (2.0 * display.viewing_distance_m)))
+    return pyfvvdp.fvvdp_display_geometry(
+        (display.width_px, display.height_px),
+        distance_m=display.viewing_distance_m,
+        fov_horizontal=fov_h,
+    )
+
+
+@functools.cache
+def _fovvdp_metric(display: Display):
+    """One foveated FovVideoVDP per display geometry (loading its tables takes a while)."""
+    pyfvvdp = require("pyfvvdp", "FovVideoVDP (rrm eval)")
+    return pyfvvdp.fvvdp(
+        display_name=FOVVDP_PHOTOMETRY,
+        display_geometry=fovvdp_geometry(display),
+        foveated=True,
+        heatmap=None,
+        quiet=True,
+    )
+
+
 def fovvdp(
-    ref_frames: np.ndarray, test_frames: np.ndarray, gaze: np.ndarray, fps: float
-) -> float | None:
-    """FovVideoVDP quality in JOD of a test video against its reference, foveated on the mean
-    gaze point ((F, 2) pixels); None where `pyfvvdp` is not installed. (F, H, W, 3|4) uint8."""
-    if not fovvdp_available():
-        return None
-    import pyfvvdp
+    ref_frames: np.ndarray,
+    test_frames: np.ndarray,
+    gaze: np.ndarray,
+    fps: float,
+    display: Display,
+) -> float:
+    """FovVideoVDP (Mantiuk et al. 2021, `pyfvvdp`) quality in JOD of a test video against its
+    reference: 10 = indistinguishable, lower = worse. Foveated, with the gaze of every frame:
+    `gaze` is (F, 2) in pixels (x right, y down, a pixel's centre at +0.5, as the renderer
+    reports it); frame f's sensitivity falls off with each pixel's eccentricity from gaze[f].
+    Frames (F, H, W, 3|4) uint8 sRGB on `display`'s geometry. Raises MissingExtra without
+    pyfvvdp (pip install 'rrm[vdp]')."""
+    require("pyfvvdp", "FovVideoVDP (rrm eval)")
     import torch
 
-    fv = pyfvvdp.fvvdp(display_name="standard_fhd", foveated=True, heatmap=None)
-    q, _ = fv.predict(
-        torch.as_tensor(np.ascontiguousarray(test_frames[..., :3])),
-        torch.as_tensor(np.ascontiguousarray(ref_frames[..., :3])),
-        dim_order="FHWC",
-        frames_per_second=fps,
-        fixation_point=torch.as_tensor(np.asarray(gaze, dtype=np.float32).mean(axis=0)),
-    )
+    a, b = np.asarray(ref_frames), np.asarray(test_frames)
+    if a.ndim != 4 or a.shape[3] not in (3, 4) or a.dtype != np.uint8:
+        raise ValueError(f"expected (F, H, W, 3|4) uint8 frames, got {a.shape} {a.dtype}")
+    if a.shape[:3] != b.shape[:3] or b.dtype != np.uint8:
+        raise ValueError(f"reference {a.shape} and test {b.shape} {b.dtype} differ")
+    f, h, w = a.shape[:3]
+    if (w, h) != (display.width_px, display.height_px):
+        raise ValueError(f"frames are {w}x{h}, the display {display.width_px}x{display.height_px}")
+    g = np.asarray(gaze, dtype=np.float64)
+    if g.shape != (f, 2) or not np.isfinite(g).all():
+        raise ValueError(f"gaze must be ({f}, 2) finite pixels, got {g.shape}")
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"frames per second must be finite and > 0, got {fps}")
+    # pyfvvdp indexes pixels from 0 and adds half a pixel to the fixation itself.
+    fix = torch.as_tensor(g - 0.5, dtype=torch.float32)
+    with torch.no_grad():
+        q, _ = _fovvdp_metric(display).predict(
+            torch.as_tensor(np.ascontiguousarray(b[..., :3])),
+            torch.as_tensor(np.ascontiguousarray(a[..., :3])),
+            dim_order="FHWC",
+            frames_per_second=float(fps),
+            fixation_point=fix,
+        )
     return float(q)
