@@ -4,6 +4,7 @@ quick report end to end through the command line."""
 import csv
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -108,7 +109,8 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     assert rrm_rows
     for row in rrm_rows:
         assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
-    assert {"N", "RRM FLIP", "nearest FLIP"} <= set(tables[0][0])
+    budgets = [t for t in tables if t and "nearest speedup" in t[0]]
+    assert len(budgets) == 2 and {"N", "RRM FLIP", "nearest FLIP"} <= set(budgets[0][0])
     pngs = [p for p in md.split("(") if p.split(")")[0].endswith(".png")]
     assert len(pngs) >= 4
     for name in (p.split(")")[0] for p in pngs):
@@ -118,12 +120,34 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     assert len(data["rows"]) == rows and data["meta"]["quick"] is True
     with open(out / "results.csv") as fh:
         assert len(list(csv.DictReader(fh))) == rows
+    # FovVideoVDP where pyfvvdp is installed (rrm[vdp]), on the configurations it picks alone.
+    vdp = metrics.fovvdp_available()
+    assert data["meta"]["fovvdp"] is vdp
+    for r in data["rows"]:
+        picked = vdp and r["fovea_deg"] == baseline.HEADLINE_FOVEA_DEG and r["order"] != "scattered"
+        if not picked:
+            assert r["moving_jod"] is None
+        elif r["n"] == 1:
+            assert r["moving_jod"] == 10.0  # exact: the full render
+        else:
+            assert 0.0 < r["moving_jod"] < 10.0, r
+    assert ("JOD" in everies[0][0]) is vdp
+    assert ("![JOD against N](jod-vs-n.png)" in md) is vdp
+    if not vdp:
+        assert "pip install 'rrm[vdp]'" in md
+
+
+def test_rrm_eval_vdp_without_pyfvvdp_names_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyfvvdp", None)  # `import pyfvvdp` fails as if missing
+    assert main(["eval", "--quick", "--vdp", "--out", str(tmp_path / "eval")]) == 2
+    err = capsys.readouterr().err
+    assert "FovVideoVDP" in err and "pip install 'rrm[vdp]'" in err
+    assert not (tmp_path / "eval").exists()  # refused before rendering
 
 
 def test_rrm_eval_is_reachable_from_the_package():
     # In a fresh interpreter: here rrm.eval is already imported, which would hide a failure.
     import subprocess
-    import sys
 
     code = "import rrm, sys; rrm.eval.run; sys.exit('rrm.eval' not in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

@@ -79,6 +79,13 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--quick", action="store_true", help="the same pipeline, tiny (CI, < 2 min)")
     e.add_argument("--gaze", default="synthetic", choices=("synthetic", "recorded"))
     e.add_argument("--device", default="auto")
+    e.add_argument(
+        "--vdp",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="FovVideoVDP (JOD) on a subset, needs pip install 'rrm[vdp]' (default: where "
+        "pyfvvdp is installed)",
+    )
 
     sub.add_parser("adapters", help="list the Vulkan adapters")
     sub.add_parser("view", help="the live view: a window driven by the mouse or an eye tracker")
@@ -178,7 +185,9 @@ def main(argv: list[str] | None = None) -> int:
             from .eval import run
 
             cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
-            run(a.out, a.quick, gaze=a.gaze, device=a.device, command=cmd)
+            if a.vdp is not None:
+                cmd += " --vdp" if a.vdp else " --no-vdp"
+            run(a.out, a.quick, gaze=a.gaze, device=a.device, vdp=a.vdp, command=cmd)
         else:
             from . import adapters
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M
 from .._extras import require
 from ..scenes import models_dir
-from .baseline import GROUPS, Config, default_configs
+from .baseline import GROUPS, RRM_FAMILY, VDP_NS, Config, default_configs, vdp_selected
 from .metrics import Display, fovvdp_available
 from .report import write_report
 from .sequences import default_sequences, gaze_per_frame, has_bunny
@@ -34,7 +34,10 @@ __all__ = ["Config", "Settings", "run"]
 class Settings:
     """What a run does. The defaults fit the 15-minute budget on the project's 2-core lavapipe
     machine: errors at 640x360 (FLIP on every 10th moving frame), speed at 1080p over a 3x2 grid
-    of foveal positions."""
+    of foveal positions. FovVideoVDP (`vdp`: None = where pyfvvdp is installed) adds about 6
+    minutes there: the configurations `baseline.vdp_selected` picks with N in `vdp_ns`, on the
+    last `vdp_frames` moving frames of each sequence (the second sequence also runs RRM at
+    every N of `vdp_ns`, for the curve of JOD against N)."""
 
     size: tuple[int, int] = (640, 360)
     screen_size_m: tuple[float, float] = DEFAULT_SCREEN_SIZE_M
@@ -48,6 +51,9 @@ class Settings:
     speed_frames: int = 2
     quick: bool = False
     configs: list[Config] = field(default_factory=default_configs)
+    vdp: bool | None = None
+    vdp_frames: int = 60
+    vdp_ns: tuple[int, ...] = VDP_NS
 
     @classmethod
     def for_quick(cls) -> Settings:
@@ -59,6 +65,7 @@ class Settings:
             speed_grid=(2, 1),
             speed_frames=2,
             quick=True,
+            vdp_frames=16,
             configs=default_configs(quick=True),
         )
 
@@ -73,16 +80,26 @@ def run(
     *,
     gaze: str = "synthetic",
     device: str = "auto",
+    vdp: bool | None = None,
     settings: Settings | None = None,
     log: Callable[[str], None] | None = _stderr,
     command: str = "rrm.eval.run",
 ) -> Path:
-    """Runs the evaluation and writes `out`/report.md with its plots; returns the report's path."""
+    """Runs the evaluation and writes `out`/report.md with its plots; returns the report's path.
+    `vdp`: FovVideoVDP on (needs pyfvvdp), off, or None: where pyfvvdp is installed (overrides
+    the settings' own when given)."""
     # Fail before minutes of rendering, not at the first metric or plot.
     require("flip_evaluator", "FLIP (rrm eval)")
     require("matplotlib", "the report's plots (rrm eval)")
     s = settings or (Settings.for_quick() if quick else Settings())
     s.gaze = gaze
+    if vdp is not None:
+        s.vdp = vdp
+    if s.vdp:
+        require("pyfvvdp", "FovVideoVDP (rrm eval)")
+    use_vdp = fovvdp_available() if s.vdp is None else s.vdp
+    vdp_window = range(max(0, s.moving_frames - s.vdp_frames), s.moving_frames)
+    vdp_s = 0.0
     say = log or (lambda m: None)
     t0 = time.perf_counter()
     display = Display(s.size[0], s.size[1], tuple(s.screen_size_m), s.viewing_distance_m)
@@ -95,7 +112,7 @@ def run(
             "sequence orbits the procedural lumpy torus instead"
         )
     for seq in seqs:
-        configs = s.configs if seq is seqs[0] else _subset(s.configs)
+        configs = s.configs if seq is seqs[0] else _subset(s.configs, s.vdp_ns if use_vdp else ())
         say(
             f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
             f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)"
@@ -124,11 +141,14 @@ def run(
         g = gaze_per_frame(gaze, s.moving_frames + max_n + s.still_tail, display, seq.fps)
         for i, c in enumerate(configs):
             t = time.perf_counter()
-            res = run_config(r, seq, c, ref, g, display, s.stride, s.still_tail)
+            window = vdp_window if use_vdp and vdp_selected(c, s.vdp_ns) else None
+            res = run_config(r, seq, c, ref, g, display, s.stride, s.still_tail, window)
             results.append(res)
+            vdp_s += res.extra.get("vdp_s", 0.0)
+            jod = f", JOD {res.jod:.2f}" if window is not None else ""
             say(
                 f"[{i + 1}/{len(configs)}] {seq.name}: {c.label}: speedup "
-                f"{sp[c].speedup:.2f}x, peripheral FLIP {res.moving_mean('flip'):.3f} "
+                f"{sp[c].speedup:.2f}x, peripheral FLIP {res.moving_mean('flip'):.3f}{jod} "
                 f"({time.perf_counter() - t:.1f} s, total {time.perf_counter() - t0:.0f} s)"
             )
     meta = {
@@ -137,7 +157,11 @@ def run(
         "adapter": adapter,
         "quick": s.quick,
         "ppd": display.pixels_per_degree,
-        "fovvdp": fovvdp_available(),
+        "fovvdp": use_vdp,
+        "vdp_window": [vdp_window.start, vdp_window.stop] if use_vdp else None,
+        "vdp_configs": sum(1 for x in results if x.jod_frames is not None),
+        "vdp_s": vdp_s,
+        "vdp_version": _version("pyfvvdp") if use_vdp else None,
         "elapsed_s": time.perf_counter() - t0,
         "command": command,
         "sequences": [q.name for q in seqs],
@@ -148,8 +172,23 @@ def run(
     return path
 
 
-def _subset(configs: list[Config]) -> list[Config]:
-    """The second sequence's configurations: 5 degrees, N in {4, 12, 48} where present."""
-    keep = [c for c in configs if c.fovea_deg == 5.0 and c.n in (4, 12, 48)]
+def _version(dist: str) -> str | None:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(dist)
+    except PackageNotFoundError:
+        return None
+
+
+def _subset(configs: list[Config], curve_ns: tuple[int, ...] = ()) -> list[Config]:
+    """The second sequence's configurations: 5 degrees, N in {4, 12, 48} where present, and RRM
+    serpentine at every N of `curve_ns` (the curve of JOD against N)."""
+    keep = [
+        c
+        for c in configs
+        if c.fovea_deg == 5.0
+        and (c.n in (4, 12, 48) or (c.family == RRM_FAMILY and c.n in curve_ns))
+    ]
     keep = [c for c in keep if c.mode == "degraded" or c.order == "serpentine"]
     return keep or configs

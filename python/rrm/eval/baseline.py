@@ -36,6 +36,11 @@ RRM_FAMILY = "RRM serpentine"
 BASELINE_FAMILIES = ("baseline nearest", "baseline blur")
 COMPARED_FAMILIES = (RRM_FAMILY, *BASELINE_FAMILIES)
 
+# FovVideoVDP (the optional extra rrm[vdp]) costs about 0.2 s per 640x360 frame on 2 CPU cores,
+# so it runs on a subset (`vdp_selected`): the headline fovea at these N, the paper's range
+# (its user study: Smith, Booth & Bailey 2014, Fig. 10).
+VDP_NS = (1, 2, 4, 6, 12, 20, 48, 132)
+
 
 @dataclass(frozen=True)
 class Config:
@@ -62,6 +67,16 @@ class Config:
     def apply(self, r: Renderer) -> None:
         kw = {"order": self.order} if self.mode == "rrm" else {"upsample": self.upsample}
         r.configure(group=self.group, fovea_deg=self.fovea_deg, mode=self.mode, block=BLOCK, **kw)
+
+
+def vdp_selected(cfg: Config, ns: tuple[int, ...] = VDP_NS) -> bool:
+    """Whether the eval computes FovVideoVDP for `cfg`: the headline fovea, N in `ns`, and not
+    one of RRM's other cycle orders (FLIP covers the order study). Decided on those three fields
+    alone, so a new kind of configuration (another mode, another option of RRM) at that fovea
+    and those N gets its JOD too."""
+    if cfg.fovea_deg != HEADLINE_FOVEA_DEG or cfg.n not in ns:
+        return False
+    return not (cfg.mode == "rrm" and cfg.order != ORDERS[0])
 
 
 def default_configs(quick: bool = False) -> list[Config]:

@@ -196,3 +196,51 @@ def snapshots(out: Path, results: list[ErrorResult], refs: dict, seq: str) -> st
     name = f"frames-{seq}.png"
     write_png(out / name, row)
     return name
+
+
+def jod_plot(out: Path, rs: list[dict], noticeable_above_n: int, noticeable_loss: float) -> str:
+    """FovVideoVDP (JOD) against N at the headline fovea, each sequence and family with a JOD,
+    beside the paper's user study (noticeable, above 5 of 10, for N larger than
+    `noticeable_above_n`)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=LINE_FIGSIZE)
+    seqs = list(dict.fromkeys(r["sequence"] for r in rs))
+    styles = ("-", "--", ":", "-.")
+    for si, seq in enumerate(seqs):
+        fams = dict.fromkeys(
+            r["family"] for r in rs if r["sequence"] == seq and r["moving_jod"] is not None
+        )
+        for fam in fams:
+            pts = sorted(
+                (r["n"], r["moving_jod"])
+                for r in rs
+                if r["sequence"] == seq
+                and r["family"] == fam
+                and r["fovea_deg"] == HEADLINE_FOVEA_DEG
+                and r["moving_jod"] is not None
+            )
+            if not pts:
+                continue
+            x, y = zip(*pts, strict=True)
+            ax.plot(
+                x,
+                y,
+                styles[si % len(styles)],
+                marker="o" if fam == RRM_FAMILY else ".",
+                lw=2 if fam == RRM_FAMILY else 1,
+                color=FAMILY_COLORS.get(fam),
+                label=f"{seq}: {fam}",
+            )
+    ax.axhline(10.0 - noticeable_loss, color="k", lw=0.8, ls=":", label="1 JOD below reference")
+    ax.axvline(
+        noticeable_above_n,
+        color="tab:green",
+        lw=1.5,
+        alpha=FRONT_ALPHA,
+        label=f"paper's study: noticeable (> 5 of 10) for N > {noticeable_above_n}",
+    )
+    ax.set_xscale("log")
+    ax.set_xlabel("N, frames per peripheral refresh (log scale)")
+    ax.set_ylabel("FovVideoVDP, JOD (10 = the full render)")
+    ax.set_title(f"Quality against N (moving frames, {HEADLINE_FOVEA_DEG:g} degree fovea)")
+    return _save(plt, fig, ax, out, "jod-vs-n.png", fontsize=SMALL_FONT)

@@ -16,11 +16,12 @@ from .baseline import (
     COMPARED_FAMILIES,
     HEADLINE_FOVEA_DEG,
     HEADLINE_N,
+    ORDERS,
     RRM_FAMILY,
     Config,
     at_equal_speedup,
 )
-from .plots import eccentricity_plot, pareto_plot, snapshots, still_plot
+from .plots import eccentricity_plot, jod_plot, pareto_plot, snapshots, still_plot
 from .speed import Speed
 from .sweep import ErrorResult
 
@@ -31,14 +32,24 @@ RATIO_DIGITS = 2
 # ray count, and the 5% margin keeps ordinary jitter of the means from flagging every run.
 EFFICIENCY_NOISE = 1.05
 FOVEA = f"{HEADLINE_FOVEA_DEG:g} degree"  # as the headings name the headline fovea
+# The paper's user study (Smith, Booth & Bailey 2014, Sec. 4 and Fig. 10): noticeability on a
+# scale of 1 to 10 rises with N, 1.13 at the default N = 12, above 5 for N larger than 20.
+PAPER_DEFAULT_N, PAPER_DEFAULT_RATING, PAPER_NOTICEABLE_ABOVE_N = 12, 1.13, 20
+# A JOD loss this large or more is read as "noticeable": 1 JOD = 75% of observers would pick the
+# reference in a side-by-side comparison (FovVideoVDP's scale; 10 JOD = the reference).
+JOD_NOTICEABLE_LOSS = 1.0
+JOD_MAX = 10.0
 
 EQUAL_BUDGET_COLUMNS = [
     "N",
     "RRM FLIP",
+    "RRM JOD",
     "RRM speedup",
     "nearest FLIP",
+    "nearest JOD",
     "nearest speedup",
     "blur FLIP",
+    "blur JOD",
     "blur speedup",
     "ideal",
 ]
@@ -61,6 +72,7 @@ EVERY_CONFIG_COLUMNS = [
     "ideal",
     "efficiency",
     "FLIP periphery",
+    "JOD",
     "FLIP fovea",
     "PSNR periphery",
     "SSIM periphery",
@@ -107,6 +119,10 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "moving_psnr_overall": res.moving_mean("psnr", "overall"),
                 "moving_ssim_periphery": res.moving_mean("ssim"),
                 "moving_ssim_overall": res.moving_mean("ssim", "overall"),
+                # FovVideoVDP (JOD) of the moving frames jod_frames = [start, stop); None where
+                # it did not run (pyfvvdp missing, or a configuration outside its subset).
+                "moving_jod": res.jod if res.jod_frames is not None else None,
+                "jod_frames": list(res.jod_frames) if res.jod_frames is not None else None,
                 "still_flip_periphery_at_n": res.still("flip", n - 1),
                 "still_psnr_periphery_at_n": res.still("psnr", n - 1),
                 "still_zero_after": za if za is not None else -1,
@@ -159,7 +175,7 @@ def _method_section(meta: dict) -> list[str]:
         "",
         "**Method.** Errors: each configuration renders the sequence at "
         f"{meta['size'][0]}x{meta['size'][1]} on a {meta['screen_size_m'][0]:.3f} x "
-        f"{meta['screen_size_m'][1]:.3f} m screen viewed from {meta['viewing_distance_m']} m "
+        f"{meta['screen_size_m'][1]:.3f} m screen viewed from {meta['viewing_distance_m']:g} m "
         f"({meta['ppd']:.1f} pixels per degree; the same field of view as 1080p on that screen, "
         "at lower pixel density, so the eval fits its time budget), after N frames of the "
         "first state so the persistent buffer is complete; every frame is compared with the full "
@@ -175,10 +191,34 @@ def _method_section(meta: dict) -> list[str]:
         "configuration, interleaved. Ideal speedup = rays of a full frame / rays of a frame. "
         "The baseline traces one ray per gw x gh pixel cell (its centre) in the periphery, the "
         "same rays as RRM with that group, then upsamples on the GPU (nearest, or blur = tent "
-        "filter). FovVideoVDP: "
-        + ("used." if meta.get("fovvdp") else "not installed (pyfvvdp), so not reported."),
+        "filter). " + _vdp_method(meta),
         "",
     ]
+
+
+def _vdp_method(meta: dict) -> str:
+    """How FovVideoVDP ran, or why it did not."""
+    if not meta.get("fovvdp"):
+        return (
+            "FovVideoVDP: not run (pyfvvdp is not installed: pip install 'rrm[vdp]'), so there "
+            "is no JOD."
+        )
+    a, b = meta["vdp_window"]
+    ns = ", ".join(str(n) for n in meta["vdp_ns"])
+    return (
+        f"FovVideoVDP (pyfvvdp {meta.get('vdp_version', '?')}, foveated, in JOD: 10 = "
+        "indistinguishable from the full render): the moving frames "
+        f"{a}-{b - 1} ({b - a} frames, {(b - a) / 60:.2f} s at 60 Hz) of each configuration "
+        "against their full renders, as one video, with the gaze the renderer used on every "
+        f"frame, on this display's geometry ({meta['size'][0]}x{meta['size'][1]}, "
+        f"{meta['screen_size_m'][0]:.3f} m wide at {meta['viewing_distance_m']:g} m) and a 24-inch "
+        "SDR monitor's photometry (pyfvvdp's standard_fhd: 200 cd/m^2, 1000:1, 250 lux). "
+        f"It costs about 0.2 s a frame at 640x360 on 2 CPU cores, so it ran on a subset: "
+        f"{HEADLINE_FOVEA_DEG:g} degree fovea, N in {{{ns}}}, every family but RRM's "
+        f"{' and '.join(ORDERS[1:])} orders, on each sequence ({meta['vdp_configs']} "
+        f"configurations, {meta['vdp_s']:.0f} s of the total); a video identical to its "
+        "reference scores 10 without running the metric."
+    )
 
 
 def _timing_notes(rs: list[dict], meta: dict) -> list[str]:
@@ -208,17 +248,18 @@ def _equal_budget_table(sub: list[dict]) -> list[str]:
         for fam in COMPARED_FAMILIES:
             r = cell.get(fam)
             line += (
-                [_f(r["moving_flip_periphery"]), _f(r["speedup"], RATIO_DIGITS)]
+                [_f(r["moving_flip_periphery"]), _jod(r), _f(r["speedup"], RATIO_DIGITS)]
                 if r
-                else ["-", "-"]
+                else ["-", "-", "-"]
             )
         r0 = cell.get(RRM_FAMILY) or next(iter(cell.values()), None)
         line.append(_f(r0["ideal"], RATIO_DIGITS) if r0 else "-")
         body.append(line)
+    header, body = _drop_jod(EQUAL_BUDGET_COLUMNS, body, _has_jod(sub))
     return [
         f"### Equal ray budget ({FOVEA} fovea)",
         "",
-        _table(EQUAL_BUDGET_COLUMNS, body),
+        _table(header, body),
         "",
     ]
 
@@ -295,6 +336,22 @@ def _figures_section(files: dict[str, str], snap: str | None) -> list[str]:
     return md
 
 
+def _jod(r: dict | None) -> str:
+    return _f(r["moving_jod"], RATIO_DIGITS) if r and r["moving_jod"] is not None else "-"
+
+
+def _has_jod(rs: list[dict]) -> bool:
+    return any(r["moving_jod"] is not None for r in rs)
+
+
+def _drop_jod(header: list[str], body: list[list[str]], keep: bool):
+    """The table without its JOD columns where FovVideoVDP did not run."""
+    if keep:
+        return header, body
+    idx = [i for i, h in enumerate(header) if "JOD" not in h]
+    return [header[i] for i in idx], [[row[i] for i in idx] for row in body]
+
+
 def _every_config_table(sub: list[dict]) -> list[str]:
     """One row per configuration, every metric."""
     body = [
@@ -307,6 +364,7 @@ def _every_config_table(sub: list[dict]) -> list[str]:
             _f(r["ideal"], RATIO_DIGITS),
             _f(r["efficiency"], RATIO_DIGITS),
             _f(r["moving_flip_periphery"]),
+            _jod(r),
             _f(r["moving_flip_fovea"]),
             _f(r["moving_psnr_periphery"], RATIO_DIGITS),
             _f(r["moving_ssim_periphery"]),
@@ -315,7 +373,8 @@ def _every_config_table(sub: list[dict]) -> list[str]:
         ]
         for r in sub
     ]
-    return ["### Every configuration", "", _table(EVERY_CONFIG_COLUMNS, body), ""]
+    header, body = _drop_jod(EVERY_CONFIG_COLUMNS, body, _has_jod(sub))
+    return ["### Every configuration", "", _table(header, body), ""]
 
 
 def _sequence_section(
@@ -343,6 +402,95 @@ def _sequence_section(
     ]
 
 
+def _jod_section(out: Path, rs: list[dict]) -> list[str]:
+    """FovVideoVDP against N for every sequence and family beside the paper's user study, and
+    whether the metric agrees with the people."""
+    if not _has_jod(rs):
+        return []
+    plot = jod_plot(out, rs, PAPER_NOTICEABLE_ABOVE_N, JOD_NOTICEABLE_LOSS)
+    seqs = list(dict.fromkeys(r["sequence"] for r in rs))
+    md = [
+        "## FovVideoVDP against N, and the paper's user study",
+        "",
+        "The paper's participants rated how noticeable RRM was on a scale of 1 (not noticeable) "
+        f"to 10: {PAPER_DEFAULT_RATING} on average at the default N = {PAPER_DEFAULT_N}, rising "
+        f"with N, and above 5 for N larger than {PAPER_NOTICEABLE_ABOVE_N} (Smith, Booth & "
+        "Bailey 2014, Fig. 10; the bunny scene, free viewing). FovVideoVDP answers a different "
+        "question on another scale (JOD: 1 JOD below the reference = 75% of observers would "
+        "pick the reference side by side); here a loss of "
+        f"{JOD_NOTICEABLE_LOSS:g} JOD or more is read as noticeable.",
+        "",
+        f"![JOD against N]({plot})",
+        "",
+    ]
+    for seq in seqs:
+        sub = [r for r in rs if r["sequence"] == seq and r["fovea_deg"] == HEADLINE_FOVEA_DEG]
+        fams = list(dict.fromkeys(r["family"] for r in sub if r["moving_jod"] is not None))
+        ns = sorted({r["n"] for r in sub if r["moving_jod"] is not None})
+        header = ["N", *(f"{f} JOD" for f in fams), f"{RRM_FAMILY} FLIP"]
+        body = []
+        for n in ns:
+            cell = {r["family"]: r for r in sub if r["n"] == n}
+            rrm = cell.get(RRM_FAMILY)
+            body.append(
+                [str(n), *(_jod(cell.get(f)) for f in fams)]
+                + [_f(rrm["moving_flip_periphery"]) if rrm else "-"]
+            )
+        md += [f"### {seq}", "", _table(header, body), ""]
+        curve = [(r["n"], r["moving_jod"]) for r in sub if r["family"] == RRM_FAMILY]
+        curve = sorted((n, j) for n, j in curve if j is not None)
+        md += [paper_verdict(curve), ""]
+    return md
+
+
+def paper_verdict(curve: list[tuple[int, float]]) -> str:
+    """Whether RRM's JOD against N, [(N, JOD)], agrees with the paper's user study: quality falls
+    as N rises, barely noticeable at N <= 12, noticeable for N > 20."""
+    if len(curve) < 2:
+        return "Too few N with a JOD to compare with the user study."
+    ns = [n for n, _ in curve]
+    jods = [j for _, j in curve]
+    steps = list(zip(jods, jods[1:], strict=False))
+    falls = sum(b < a for a, b in steps)
+    if falls == len(steps):
+        trend = "JOD falls at every step of N"
+    elif jods[-1] < jods[0]:
+        trend = f"JOD falls overall but not at every step ({falls} of {len(steps)} steps fall)"
+    else:
+        trend = "JOD does not fall with N"
+    loss = {n: JOD_MAX - j for n, j in curve}
+    low = [n for n in ns if n <= PAPER_DEFAULT_N]
+    high = [n for n in ns if n > PAPER_NOTICEABLE_ABOVE_N]
+    noticed = [n for n in ns if loss[n] >= JOD_NOTICEABLE_LOSS]
+    first = (
+        f"first N with a loss of {JOD_NOTICEABLE_LOSS:g} JOD or more: {noticed[0]}"
+        if noticed
+        else f"no N loses {JOD_NOTICEABLE_LOSS:g} JOD"
+    )
+    quiet_low = all(loss[n] < JOD_NOTICEABLE_LOSS for n in low)
+    loud_high = bool(high) and all(loss[n] >= JOD_NOTICEABLE_LOSS for n in high)
+    direction = falls == len(steps) or jods[-1] < jods[0]
+    if direction and quiet_low and loud_high:
+        verdict = "the metric agrees with the people"
+    elif direction and not quiet_low:
+        verdict = (
+            "the metric agrees on the direction but is stricter than the people: it already "
+            f"finds N <= {PAPER_DEFAULT_N} noticeable"
+        )
+    elif direction and not loud_high:
+        verdict = (
+            "the metric agrees on the direction but is more lenient than the people: it does "
+            f"not find every N > {PAPER_NOTICEABLE_ABOVE_N} noticeable"
+        )
+    else:
+        verdict = "the metric disagrees with the people"
+    losses = ", ".join(f"N = {n}: {loss[n]:.2f}" for n in ns)
+    return (
+        f"RRM serpentine, JOD lost against the full render ({losses}). {trend}; {first} "
+        f"(the paper: above 5 of 10 for N > {PAPER_NOTICEABLE_ABOVE_N}). So {verdict}."
+    )
+
+
 def write_report(
     out: Path,
     results: list[ErrorResult],
@@ -353,7 +501,7 @@ def write_report(
     out.mkdir(parents=True, exist_ok=True)
     rs = rows(results, speeds)
     _write_numbers(out, rs, meta)
-    md = _method_section(meta) + _timing_notes(rs, meta)
+    md = _method_section(meta) + _timing_notes(rs, meta) + _jod_section(out, rs)
     for seq in dict.fromkeys(r["sequence"] for r in rs):
         md += _sequence_section(out, results, rs, refs, seq)
     md += ["Numbers: `results.json`, `results.csv` beside this file."]

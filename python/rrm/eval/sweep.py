@@ -12,7 +12,15 @@ import numpy as np
 
 from .._core import Renderer
 from .baseline import BLOCK, Config
-from .metrics import ECC_BINS_DEG, MASKS, Display, frame_errors, psnr_from_mse, rect_mask
+from .metrics import (
+    ECC_BINS_DEG,
+    MASKS,
+    Display,
+    fovvdp,
+    frame_errors,
+    psnr_from_mse,
+    rect_mask,
+)
 from .sequences import Sequence as Seq
 
 
@@ -31,6 +39,10 @@ class ErrorResult:
     ecc_flip: np.ndarray  # (frames, bins)
     rays: float  # mean rays traced per frame
     snapshot: np.ndarray | None = None  # the image of the last moving frame
+    # FovVideoVDP of the moving frames `jod_frames` (start, stop) against their references,
+    # foveated on each frame's gaze; NaN where it was not computed.
+    jod: float = math.nan
+    jod_frames: tuple[int, int] | None = None
     extra: dict = field(default_factory=dict)
 
     @property
@@ -91,12 +103,15 @@ def run_config(
     display: Display,
     stride: int,
     still_tail: int,
+    vdp_frames: range | None = None,
 ) -> ErrorResult:
     """Renders the sequence with `cfg` on `r`: first N frames of the first state (so the
     persistent buffer holds a complete image, as in a running system), then the moving frames and
     N + `still_tail` still frames. All metrics on every `stride`-th moving frame and on still
     frames 0, N - 1 and the last; MSE and PSNR on every frame. The state is set for every frame,
-    so configurations can share one renderer."""
+    so configurations can share one renderer. `vdp_frames` (consecutive moving frames): also
+    FovVideoVDP of those frames as one video at the sequence's rate, with the gaze the renderer
+    used on each (needs pyfvvdp), whatever the configuration."""
     cfg.apply(r)
     n = cfg.n
     seq.apply(r, 0)
@@ -111,6 +126,11 @@ def run_config(
     out = {m: {k: v.copy() for k, v in regions.items()} for m in ("mse", "psnr", "ssim", "flip")}
     ecc = np.full((frames, len(ECC_BINS_DEG)), np.nan)
     rays, snapshot = [], None
+    if vdp_frames is not None:
+        w = vdp_frames
+        if w.step != 1 or not (0 <= w.start < w.stop <= seq.moving_frames):
+            raise ValueError(f"vdp_frames must be consecutive moving frames, got {vdp_frames}")
+    vdp_test, vdp_gaze = [], []
     for i in range(frames):
         seq.apply(r, i)
         r.set_gaze(*gaze[i])
@@ -130,6 +150,19 @@ def run_config(
         ecc[i] = fe.ecc_flip
         if i == seq.moving_frames - 1:
             snapshot = np.ascontiguousarray(img[..., :3])
+        if vdp_frames is not None and i in vdp_frames:
+            vdp_test.append(np.ascontiguousarray(img[..., :3]))
+            vdp_gaze.append(g)
+    jod, jod_frames, extra = math.nan, None, {}
+    if vdp_frames is not None:
+        t = time.perf_counter()
+        vdp_ref = np.stack([refs[seq.state_frame(i)] for i in vdp_frames])
+        test = np.stack(vdp_test)
+        # Identical videos score the maximum, 10 JOD (tests/test_eval_vdp.py): not recomputed.
+        exact = np.array_equal(vdp_ref, test)
+        jod = 10.0 if exact else fovvdp(vdp_ref, test, np.asarray(vdp_gaze), seq.fps, display)
+        jod_frames = (vdp_frames.start, vdp_frames.stop)
+        extra["vdp_s"] = time.perf_counter() - t
     return ErrorResult(
         config=cfg,
         sequence=seq.name,
@@ -141,6 +174,9 @@ def run_config(
         ecc_flip=ecc,
         rays=float(np.mean(rays)),
         snapshot=snapshot,
+        jod=jod,
+        jod_frames=jod_frames,
+        extra=extra,
     )
 
 
