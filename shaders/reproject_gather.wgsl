@@ -1,8 +1,8 @@
 // Reprojection, pass 3 of 3: every pixel this frame does not trace takes the colour, age and
 // surface of the source that claimed it. One that nothing landed on is either a gap where a
-// surface spread out (both neighbours on a line got that surface: it takes the first one's) or
-// a disocclusion or the screen edge: those join the hole list, which the primary pass traces
-// this frame.
+// surface spread out (both neighbours on a line got that surface: it takes the first one's
+// colour, and records no surface of its own) or a disocclusion or the screen edge: those join
+// the hole list, which the primary pass traces this frame.
 
 @group(3) @binding(3) var<storage, read_write> landing: array<u32>;
 
@@ -57,17 +57,21 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         if (traced_now(px)) {
             continue;
         }
-        var src = landing[2u * i + 1u];
-        if (src == 0u) {
-            src = gap_source(px);
-            if (src != 0u) {
-                atomicAdd(&control.filled, 1u);
-            }
-        }
+        let src = landing[2u * i + 1u];
         if (src != 0u) {
             pixels[i] = prev_pixels[src - 1u];
             last_refresh[i] = prev_last[src - 1u];
             surface[i] = prev_surface[src - 1u];
+            continue;
+        }
+        let gap = gap_source(px);
+        if (gap != 0u) {
+            // The neighbour's colour, but not its surface: two pixels holding one point would
+            // compete for one pixel next frame, and the loser could cover a fresh one.
+            pixels[i] = prev_pixels[gap - 1u];
+            last_refresh[i] = prev_last[gap - 1u];
+            surface[i] = vec4<f32>(0.0, 0.0, 0.0, bitcast<f32>(SURF_NONE));
+            atomicAdd(&control.filled, 1u);
         } else {
             let j = atomicAdd(&control.holes, 1u);
             holes[j] = px.x | (px.y << 16u);

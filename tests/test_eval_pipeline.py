@@ -89,19 +89,23 @@ def test_equal_speedup_interpolates_in_log_speedup():
 def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     out = tmp_path / "eval"
     assert main(["eval", "--quick", "--out", str(out)]) == 0
-    assert "[8/8]" in capsys.readouterr().err  # progress, one line per configuration
+    n_configs = len(baseline.default_configs(quick=True))
+    assert f"[{n_configs}/{n_configs}]" in capsys.readouterr().err  # one line per configuration
     md = (out / "report.md").read_text()
     tables = parse_tables(md)
     # One "every configuration" table per sequence: the Whitted scene with every configuration,
-    # then a mesh with the 5 degree subset: the bunny, or without the shared data a procedural
-    # mesh (CI, which has the data, must use the bunny).
+    # then with the 5 degree subset a mesh (the bunny, or without the shared data a procedural
+    # mesh; CI, which has the data, must use the bunny) and the camera pan.
     everies = [t for t in tables if t and "exact after (frames)" in t[0]]
     names = [q.name for q in sequences.default_sequences()]
-    assert len(everies) == len(names) == 2
+    assert len(everies) == len(names) == 3
     assert names[1] == ("bunny" if sequences.has_bunny() or REQUIRE_SHARED else "lumpy")
+    assert names[2] == "pan3"
     configs = baseline.default_configs(quick=True)
     assert len(everies[0]) == len(configs)
-    assert 0 < len(everies[1]) <= len(configs)
+    assert all(0 < len(t) <= len(configs) for t in everies[1:])
+    # RRM with reprojection is in every sequence's table.
+    assert all(any("reprojection" in r["family"] for r in t) for t in everies)
     every_row = [r for t in everies for r in t]
     for row in every_row:
         assert float(row["speedup"]) > 0 and float(row["ideal"]) >= 1.0
@@ -110,13 +114,14 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     for row in rrm_rows:
         assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
     budgets = [t for t in tables if t and "nearest speedup" in t[0]]
-    assert len(budgets) == 2 and {"N", "RRM FLIP", "nearest FLIP"} <= set(budgets[0][0])
+    assert len(budgets) == 3
+    assert {"N", "RRM FLIP", "reprojection FLIP", "nearest FLIP"} <= set(budgets[0][0])
     pngs = [p for p in md.split("(") if p.split(")")[0].endswith(".png")]
     assert len(pngs) >= 4
     for name in (p.split(")")[0] for p in pngs):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     data = json.loads((out / "results.json").read_text())
-    rows = len(everies[0]) + len(everies[1])
+    rows = sum(len(t) for t in everies)
     assert len(data["rows"]) == rows and data["meta"]["quick"] is True
     with open(out / "results.csv") as fh:
         assert len(list(csv.DictReader(fh))) == rows

@@ -4,6 +4,7 @@ checked against `render_full()` of the same state and from what the GPU wrote (`
 import numpy as np
 import pytest
 from conftest import H, W, make
+from rrm.eval.sequences import whitted_sequence
 
 EYE = (0.0, 1.6, 5.5)  # the Whitted scene's own view
 TARGET = (0.0, 0.9, 0.0)
@@ -99,13 +100,21 @@ def test_a_moving_spheres_stale_pixels_follow_it():
 
 @pytest.mark.parametrize("depth", [0, 3])
 def test_a_still_scene_stays_byte_identical_to_the_full_render(depth):
+    # The eval's Whitted sequence: the camera swings and bobs and the glass sphere circles, so
+    # surfaces spread out (gaps), pile up and uncover each other; then everything stops.
+    seq = whitted_sequence(depth, moving_frames=16)
     r = make(depth, reproject=True)
     n = r.config["n"]
-    for i in range(6):  # moving, with reflections and refraction at depth 3
-        translate(r, 0.05 * i)
-        r.set_gaze(20.0 + 20 * i, 40.0)
+    filled = 0
+    for i in range(16):
+        seq.apply(r, i)
+        r.set_gaze(20.0 + 8 * i, 40.0)
         r.step(readback=False)
-    for _ in range(n):  # then still for one cycle
+        filled += r.stats()["filled"]
+    assert filled > 0, "no gap was filled: the motion is too small to test them"
+    seq.apply(r, 16)
+    for i in range(n):  # still for one cycle, the gaze still moving
+        r.set_gaze(140.0 - 8 * i, 50.0)
         img = r.step()
     assert np.array_equal(img, r.render_full())
 

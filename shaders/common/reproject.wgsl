@@ -24,7 +24,8 @@ fn pixel_count() -> u32 {
 
 // Where the last frame's pixel s lands now, and its depth as orderable bits: positive f32 bits
 // order as u32, inverted so the nearest is the largest. False where it shows nothing recorded,
-// leaves the image, goes behind the eye, or lands on a pixel this frame traces anyway.
+// leaves the image or goes behind the eye. One that lands on a pixel this frame traces still
+// lands there: the gather ignores it, but it tells a gap next to it from a disocclusion.
 fn landing_of(s: u32, out_q: ptr<function, u32>, out_bits: ptr<function, u32>) -> bool {
     var v: vec4<f32>;
     if (!surface_now(prev_surface[s], &v)) {
@@ -32,7 +33,7 @@ fn landing_of(s: u32, out_q: ptr<function, u32>, out_bits: ptr<function, u32>) -
     }
     var q: vec2<u32>;
     var depth: f32;
-    if (!project(v, &q, &depth) || traced_now(q)) {
+    if (!project(v, &q, &depth)) {
         return false;
     }
     *out_q = pixel_index(q);

@@ -112,7 +112,9 @@ def run(
             "sequence orbits the procedural lumpy torus instead"
         )
     for seq in seqs:
-        configs = s.configs if seq is seqs[0] else _subset(s.configs, s.vdp_ns if use_vdp else ())
+        # The curve of JOD against N on the mesh sequence only (FovVideoVDP's time).
+        curve = s.vdp_ns if use_vdp and seq is seqs[1] else ()
+        configs = s.configs if seq is seqs[0] else _subset(s.configs, curve)
         say(
             f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
             f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)"

@@ -33,8 +33,13 @@ BLOCK = (2, 2)  # the renderer's default work unit, for every configuration
 HEADLINE_N = 12
 HEADLINE_FOVEA_DEG = 5.0
 RRM_FAMILY = "RRM serpentine"
+# RRM with its stale pixels reprojected (`configure(reproject=True)`), the same schedule.
+REPROJECT_FAMILY = "RRM serpentine + reprojection"
+RRM_FAMILIES = (RRM_FAMILY, REPROJECT_FAMILY)
 BASELINE_FAMILIES = ("baseline nearest", "baseline blur")
-COMPARED_FAMILIES = (RRM_FAMILY, *BASELINE_FAMILIES)
+COMPARED_FAMILIES = (*RRM_FAMILIES, *BASELINE_FAMILIES)
+# N at which RRM also runs with reprojection (at the headline fovea).
+REPROJECT_NS = (4, 12, 48)
 
 # FovVideoVDP (the optional extra rrm[vdp]) costs about 0.2 s per 640x360 frame on 2 CPU cores,
 # so it runs on a subset (`vdp_selected`): the headline fovea at these N, the paper's range
@@ -51,6 +56,7 @@ class Config:
     fovea_deg: float = 5.0
     order: str = "serpentine"  # RRM only
     upsample: str = "nearest"  # baseline only
+    reproject: bool = False  # RRM only
 
     @property
     def group(self) -> tuple[int, int]:
@@ -58,7 +64,9 @@ class Config:
 
     @property
     def family(self) -> str:
-        return f"RRM {self.order}" if self.mode == "rrm" else f"baseline {self.upsample}"
+        if self.mode != "rrm":
+            return f"baseline {self.upsample}"
+        return f"RRM {self.order}" + (" + reprojection" if self.reproject else "")
 
     @property
     def label(self) -> str:
@@ -66,7 +74,14 @@ class Config:
 
     def apply(self, r: Renderer) -> None:
         kw = {"order": self.order} if self.mode == "rrm" else {"upsample": self.upsample}
-        r.configure(group=self.group, fovea_deg=self.fovea_deg, mode=self.mode, block=BLOCK, **kw)
+        r.configure(
+            group=self.group,
+            fovea_deg=self.fovea_deg,
+            mode=self.mode,
+            block=BLOCK,
+            reproject=self.reproject,
+            **kw,
+        )
 
 
 def vdp_selected(cfg: Config, ns: tuple[int, ...] = VDP_NS) -> bool:
@@ -82,15 +97,21 @@ def vdp_selected(cfg: Config, ns: tuple[int, ...] = VDP_NS) -> bool:
 def default_configs(quick: bool = False) -> list[Config]:
     """The sweep: at a 5 degree fovea every N with every order and with both baseline filters (at
     N = 1 the orders and the filters are all the same image, so once each); at 2.5 and 10 degrees
-    N in {4, 12, 48} for RRM (serpentine) and both filters. `quick`: a few points."""
+    N in {4, 12, 48} for RRM (serpentine) and both filters; RRM with reprojection at 5 degrees
+    and N in REPROJECT_NS. `quick`: a few points."""
     if quick:
         ns = (1, 4, 12)
         out = [Config("rrm", n) for n in ns] + [Config("degraded", n) for n in ns]
-        return out + [Config("degraded", 12, upsample="blur"), Config("rrm", 12, order="scattered")]
+        return out + [
+            Config("degraded", 12, upsample="blur"),
+            Config("rrm", 12, order="scattered"),
+            Config("rrm", 12, reproject=True),
+        ]
     out: list[Config] = []
     for n in GROUPS:
         out += [Config("rrm", n, order=o) for o in (ORDERS if n > 1 else ORDERS[:1])]
         out += [Config("degraded", n, upsample=u) for u in (UPSAMPLES if n > 1 else UPSAMPLES[:1])]
+    out += [Config("rrm", n, reproject=True) for n in REPROJECT_NS]
     for f in (2.5, 10.0):
         for n in (4, 12, 48):
             out.append(Config("rrm", n, f))

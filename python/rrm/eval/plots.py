@@ -22,6 +22,7 @@ from .sweep import ErrorResult
 
 FAMILY_COLORS = {
     "RRM serpentine": "tab:blue",
+    "RRM serpentine + reprojection": "tab:green",
     "RRM horizontal": "tab:cyan",
     "RRM scattered": "tab:purple",
     "baseline nearest": "tab:red",

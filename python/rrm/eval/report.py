@@ -17,6 +17,7 @@ from .baseline import (
     HEADLINE_FOVEA_DEG,
     HEADLINE_N,
     ORDERS,
+    RRM_FAMILIES,
     RRM_FAMILY,
     Config,
     at_equal_speedup,
@@ -45,6 +46,9 @@ EQUAL_BUDGET_COLUMNS = [
     "RRM FLIP",
     "RRM JOD",
     "RRM speedup",
+    "reprojection FLIP",
+    "reprojection JOD",
+    "reprojection speedup",
     "nearest FLIP",
     "nearest JOD",
     "nearest speedup",
@@ -54,12 +58,16 @@ EQUAL_BUDGET_COLUMNS = [
     "ideal",
 ]
 EQUAL_SPEEDUP_COLUMNS = [
+    "RRM",
     "N",
-    "RRM speedup",
-    "RRM FLIP",
+    "speedup",
+    "FLIP",
+    "JOD",
     "nearest FLIP",
+    "nearest JOD",
     "nearest at",
     "blur FLIP",
+    "blur JOD",
     "blur at",
 ]
 RRM_AT_BASELINE_COLUMNS = ["baseline", "N", "speedup", "FLIP", "RRM FLIP", "RRM at"]
@@ -102,6 +110,7 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "mode": c.mode,
                 "order": c.order if c.mode == "rrm" else "",
                 "upsample": c.upsample if c.mode == "degraded" else "",
+                "reproject": c.reproject,
                 "n": n,
                 "group": f"{c.group[0]}x{c.group[1]}",
                 "fovea_deg": c.fovea_deg,
@@ -265,21 +274,34 @@ def _equal_budget_table(sub: list[dict]) -> list[str]:
 
 
 def _equal_speedup_table(sub: list[dict]) -> list[str]:
-    """Each baseline's FLIP at RRM's measured speedup."""
+    """Each baseline's FLIP (and JOD) at the measured speedup of RRM, plain and reprojected."""
     body = []
-    for r in sorted(_headline_rows(sub, RRM_FAMILY), key=lambda r: r["n"]):
-        line = [str(r["n"]), _f(r["speedup"], RATIO_DIGITS), _f(r["moving_flip_periphery"])]
-        for fam in BASELINE_FAMILIES:
-            b, got = _family_at(sub, fam, r["speedup"])
-            line += [_f(got[0]), got[1]] if got else ["-", _out_of_range(b)]
-        body.append(line)
+    for fam in RRM_FAMILIES:
+        for r in sorted(_headline_rows(sub, fam), key=lambda r: r["n"]):
+            line = [
+                "reprojected" if fam != RRM_FAMILY else "plain",
+                str(r["n"]),
+                _f(r["speedup"], RATIO_DIGITS),
+                _f(r["moving_flip_periphery"]),
+                _jod(r),
+            ]
+            for b_fam in BASELINE_FAMILIES:
+                b, got = _family_at(sub, b_fam, r["speedup"])
+                _, jod = _family_at(sub, b_fam, r["speedup"], "moving_jod")
+                line += (
+                    [_f(got[0]), _f(jod[0], RATIO_DIGITS) if jod else "-", got[1]]
+                    if got
+                    else ["-", "-", _out_of_range(b)]
+                )
+            body.append(line)
+    header, body = _drop_jod(EQUAL_SPEEDUP_COLUMNS, body, _has_jod(sub))
     return [
         f"### Equal measured speedup ({FOVEA} fovea)",
         "",
-        "The baseline's peripheral FLIP at RRM's measured speedup, linear in log speedup "
-        "between the two baseline points around it.",
+        "The baseline's peripheral FLIP (and JOD) at RRM's measured speedup, plain and with "
+        "reprojection, linear in log speedup between the two baseline points around it.",
         "",
-        _table(EQUAL_SPEEDUP_COLUMNS, body),
+        _table(header, body),
         "",
     ]
 
@@ -510,14 +532,14 @@ def write_report(
     return path
 
 
-def _family_at(sub: list[dict], fam: str, speedup: float):
-    """A family's headline-fovea rows and its peripheral FLIP at `speedup` (None outside its
-    range)."""
-    b = _headline_rows(sub, fam)
+def _family_at(sub: list[dict], fam: str, speedup: float, metric: str = "moving_flip_periphery"):
+    """A family's headline-fovea rows and its `metric` (peripheral FLIP) at `speedup` (None
+    outside its range, or where the metric was not computed)."""
+    b = [x for x in _headline_rows(sub, fam) if x[metric] is not None]
     if not b:
         return b, None
-    flips = np.array([x["moving_flip_periphery"] for x in b])
-    return b, at_equal_speedup(np.array([x["speedup"] for x in b]), flips, speedup)
+    values = np.array([x[metric] for x in b], dtype=float)
+    return b, at_equal_speedup(np.array([x["speedup"] for x in b]), values, speedup)
 
 
 def _out_of_range(b: list[dict], who: str = "the baseline's") -> str:
@@ -530,28 +552,45 @@ def _out_of_range(b: list[dict], who: str = "the baseline's") -> str:
 
 
 def _headline(sub: list[dict]) -> list[str]:
-    """The issue's target: RRM at the headline N and fovea, against the baselines at its
-    speedup."""
-    r = _headline_rows(sub, RRM_FAMILY)
-    r = [x for x in r if x["n"] == HEADLINE_N] or r[-1:]
-    if not r:
-        return []
-    r = r[0]
-    out = [
-        f"**Headline (N = {r['n']}, {HEADLINE_FOVEA_DEG:g} degrees, moving):** RRM measured "
-        f"{r['speedup']:.{RATIO_DIGITS}f}x (ideal {r['ideal']:.{RATIO_DIGITS}f}x), "
-        f"peripheral FLIP {r['moving_flip_periphery']:.{DIGITS}f}."
-    ]
-    for fam in BASELINE_FAMILIES:
-        b, got = _family_at(sub, fam, r["speedup"])
-        if got:
-            verdict = "RRM wins" if r["moving_flip_periphery"] < got[0] else "the baseline wins"
-            out.append(
-                f"The {fam} baseline at the same speedup: FLIP {got[0]:.{DIGITS}f} ({got[1]}): "
-                f"{verdict} while moving."
+    """The issue's target: RRM, plain and with reprojection, at the headline N and fovea, against
+    the baselines at its speedup, by FLIP and (where it ran) FovVideoVDP."""
+    out: list[str] = []
+    first = None
+    for fam in RRM_FAMILIES:
+        r = _headline_rows(sub, fam)
+        r = [x for x in r if x["n"] == HEADLINE_N] or r[-1:]
+        if not r:
+            continue
+        r = r[0]
+        first = first or r
+        who = "RRM" if fam == RRM_FAMILY else "RRM with reprojection"
+        jod = f", JOD {r['moving_jod']:.{RATIO_DIGITS}f}" if r["moving_jod"] is not None else ""
+        out.append(
+            f"**{who} (N = {r['n']}, {HEADLINE_FOVEA_DEG:g} degrees, moving):** measured "
+            f"{r['speedup']:.{RATIO_DIGITS}f}x (ideal {r['ideal']:.{RATIO_DIGITS}f}x), "
+            f"peripheral FLIP {r['moving_flip_periphery']:.{DIGITS}f}{jod}."
+        )
+        for b_fam in BASELINE_FAMILIES:
+            b, got = _family_at(sub, b_fam, r["speedup"])
+            if not got:
+                if b:
+                    out.append(
+                        f"The {b_fam} baseline never reaches that speedup ({_out_of_range(b)})."
+                    )
+                continue
+            verdict = f"{who} wins" if r["moving_flip_periphery"] < got[0] else "the baseline wins"
+            line = (
+                f"The {b_fam} baseline at the same speedup: FLIP {got[0]:.{DIGITS}f} ({got[1]}): "
+                f"{verdict} by FLIP"
             )
-        elif b:
-            out.append(f"The {fam} baseline never reaches that speedup ({_out_of_range(b)}).")
+            _, j = _family_at(sub, b_fam, r["speedup"], "moving_jod")
+            if j and r["moving_jod"] is not None:
+                better = who if r["moving_jod"] > j[0] else "the baseline"
+                line += f"; JOD {j[0]:.{RATIO_DIGITS}f}: {better} by JOD (higher is better)"
+            out.append(line + ".")
+    if first is None:
+        return []
+    r = first
     still = r["still_zero_after"]
     out.append(
         f"Once the scene stops RRM is exact after {still} frames;"

@@ -65,6 +65,28 @@ def whitted_sequence(depth: int = 3, moving_frames: int = MOVING_FRAMES) -> Sequ
     )
 
 
+def _pan_apply(r: Renderer, i: int, moving: int) -> None:
+    t = min(i, moving) / FPS
+    # The camera turns on the spot, 20 degrees left to right over the moving frames (10
+    # degrees/s at 2 s), looking at the scene's centre half way: every pixel moves, nothing else.
+    yaw = math.radians(20.0 * (t / (moving / FPS) - 0.5))
+    eye = (0.0, 1.6, 5.5)
+    dx, dy, dz = 0.0, 0.9 - eye[1], -eye[2]  # towards the scene's own target
+    c, s = math.cos(yaw), math.sin(yaw)
+    target = (eye[0] + c * dx + s * dz, eye[1] + dy, eye[2] - s * dx + c * dz)
+    r.set_camera(eye=eye, target=target)
+
+
+def pan_sequence(depth: int = 3, moving_frames: int = MOVING_FRAMES) -> Sequence:
+    """The Whitted scene under a pure camera pan (a turn on the spot), then still."""
+    return Sequence(
+        name=f"pan{depth}",
+        scene=lambda: scenes.whitted(depth),
+        apply=lambda r, i: _pan_apply(r, i, moving_frames),
+        moving_frames=moving_frames,
+    )
+
+
 def has_bunny() -> bool:
     """Whether the 5k bunny model can be found (``rrm.scenes.models_dir()``)."""
     return (scenes.models_dir() / scenes.BUNNY_FILES[5000]).is_file()
@@ -93,14 +115,15 @@ def bunny_sequence(moving_frames: int = MOVING_FRAMES) -> Sequence:
 
 
 def default_sequences(moving_frames: int = MOVING_FRAMES) -> list[Sequence]:
-    """The Whitted sequence and the bunny orbit; without the bunny model (the shared data), the
-    orbit of a procedural mesh (``rrm.scenes.lumpy``) instead, so the eval covers a mesh anyway."""
+    """The Whitted sequence, the bunny orbit and a camera pan over the Whitted scene; without the
+    bunny model (the shared data), the orbit of a procedural mesh (``rrm.scenes.lumpy``) instead,
+    so the eval covers a mesh anyway."""
     mesh = (
         bunny_sequence(moving_frames)
         if has_bunny()
         else mesh_orbit_sequence("lumpy", scenes.lumpy, moving_frames)
     )
-    return [whitted_sequence(3, moving_frames), mesh]
+    return [whitted_sequence(3, moving_frames), mesh, pan_sequence(3, moving_frames)]
 
 
 def gaze_per_frame(
