@@ -6,6 +6,16 @@
 
 @group(3) @binding(3) var<storage, read_write> landing: array<u32>;
 
+// Adds to pixel p's cycle group's score (adaptive refresh only).
+fn score(p: vec2<u32>, w: u32) {
+    if (frame.adaptive == 0u) {
+        return;
+    }
+    let b = vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y));
+    let g = vec2<u32>(div_u(b.x, frame.group.x), div_u(b.y, frame.group.y));
+    atomicAdd(&group_score[g.y * frame.groups.x + g.x], w);
+}
+
 // The source of pixel i's neighbour at a (in the image), with its depth; 0 for none.
 fn neighbour(a: vec2<i32>, out_depth: ptr<function, f32>) -> u32 {
     if (any(a < vec2<i32>(0)) || any(a >= vec2<i32>(frame.size))) {
@@ -62,6 +72,12 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             pixels[i] = prev_pixels[src - 1u];
             last_refresh[i] = prev_last[src - 1u];
             surface[i] = prev_surface[src - 1u];
+            if (frame.adaptive != 0u) {
+                let sy = div_u(src - 1u, frame.size.x);
+                let origin = vec2<i32>(vec2<u32>(src - 1u - sy * frame.size.x, sy));
+                let d = abs(vec2<i32>(px) - origin);
+                score(px, min(u32(max(d.x, d.y)), MOTION_SCORE_CAP));
+            }
             continue;
         }
         let gap = gap_source(px);
@@ -72,7 +88,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             last_refresh[i] = prev_last[gap - 1u];
             surface[i] = vec4<f32>(0.0, 0.0, 0.0, bitcast<f32>(SURF_NONE));
             atomicAdd(&control.filled, 1u);
+            score(px, GAP_SCORE);
         } else {
+            score(px, HOLE_SCORE);
             let j = atomicAdd(&control.holes, 1u);
             holes[j] = px.x | (px.y << 16u);
             if (j % per_spread == 0u) {

@@ -112,7 +112,14 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     rrm_rows = [r for r in every_row if r["family"].startswith("RRM")]
     assert rrm_rows
     for row in rrm_rows:
-        assert row["exact after (frames)"] == row["N"]  # the still phase reaches zero error
+        # The still phase reaches zero error after N frames; with adaptive refresh within its
+        # longest period, 2N + 1 (config["max_period"]: a group whose pixels do not move, or
+        # hardly, refreshes at half the rate).
+        n, exact = int(row["N"]), row["exact after (frames)"]
+        if "adaptive" in row["family"]:
+            assert exact != "never" and n <= int(exact) <= 2 * n + 1, row
+        else:
+            assert exact == row["N"], row
     budgets = [t for t in tables if t and "nearest speedup" in t[0]]
     assert len(budgets) == 3
     assert {"N", "RRM FLIP", "reprojection FLIP", "nearest FLIP"} <= set(budgets[0][0])

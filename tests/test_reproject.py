@@ -1,6 +1,8 @@
 """Reprojection (`configure(reproject=True)`): stale pixels move to where their surface is now,
 checked against `render_full()` of the same state and from what the GPU wrote (`last_refresh`)."""
 
+import math
+
 import numpy as np
 import pytest
 from conftest import H, W, make
@@ -160,3 +162,85 @@ def test_bad_values_raise_and_change_nothing():
         r.configure(mode="degraded")
     assert r.config["reproject"] is True and r.config["mode"] == "rrm"
     r.step(readback=False)
+
+
+# Adaptive refresh (`configure(adaptive=True)`, with reprojection): each cycle group's share of
+# the blocks follows how much its pixels move, within plain RRM's budget.
+
+
+def scheduled_bound(r, fovea) -> int:
+    """What plain RRM may schedule in a frame: the on-screen fovea plus one block per group."""
+    bw, bh = r.config["block"]
+    gw, gh = r.config["group"]
+    groups = math.ceil(math.ceil(W / bw) / gw) * math.ceil(math.ceil(H / bh) / gh)
+    f = 0 if fovea is None else (fovea[2] - fovea[0]) * (fovea[3] - fovea[1])
+    return f + groups * bw * bh
+
+
+def test_adaptive_refresh_keeps_the_budget_and_the_maximum_period():
+    seq = whitted_sequence(0, moving_frames=10_000)
+    r = make(0, reproject=True, adaptive=True)
+    period = r.config["max_period"]
+    assert period > r.config["n"]
+    frames = 3 * period
+    last_traced = np.full((H, W), -1)
+    gaps = np.zeros((H, W), int)
+    for i in range(frames):
+        seq.apply(r, i)  # the camera swings and the glass sphere circles all along
+        r.set_gaze(40.0 + i % 80, 48.0)
+        r.step(readback=False)
+        s = r.stats()
+        assert s["rays"][0] - s["holes"] <= scheduled_bound(r, s["fovea"]), f"frame {i}"
+        traced = r.last_refresh() == i
+        since = np.where(last_traced >= 0, i - last_traced, 0)
+        gaps = np.maximum(gaps, np.where(traced, since, 0))
+        last_traced[traced] = i
+    # Every pixel traced within the period, counting the wait since its last trace too.
+    gaps = np.maximum(gaps, frames - 1 - last_traced)
+    assert gaps.max() <= period, f"a pixel waited {gaps.max()} frames, the bound is {period}"
+
+
+def test_adaptive_refresh_spends_the_rays_where_things_move():
+    # The camera holds still and only the glass sphere moves: adaptive refresh traces the cycle
+    # groups the sphere moves through more often than plain RRM does, and the still ones less.
+    bw, bh = 2, 2  # the default block, and the default 3 x 4 group: 6 x 8 pixels
+    gw, gh = 3 * bw, 4 * bh
+    per_group = {}
+    for adaptive in (False, True):
+        r = converged(0, adaptive=adaptive)
+        traced = np.zeros((H, W))
+        moved = np.zeros((H, W))
+        before = r.render_full()
+        for i in range(24):
+            r.set_object("glass", center=(0.85 + 0.06 * i, 0.8, 1.0))
+            r.set_gaze(20.0, 20.0)  # the fovea in the corner, away from the sphere
+            r.step(readback=False)
+            traced += r.last_refresh() == r.frame - 1
+            full = r.render_full()
+            moved += np.abs(before[..., :3].astype(np.int16) - full[..., :3]).max(axis=2) > 8
+            before = full
+
+        def groups(a):  # the whole groups (the last column overhangs the image)
+            a = a[: H // gh * gh, : W // gw * gw]
+            return a.reshape(H // gh, gh, W // gw, gw).sum(axis=(1, 3))
+
+        per_group[adaptive] = (groups(traced), groups(moved))
+    _, moved = per_group[False]
+    far = np.ones_like(moved, bool)
+    far[: 64 // gh, : 64 // gw] = False  # the fovea's corner
+    hot = far & (moved >= np.percentile(moved[far], 90)) & (moved > 0)
+    cold = far & (moved == 0)
+    assert hot.sum() >= 5 and cold.sum() >= 50
+    plain, adapt = per_group[False][0], per_group[True][0]
+    assert adapt[hot].mean() > 1.5 * plain[hot].mean(), (adapt[hot].mean(), plain[hot].mean())
+    assert adapt[cold].mean() < plain[cold].mean(), (adapt[cold].mean(), plain[cold].mean())
+
+
+def test_adaptive_refresh_needs_reprojection():
+    r = make(0)
+    before = dict(r.config)
+    with pytest.raises(ValueError, match="adaptive refresh needs reproject=True"):
+        r.configure(adaptive=True)
+    with pytest.raises(TypeError):
+        r.configure(reproject=True, adaptive=2.5)
+    assert r.config == before

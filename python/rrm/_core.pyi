@@ -328,6 +328,7 @@ class Renderer:
         mode: str | None = None,
         upsample: str | None = None,
         reproject: bool | None = None,
+        adaptive: bool | None = None,
     ) -> None: ...
     @property
     def config(self) -> dict[str, object]: ...

@@ -1,7 +1,8 @@
-"""What reprojection costs and what it buys: plain RRM and RRM with reprojection on two renderers
-stepping the same moving sequence (the eval's Whitted swing), frame by frame interleaved, timed
-side by side; with the reprojection passes' GPU times, the holes traced and the gaps filled,
-and each one's error against the full render of the same frame.
+"""What reprojection costs and what it buys: plain RRM, RRM with reprojection, and with adaptive
+refresh on top, on three renderers stepping the same moving sequence (the eval's Whitted swing),
+frame by frame interleaved, timed side by side; with the reprojection passes' GPU times, the
+holes traced and the gaps filled, and each one's error against the full render of the same
+frame.
 
     python -m rrm.bench_reproject [--size 1920x1080] [--depth 3] [--frames 48]
 """
@@ -32,9 +33,13 @@ def _pair(s: str) -> tuple[int, int]:
 def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:
     seq = whitted_sequence(depth, moving_frames=10_000)  # moving all along
     rs = {}
-    for name, rp in (("plain", False), ("reproject", True)):
+    for name, rp, ad in (
+        ("plain", False, False),
+        ("reproject", True, False),
+        ("adaptive", True, True),
+    ):
         r = Renderer(scenes.whitted(depth), width, height, device=device)
-        r.configure(reproject=rp)
+        r.configure(reproject=rp, adaptive=ad)
         rs[name] = r
     n = rs["plain"].config["n"]
     ms: dict[str, list[float]] = {k: [] for k in rs}
@@ -67,21 +72,18 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
                 wrong[name].append(float((d.max(axis=2) > WRONG_LEVELS).mean()))
         if measured and (i - n) % 12 == 0:
             print(f"  frame {i - n + 1}/{frames}", file=sys.stderr, flush=True)
-    out = {
+    out: dict = {
         "adapter": rs["plain"].adapter,
         "size": [width, height],
         "depth": depth,
         "n": n,
         "frames": frames,
-        "plain_ms": float(np.mean(ms["plain"])),
-        "reproject_ms": float(np.mean(ms["reproject"])),
-        "plain_rays": float(np.mean(rays["plain"])),
-        "reproject_rays": float(np.mean(rays["reproject"])),
+        **{k + "_ms": float(np.mean(v)) for k, v in ms.items()},
+        **{k + "_rays": float(np.mean(v)) for k, v in rays.items()},
+        **{k + "_wrong": float(np.mean(v)) for k, v in wrong.items()},
         "holes": float(np.mean(holes)),
         "filled": float(np.mean(filled)),
         "pass_ms": {p: float(np.mean(v)) if v else None for p, v in passes.items()},
-        "plain_wrong": float(np.mean(wrong["plain"])),
-        "reproject_wrong": float(np.mean(wrong["reproject"])),
     }
     out["cost"] = out["reproject_ms"] / out["plain_ms"] - 1.0
     return out
@@ -100,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"rrm bench_reproject: whitted depth {r['depth']}, {w}x{h}, N={r['n']}, camera moving")
     print(f"adapter: {r['adapter']}")
     print(f"{'':>10} {'frame ms':>9} {'rays':>9} {'wrong px':>9}")
-    for k in ("plain", "reproject"):
+    for k in ("plain", "reproject", "adaptive"):
         print(f"{k:>10} {r[k + '_ms']:>9.2f} {r[k + '_rays']:>9.0f} {100 * r[k + '_wrong']:>8.2f}%")
     passes = ", ".join(
         f"{p.removeprefix('reproject_')} {v:.2f}" for p, v in r["pass_ms"].items() if v is not None

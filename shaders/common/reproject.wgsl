@@ -12,6 +12,8 @@
 // The primary and resolve passes' indirect arguments: the host writes the scheduled units'
 // workgroups, the gather pass adds the holes'.
 @group(3) @binding(4) var<storage, read_write> hole_args: array<atomic<u32>, 3>;
+// Adaptive refresh's score per cycle group (schedule/adaptive.rs), cleared before each frame.
+@group(3) @binding(5) var<storage, read_write> group_score: array<atomic<u32>>;
 
 // The first pixel of this invocation's span.
 fn span_start(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {

@@ -64,7 +64,15 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
             *out_u = WorkUnit(gg, true, false);
             return true;
         }
-        b = vec2<i32>(gg * frame.group + frame.cell);
+        if (frame.adaptive != 0u) {
+            if (g >= frame.units) {
+                return false;
+            }
+            let p = schedule_list[list_words() + g];
+            b = vec2<i32>(vec2<u32>(p & 0xFFFFu, p >> 16u));
+        } else {
+            b = vec2<i32>(gg * frame.group + frame.cell);
+        }
         if (in_fovea_block(b)) {
             return false;
         }
@@ -74,6 +82,11 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
     }
     *out_u = WorkUnit(vec2<u32>(b), false, false);
     return true;
+}
+
+// Words of adaptive refresh's block bits at the start of schedule_list.
+fn list_words() -> u32 {
+    return (frame.blocks.x * frame.blocks.y + 31u) / 32u;
 }
 
 // Pixels per block, the length of every unit's pixel loop.

@@ -33,8 +33,8 @@ struct Frame {
     upsample: u32,             // baseline upsample: 0 nearest, 1 blur (tent filter)
     reproject: u32,            // 1: stale pixels are reprojected and record their surface
     hole_base: u32,            // first invocation of the primary and resolve passes that traces holes
-    _pad0: u32,
-    _pad1: u32,
+    adaptive: u32,             // 1: the peripheral blocks are schedule_list's, not one per group
+    units: u32,                // adaptive: how many blocks schedule_list holds
 }
 
 struct Sphere {
@@ -105,6 +105,9 @@ struct PassInfo {
 @group(1) @binding(2) var<storage, read_write> accum: array<atomic<u32>>;  // 3 fixed-point channels per pixel
 @group(1) @binding(3) var<storage, read_write> surface: array<vec4<f32>>;  // what each pixel shows (surface.wgsl)
 @group(1) @binding(4) var<storage, read_write> holes: array<u32>;          // this frame's holes, x | y << 16
+// Adaptive refresh's blocks for this frame (schedule/adaptive.rs): one bit per block, then the
+// blocks, bx | by << 16.
+@group(1) @binding(5) var<storage, read_write> schedule_list: array<u32>;
 
 @group(2) @binding(0) var<storage, read_write> ray_in: array<Ray>;
 @group(2) @binding(1) var<storage, read_write> ray_out: array<Ray>;

@@ -117,8 +117,8 @@ fn mirrors() -> Vec<Mirror> {
                 ("upsample", offset_of!(FrameGpu, upsample)),
                 ("reproject", offset_of!(FrameGpu, reproject)),
                 ("hole_base", offset_of!(FrameGpu, hole_base)),
-                ("_pad0", offset_of!(FrameGpu, _pad)),
-                ("_pad1", offset_of!(FrameGpu, _pad) + U32),
+                ("adaptive", offset_of!(FrameGpu, adaptive)),
+                ("units", offset_of!(FrameGpu, units)),
             ],
         },
         Mirror {

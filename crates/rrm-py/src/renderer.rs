@@ -131,7 +131,7 @@ impl PyRenderer {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
                         screen_size_m = None, viewing_distance_m = None, mode = None,
-                        upsample = None, reproject = None))]
+                        upsample = None, reproject = None, adaptive = None))]
     fn configure(
         &self,
         py: Python<'_>,
@@ -144,6 +144,7 @@ impl PyRenderer {
         mode: Option<&str>,
         upsample: Option<&str>,
         reproject: Option<bool>,
+        adaptive: Option<bool>,
     ) -> PyResult<()> {
         let mut c = self.with(py, |r| r.schedule().config.clone());
         if let Some(g) = group {
@@ -186,6 +187,9 @@ impl PyRenderer {
         if let Some(r) = reproject {
             c.reproject = r;
         }
+        if let Some(a) = adaptive {
+            c.adaptive = a;
+        }
         self.with(py, move |r| r.configure(c)).map_err(to_py)
     }
 
@@ -207,6 +211,13 @@ impl PyRenderer {
         d.set_item("mode", c.mode.name())?;
         d.set_item("upsample", c.upsample.name())?;
         d.set_item("reproject", c.reproject)?;
+        d.set_item("adaptive", c.adaptive)?;
+        // The most frames between two traces of any pixel outside the fovea.
+        let period = match c.adaptive {
+            true => rrm_core::schedule::adaptive::max_period(s.n()),
+            false => s.n(),
+        };
+        d.set_item("max_period", period)?;
         Ok(d)
     }
 

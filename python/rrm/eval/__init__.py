@@ -103,7 +103,7 @@ def run(
     say = log or (lambda m: None)
     t0 = time.perf_counter()
     display = Display(s.size[0], s.size[1], tuple(s.screen_size_m), s.viewing_distance_m)
-    max_n = max(c.n for c in s.configs)
+    max_n = max(c.max_period for c in s.configs)
     results, speeds, refs, adapter = [], {}, {}, "?"
     seqs = default_sequences(s.moving_frames)
     if not has_bunny():

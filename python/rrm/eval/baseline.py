@@ -33,12 +33,15 @@ BLOCK = (2, 2)  # the renderer's default work unit, for every configuration
 HEADLINE_N = 12
 HEADLINE_FOVEA_DEG = 5.0
 RRM_FAMILY = "RRM serpentine"
-# RRM with its stale pixels reprojected (`configure(reproject=True)`), the same schedule.
+# RRM with its stale pixels reprojected (`configure(reproject=True)`), the same schedule; and
+# with adaptive refresh on top (`adaptive=True`, which needs reprojection: its pass measures
+# the motion), at the same mean rays per frame.
 REPROJECT_FAMILY = "RRM serpentine + reprojection"
-RRM_FAMILIES = (RRM_FAMILY, REPROJECT_FAMILY)
+ADAPTIVE_FAMILY = "RRM serpentine + reprojection + adaptive"
+RRM_FAMILIES = (RRM_FAMILY, REPROJECT_FAMILY, ADAPTIVE_FAMILY)
 BASELINE_FAMILIES = ("baseline nearest", "baseline blur")
 COMPARED_FAMILIES = (*RRM_FAMILIES, *BASELINE_FAMILIES)
-# N at which RRM also runs with reprojection (at the headline fovea).
+# N at which RRM also runs with reprojection, and with adaptive refresh (headline fovea).
 REPROJECT_NS = (4, 12, 48)
 
 # FovVideoVDP (the optional extra rrm[vdp]) costs about 0.2 s per 640x360 frame on 2 CPU cores,
@@ -57,16 +60,26 @@ class Config:
     order: str = "serpentine"  # RRM only
     upsample: str = "nearest"  # baseline only
     reproject: bool = False  # RRM only
+    adaptive: bool = False  # RRM with reprojection only
 
     @property
     def group(self) -> tuple[int, int]:
         return GROUPS[self.n]
 
     @property
+    def max_period(self) -> int:
+        """The most frames between two traces of a peripheral pixel: Renderer.config's
+        "max_period" (rrm_core::schedule::adaptive::max_period), known here before a renderer."""
+        return 2 * self.n + 1 if self.adaptive else self.n
+
+    @property
     def family(self) -> str:
         if self.mode != "rrm":
             return f"baseline {self.upsample}"
-        return f"RRM {self.order}" + (" + reprojection" if self.reproject else "")
+        extra = (" + reprojection" if self.reproject else "") + (
+            " + adaptive" if self.adaptive else ""
+        )
+        return f"RRM {self.order}{extra}"
 
     @property
     def label(self) -> str:
@@ -80,6 +93,7 @@ class Config:
             mode=self.mode,
             block=BLOCK,
             reproject=self.reproject,
+            adaptive=self.adaptive,
             **kw,
         )
 
@@ -97,8 +111,8 @@ def vdp_selected(cfg: Config, ns: tuple[int, ...] = VDP_NS) -> bool:
 def default_configs(quick: bool = False) -> list[Config]:
     """The sweep: at a 5 degree fovea every N with every order and with both baseline filters (at
     N = 1 the orders and the filters are all the same image, so once each); at 2.5 and 10 degrees
-    N in {4, 12, 48} for RRM (serpentine) and both filters; RRM with reprojection at 5 degrees
-    and N in REPROJECT_NS. `quick`: a few points."""
+    N in {4, 12, 48} for RRM (serpentine) and both filters; RRM with reprojection, and with
+    adaptive refresh too, at 5 degrees and N in REPROJECT_NS. `quick`: a few points."""
     if quick:
         ns = (1, 4, 12)
         out = [Config("rrm", n) for n in ns] + [Config("degraded", n) for n in ns]
@@ -106,12 +120,14 @@ def default_configs(quick: bool = False) -> list[Config]:
             Config("degraded", 12, upsample="blur"),
             Config("rrm", 12, order="scattered"),
             Config("rrm", 12, reproject=True),
+            Config("rrm", 12, reproject=True, adaptive=True),
         ]
     out: list[Config] = []
     for n in GROUPS:
         out += [Config("rrm", n, order=o) for o in (ORDERS if n > 1 else ORDERS[:1])]
         out += [Config("degraded", n, upsample=u) for u in (UPSAMPLES if n > 1 else UPSAMPLES[:1])]
     out += [Config("rrm", n, reproject=True) for n in REPROJECT_NS]
+    out += [Config("rrm", n, reproject=True, adaptive=True) for n in REPROJECT_NS]
     for f in (2.5, 10.0):
         for n in (4, 12, 48):
             out.append(Config("rrm", n, f))

@@ -23,6 +23,7 @@ from .sweep import ErrorResult
 FAMILY_COLORS = {
     "RRM serpentine": "tab:blue",
     "RRM serpentine + reprojection": "tab:green",
+    "RRM serpentine + reprojection + adaptive": "tab:olive",
     "RRM horizontal": "tab:cyan",
     "RRM scattered": "tab:purple",
     "baseline nearest": "tab:red",

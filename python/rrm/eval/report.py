@@ -17,6 +17,7 @@ from .baseline import (
     HEADLINE_FOVEA_DEG,
     HEADLINE_N,
     ORDERS,
+    REPROJECT_FAMILY,
     RRM_FAMILIES,
     RRM_FAMILY,
     Config,
@@ -49,6 +50,9 @@ EQUAL_BUDGET_COLUMNS = [
     "reprojection FLIP",
     "reprojection JOD",
     "reprojection speedup",
+    "adaptive FLIP",
+    "adaptive JOD",
+    "adaptive speedup",
     "nearest FLIP",
     "nearest JOD",
     "nearest speedup",
@@ -111,6 +115,7 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "order": c.order if c.mode == "rrm" else "",
                 "upsample": c.upsample if c.mode == "degraded" else "",
                 "reproject": c.reproject,
+                "adaptive": c.adaptive,
                 "n": n,
                 "group": f"{c.group[0]}x{c.group[1]}",
                 "fovea_deg": c.fovea_deg,
@@ -279,7 +284,7 @@ def _equal_speedup_table(sub: list[dict]) -> list[str]:
     for fam in RRM_FAMILIES:
         for r in sorted(_headline_rows(sub, fam), key=lambda r: r["n"]):
             line = [
-                "reprojected" if fam != RRM_FAMILY else "plain",
+                {RRM_FAMILY: "plain", REPROJECT_FAMILY: "reprojected"}.get(fam, "adaptive"),
                 str(r["n"]),
                 _f(r["speedup"], RATIO_DIGITS),
                 _f(r["moving_flip_periphery"]),
@@ -298,8 +303,9 @@ def _equal_speedup_table(sub: list[dict]) -> list[str]:
     return [
         f"### Equal measured speedup ({FOVEA} fovea)",
         "",
-        "The baseline's peripheral FLIP (and JOD) at RRM's measured speedup, plain and with "
-        "reprojection, linear in log speedup between the two baseline points around it.",
+        "The baseline's peripheral FLIP (and JOD) at RRM's measured speedup (plain, with "
+        "reprojection, and with adaptive refresh on top), linear in log speedup between the "
+        "two baseline points around it.",
         "",
         _table(header, body),
         "",
@@ -552,8 +558,9 @@ def _out_of_range(b: list[dict], who: str = "the baseline's") -> str:
 
 
 def _headline(sub: list[dict]) -> list[str]:
-    """The issue's target: RRM, plain and with reprojection, at the headline N and fovea, against
-    the baselines at its speedup, by FLIP and (where it ran) FovVideoVDP."""
+    """The issue's target: RRM (plain, with reprojection, and with adaptive refresh on top) at
+    the headline N and fovea, against the baselines at its speedup, by FLIP and (where it ran)
+    FovVideoVDP."""
     out: list[str] = []
     first = None
     for fam in RRM_FAMILIES:
@@ -563,7 +570,9 @@ def _headline(sub: list[dict]) -> list[str]:
             continue
         r = r[0]
         first = first or r
-        who = "RRM" if fam == RRM_FAMILY else "RRM with reprojection"
+        who = {RRM_FAMILY: "RRM", REPROJECT_FAMILY: "RRM with reprojection"}.get(
+            fam, "RRM with reprojection and adaptive refresh"
+        )
         jod = f", JOD {r['moving_jod']:.{RATIO_DIGITS}f}" if r["moving_jod"] is not None else ""
         out.append(
             f"**{who} (N = {r['n']}, {HEADLINE_FOVEA_DEG:g} degrees, moving):** measured "

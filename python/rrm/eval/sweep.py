@@ -107,8 +107,9 @@ def run_config(
 ) -> ErrorResult:
     """Renders the sequence with `cfg` on `r`: first N frames of the first state (so the
     persistent buffer holds a complete image, as in a running system), then the moving frames and
-    N + `still_tail` still frames. All metrics on every `stride`-th moving frame and on still
-    frames 0, N - 1 and the last; MSE and PSNR on every frame. The state is set for every frame,
+    `max_period` (N, or adaptive refresh's longest period) + `still_tail` still frames. All
+    metrics on every `stride`-th moving frame and on still frames 0, N - 1, max_period - 1 and
+    the last; MSE and PSNR on every frame. The state is set for every frame,
     so configurations can share one renderer. `vdp_frames` (consecutive moving frames): also
     FovVideoVDP of those frames as one video at the sequence's rate, with the gaze the renderer
     used on each (needs pyfvvdp), whatever the configuration."""
@@ -118,10 +119,13 @@ def run_config(
     r.set_gaze(*gaze[0])
     for _ in range(n):
         r.step(readback=False)
-    frames = seq.moving_frames + n + still_tail
+    # Still frames: until every pixel is traced once more (N, or adaptive refresh's longest
+    # period), then the tail.
+    period = int(r.config["max_period"])
+    frames = seq.moving_frames + period + still_tail
     if len(gaze) < frames:
         raise ValueError(f"the gaze covers {len(gaze)} frames, {frames} are needed")
-    still_full = {0, n - 1, n + still_tail - 1}
+    still_full = {0, n - 1, period - 1, period + still_tail - 1}
     regions = {k: np.full(frames, np.nan) for k in MASKS}
     out = {m: {k: v.copy() for k, v in regions.items()} for m in ("mse", "psnr", "ssim", "flip")}
     ecc = np.full((frames, len(ECC_BINS_DEG)), np.nan)

@@ -42,6 +42,11 @@ pub const REPROJECT_SPAN: u32 = 8;
 /// at depths within this fraction, is a gap where one surface spread out (the camera came
 /// closer or turned), not a disocclusion: it takes a neighbour's pixel instead of a new ray.
 pub const GAP_DEPTH_REL: f32 = 0.02;
+/// Adaptive refresh's per-group score (schedule/adaptive.rs), added per pixel by the gather:
+/// how far it moved in pixels, capped; a gap it filled; a hole it left.
+pub const MOTION_SCORE_CAP: u32 = 16;
+pub const GAP_SCORE: u32 = 8;
+pub const HOLE_SCORE: u32 = 16;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -64,7 +69,8 @@ pub struct FrameGpu {
     pub upsample: u32, // baseline upsample: 0 nearest, 1 blur (tent filter)
     pub reproject: u32, // 1: stale pixels are reprojected and record their surface
     pub hole_base: u32, // first invocation of the primary and resolve passes that traces holes
-    pub _pad: [u32; 2],
+    pub adaptive: u32, // 1: the peripheral blocks are schedule_list's, not one per group
+    pub units: u32, // adaptive: how many blocks schedule_list holds
 }
 
 #[repr(C)]

@@ -52,6 +52,8 @@ pub struct Shared<'a> {
     pub accum: &'a wgpu::Buffer,
     /// The hole list of reprojection, or a placeholder.
     pub holes: &'a wgpu::Buffer,
+    /// Adaptive refresh's blocks of the frame, or a placeholder.
+    pub list: &'a wgpu::Buffer,
 }
 
 impl Target {
@@ -101,14 +103,21 @@ fn bind(
     last: &wgpu::Buffer,
     surface: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    let entries: Vec<_> = [pixels, last, shared.accum, surface, shared.holes]
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
+    let entries: Vec<_> = [
+        pixels,
+        last,
+        shared.accum,
+        surface,
+        shared.holes,
+        shared.list,
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, b)| wgpu::BindGroupEntry {
+        binding: i as u32,
+        resource: b.as_entire_binding(),
+    })
+    .collect();
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("targets"),
         layout: shared.layout,
@@ -166,8 +175,10 @@ impl Bundle {
 /// Scratch shared by every frame: nothing in it survives from one frame to the next.
 pub struct Scratch {
     pub accum: wgpu::Buffer,
-    /// What a target binds as its hole list until reprojection makes the real one.
+    /// What a target binds as its hole list and adaptive block list until reprojection makes
+    /// the real ones.
     pub no_holes: wgpu::Buffer,
+    pub no_list: wgpu::Buffer,
     pub control: wgpu::Buffer,
     /// Level d is dispatched from `args[d % 2]` and counts level d + 1 into the other one.
     pub args: [wgpu::Buffer; 2],
@@ -285,6 +296,7 @@ impl Scratch {
         ];
         Ok(Scratch {
             no_holes: storage_buffer(gpu, "no holes", 4, wgpu::BufferUsages::empty())?,
+            no_list: storage_buffer(gpu, "no block list", 4, wgpu::BufferUsages::empty())?,
             accum,
             control,
             args,
@@ -293,6 +305,18 @@ impl Scratch {
             _queues: queues,
             _pass_info: pass_info,
         })
+    }
+}
+
+impl Scratch {
+    /// What a target without reprojection binds besides its own buffers.
+    pub fn shared<'a>(&'a self, layout: &'a wgpu::BindGroupLayout) -> Shared<'a> {
+        Shared {
+            layout,
+            accum: &self.accum,
+            holes: &self.no_holes,
+            list: &self.no_list,
+        }
     }
 }
 

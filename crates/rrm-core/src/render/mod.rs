@@ -19,8 +19,9 @@ use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS, REPROJECT_SPAN, WG};
 use crate::gpu::Gpu;
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
+use crate::schedule::adaptive::Adaptive;
 use crate::schedule::{FramePlan, Schedule, ScheduleConfig};
-use buffers::{readback_buffer, Bundle, Scratch, Shared, Target, PASS_STRIDE};
+use buffers::{readback_buffer, Bundle, Scratch, Target, PASS_STRIDE};
 use bytemuck::Zeroable;
 use std::sync::Arc;
 use std::time::Instant;
@@ -119,6 +120,10 @@ pub struct Renderer {
     reprojection: Option<reproject::Reprojection>,
     /// Whether the newest RRM frame is in `reprojection.alt` rather than `rrm.target`.
     flipped: bool,
+    /// Adaptive refresh's per-group state, and whether the scores' readback holds the last
+    /// frame's.
+    adaptive: Option<Adaptive>,
+    scores_ready: bool,
 }
 
 /// What `stats()` needs of the last frame to read its counters and name its passes.
@@ -126,6 +131,8 @@ struct Pending {
     schedule: Schedule,
     plan: FramePlan,
     passes: Arc<[PassSpec]>,
+    /// Pixels an adaptive frame scheduled (the schedule cannot say).
+    scheduled: Option<u64>,
 }
 
 /// A frame whose uniforms are written: what encoding and the stats need of it.
@@ -133,6 +140,8 @@ struct Uploaded {
     full: bool,
     /// An RRM frame with reprojection: it reads the newest target and writes the other.
     reprojecting: bool,
+    /// For adaptive refresh: the groups scored, and the pixels scheduled.
+    adaptive: Option<(u32, u64)>,
     schedule: Schedule,
     plan: FramePlan,
     followed: Option<Followed>,
@@ -246,11 +255,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let shared = Shared {
-            layout: &pipelines.targets,
-            accum: &scratch.accum,
-            holes: &scratch.no_holes,
-        };
+        let shared = scratch.shared(&pipelines.targets);
         let rrm = Bundle::new(
             &gpu,
             "frame",
@@ -295,6 +300,8 @@ impl Renderer {
             follower: None,
             reprojection: None,
             flipped: false,
+            adaptive: None,
+            scores_ready: false,
         })
     }
 
@@ -346,11 +353,7 @@ impl Renderer {
             self.pipelines.prepare(&self.gpu.device, p.pass)?;
         }
         if reproject && self.reprojection.is_none() {
-            let shared = Shared {
-                layout: &self.pipelines.targets,
-                accum: &self.scratch.accum,
-                holes: &self.scratch.no_holes,
-            };
+            let shared = self.scratch.shared(&self.pipelines.targets);
             let n = u64::from(self.width) * u64::from(self.height);
             let r = reproject::Reprojection::new(
                 &self.gpu,
@@ -365,6 +368,9 @@ impl Renderer {
         if reproject && !self.schedule.config.reproject {
             self.forget_surfaces();
         }
+        // The credits and phases are per group of this schedule: start afresh.
+        self.adaptive = schedule.config.adaptive.then(|| Adaptive::new(&schedule));
+        self.scores_ready = false;
         self.schedule = schedule;
         self.passes = passes.into();
         Ok(())
@@ -489,11 +495,7 @@ impl Renderer {
         let plan = schedule.plan(self.gaze, self.frame);
         if full && self.full.is_none() {
             let n = u64::from(self.width) * u64::from(self.height);
-            let shared = Shared {
-                layout: &self.pipelines.targets,
-                accum: &self.scratch.accum,
-                holes: &self.scratch.no_holes,
-            };
+            let shared = self.scratch.shared(&self.pipelines.targets);
             let b = Bundle::new(
                 &self.gpu,
                 "full frame",
@@ -516,7 +518,7 @@ impl Renderer {
             }
             _ => 0,
         };
-        let fu = frame_gpu(
+        let mut fu = frame_gpu(
             &self.scene.camera,
             &schedule,
             &plan,
@@ -524,6 +526,33 @@ impl Renderer {
             self.scratch.queue_capacity,
             hole_base,
         );
+        let adaptive = match (&self.reprojection, &mut self.adaptive) {
+            (Some(r), Some(a)) if reprojecting => {
+                let groups = schedule.groups.0 * schedule.groups.1;
+                let bytes = u64::from(groups) * 4;
+                let scores = match self.scores_ready {
+                    true => Some(bytemuck::pod_collect_to_vec::<u8, u32>(
+                        &self.gpu.read_buffer(&r.scores_readback, bytes)?,
+                    )),
+                    false => None,
+                };
+                let blocks = a.plan(&schedule, scores.as_deref());
+                q.write_buffer(&r.list, 0, bytemuck::cast_slice(&blocks.bits));
+                let at = (blocks.bits.len() * 4) as u64;
+                q.write_buffer(&r.list, at, bytemuck::cast_slice(&blocks.units));
+                fu.adaptive = 1;
+                fu.units = blocks.units.len() as u32;
+                let mut px = schedule.fovea_pixels(&plan);
+                for &u in &blocks.units {
+                    let (bx, by) = (i64::from(u & 0xFFFF), i64::from(u >> 16));
+                    if !schedule.in_fovea(&plan, bx, by) {
+                        px += schedule.block_pixels(bx, by);
+                    }
+                }
+                Some((groups, px))
+            }
+            _ => None,
+        };
         q.write_buffer(&self.bundle(full).frame, 0, bytemuck::bytes_of(&fu));
         q.write_buffer(
             &self.scratch.control,
@@ -536,6 +565,7 @@ impl Renderer {
         Ok(Uploaded {
             full,
             reprojecting,
+            adaptive,
             schedule,
             plan,
             followed,
@@ -573,6 +603,9 @@ impl Renderer {
             });
         if let Some(r) = self.reprojection.as_ref().filter(|_| frame.reprojecting) {
             enc.clear_buffer(&r.landing, 0, None);
+            if let Some((groups, _)) = frame.adaptive {
+                enc.clear_buffer(&r.scores, 0, Some(u64::from(groups) * 4));
+            }
         }
         for (slot, spec) in passes.iter().enumerate() {
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -607,6 +640,10 @@ impl Renderer {
         if let Some(t) = &self.timer {
             t.resolve(&mut enc, passes.len() as u32);
         }
+        if let (Some(r), Some((groups, _))) = (&self.reprojection, frame.adaptive) {
+            let bytes = u64::from(groups) * 4;
+            enc.copy_buffer_to_buffer(&r.scores, 0, &r.scores_readback, 0, bytes);
+        }
         let control_size = std::mem::size_of::<ControlGpu>() as u64;
         enc.copy_buffer_to_buffer(
             &self.scratch.control,
@@ -634,6 +671,10 @@ impl Renderer {
         let cpu_ms = t0.elapsed().as_secs_f64() * 1e3;
         self.flipped ^= frame.reprojecting;
         self.gpu.wait()?;
+        if !frame.full {
+            // (A full refresh between two RRM frames leaves the last one's scores alone.)
+            self.scores_ready = frame.adaptive.is_some();
+        }
         self.stats = FrameStats {
             kind: if frame.full { "full" } else { "rrm" },
             frame: self.frame,
@@ -653,6 +694,7 @@ impl Renderer {
             schedule: frame.schedule,
             plan: frame.plan,
             passes,
+            scheduled: frame.adaptive.map(|(_, px)| px),
         });
         if readback {
             let bytes = u64::from(self.width) * u64::from(self.height) * 4;
@@ -715,7 +757,10 @@ impl Renderer {
                 bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
             self.stats.holes = u64::from(c.holes);
             self.stats.filled = u64::from(c.filled);
-            self.stats.primary_rays = p.schedule.traced_pixels(&p.plan) + self.stats.holes;
+            let scheduled = p
+                .scheduled
+                .unwrap_or_else(|| p.schedule.traced_pixels(&p.plan));
+            self.stats.primary_rays = scheduled + self.stats.holes;
             let depth = self.features.max_depth as usize;
             // count[] is what each level tried to queue; past the capacity rays were dropped.
             let cap = self.scratch.queue_capacity;

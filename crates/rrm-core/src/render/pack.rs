@@ -72,6 +72,7 @@ pub fn frame_gpu(
         upsample: c.upsample.gpu(),
         reproject: u32::from(c.reproject),
         hole_base,
-        _pad: [0; 2],
+        adaptive: 0,
+        units: 0,
     }
 }

@@ -71,6 +71,7 @@ impl Pipelines {
                 entry(2, storage()),
                 entry(3, storage()),
                 entry(4, storage()),
+                entry(5, storage()),
             ],
         );
         let queues = layout(
@@ -99,6 +100,7 @@ impl Pipelines {
                 entry(2, storage_rw(true)),
                 entry(3, storage()),
                 entry(4, storage()),
+                entry(5, storage()),
             ],
         );
         let reproject_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

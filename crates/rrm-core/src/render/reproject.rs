@@ -3,7 +3,7 @@
 //! (a gather cannot move pixels in place); the scatter's landing buffer; the hole list; and the
 //! indirect arguments of the primary and resolve passes, which the gather grows by the holes.
 
-use super::buffers::{storage_buffer, Shared, Target};
+use super::buffers::{readback_buffer, storage_buffer, Shared, Target};
 use crate::error::Result;
 use crate::gpu::dispatch;
 use crate::gpu::types::{SPREAD, WG};
@@ -21,6 +21,11 @@ pub struct Reprojection {
     // Held with the bind groups that use them.
     /// Cleared before each reprojecting frame's scatter (0 is empty).
     pub landing: wgpu::Buffer,
+    /// Adaptive refresh: the frame's blocks (written by the host), the groups' scores (by the
+    /// gather; cleared before each frame) and their copy for the host.
+    pub list: wgpu::Buffer,
+    pub scores: wgpu::Buffer,
+    pub scores_readback: wgpu::Buffer,
     _holes: wgpu::Buffer,
 }
 
@@ -34,8 +39,15 @@ impl Reprojection {
         pixels_n: u64,
     ) -> Result<Reprojection> {
         let holes = storage_buffer(gpu, "holes", pixels_n * 4, wgpu::BufferUsages::empty())?;
+        // Sized for the smallest blocks: a block bit and a list entry per pixel, a score per
+        // pixel (groups <= blocks <= pixels), so `configure` never reallocates them.
+        let list_bytes = (pixels_n + pixels_n.div_ceil(32)) * 4;
+        let list = storage_buffer(gpu, "block list", list_bytes, wgpu::BufferUsages::COPY_DST)?;
+        let copy = wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let scores = storage_buffer(gpu, "group scores", pixels_n * 4, copy)?;
         let shared = Shared {
             holes: &holes,
+            list: &list,
             ..*shared
         };
         target.with_surface(gpu, &shared, pixels_n)?;
@@ -51,14 +63,21 @@ impl Reprojection {
             mapped_at_creation: false,
         });
         let group = |prev: &Target| {
-            let entries: Vec<_> = [&prev.pixels, &prev.last, &prev.surface, &landing, &args]
-                .iter()
-                .enumerate()
-                .map(|(i, b)| wgpu::BindGroupEntry {
-                    binding: i as u32,
-                    resource: b.as_entire_binding(),
-                })
-                .collect();
+            let entries: Vec<_> = [
+                &prev.pixels,
+                &prev.last,
+                &prev.surface,
+                &landing,
+                &args,
+                &scores,
+            ]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
             gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("reproject"),
                 layout,
@@ -72,6 +91,9 @@ impl Reprojection {
             groups,
             _holes: holes,
             landing,
+            scores_readback: readback_buffer(gpu, "group scores readback", pixels_n * 4),
+            list,
+            scores,
         })
     }
 }

@@ -3,7 +3,8 @@
 
 use crate::error::{invalid, Result};
 
-pub mod degraded;
+pub mod adaptive;
+mod degraded;
 pub use degraded::{Mode, Upsample};
 
 /// Physical display the image is shown on, full screen. Pixels per degree follow from it.
@@ -162,6 +163,9 @@ pub struct ScheduleConfig {
     /// Move the stale pixels to where their surface is now, and trace the pixels nothing lands
     /// on (RRM only: the baseline keeps no stale pixels).
     pub reproject: bool,
+    /// Adaptive refresh (adaptive.rs): each group's share of the blocks follows how much its
+    /// pixels move, at RRM's ray budget; needs `reproject`, whose pass measures the motion.
+    pub adaptive: bool,
 }
 
 impl Default for ScheduleConfig {
@@ -175,6 +179,7 @@ impl Default for ScheduleConfig {
             mode: Mode::Rrm,
             upsample: Upsample::Nearest,
             reproject: false,
+            adaptive: false,
         }
     }
 }
@@ -191,6 +196,7 @@ impl ScheduleConfig {
             mode: Mode::Rrm,
             upsample: Upsample::Nearest,
             reproject: false,
+            adaptive: false,
         }
     }
 }
@@ -258,6 +264,11 @@ impl Schedule {
         if config.reproject && config.mode != Mode::Rrm {
             return Err(invalid(
                 "reproject applies to mode 'rrm': the degraded baseline keeps no stale pixels",
+            ));
+        }
+        if config.adaptive && !config.reproject {
+            return Err(invalid(
+                "adaptive refresh needs reproject=True: the reprojection pass measures the motion",
             ));
         }
         let cells = config.order.cells(gw, gh)?;
@@ -333,44 +344,59 @@ impl Schedule {
             && ry < i64::from(self.fovea_blocks.1)
     }
 
+    /// Pixels of block (bx, by) inside the image (0 for a block off screen).
+    pub fn block_pixels(&self, bx: i64, by: i64) -> u64 {
+        let (bw, bh) = self.config.block;
+        if !self.on_screen(bx, by) {
+            return 0;
+        }
+        let w = (i64::from(self.width) - bx * i64::from(bw)).clamp(0, i64::from(bw));
+        let h = (i64::from(self.height) - by * i64::from(bh)).clamp(0, i64::from(bh));
+        (w * h) as u64
+    }
+
+    pub fn on_screen(&self, bx: i64, by: i64) -> bool {
+        bx >= 0 && by >= 0 && bx < i64::from(self.blocks.0) && by < i64::from(self.blocks.1)
+    }
+
+    /// The on-screen pixels of the frame's foveal rectangle.
+    pub fn fovea_pixels(&self, plan: &FramePlan) -> u64 {
+        let mut total = 0;
+        for fy in 0..i64::from(self.fovea_blocks.1) {
+            for fx in 0..i64::from(self.fovea_blocks.0) {
+                let bx = i64::from(plan.fovea_origin.0) + fx;
+                let by = i64::from(plan.fovea_origin.1) + fy;
+                total += self.block_pixels(bx, by);
+            }
+        }
+        total
+    }
+
     /// Pixels the frame traces: the on-screen foveal pixels plus this frame's block of every
     /// group outside the fovea. Used for ray counts in the stats.
     pub fn traced_pixels(&self, plan: &FramePlan) -> u64 {
         if self.config.mode == Mode::Degraded {
             return self.degraded_traced_pixels(plan);
         }
-        let (bw, bh) = self.config.block;
         let (gw, gh) = self.config.group;
-        let block_px = |bx: i64, by: i64| -> u64 {
-            let w = (i64::from(self.width) - bx * i64::from(bw)).clamp(0, i64::from(bw));
-            let h = (i64::from(self.height) - by * i64::from(bh)).clamp(0, i64::from(bh));
-            (w * h) as u64
-        };
-        let on_screen = |bx: i64, by: i64| {
-            bx >= 0 && by >= 0 && bx < i64::from(self.blocks.0) && by < i64::from(self.blocks.1)
-        };
-        let mut total = 0;
-        for fy in 0..i64::from(self.fovea_blocks.1) {
-            for fx in 0..i64::from(self.fovea_blocks.0) {
-                let (bx, by) = (
-                    i64::from(plan.fovea_origin.0) + fx,
-                    i64::from(plan.fovea_origin.1) + fy,
-                );
-                if on_screen(bx, by) {
-                    total += block_px(bx, by);
-                }
-            }
-        }
+        let mut total = self.fovea_pixels(plan);
         for gy in 0..i64::from(self.groups.1) {
             for gx in 0..i64::from(self.groups.0) {
                 let bx = gx * i64::from(gw) + i64::from(plan.cell.0);
                 let by = gy * i64::from(gh) + i64::from(plan.cell.1);
-                if on_screen(bx, by) && !self.in_fovea(plan, bx, by) {
-                    total += block_px(bx, by);
+                if !self.in_fovea(plan, bx, by) {
+                    total += self.block_pixels(bx, by);
                 }
             }
         }
         total
+    }
+
+    /// The block of a cycle group traced at phase k of its order (0 <= k < N), relative to the
+    /// group's first block.
+    pub fn cell_at(&self, k: u32) -> (u32, u32) {
+        let c = self.cells[k as usize];
+        (c % self.config.group.0, c / self.config.group.0)
     }
 }
 
