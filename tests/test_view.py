@@ -151,6 +151,26 @@ def test_screenshot_shows_the_fovea_outline_and_the_exact_frame_inside_it(xvfb, 
     assert np.abs(view[inner] - ref[inner]).max() <= PIXEL_TOL
 
 
+@pytest.mark.parametrize("mode", ["reproject", "adaptive"])
+def test_reprojecting_modes_show_the_newest_of_the_two_targets(xvfb, tmp_path, mode):
+    """With reprojection the renderer alternates between two targets every frame: the window
+    draws the newest. The scene is still, so after a cycle it is render_full() exactly."""
+    shot = tmp_path / f"{mode}.png"
+    frames = 27  # more than adaptive refresh's longest period, 2N + 1
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "synthetic:1", "--size", f"{W}x{H}", "--overlays", "none"),
+        *("--mode", mode, "--frames", str(frames), "--screenshot", str(shot)),
+    )
+    recs = v.run_to_end()
+    assert len(recs) == frames
+    x, y, w, h = recs[-1]["image"]
+    view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
+    r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
+    assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= PIXEL_TOL
+
+
 def test_pointer_and_keys_drive_the_view(xvfb, tmp_path):
     shot = tmp_path / "keys.png"
     v = Viewer(

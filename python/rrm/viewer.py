@@ -55,8 +55,8 @@ def view(
 
     ``gaze``: "mouse", "udp:PORT", "smi:PORT", "hid[:PATH]", "replay:CSV[@SPEED]",
     "synthetic[:SEED]". ``settings``: size=(w, h), group=(gw, gh), block=(bw, bh), order,
-    fovea_deg, mode ("rrm", "full", "degraded"), depth, physics ("off", "exact",
-    "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
+    fovea_deg, mode ("rrm", "reproject", "adaptive", "full", "degraded"), depth, physics ("off",
+    "exact", "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
     viewing_distance_m, overlays=("fovea", "cursor", "age", "phase"), present ("vsync",
     "immediate"), device, frames, screenshot, stats_json. Raises ViewError with the viewer's
     message when it fails (unknown scene, port in use, no display, ...).

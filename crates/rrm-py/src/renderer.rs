@@ -64,9 +64,11 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
                 })?)
             }
             "max_binding_bytes" => o.max_binding_bytes = Some(n),
+            "unchecked_shaders" => o.unchecked_shaders = n != 0,
             _ => {
                 return Err(PyValueError::new_err(format!(
-                    "unknown debug option '{key}'; use queue_capacity or max_binding_bytes"
+                    "unknown debug option '{key}'; use queue_capacity, max_binding_bytes or \
+                     unchecked_shaders"
                 )))
             }
         }
@@ -101,7 +103,9 @@ impl PyRenderer {
 #[pymethods]
 impl PyRenderer {
     /// `debug` is for tests of the failure paths: `{"queue_capacity": rays}` forces queue
-    /// overflows, `{"max_binding_bytes": bytes}` splits a small mesh over several bindings.
+    /// overflows, `{"max_binding_bytes": bytes}` splits a small mesh over several bindings;
+    /// and for a measurement: `{"unchecked_shaders": 1}` builds the passes without naga's
+    /// runtime checks (benchmarks/bounds_checks.py).
     #[new]
     #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto", debug = None))]
     fn new(

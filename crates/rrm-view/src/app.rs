@@ -89,6 +89,8 @@ fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
     c.display.distance_m = p.distance_m;
     match p.mode {
         ViewMode::Rrm => {}
+        ViewMode::Reproject => c.reproject = true,
+        ViewMode::Adaptive => (c.reproject, c.adaptive) = (true, true),
         ViewMode::Degraded => c.mode = Mode::Degraded,
         ViewMode::Full => {
             let display = c.display;
@@ -377,7 +379,13 @@ impl ViewerApp {
             });
         ui.add(egui::Slider::new(&mut p.fovea_deg, 0.0..=30.0).text("fovea deg"));
         ui.horizontal(|ui| {
-            for m in [ViewMode::Rrm, ViewMode::Full, ViewMode::Degraded] {
+            for m in [
+                ViewMode::Rrm,
+                ViewMode::Reproject,
+                ViewMode::Adaptive,
+                ViewMode::Full,
+                ViewMode::Degraded,
+            ] {
                 ui.radio_value(&mut p.mode, m, m.name());
             }
         });

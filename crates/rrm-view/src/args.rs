@@ -23,7 +23,8 @@ usage: rrm-view [options]
   --block BWxBH           pixel block (default 2x2)
   --order NAME            horizontal, serpentine (default), scattered
   --fovea-deg DEG         foveal radius (default 5)
-  --mode MODE             rrm (default), full, degraded
+  --mode MODE             rrm (default), reproject (RRM with reprojection), adaptive (and
+                          adaptive refresh), full, degraded
   --screen-size-m WxH     physical screen size in metres (default 0.5313x0.2989)
   --viewing-distance-m D  eye to screen in metres (default 0.6)
   --overlays LIST         comma-separated: fovea, cursor, age, phase, none (default fovea,cursor)
@@ -45,6 +46,9 @@ pub const DEFAULT_WINDOW: (u32, u32) = (1280, 800);
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ViewMode {
     Rrm,
+    /// RRM with the stale pixels reprojected, and with adaptive refresh on top.
+    Reproject,
+    Adaptive,
     Full,
     Degraded,
 }
@@ -53,16 +57,20 @@ impl ViewMode {
     pub fn parse(s: &str) -> Result<Self, String> {
         match s {
             "rrm" => Ok(ViewMode::Rrm),
+            "reproject" => Ok(ViewMode::Reproject),
+            "adaptive" => Ok(ViewMode::Adaptive),
             "full" => Ok(ViewMode::Full),
             "degraded" => Ok(ViewMode::Degraded),
             _ => Err(format!(
-                "unknown mode '{s}'; use 'rrm', 'full' or 'degraded'"
+                "unknown mode '{s}'; use 'rrm', 'reproject', 'adaptive', 'full' or 'degraded'"
             )),
         }
     }
     pub fn name(self) -> &'static str {
         match self {
             ViewMode::Rrm => "rrm",
+            ViewMode::Reproject => "reproject",
+            ViewMode::Adaptive => "adaptive",
             ViewMode::Full => "full",
             ViewMode::Degraded => "degraded",
         }

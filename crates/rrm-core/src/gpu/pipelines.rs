@@ -82,6 +82,16 @@ pub fn mesh_constants(mesh: Option<MeshFeatures>, chunks: MeshChunks) -> Vec<(&'
     ]
 }
 
+/// Which of naga's runtime checks a pass is built with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Checks {
+    /// wgpu's defaults: bounds checks and loop bounding where the driver lacks its own.
+    #[default]
+    Checked,
+    /// None (`create_shader_module_trusted`), to measure what they cost: a debug option only.
+    Unchecked,
+}
+
 /// Compiles one pass's pipeline, turning validation errors into `Error::Device`. Every pipeline
 /// of the crate is built here. With `hardware` the pass traces meshes through ray queries
 /// (mesh_hardware.wgsl).
@@ -91,12 +101,23 @@ pub fn compute_pipeline(
     layout: &wgpu::PipelineLayout,
     consts: &[(&str, f64)],
     hardware: bool,
+    checks: Checks,
 ) -> Result<wgpu::ComputePipeline> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+    let desc = wgpu::ShaderModuleDescriptor {
         label: Some(pass.name()),
         source: wgpu::ShaderSource::Wgsl(Cow::Owned(source_for(pass, hardware))),
-    });
+    };
+    let module = match checks {
+        Checks::Checked => device.create_shader_module(desc),
+        // SAFETY: every index of the renderer's passes is in range by construction (pixel and
+        // ray indices are checked against the image and the queue counts, node and triangle
+        // indices come from a validated BVH, the stack is bounded by STACK_SIZE), and every
+        // loop ends (bounded counts, a finite tree). Only measurements turn this on.
+        Checks::Unchecked => unsafe {
+            device.create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        },
+    };
     let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(pass.name()),
         layout: Some(layout),

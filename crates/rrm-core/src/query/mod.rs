@@ -11,7 +11,7 @@ use crate::error::{invalid, Error, Result};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::pipelines::{
-    compute_pipeline, entry, mesh_constants, mesh_layout, storage_rw, uniform,
+    compute_pipeline, entry, mesh_constants, mesh_layout, storage_rw, uniform, Checks,
 };
 use crate::gpu::shaders::Pass;
 use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM};
@@ -305,6 +305,7 @@ impl Tracer {
             &self.layouts(hardware)?.1,
             &mesh_constants(Some(mesh), chunks),
             hardware,
+            Checks::Checked,
         )?;
         cache.insert((mesh, chunks), p.clone());
         Ok(p)

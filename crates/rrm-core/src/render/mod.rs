@@ -16,6 +16,7 @@ use crate::error::{check_finite, invalid, Result};
 use crate::gaze::{Feed, Followed, Follower};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
+use crate::gpu::pipelines::Checks;
 use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS, REPROJECT_SPAN, WG};
 use crate::gpu::Gpu;
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
@@ -71,6 +72,9 @@ pub struct DebugOptions {
     /// Bytes per storage binding for the mesh (default: the device's limit): a small value
     /// splits a small mesh over several bindings, as a huge one is on any device.
     pub max_binding_bytes: Option<u64>,
+    /// Builds the passes without naga's runtime checks (bounds, loop bounding), to measure what
+    /// they cost (benchmarks/bounds_checks.py); the shaders index in range by construction.
+    pub unchecked_shaders: bool,
 }
 
 /// How the scene's BVH was obtained.
@@ -223,7 +227,11 @@ impl Renderer {
             }
         };
         let chunks = bvh.as_ref().map_or(MeshChunks::default(), |(.., c)| *c);
-        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks)?;
+        let checks = match debug.unchecked_shaders {
+            true => Checks::Unchecked,
+            false => Checks::Checked,
+        };
+        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks, checks)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
             Some((bvh, wide, materials, outcome, ms, chunks)) => {
@@ -528,28 +536,10 @@ impl Renderer {
         );
         let adaptive = match (&self.reprojection, &mut self.adaptive) {
             (Some(r), Some(a)) if reprojecting => {
-                let groups = schedule.groups.0 * schedule.groups.1;
-                let bytes = u64::from(groups) * 4;
-                let scores = match self.scores_ready {
-                    true => Some(bytemuck::pod_collect_to_vec::<u8, u32>(
-                        &self.gpu.read_buffer(&r.scores_readback, bytes)?,
-                    )),
-                    false => None,
-                };
-                let blocks = a.plan(&schedule, scores.as_deref());
-                q.write_buffer(&r.list, 0, bytemuck::cast_slice(&blocks.bits));
-                let at = (blocks.bits.len() * 4) as u64;
-                q.write_buffer(&r.list, at, bytemuck::cast_slice(&blocks.units));
+                let up = r.upload_blocks(&self.gpu, a, &schedule, &plan, self.scores_ready)?;
                 fu.adaptive = 1;
-                fu.units = blocks.units.len() as u32;
-                let mut px = schedule.fovea_pixels(&plan);
-                for &u in &blocks.units {
-                    let (bx, by) = (i64::from(u & 0xFFFF), i64::from(u >> 16));
-                    if !schedule.in_fovea(&plan, bx, by) {
-                        px += schedule.block_pixels(bx, by);
-                    }
-                }
-                Some((groups, px))
+                fu.units = up.units;
+                Some((up.groups, up.pixels))
             }
             _ => None,
         };

@@ -4,7 +4,7 @@
 use crate::error::Result;
 use crate::gpu::mesh::MeshChunks;
 use crate::gpu::pipelines::{
-    b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, storage_rw, uniform,
+    b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, storage_rw, uniform, Checks,
 };
 use crate::gpu::shaders::Pass;
 use crate::scene::Features;
@@ -40,6 +40,7 @@ pub struct Pipelines {
     consts: Vec<(&'static str, f64)>,
     scene_consts: Vec<(&'static str, f64)>,
     hardware: bool,
+    checks: Checks,
     primary: wgpu::ComputePipeline,
     /// None when the scene has depth 0: no secondary code is even compiled.
     secondary: Option<wgpu::ComputePipeline>,
@@ -52,7 +53,12 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device, features: &Features, chunks: MeshChunks) -> Result<Self> {
+    pub fn new(
+        device: &wgpu::Device,
+        features: &Features,
+        chunks: MeshChunks,
+        checks: Checks,
+    ) -> Result<Self> {
         let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(label),
@@ -114,7 +120,7 @@ impl Pipelines {
             immediate_size: 0,
         });
         let consts = constants(features, chunks);
-        let make = |pass| compute_pipeline(device, pass, &pl, &consts, hardware);
+        let make = |pass| compute_pipeline(device, pass, &pl, &consts, hardware, checks);
         let deep = features.max_depth > 0;
         Ok(Pipelines {
             primary: make(Pass::Primary)?,
@@ -132,6 +138,7 @@ impl Pipelines {
             consts,
             scene_consts: scene_constants(features),
             hardware,
+            checks,
         })
     }
 
@@ -139,12 +146,13 @@ impl Pipelines {
     /// reprojection passes).
     pub fn prepare(&mut self, device: &wgpu::Device, pass: Pass) -> Result<()> {
         if pass == Pass::Upsample && self.upsample.is_none() {
-            let p = compute_pipeline(device, pass, &self.layout, &self.consts, self.hardware)?;
+            let (l, c) = (&self.layout, &self.consts);
+            let p = compute_pipeline(device, pass, l, c, self.hardware, self.checks)?;
             self.upsample = Some(p);
         }
         if pass.reprojects() && self.reprojection.is_none() {
             let (l, c) = (&self.reproject_layout, &self.scene_consts);
-            let make = |p| compute_pipeline(device, p, l, c, false);
+            let make = |p| compute_pipeline(device, p, l, c, false, self.checks);
             self.reprojection = Some([
                 make(Pass::ReprojectDepth)?,
                 make(Pass::ReprojectClaim)?,

@@ -8,7 +8,8 @@ use crate::error::Result;
 use crate::gpu::dispatch;
 use crate::gpu::types::{SPREAD, WG};
 use crate::gpu::Gpu;
-use crate::schedule::Schedule;
+use crate::schedule::adaptive::Adaptive;
+use crate::schedule::{FramePlan, Schedule};
 
 pub struct Reprojection {
     /// The second target.
@@ -94,6 +95,54 @@ impl Reprojection {
             scores_readback: readback_buffer(gpu, "group scores readback", pixels_n * 4),
             list,
             scores,
+        })
+    }
+}
+
+/// What an adaptive frame's upload wrote.
+pub struct AdaptiveUpload {
+    /// Blocks listed, groups scored, and the pixels scheduled (fovea included).
+    pub units: u32,
+    pub groups: u32,
+    pub pixels: u64,
+}
+
+impl Reprojection {
+    /// Plans an adaptive frame's blocks from the last frame's scores (when `scores_ready`) and
+    /// writes them for the GPU.
+    pub fn upload_blocks(
+        &self,
+        gpu: &Gpu,
+        a: &mut Adaptive,
+        s: &Schedule,
+        plan: &FramePlan,
+        scores_ready: bool,
+    ) -> Result<AdaptiveUpload> {
+        let groups = s.groups.0 * s.groups.1;
+        let scores = match scores_ready {
+            true => {
+                let bytes = gpu.read_buffer(&self.scores_readback, u64::from(groups) * 4)?;
+                Some(bytemuck::pod_collect_to_vec::<u8, u32>(&bytes))
+            }
+            false => None,
+        };
+        let blocks = a.plan(s, scores.as_deref());
+        gpu.queue
+            .write_buffer(&self.list, 0, bytemuck::cast_slice(&blocks.bits));
+        let at = (blocks.bits.len() * 4) as u64;
+        gpu.queue
+            .write_buffer(&self.list, at, bytemuck::cast_slice(&blocks.units));
+        let mut pixels = s.fovea_pixels(plan);
+        for &u in &blocks.units {
+            let (bx, by) = (i64::from(u & 0xFFFF), i64::from(u >> 16));
+            if !s.in_fovea(plan, bx, by) {
+                pixels += s.block_pixels(bx, by);
+            }
+        }
+        Ok(AdaptiveUpload {
+            units: blocks.units.len() as u32,
+            groups,
+            pixels,
         })
     }
 }
