@@ -103,24 +103,35 @@ fn bind(
     last: &wgpu::Buffer,
     surface: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    let entries: Vec<_> = [
+    let buffers = [
         pixels,
         last,
         shared.accum,
         surface,
         shared.holes,
         shared.list,
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, b)| wgpu::BindGroupEntry {
-        binding: i as u32,
-        resource: b.as_entire_binding(),
-    })
-    .collect();
+    ];
+    bind_buffers(gpu, "targets", shared.layout, &buffers)
+}
+
+/// A bind group of whole buffers at bindings 0, 1, 2, ...
+pub fn bind_buffers(
+    gpu: &Gpu,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<_> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("targets"),
-        layout: shared.layout,
+        label: Some(label),
+        layout,
         entries: &entries,
     })
 }

@@ -3,7 +3,7 @@
 //! (a gather cannot move pixels in place); the scatter's landing buffer; the hole list; and the
 //! indirect arguments of the primary and resolve passes, which the gather grows by the holes.
 
-use super::buffers::{readback_buffer, storage_buffer, Shared, Target};
+use super::buffers::{bind_buffers, readback_buffer, storage_buffer, Shared, Target};
 use crate::error::Result;
 use crate::gpu::dispatch;
 use crate::gpu::types::{SPREAD, WG};
@@ -64,26 +64,15 @@ impl Reprojection {
             mapped_at_creation: false,
         });
         let group = |prev: &Target| {
-            let entries: Vec<_> = [
+            let buffers = [
                 &prev.pixels,
                 &prev.last,
                 &prev.surface,
                 &landing,
                 &args,
                 &scores,
-            ]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("reproject"),
-                layout,
-                entries: &entries,
-            })
+            ];
+            bind_buffers(gpu, "reproject", layout, &buffers)
         };
         let groups = [group(target), group(&alt)];
         Ok(Reprojection {
