@@ -193,10 +193,11 @@ def _method_section(meta: dict) -> list[str]:
         f"({meta['ppd']:.1f} pixels per degree; the same field of view as 1080p on that screen, "
         "at lower pixel density, so the eval fits its time budget), after N frames of the "
         "first state so the persistent buffer is complete; every frame is compared with the full "
-        f"render of the same instant. {meta['moving_frames']} moving frames at 60 Hz, then N + "
-        f"{meta['still_tail']} still frames. PSNR and MSE on every frame; SSIM (luma, 11x11 "
-        f"Gaussian, sigma 1.5) and FLIP (flip-evaluator, LDR, {meta['ppd']:.1f} ppd) on every "
-        f"{meta['stride']}th moving frame and on still frames 1, N and the last. Gaze: "
+        f"render of the same instant. {meta['moving_frames']} moving frames at 60 Hz, then N "
+        f"(2N + 1 with adaptive refresh, its longest period) + {meta['still_tail']} still "
+        "frames. PSNR and MSE on every frame; SSIM (luma, 11x11 Gaussian, sigma 1.5) and FLIP "
+        f"(flip-evaluator, LDR, {meta['ppd']:.1f} ppd) on every {meta['stride']}th moving "
+        "frame and on still frames 1, N, 2N + 1 (adaptive) and the last. Gaze: "
         f"{meta['gaze']}. Fovea = the block-aligned rectangle the renderer traces every frame "
         "(its error is zero by construction); periphery = the rest. "
         f"Speed: the paper's method at {meta['speed_size'][0]}x{meta['speed_size'][1]}: frame "
@@ -583,13 +584,11 @@ def _headline(sub: list[dict]) -> list[str]:
             b, got = _family_at(sub, b_fam, r["speedup"])
             if not got:
                 if b:
-                    out.append(
-                        f"The {b_fam} baseline never reaches that speedup ({_out_of_range(b)})."
-                    )
+                    out.append(f"The {b_fam} never reaches that speedup ({_out_of_range(b)}).")
                 continue
             verdict = f"{who} wins" if r["moving_flip_periphery"] < got[0] else "the baseline wins"
             line = (
-                f"The {b_fam} baseline at the same speedup: FLIP {got[0]:.{DIGITS}f} ({got[1]}): "
+                f"The {b_fam} at the same speedup: FLIP {got[0]:.{DIGITS}f} ({got[1]}): "
                 f"{verdict} by FLIP"
             )
             _, j = _family_at(sub, b_fam, r["speedup"], "moving_jod")
