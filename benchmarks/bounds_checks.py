@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 import rrm
+from rrm.cli import _pair
 
 CASES = (
     # (name, scene factory, schedule)
@@ -27,11 +28,6 @@ CASES = (
     ("lumpy mesh, full", rrm.scenes.lumpy, {"group": (1, 1)}),
     ("lumpy mirror depth 3, full", lambda: rrm.scenes.lumpy_mirror(depth=3), {"group": (1, 1)}),
 )
-
-
-def _pair(s: str) -> tuple[int, int]:
-    w, h = s.lower().split("x")
-    return int(w), int(h)
 
 
 def frame_ms(r: rrm.Renderer) -> float:

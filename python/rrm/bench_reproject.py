@@ -17,17 +17,13 @@ import numpy as np
 
 from . import scenes
 from ._core import Renderer
+from .cli import _pair
 from .eval.sequences import whitted_sequence
 
 # A pixel counts as wrong when a channel is off by more than this (of 255): well above the
 # sRGB rounding of equal colours, below any visible edge.
 WRONG_LEVELS = 8
 REPROJECT_PASSES = ("reproject_depth", "reproject_claim", "reproject_gather")
-
-
-def _pair(s: str) -> tuple[int, int]:
-    w, h = s.lower().split("x")
-    return int(w), int(h)
 
 
 def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:

@@ -591,7 +591,8 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        if let Some(r) = self.reprojection.as_ref().filter(|_| frame.reprojecting) {
+        let reprojection = self.reprojection.as_ref().filter(|_| frame.reprojecting);
+        if let Some(r) = reprojection {
             enc.clear_buffer(&r.landing, 0, None);
             if let Some((groups, _)) = frame.adaptive {
                 enc.clear_buffer(&r.scores, 0, Some(u64::from(groups) * 4));
@@ -608,7 +609,6 @@ impl Renderer {
             let parity = (spec.level % 2) as usize;
             let offset = (u64::from(spec.level) * PASS_STRIDE) as u32;
             p.set_bind_group(2, &self.scratch.queue_groups[parity], &[offset]);
-            let reprojection = self.reprojection.as_ref().filter(|_| frame.reprojecting);
             match (reprojection, spec.pass.reprojects()) {
                 (Some(r), true) => p.set_bind_group(3, &r.groups[usize::from(self.flipped)], &[]),
                 _ => p.set_bind_group(3, &self.mesh.bind_group, &[]),
@@ -630,7 +630,7 @@ impl Renderer {
         if let Some(t) = &self.timer {
             t.resolve(&mut enc, passes.len() as u32);
         }
-        if let (Some(r), Some((groups, _))) = (&self.reprojection, frame.adaptive) {
+        if let (Some(r), Some((groups, _))) = (reprojection, frame.adaptive) {
             let bytes = u64::from(groups) * 4;
             enc.copy_buffer_to_buffer(&r.scores, 0, &r.scores_readback, 0, bytes);
         }
