@@ -1,7 +1,7 @@
 // Primary pass: one invocation per scheduled work unit (the foveal blocks, this frame's block
 // of every cycle group, and with reprojection the holes it left), tracing the unit's pixels in
 // turn. A pixel that queued no secondary ray (every pixel at depth 0) gets its display-ready
-// colour here; otherwise the local colour starts the pixel's accumulator and the resolve pass
+// colour here (a degraded peripheral sample in the compact target); otherwise the local colour starts the pixel's accumulator and the resolve pass
 // finishes it.
 
 @compute @workgroup_size(WG)
@@ -22,11 +22,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         queued_ray = false;
         let c = trace(frame.eye.xyz, camera_ray(px), vec3<f32>(1.0), 0u, i);
         if (MAX_DEPTH == 0u) {
-            pixels[i] = encode(c);
+            store_colour(u, k, i, encode(c));
         } else if (!queued_ray) {
             // Nothing will add to this pixel (most pixels of a Whitted frame): finish it here,
             // through the fixed point so it is byte for byte what resolve would write.
-            pixels[i] = encode(through_fixed(c));
+            store_colour(u, k, i, encode(through_fixed(c)));
             accum_mark_resolved(i);
         } else {
             accum_start(i, c);

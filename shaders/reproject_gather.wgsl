@@ -3,17 +3,39 @@
 // surface spread out (both neighbours on a line got that surface: it takes the first one's
 // colour, and records no surface of its own) or a disocclusion or the screen edge: those join
 // the hole list, which the primary pass traces this frame.
+//
+// The counters, the hole list and the groups' scores are shared by every invocation, and an
+// atomic on one address from every lane is slow (on lavapipe it serialises the cores): each
+// invocation sums its span's and adds once.
 
 @group(3) @binding(3) var<storage, read_write> landing: array<u32>;
 
-// Adds to pixel p's cycle group's score (adaptive refresh only).
-fn score(p: vec2<u32>, w: u32) {
+// A run of score for one cycle group: consecutive pixels of a span mostly share their group.
+struct Score {
+    group: u32,
+    sum: u32,
+}
+
+fn flush_score(acc: ptr<function, Score>) {
+    if ((*acc).sum != 0u) {
+        atomicAdd(&group_score[(*acc).group], (*acc).sum);
+    }
+    (*acc).sum = 0u;
+}
+
+// Adds w to pixel p's cycle group's score (adaptive refresh only), through the run in acc.
+fn score(p: vec2<u32>, w: u32, acc: ptr<function, Score>) {
     if (frame.adaptive == 0u) {
         return;
     }
     let b = vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y));
     let g = vec2<u32>(div_u(b.x, frame.group.x), div_u(b.y, frame.group.y));
-    atomicAdd(&group_score[g.y * frame.groups.x + g.x], w);
+    let gi = g.y * frame.groups.x + g.x;
+    if (gi != (*acc).group) {
+        flush_score(acc);
+        (*acc).group = gi;
+    }
+    (*acc).sum += w;
 }
 
 // The source of pixel i's neighbour at a (in the image), with its depth; 0 for none.
@@ -53,10 +75,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     let per_spread = SPREAD * WG * block_pixels();
     var y = div_u(first, frame.size.x);
     var x = first - y * frame.size.x;
+    var acc = Score(0u, 0u);
+    var filled = 0u;
+    var found: array<u32, REPROJECT_SPAN>;  // the span's holes, x | y << 16
+    var found_n = 0u;
     for (var k = 0u; k < REPROJECT_SPAN; k++) {
         let i = first + k;
         if (i >= n) {
-            return;
+            break;
         }
         let px = vec2<u32>(x, y);
         x += 1u;
@@ -76,7 +102,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
                 let sy = div_u(src - 1u, frame.size.x);
                 let origin = vec2<i32>(vec2<u32>(src - 1u - sy * frame.size.x, sy));
                 let d = abs(vec2<i32>(px) - origin);
-                score(px, min(u32(max(d.x, d.y)), MOTION_SCORE_CAP));
+                score(px, min(u32(max(d.x, d.y)), MOTION_SCORE_CAP), &acc);
             }
             continue;
         }
@@ -87,15 +113,28 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             pixels[i] = prev_pixels[gap - 1u];
             last_refresh[i] = prev_last[gap - 1u];
             surface[i] = vec4<f32>(0.0, 0.0, 0.0, bitcast<f32>(SURF_NONE));
-            atomicAdd(&control.filled, 1u);
-            score(px, GAP_SCORE);
+            filled += 1u;
+            score(px, GAP_SCORE, &acc);
         } else {
-            score(px, HOLE_SCORE);
-            let j = atomicAdd(&control.holes, 1u);
-            holes[j] = px.x | (px.y << 16u);
-            if (j % per_spread == 0u) {
-                atomicAdd(&hole_args[0], SPREAD);
-            }
+            score(px, HOLE_SCORE, &acc);
+            found[found_n] = px.x | (px.y << 16u);
+            found_n += 1u;
         }
+    }
+    flush_score(&acc);
+    if (filled != 0u) {
+        atomicAdd(&control.filled, filled);
+    }
+    if (found_n == 0u) {
+        return;
+    }
+    let j = atomicAdd(&control.holes, found_n);
+    for (var h = 0u; h < found_n; h++) {
+        holes[j + h] = found[h];
+    }
+    // SPREAD more workgroups of hole units for every multiple of per_spread in [j, j + found_n).
+    let grown = (j + found_n + per_spread - 1u) / per_spread - (j + per_spread - 1u) / per_spread;
+    if (grown != 0u) {
+        atomicAdd(&hole_args[0], SPREAD * grown);
     }
 }

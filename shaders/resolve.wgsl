@@ -18,7 +18,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         }
         let i = pixel_index(px);
         if (accum_take(i, &c)) {
-            pixels[i] = encode(c);
+            store_colour(u, k, i, encode(c));
         }
     }
 }

@@ -1,15 +1,15 @@
-// Upsample pass of the spatial-degradation baseline (frame.mode 1), after the frame's traced
-// pixels are final: fills every peripheral pixel that was not traced from the samples, one per
-// gw x gh cell at offset frame.cell (clamped into the image). It reads only sample pixels and
-// writes only the others, so it never reads what it writes. Blur (frame.upsample 1) is a tent
-// filter: bilinear weights between the four nearest samples, on the display-encoded values.
+// Upsample pass of the spatial-degradation baseline (frame.mode 1): fills every peripheral pixel
+// of the persistent buffer from the compact target of samples, one per gw x gh cell taken at
+// offset frame.cell of the cell (clamped into the image). It runs where the image is wanted
+// (`step()` with readback, `Renderer::compose` for a window), not in every frame: a frame of the
+// baseline is its rays, as a frame of RRM is, and a compositor would fold this into the draw
+// that shows the image. A sample the fovea traced is read from the fovea, which has it fresh.
+// Blur (frame.upsample 1) is a tent filter: bilinear weights between the four nearest samples,
+// on the display-encoded values.
 //
 // One invocation per cell, adjacent cells adjacent in the dispatch: it reads its own sample and
-// (for blur) the eight around it once, then writes the cell's other pixels, skipping those in the
-// fovea. This full-screen pass every frame is the post-processing cost of spatial degradation
-// that RRM avoids (the paper's Fig. 8); per cell rather than per pixel block, each sample is
-// read once per cell instead of once per pixel, and the cell needs one division, not two per
-// pixel.
+// (for blur) the eight around it once, then writes the cell's pixels, skipping those in the
+// fovea (traced this frame).
 
 fn sample_x(c: u32) -> u32 {
     return min(c * frame.group.x + frame.cell.x, frame.size.x - 1u);
@@ -19,8 +19,12 @@ fn sample_y(c: u32) -> u32 {
     return min(c * frame.group.y + frame.cell.y, frame.size.y - 1u);
 }
 
-fn texel(x: u32, y: u32) -> vec4<f32> {
-    return unpack4x8unorm(pixels[pixel_index(vec2<u32>(x, y))]);
+// The sample of cell c, which lies at pixel s.
+fn sample_rgba(c: vec2<u32>, s: vec2<u32>) -> u32 {
+    if (in_fovea_px(s)) {
+        return pixels[pixel_index(s)];
+    }
+    return samples[c.y * frame.cells.x + c.x];
 }
 
 // The weight of the far sample for coordinate p between samples at a and b (0 when they meet).
@@ -36,8 +40,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let inv = linear_id(wid, nwg, lid);
-    let cells = vec2<u32>(div_u(frame.size.x + frame.group.x - 1u, frame.group.x),
-                          div_u(frame.size.y + frame.group.y - 1u, frame.group.y));
+    let cells = frame.cells;
     if (inv >= cells.x * cells.y) {
         return;
     }
@@ -57,15 +60,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     let hi = min(c + vec2<u32>(1u), cells - vec2<u32>(1u));
     let xs = vec3<u32>(sample_x(lo.x), s.x, sample_x(hi.x));
     let ys = vec3<u32>(sample_y(lo.y), s.y, sample_y(hi.y));
+    var cs = array<vec2<u32>, 3>(lo, c, hi);
     var near: array<array<vec4<f32>, 3>, 3>;  // [row][column]
     if (frame.upsample != 0u) {
         for (var j = 0u; j < 3u; j++) {
             for (var i = 0u; i < 3u; i++) {
-                near[j][i] = texel(xs[i], ys[j]);
+                let n = vec2<u32>(cs[i].x, cs[j].y);
+                near[j][i] = unpack4x8unorm(sample_rgba(n, vec2<u32>(xs[i], ys[j])));
             }
         }
     }
-    let own = pixels[pixel_index(s)];
+    let own = sample_rgba(c, s);
     for (var y = p0.y; y < p1.y; y++) {
         // Rows above the sample lie between the row of samples above and this one (unless
         // this is the top cell); the others between this one and the next.
@@ -74,8 +79,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         let j0 = select(1u, 0u, up);
         for (var x = p0.x; x < p1.x; x++) {
             let p = vec2<u32>(x, y);
-            if (all(p == s) || (all(vec2<i32>(p) >= f0) && all(vec2<i32>(p) < f1))) {
-                continue;  // the sample itself, or a foveal pixel (traced this frame)
+            if (all(vec2<i32>(p) >= f0) && all(vec2<i32>(p) < f1)) {
+                continue;  // a foveal pixel (traced this frame)
             }
             if (frame.upsample == 0u) {
                 pixels[pixel_index(p)] = own;

@@ -104,14 +104,33 @@ def test_n1_degraded_is_the_full_render():
     assert np.array_equal(r.step(), r.render_full())
 
 
-def test_upsample_pass_is_timed_only_in_degraded_mode():
+def test_upsample_runs_only_where_the_image_is_wanted():
+    """A degraded frame is its rays, into the compact target of samples; the upsample pass
+    follows only where the image is read back (the window composes its own)."""
     r = renderer((3, 4), "nearest")
     r.step(readback=False)
-    names = list(gpu_ms(r))
+    traced_only = list(gpu_ms(r))
+    r.step()
+    shown = list(gpu_ms(r))
     r.configure(mode="rrm")
-    r.step(readback=False)
+    r.step()
     rrm_names = list(gpu_ms(r))
-    assert names[-1] == "upsample" and "upsample" not in rrm_names
+    assert "upsample" not in traced_only and shown == [*traced_only, "upsample"]
+    assert "upsample" not in rrm_names
+
+
+@pytest.mark.parametrize("upsample", ["nearest", "blur"])
+def test_the_image_is_the_newest_samples_whatever_the_frames_before_read_back(upsample):
+    """The upsample reads only the samples and the fovea of the newest frame: frames that were
+    not read back, with the fovea elsewhere, leave nothing behind in the image."""
+    a = renderer((3, 4), upsample)
+    b = renderer((3, 4), upsample)
+    for gaze in [(20.0, 20.0), (140.0, 80.0)]:
+        a.set_gaze(*gaze)
+        a.step(readback=False)
+    a.set_gaze(80.0, 50.0)
+    b.set_gaze(80.0, 50.0)
+    assert np.array_equal(a.step(), b.step())
 
 
 def test_bad_modes_raise_and_change_nothing():

@@ -130,8 +130,9 @@ def test_the_subset_is_chosen_by_fovea_and_n_alone():
     assert not sel(baseline.Config("rrm", 12, fovea_deg=2.5))
     assert not sel(baseline.Config("rrm", 12, order="scattered"))  # the order study is FLIP's
     assert not sel(baseline.Config("rrm", 12), ns=(4,))
+    assert sel(baseline.Config("degraded", 2)) and not sel(baseline.Config("rrm", 2))
     picked = [c for c in baseline.default_configs() if sel(c)]
-    assert {c.n for c in picked} == set(baseline.VDP_NS)
+    assert {c.n for c in picked} == set(baseline.VDP_NS) | set(baseline.BRACKET_NS)
 
 
 @pytest.fixture(scope="module")

@@ -171,6 +171,27 @@ def test_reprojecting_modes_show_the_newest_of_the_two_targets(xvfb, tmp_path, m
     assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= PIXEL_TOL
 
 
+def test_degraded_mode_shows_the_upsampled_frame(xvfb, tmp_path):
+    """The baseline's frame is its samples; the window composes them (Renderer::compose) and
+    shows what step() reads back for the same gaze, periphery included."""
+    shot = tmp_path / "degraded.png"
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "synthetic:1", "--size", f"{W}x{H}", "--overlays", "none"),
+        *("--mode", "degraded", "--frames", "3", "--screenshot", str(shot)),
+    )
+    recs = v.run_to_end()
+    x, y, w, h = recs[-1]["image"]
+    view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
+    r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
+    r.configure(mode="degraded")
+    r.set_gaze(*recs[-1]["gaze"])
+    want = r.step()[..., :3].astype(int)
+    assert not np.array_equal(want, r.render_full()[..., :3].astype(int))  # a degraded image
+    assert np.abs(view - want).max() <= PIXEL_TOL
+
+
 def test_pointer_and_keys_drive_the_view(xvfb, tmp_path):
     shot = tmp_path / "keys.png"
     v = Viewer(

@@ -43,6 +43,9 @@ class BenchRow:
     full_rays: float
     rrm_rays: float
     cpu_ms: float
+    # The degraded baseline's upsample (GPU ms of the pass): it runs where the image is wanted
+    # (a readback, the window's draw), not in the frame, so it is measured apart. None for RRM.
+    upsample_ms: float | None = None
 
     @property
     def speedup(self) -> float:
@@ -56,6 +59,13 @@ class BenchRow:
     def efficiency(self) -> float:
         return self.speedup / self.ideal
 
+    @property
+    def efficiency_upsampled(self) -> float | None:
+        """The efficiency were the upsample paid in every frame."""
+        if self.upsample_ms is None:
+            return None
+        return self.full_ms / (self.rrm_ms + self.upsample_ms) / self.ideal
+
 
 def gaze_grid(width: int, height: int, nx: int, ny: int) -> list[tuple[float, float]]:
     """Centres of an nx x ny grid of cells covering the screen."""
@@ -64,13 +74,20 @@ def gaze_grid(width: int, height: int, nx: int, ny: int) -> list[tuple[float, fl
     return [(float(x), float(y)) for y in ys for x in xs]
 
 
+def rays_traced(stats: dict) -> float:
+    """Rays a frame traced at every level: what an ideal speedup divides. (A sparse frame's
+    secondary rays per primary ray differ from a full frame's, by where its samples fall on
+    mirrors and glass, so its primary rays alone would misstate its ideal.)"""
+    return float(sum(stats["rays"]))
+
+
 def _time_frames(r: Renderer, frames: int, times: list, rays: list, cpu: list) -> None:
     for _ in range(frames):
         t = time.perf_counter()
         r.step(readback=False)  # returns once the GPU has finished the frame
         times.append(time.perf_counter() - t)
         s = r.stats()
-        rays.append(s["rays"][0])
+        rays.append(rays_traced(s))
         cpu.append(s["cpu_ms"])
 
 
@@ -108,6 +125,7 @@ def bench_depth(
         )
     full: tuple[list, list, list] = ([], [], [])
     rrm: tuple[list, list, list] = ([], [], [])
+    upsample: list[float] = []
     # Interleaved per foveal position, so drift in the machine's speed affects both alike.
     for gx, gy in gaze_grid(width, height, *grid):
         r.set_gaze(gx, gy)
@@ -115,8 +133,13 @@ def bench_depth(
         _time_frames(r, full_frames, *full)
         r.configure(group=group, mode=mode)
         _time_frames(r, n, *rrm)  # one full cycle
+        if mode == "degraded":
+            r.step()  # a frame whose image is wanted: the upsample runs, timed on its own
+            upsample.extend(v for k, v in r.stats()["gpu_ms"].items() if k == "upsample")
     mean = [float(np.mean(x)) for x in (*full, *rrm)]
     row = BenchRow(depth, 1e3 * mean[0], 1e3 * mean[3], mean[1], mean[4], mean[5])
+    if upsample:
+        row.upsample_ms = float(np.mean(upsample))
     return row, r.adapter
 
 
@@ -163,17 +186,29 @@ def run_bench(
         f"{grid[0]}x{grid[1]} foveal positions\nadapter: {adapter}",
         file=out,
     )
+    upsampled = any(row.upsample_ms is not None for row in rows)
+    extra = f" {'upsample ms':>11} {'eff. with it':>12}" if upsampled else ""
     print(
         f"{'depth':>5} {'full ms':>9} {mode + ' ms':>8} {'speedup':>8} {'ideal':>7} "
-        f"{'efficiency':>10} {'cpu ms':>7} {'paper':>6}",
+        f"{'efficiency':>10} {'cpu ms':>7} {'paper':>6}{extra}",
         file=out,
     )
     for row in rows:
         paper = PAPER_SPEEDUP.get((scene, row.depth)) if mode == "rrm" else None
+        up = ""
+        if row.upsample_ms is not None and row.efficiency_upsampled is not None:
+            up = f" {row.upsample_ms:>11.2f} {row.efficiency_upsampled:>12.2f}"
         print(
             f"{row.depth:>5} {row.full_ms:>9.1f} {row.rrm_ms:>8.2f} {row.speedup:>7.2f}x "
             f"{row.ideal:>6.2f}x {row.efficiency:>10.2f} {row.cpu_ms:>7.3f} "
-            f"{(f'{paper}x' if paper else '-'):>6}",
+            f"{(f'{paper}x' if paper else '-'):>6}{up}",
+            file=out,
+        )
+    if upsampled:
+        print(
+            "the baseline's upsample runs where its image is wanted (a readback, the window's "
+            "draw), not in the frame, as RRM's display copy is not in its frame; 'eff. with it' "
+            "charges its GPU time to every frame",
             file=out,
         )
     return rows

@@ -16,9 +16,9 @@ fn div_u(a: u32, b: u32) -> u32 {
 
 // A work unit: what one invocation of the primary or resolve dispatch traces this frame.
 struct WorkUnit {
-    // The pixel block (RRM, and the fovea of either mode), for a peripheral unit of the
-    // spatial-degradation baseline (frame.mode 1) its cycle group, and for a unit of holes
-    // (reprojection) x is its first entry in the hole list.
+    // The pixel block (RRM, and the fovea of either mode); for a peripheral unit of the
+    // spatial-degradation baseline (frame.mode 1) x is its first cell, and for a unit of holes
+    // (reprojection) its first entry in the hole list.
     block: vec2<u32>,
     degraded: bool,
     holes: bool,
@@ -30,15 +30,23 @@ fn in_fovea_block(b: vec2<i32>) -> bool {
     return all(rel >= vec2<i32>(0)) && all(rel < vec2<i32>(frame.fovea_size));
 }
 
-// Whether pixel p lies in this frame's foveal rectangle (which is block-aligned).
+// Whether pixel p lies in this frame's foveal rectangle (which is block-aligned, so this is
+// in_fovea_block of p's block, without the divisions).
 fn in_fovea_px(p: vec2<u32>) -> bool {
-    return in_fovea_block(vec2<i32>(vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y))));
+    let f0 = frame.fovea_origin * vec2<i32>(frame.block);
+    let q = vec2<i32>(p) - f0;
+    return all(q >= vec2<i32>(0)) && all(q < vec2<i32>(frame.fovea_size * frame.block));
 }
 
 // The unit invocation `inv` traces this frame: foveal units first, then one unit per cycle
 // group. False when it owns none: padding, off screen, or a peripheral block inside the fovea
 // (the foveal units trace it this frame already). One invocation traces a whole block: on CPU
 // backends each invocation has a fixed cost that a one-pixel work unit pays per pixel.
+//
+// The degraded baseline's periphery is packed instead: from the first workgroup after the
+// fovea's, workgroup w traces cells [w * WG * block_pixels(), (w + 1) * WG * block_pixels())
+// of the image (rows of cells), its invocation l the cells l, l + WG, l + 2 WG, ...: at each
+// step the lanes trace adjacent cells, whatever the subgroup size (Schedule::invocations).
 //
 // With reprojection, invocations from frame.hole_base on take block_pixels() holes each: the
 // pixels the reprojection pass left empty (the dispatch is sized on the GPU by that pass).
@@ -54,16 +62,22 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
         let fy = div_u(inv, frame.fovea_size.x);
         b = frame.fovea_origin + vec2<i32>(vec2<u32>(inv - fy * frame.fovea_size.x, fy));
     } else {
+        if (frame.mode != 0u) {
+            let base = (n_fovea + WG - 1u) / WG * WG;
+            if (inv < base) {
+                return false;  // padding up to the cells' first workgroup
+            }
+            let j = inv - base;
+            let first = j / WG * WG * block_pixels() + j % WG;
+            *out_u = WorkUnit(vec2<u32>(first, 0u), true, false);
+            return first < frame.cells.x * frame.cells.y;
+        }
         let g = inv - n_fovea;
         if (g >= frame.groups.x * frame.groups.y) {
             return false;
         }
         let gy = div_u(g, frame.groups.x);
         let gg = vec2<u32>(g - gy * frame.groups.x, gy);
-        if (frame.mode != 0u) {
-            *out_u = WorkUnit(gg, true, false);
-            return true;
-        }
         if (frame.adaptive != 0u) {
             if (g >= frame.units) {
                 return false;
@@ -103,8 +117,8 @@ fn block_pixel(b: vec2<u32>, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
 }
 
 // Pixel k of unit u: of its block, or its k-th hole. A degraded peripheral unit instead traces
-// pixel frame.cell of each of its bw x bh cells of gw x gh pixels (the same ray count as RRM),
-// clamped into the image, unless the fovea has it.
+// pixel frame.cell of its k-th cell of gw x gh pixels (one ray per cell: the same ray count as
+// RRM), clamped into the image, unless the fovea has it.
 fn unit_pixel(u: WorkUnit, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
     if (u.holes) {
         let j = u.block.x + k;
@@ -118,14 +132,30 @@ fn unit_pixel(u: WorkUnit, k: u32, out_px: ptr<function, vec2<u32>>) -> bool {
     if (!u.degraded) {
         return block_pixel(u.block, k, out_px);
     }
-    let ky = div_u(k, frame.block.x);
-    let origin = (u.block * frame.block + vec2<u32>(k - ky * frame.block.x, ky)) * frame.group;
-    if (any(origin >= frame.size)) {
+    let ci = degraded_cell(u, k);
+    if (ci >= frame.cells.x * frame.cells.y) {
         return false;
     }
-    let p = min(origin + frame.cell, frame.size - vec2<u32>(1u));
+    let cy = div_u(ci, frame.cells.x);
+    let p = min(vec2<u32>(ci - cy * frame.cells.x, cy) * frame.group + frame.cell,
+                frame.size - vec2<u32>(1u));
     *out_px = p;
     return !in_fovea_px(p);
+}
+
+// The cell (its index in rows of cells) pixel k of a degraded peripheral unit traces.
+fn degraded_cell(u: WorkUnit, k: u32) -> u32 {
+    return u.block.x + k * WG;
+}
+
+// Writes the colour of unit u's pixel k (image index i): a degraded peripheral sample goes to
+// its cell of the compact target, every other pixel to the persistent buffer.
+fn store_colour(u: WorkUnit, k: u32, i: u32, rgba: u32) {
+    if (u.degraded) {
+        samples[degraded_cell(u, k)] = rgba;
+    } else {
+        pixels[i] = rgba;
+    }
 }
 
 fn pixel_index(p: vec2<u32>) -> u32 {

@@ -13,7 +13,7 @@ override SHADOWS: bool = true;
 // The constants (WG, MAX_SPHERES, FIXED_SCALE, RESOLVED, ...) come from the Rust prelude
 // (crates/rrm-core/src/gpu/prelude.rs), where each is documented.
 
-// One frame's schedule and camera (uniform, 160 bytes).
+// One frame's schedule and camera (uniform, 176 bytes).
 struct Frame {
     eye: vec4<f32>,            // xyz camera position
     corner: vec4<f32>,         // xyz direction from the eye to the top-left corner of the image plane
@@ -35,6 +35,8 @@ struct Frame {
     hole_base: u32,            // first invocation of the primary and resolve passes that traces holes
     adaptive: u32,             // 1: the peripheral blocks are schedule_list's, not one per group
     units: u32,                // adaptive: how many blocks schedule_list holds
+    cells: vec2<u32>,          // degraded: cells (gw x gh pixels) across, down the image
+    _pad: vec2<u32>,
 }
 
 struct Sphere {
@@ -108,6 +110,9 @@ struct PassInfo {
 // Adaptive refresh's blocks for this frame (schedule/adaptive.rs): one bit per block, then the
 // blocks, bx | by << 16.
 @group(1) @binding(5) var<storage, read_write> schedule_list: array<u32>;
+// The spatial-degradation baseline's compact target: one RGBA8 sample per gw x gh cell, in rows
+// of cells; the upsample pass fills the periphery of `pixels` from it.
+@group(1) @binding(6) var<storage, read_write> samples: array<u32>;
 
 @group(2) @binding(0) var<storage, read_write> ray_in: array<Ray>;
 @group(2) @binding(1) var<storage, read_write> ray_out: array<Ray>;

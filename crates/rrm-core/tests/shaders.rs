@@ -119,6 +119,8 @@ fn mirrors() -> Vec<Mirror> {
                 ("hole_base", offset_of!(FrameGpu, hole_base)),
                 ("adaptive", offset_of!(FrameGpu, adaptive)),
                 ("units", offset_of!(FrameGpu, units)),
+                ("cells", offset_of!(FrameGpu, cells)),
+                ("_pad", offset_of!(FrameGpu, _pad)),
             ],
         },
         Mirror {

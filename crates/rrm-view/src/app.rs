@@ -471,6 +471,8 @@ impl ViewerApp {
             rain.step(&mut self.renderer)?;
         }
         self.renderer.step(false).map_err(|e| e.to_string())?;
+        // The degraded baseline's periphery is filled in where it is shown (nothing for RRM).
+        self.renderer.compose().map_err(|e| e.to_string())?;
         self.stats = self.renderer.stats().map_err(|e| e.to_string())?;
         self.shown += 1;
         let s = &self.stats;

@@ -20,7 +20,15 @@ from pathlib import Path
 from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M
 from .._extras import require
 from ..scenes import models_dir
-from .baseline import GROUPS, RRM_FAMILY, VDP_NS, Config, default_configs, vdp_selected
+from .baseline import (
+    BRACKET_NS,
+    GROUPS,
+    RRM_FAMILY,
+    VDP_NS,
+    Config,
+    default_configs,
+    vdp_selected,
+)
 from .metrics import Display, fovvdp_available
 from .report import write_report
 from .sequences import default_sequences, gaze_per_frame, has_bunny
@@ -32,12 +40,12 @@ __all__ = ["Config", "Settings", "run"]
 
 @dataclass
 class Settings:
-    """What a run does. The defaults fit the 15-minute budget on the project's 2-core lavapipe
-    machine: errors at 640x360 (FLIP on every 10th moving frame), speed at 1080p over a 3x2 grid
-    of foveal positions. FovVideoVDP (`vdp`: None = where pyfvvdp is installed) adds about 6
-    minutes there: the configurations `baseline.vdp_selected` picks with N in `vdp_ns`, on the
-    last `vdp_frames` moving frames of each sequence (the second sequence also runs RRM at
-    every N of `vdp_ns`, for the curve of JOD against N)."""
+    """What a run does. The defaults fit the 20-minute budget on the project's 2-core lavapipe
+    machine, FovVideoVDP included: errors at 640x360 (FLIP on every 10th moving frame), speed at
+    1080p over a 3x2 grid of foveal positions. FovVideoVDP (`vdp`: None = where pyfvvdp is
+    installed) takes about 6 of those minutes: the configurations `baseline.vdp_selected` picks
+    with N in `vdp_ns`, on the last `vdp_frames` moving frames of each sequence (the second
+    sequence also runs RRM at every N of `vdp_ns`, for the curve of JOD against N)."""
 
     size: tuple[int, int] = (640, 360)
     screen_size_m: tuple[float, float] = DEFAULT_SCREEN_SIZE_M
@@ -52,7 +60,7 @@ class Settings:
     quick: bool = False
     configs: list[Config] = field(default_factory=default_configs)
     vdp: bool | None = None
-    vdp_frames: int = 60
+    vdp_frames: int = 40  # 0.67 s at 60 Hz
     vdp_ns: tuple[int, ...] = VDP_NS
 
     @classmethod
@@ -184,13 +192,18 @@ def _version(dist: str) -> str | None:
 
 
 def _subset(configs: list[Config], curve_ns: tuple[int, ...] = ()) -> list[Config]:
-    """The second sequence's configurations: 5 degrees, N in {4, 12, 48} where present, and RRM
-    serpentine at every N of `curve_ns` (the curve of JOD against N)."""
+    """The later sequences' configurations: 5 degrees, N in {4, 12, 48} where present, the
+    baselines also at BRACKET_NS (around reprojection's speedup), and RRM serpentine at every N
+    of `curve_ns` (the curve of JOD against N)."""
     keep = [
         c
         for c in configs
         if c.fovea_deg == 5.0
-        and (c.n in (4, 12, 48) or (c.family == RRM_FAMILY and c.n in curve_ns))
+        and (
+            c.n in (4, 12, 48)
+            or (c.mode == "degraded" and c.n in BRACKET_NS)
+            or (c.family == RRM_FAMILY and c.n in curve_ns)
+        )
     ]
     keep = [c for c in keep if c.mode == "degraded" or c.order == "serpentine"]
     return keep or configs

@@ -45,9 +45,14 @@ COMPARED_FAMILIES = (*RRM_FAMILIES, *BASELINE_FAMILIES)
 REPROJECT_NS = (4, 12, 48)
 
 # FovVideoVDP (the optional extra rrm[vdp]) costs about 0.2 s per 640x360 frame on 2 CPU cores,
-# so it runs on a subset (`vdp_selected`): the headline fovea at these N, the paper's range
-# (its user study: Smith, Booth & Bailey 2014, Fig. 10).
-VDP_NS = (1, 2, 4, 6, 12, 20, 48, 132)
+# so it runs on a subset (`vdp_selected`) that keeps the whole eval under 20 minutes there: the
+# headline fovea at these N, the paper's range (its user study: Smith, Booth & Bailey 2014,
+# Fig. 10, N = 12 to 132) and the reprojection's; N = 1 costs nothing (identical to its reference).
+VDP_NS = (1, 4, 12, 20, 48, 132)
+# The baselines also run at these N on every sequence, FovVideoVDP included: reprojection's
+# measured speedup (about 2x at 1080p on lavapipe) lies between them, so the two can be compared
+# at equal measured speedup. (The baseline at N = 1 is the full render.)
+BRACKET_NS = (1, 2)
 
 
 @dataclass(frozen=True)
@@ -99,11 +104,12 @@ class Config:
 
 
 def vdp_selected(cfg: Config, ns: tuple[int, ...] = VDP_NS) -> bool:
-    """Whether the eval computes FovVideoVDP for `cfg`: the headline fovea, N in `ns`, and not
-    one of RRM's other cycle orders (FLIP covers the order study). Decided on those three fields
-    alone, so a new kind of configuration (another mode, another option of RRM) at that fovea
-    and those N gets its JOD too."""
-    if cfg.fovea_deg != HEADLINE_FOVEA_DEG or cfg.n not in ns:
+    """Whether the eval computes FovVideoVDP for `cfg`: the headline fovea, N in `ns` (or for a
+    baseline in BRACKET_NS), and not one of RRM's other cycle orders (FLIP covers the order
+    study). Decided on those fields alone, so a new kind of configuration (another mode, another
+    option of RRM) at that fovea and those N gets its JOD too."""
+    bracket = cfg.mode == "degraded" and cfg.n in BRACKET_NS
+    if cfg.fovea_deg != HEADLINE_FOVEA_DEG or not (cfg.n in ns or bracket):
         return False
     return not (cfg.mode == "rrm" and cfg.order != ORDERS[0])
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from .baseline import (
     BASELINE_FAMILIES,
+    BRACKET_NS,
     COMPARED_FAMILIES,
     HEADLINE_FOVEA_DEG,
     HEADLINE_N,
@@ -203,10 +204,12 @@ def _method_section(meta: dict) -> list[str]:
         f"Speed: the paper's method at {meta['speed_size'][0]}x{meta['speed_size'][1]}: frame "
         f"time averaged over a {meta['speed_grid'][0]}x{meta['speed_grid'][1]} grid of foveal "
         f"positions, at each 2 full-refresh frames then {meta['speed_frames']} frames of every "
-        "configuration, interleaved. Ideal speedup = rays of a full frame / rays of a frame. "
-        "The baseline traces one ray per gw x gh pixel cell (its centre) in the periphery, the "
-        "same rays as RRM with that group, then upsamples on the GPU (nearest, or blur = tent "
-        "filter). " + _vdp_method(meta),
+        "configuration, interleaved. Ideal speedup = rays of a full frame / rays of a frame "
+        "(every level). The baseline traces one ray per gw x gh pixel cell (its centre) in the "
+        "periphery into a compact target, the same rays as RRM with that group, then "
+        "upsamples on the GPU (nearest, or blur = tent filter) where the image is wanted: in "
+        "this report each frame read back; in its speed, as in RRM's, no display step is "
+        "counted. " + _vdp_method(meta),
         "",
     ]
 
@@ -220,6 +223,7 @@ def _vdp_method(meta: dict) -> str:
         )
     a, b = meta["vdp_window"]
     ns = ", ".join(str(n) for n in meta["vdp_ns"])
+    bracket = ", ".join(str(n) for n in BRACKET_NS)
     return (
         f"FovVideoVDP (pyfvvdp {meta.get('vdp_version', '?')}, foveated, in JOD: 10 = "
         "indistinguishable from the full render): the moving frames "
@@ -229,7 +233,8 @@ def _vdp_method(meta: dict) -> str:
         f"{meta['screen_size_m'][0]:.3f} m wide at {meta['viewing_distance_m']:g} m) and a 24-inch "
         "SDR monitor's photometry (pyfvvdp's standard_fhd: 200 cd/m^2, 1000:1, 250 lux). "
         f"It costs about 0.2 s a frame at 640x360 on 2 CPU cores, so it ran on a subset: "
-        f"{HEADLINE_FOVEA_DEG:g} degree fovea, N in {{{ns}}}, every family but RRM's "
+        f"{HEADLINE_FOVEA_DEG:g} degree fovea, N in {{{ns}}} (the baselines also at "
+        f"{{{bracket}}}, around reprojection's speedup), every family but RRM's "
         f"{' and '.join(ORDERS[1:])} orders, on each sequence ({meta['vdp_configs']} "
         f"configurations, {meta['vdp_s']:.0f} s of the total); a video identical to its "
         "reference scores 10 without running the metric."

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._core import Renderer
-from ..bench import gaze_grid
+from ..bench import gaze_grid, rays_traced
 from .baseline import BLOCK, Config
 
 
@@ -37,7 +37,7 @@ def _frames(r: Renderer, k: int) -> tuple[list[float], list[float]]:
         t = time.perf_counter()
         r.step(readback=False)  # returns once the GPU has finished the frame
         times.append(time.perf_counter() - t)
-        rays.append(float(r.stats()["rays"][0]))
+        rays.append(rays_traced(r.stats()))
     return times, rays
 
 

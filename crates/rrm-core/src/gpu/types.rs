@@ -71,6 +71,8 @@ pub struct FrameGpu {
     pub hole_base: u32, // first invocation of the primary and resolve passes that traces holes
     pub adaptive: u32, // 1: the peripheral blocks are schedule_list's, not one per group
     pub units: u32, // adaptive: how many blocks schedule_list holds
+    pub cells: [u32; 2], // degraded: cells (gw x gh pixels) across, down the image
+    pub _pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -161,7 +163,7 @@ pub struct PassInfoGpu {
     pub _pad: [u32; 3],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameGpu>() == 160);
+const _: () = assert!(std::mem::size_of::<FrameGpu>() == 176);
 const _: () = assert!(std::mem::size_of::<SphereGpu>() == 32);
 const _: () = assert!(std::mem::size_of::<PlaneGpu>() == 80);
 const _: () = assert!(std::mem::size_of::<MaterialGpu>() == 64);

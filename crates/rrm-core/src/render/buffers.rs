@@ -54,6 +54,8 @@ pub struct Shared<'a> {
     pub holes: &'a wgpu::Buffer,
     /// Adaptive refresh's blocks of the frame, or a placeholder.
     pub list: &'a wgpu::Buffer,
+    /// The degraded baseline's compact target.
+    pub samples: &'a wgpu::Buffer,
 }
 
 impl Target {
@@ -110,6 +112,7 @@ fn bind(
         surface,
         shared.holes,
         shared.list,
+        shared.samples,
     ];
     bind_buffers(gpu, "targets", shared.layout, &buffers)
 }
@@ -183,9 +186,14 @@ impl Bundle {
     }
 }
 
-/// Scratch shared by every frame: nothing in it survives from one frame to the next.
+/// Scratch shared by every frame: nothing in it survives from one frame to the next, except
+/// the samples until the frame's upsample (`Renderer::compose`) has read them.
 pub struct Scratch {
     pub accum: wgpu::Buffer,
+    /// The degraded baseline's compact low-resolution target: one RGBA8 sample per gw x gh cell
+    /// in rows of cells (shaders/upsample.wgsl reads it). Sized for 1 x 1 cells, so a new group
+    /// never reallocates it; every degraded frame rewrites the cells it needs.
+    pub samples: wgpu::Buffer,
     /// What a target binds as its hole list and adaptive block list until reprojection makes
     /// the real ones.
     pub no_holes: wgpu::Buffer,
@@ -228,6 +236,7 @@ impl Scratch {
             accum_bytes,
             wgpu::BufferUsages::empty(),
         )?;
+        let samples = storage_buffer(gpu, "samples", pixels_n * 4, wgpu::BufferUsages::empty())?;
         let queue = |label| storage_buffer(gpu, label, capacity * ray, wgpu::BufferUsages::empty());
         let queues = [queue("ray queue 0")?, queue("ray queue 1")?];
         let control = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -309,6 +318,7 @@ impl Scratch {
             no_holes: storage_buffer(gpu, "no holes", 4, wgpu::BufferUsages::empty())?,
             no_list: storage_buffer(gpu, "no block list", 4, wgpu::BufferUsages::empty())?,
             accum,
+            samples,
             control,
             args,
             queue_groups,
@@ -327,6 +337,7 @@ impl Scratch {
             accum: &self.accum,
             holes: &self.no_holes,
             list: &self.no_list,
+            samples: &self.samples,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The frame loop. A configuration's frame is a list of passes (`passes.rs`: primary, one
-//! compacted secondary pass per level, resolve, and the baseline's upsample) built once; a frame
-//! uploads its uniforms, encodes by walking that list, and submits. The persistent buffers keep
-//! the stale periphery between frames.
+//! compacted secondary pass per level, resolve; the baseline's upsample where the image is
+//! wanted) built once; a frame uploads its uniforms, encodes by walking that list, and submits.
+//! The persistent buffers keep the stale periphery between frames.
 
 mod buffers;
 mod pack;
@@ -21,7 +21,7 @@ use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS, REPRO
 use crate::gpu::Gpu;
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
 use crate::schedule::adaptive::Adaptive;
-use crate::schedule::{FramePlan, Schedule, ScheduleConfig};
+use crate::schedule::{FramePlan, Mode, Schedule, ScheduleConfig};
 use buffers::{readback_buffer, Bundle, Scratch, Target, PASS_STRIDE};
 use bytemuck::Zeroable;
 use std::sync::Arc;
@@ -30,7 +30,7 @@ use timing::Timer;
 
 pub use buffers::NEVER;
 pub use pack::{frame_gpu, scene_gpu};
-pub use passes::{frame_passes, Dispatch, PassSpec};
+pub use passes::{frame_passes, shown_passes, Dispatch, PassSpec};
 pub use pipelines::constants;
 
 /// What the last rendered frame did.
@@ -108,9 +108,14 @@ pub struct Renderer {
     rrm: Bundle,
     /// `render_full()`'s, made on first use.
     full: Option<Bundle>,
-    /// The passes of `step()` for the current configuration, and of `render_full()`.
+    /// The passes of `step()` for the current configuration; those of a `step()` whose image
+    /// is read back (in degraded mode the upsample follows); and of `render_full()`.
     passes: Arc<[PassSpec]>,
+    shown_passes: Arc<[PassSpec]>,
     full_passes: Arc<[PassSpec]>,
+    /// The schedule of the newest `step()` where it was a degraded frame, whose image
+    /// `compose` can fill in (its frame uniform is still the one `step()` wrote).
+    composable: Option<Schedule>,
     scratch: Scratch,
     staging: wgpu::Buffer,
     control_readback: wgpu::Buffer,
@@ -149,6 +154,16 @@ struct Uploaded {
     schedule: Schedule,
     plan: FramePlan,
     followed: Option<Followed>,
+}
+
+/// What a frame's passes are recorded on.
+#[derive(Clone, Copy)]
+struct Bound<'a> {
+    bundle: &'a Bundle,
+    target: &'a Target,
+    /// Reprojection's state while the frame reprojects.
+    reprojection: Option<&'a reproject::Reprojection>,
+    schedule: &'a Schedule,
 }
 
 /// The frame's foveal rectangle in pixels, clipped to the image.
@@ -283,8 +298,10 @@ impl Renderer {
         let depth = features.max_depth;
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
-            passes: frame_passes(depth, schedule.config.mode, false).into(),
-            full_passes: frame_passes(depth, ScheduleConfig::full((1, 1)).mode, false).into(),
+            passes: frame_passes(depth, false).into(),
+            shown_passes: shown_passes(&frame_passes(depth, false), schedule.config.mode).into(),
+            full_passes: frame_passes(depth, false).into(),
+            composable: None,
             gpu,
             mesh,
             bvh_info,
@@ -356,8 +373,9 @@ impl Renderer {
             let max = self.gpu.limits.max_compute_workgroups_per_dimension;
             reproject::unit_workgroups(&schedule, max)?;
         }
-        let passes = frame_passes(self.features.max_depth, schedule.config.mode, reproject);
-        for p in &passes {
+        let passes = frame_passes(self.features.max_depth, reproject);
+        let shown = shown_passes(&passes, schedule.config.mode);
+        for p in &shown {
             self.pipelines.prepare(&self.gpu.device, p.pass)?;
         }
         if reproject && self.reprojection.is_none() {
@@ -381,6 +399,7 @@ impl Renderer {
         self.scores_ready = false;
         self.schedule = schedule;
         self.passes = passes.into();
+        self.shown_passes = shown.into();
         Ok(())
     }
 
@@ -569,22 +588,21 @@ impl Renderer {
         }
     }
 
+    /// The passes a frame runs: a full refresh's, or `step()`'s with (where `readback` wants
+    /// the image) the degraded baseline's upsample.
+    fn frame_pass_list(&self, full: bool, readback: bool) -> &Arc<[PassSpec]> {
+        match (full, readback) {
+            (true, _) => &self.full_passes,
+            (false, true) => &self.shown_passes,
+            (false, false) => &self.passes,
+        }
+    }
+
     /// Records the frame's passes, walking its pass list, then the copies for readback.
     fn encode(&self, frame: &Uploaded, readback: bool) -> Result<wgpu::CommandBuffer> {
         let bundle = self.bundle(frame.full);
         let target = self.written(frame.full, frame.reprojecting);
-        let passes = if frame.full {
-            &self.full_passes
-        } else {
-            &self.passes
-        };
-        let max = self.gpu.limits.max_compute_workgroups_per_dimension;
-        let s = &frame.schedule;
-        let units = dispatch::for_invocations(s.invocations(), max)?;
-        let (cx, cy) = s.degraded_cells();
-        let cells = dispatch::for_invocations(u64::from(cx) * u64::from(cy), max)?;
-        let pixels = u64::from(self.width) * u64::from(self.height);
-        let spans = dispatch::for_invocations(pixels.div_ceil(u64::from(REPROJECT_SPAN)), max)?;
+        let passes = self.frame_pass_list(frame.full, readback);
         let mut enc = self
             .gpu
             .device
@@ -598,10 +616,60 @@ impl Renderer {
                 enc.clear_buffer(&r.scores, 0, Some(u64::from(groups) * 4));
             }
         }
+        let on = Bound {
+            bundle,
+            target,
+            reprojection,
+            schedule: &frame.schedule,
+        };
+        self.record(&mut enc, passes, &on, self.timer.as_ref())?;
+        if let Some(t) = &self.timer {
+            t.resolve(&mut enc, passes.len() as u32);
+        }
+        if let (Some(r), Some((groups, _))) = (reprojection, frame.adaptive) {
+            let bytes = u64::from(groups) * 4;
+            enc.copy_buffer_to_buffer(&r.scores, 0, &r.scores_readback, 0, bytes);
+        }
+        let control_size = std::mem::size_of::<ControlGpu>() as u64;
+        enc.copy_buffer_to_buffer(
+            &self.scratch.control,
+            0,
+            &self.control_readback,
+            0,
+            control_size,
+        );
+        if readback {
+            let bytes = u64::from(self.width) * u64::from(self.height) * 4;
+            enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
+        }
+        Ok(enc.finish())
+    }
+
+    /// Records `passes` on what `on` names, each with its timestamp slot (the pass's index)
+    /// where `timer` is given.
+    fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        passes: &[PassSpec],
+        on: &Bound,
+        timer: Option<&Timer>,
+    ) -> Result<()> {
+        let Bound {
+            bundle,
+            target,
+            reprojection,
+            schedule: s,
+        } = *on;
+        let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+        let units = dispatch::for_invocations(s.invocations(), max)?;
+        let (cx, cy) = s.degraded_cells();
+        let cells = dispatch::for_invocations(u64::from(cx) * u64::from(cy), max)?;
+        let pixels = u64::from(self.width) * u64::from(self.height);
+        let spans = dispatch::for_invocations(pixels.div_ceil(u64::from(REPROJECT_SPAN)), max)?;
         for (slot, spec) in passes.iter().enumerate() {
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(&spec.label),
-                timestamp_writes: self.timer.as_ref().and_then(|t| t.writes(slot as u32)),
+                timestamp_writes: timer.and_then(|t| t.writes(slot as u32)),
             });
             p.set_pipeline(self.pipelines.get(spec.pass));
             p.set_bind_group(0, &bundle.globals, &[]);
@@ -627,26 +695,7 @@ impl Renderer {
                 }
             }
         }
-        if let Some(t) = &self.timer {
-            t.resolve(&mut enc, passes.len() as u32);
-        }
-        if let (Some(r), Some((groups, _))) = (reprojection, frame.adaptive) {
-            let bytes = u64::from(groups) * 4;
-            enc.copy_buffer_to_buffer(&r.scores, 0, &r.scores_readback, 0, bytes);
-        }
-        let control_size = std::mem::size_of::<ControlGpu>() as u64;
-        enc.copy_buffer_to_buffer(
-            &self.scratch.control,
-            0,
-            &self.control_readback,
-            0,
-            control_size,
-        );
-        if readback {
-            let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-            enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
-        }
-        Ok(enc.finish())
+        Ok(())
     }
 
     /// Submits an encoded frame, waits for the GPU to finish it and records its stats.
@@ -675,11 +724,11 @@ impl Renderer {
             followed: frame.followed,
             ..FrameStats::default()
         };
-        let passes = if frame.full {
-            self.full_passes.clone()
-        } else {
-            self.passes.clone()
-        };
+        let passes = self.frame_pass_list(frame.full, readback).clone();
+        if !frame.full {
+            self.composable =
+                (frame.schedule.config.mode == Mode::Degraded).then(|| frame.schedule.clone());
+        }
         self.stats_pending = Some(Pending {
             schedule: frame.schedule,
             plan: frame.plan,
@@ -708,6 +757,32 @@ impl Renderer {
         let out = self.render(false, readback)?;
         self.frame += 1;
         Ok(out)
+    }
+
+    /// Fills the periphery of the newest degraded frame in the persistent buffer from its
+    /// samples (the upsample pass), for a window that draws that buffer: `step()` leaves it to
+    /// whoever wants the image, as `step(readback=true)` does itself. Nothing to do after an
+    /// RRM frame, or before the first degraded one.
+    pub fn compose(&mut self) -> Result<()> {
+        self.gpu.alive()?;
+        let Some(schedule) = &self.composable else {
+            return Ok(());
+        };
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("compose"),
+            });
+        let on = Bound {
+            bundle: &self.rrm,
+            target: self.newest(),
+            reprojection: None,
+            schedule,
+        };
+        self.record(&mut enc, &[passes::upsample_pass()], &on, None)?;
+        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.wait()
     }
 
     /// A full refresh of the current state into a separate buffer; the RRM state is untouched.

@@ -74,5 +74,7 @@ pub fn frame_gpu(
         hole_base,
         adaptive: 0,
         units: 0,
+        cells: schedule.degraded_cells().into(),
+        _pad: [0; 2],
     }
 }

@@ -31,15 +31,20 @@ pub struct PassSpec {
     pub level: u32,
 }
 
-/// The passes of one frame, in order; a pass's timestamp slot is its index. With `reproject`
-/// the stale pixels move first and the primary and resolve passes also take the holes.
-pub fn frame_passes(depth: u32, mode: Mode, reproject: bool) -> Vec<PassSpec> {
-    let spec = |label: &str, pass, dispatch, level| PassSpec {
+fn spec(label: &str, pass: Pass, dispatch: Dispatch, level: u32) -> PassSpec {
+    PassSpec {
         label: label.into(),
         pass,
         dispatch,
         level,
-    };
+    }
+}
+
+/// The passes of one frame, in order; a pass's timestamp slot is its index. With `reproject`
+/// the stale pixels move first and the primary and resolve passes also take the holes. The
+/// degraded baseline's upsample is not one of them: it runs where the image is wanted
+/// (`shown_passes`, `Renderer::compose`), as a compositor would fold it into the draw.
+pub fn frame_passes(depth: u32, reproject: bool) -> Vec<PassSpec> {
     let mut v = Vec::new();
     let units = if reproject {
         v.push(spec(
@@ -72,15 +77,26 @@ pub fn frame_passes(depth: u32, mode: Mode, reproject: bool) -> Vec<PassSpec> {
         }
         v.push(spec("resolve", Pass::Resolve, units, 0));
     }
+    v
+}
+
+/// The baseline's upsample pass: fills the periphery from the compact target of samples.
+pub fn upsample_pass() -> PassSpec {
+    spec("upsample", Pass::Upsample, Dispatch::Cells, 0)
+}
+
+/// `passes` of a frame whose image is read back: in degraded mode the upsample follows.
+pub fn shown_passes(passes: &[PassSpec], mode: Mode) -> Vec<PassSpec> {
+    let mut v = passes.to_vec();
     if mode == Mode::Degraded {
-        v.push(spec("upsample", Pass::Upsample, Dispatch::Cells, 0));
+        v.push(upsample_pass());
     }
     v
 }
 
 /// The most passes a frame of a `depth` scene has (the timestamp slots it needs).
 pub fn max_passes(depth: u32) -> u32 {
-    let n = |m, r| frame_passes(depth, m, r).len() as u32;
+    let n = |m, r| shown_passes(&frame_passes(depth, r), m).len() as u32;
     n(Mode::Degraded, false).max(n(Mode::Rrm, true))
 }
 
@@ -90,17 +106,24 @@ mod tests {
 
     #[test]
     fn a_frame_is_primary_levels_resolve_and_the_baseline_upsample() {
-        let names = |d, m, r| -> Vec<String> {
-            frame_passes(d, m, r).into_iter().map(|p| p.label).collect()
+        let names = |d, r| -> Vec<String> {
+            frame_passes(d, r).into_iter().map(|p| p.label).collect()
         };
-        assert_eq!(names(0, Mode::Rrm, false), ["primary"]);
+        assert_eq!(names(0, false), ["primary"]);
         assert_eq!(
-            names(2, Mode::Rrm, false),
+            names(2, false),
             ["primary", "secondary1", "secondary2", "resolve"]
         );
-        assert_eq!(names(0, Mode::Degraded, false), ["primary", "upsample"]);
+        let shown = |d, m| -> Vec<String> {
+            shown_passes(&frame_passes(d, false), m)
+                .into_iter()
+                .map(|p| p.label)
+                .collect()
+        };
+        assert_eq!(shown(0, Mode::Degraded), ["primary", "upsample"]);
+        assert_eq!(shown(1, Mode::Rrm), ["primary", "secondary1", "resolve"]);
         assert_eq!(
-            names(1, Mode::Rrm, true),
+            names(1, true),
             [
                 "reproject_depth",
                 "reproject_claim",
@@ -111,12 +134,12 @@ mod tests {
             ]
         );
         assert_eq!(max_passes(3), 8);
-        let levels: Vec<u32> = frame_passes(3, Mode::Rrm, false)
+        let levels: Vec<u32> = frame_passes(3, false)
             .iter()
             .map(|p| p.level)
             .collect();
         assert_eq!(levels, [0, 1, 2, 3, 0]);
-        let holes = frame_passes(2, Mode::Rrm, true);
+        let holes = frame_passes(2, true);
         assert!(holes
             .iter()
             .filter(|p| matches!(p.pass, Pass::Primary | Pass::Resolve))

@@ -78,6 +78,7 @@ impl Pipelines {
                 entry(3, storage()),
                 entry(4, storage()),
                 entry(5, storage()),
+                entry(6, storage()),
             ],
         );
         let queues = layout(

@@ -1,10 +1,12 @@
 //! The spatial-degradation baseline (the paper's Fig. 8): instead of refreshing one block of every
-//! cycle group per frame, the periphery is traced every frame at one ray per gw x gh pixel cell and
-//! upsampled. A peripheral work unit traces bw x bh cells, one pixel each, so the baseline has the
-//! same work units and the same ray count as RRM with that group: a like-for-like comparison.
+//! cycle group per frame, the periphery is traced every frame at one ray per gw x gh pixel cell
+//! into a compact target of samples and upsampled where the image is wanted. The same ray count
+//! as RRM with that group: a like-for-like comparison. Its rays are packed: at each step of a
+//! work unit the lanes of a workgroup trace adjacent cells.
 
 use super::{FramePlan, Schedule};
 use crate::error::{invalid, Result};
+use crate::gpu::types::WG;
 
 /// What the schedule does with the periphery.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -99,6 +101,14 @@ impl Schedule {
             self.width.div_ceil(self.config.group.0),
             self.height.div_ceil(self.config.group.1),
         )
+    }
+
+    /// Invocations tracing the periphery's cells: whole workgroups, each WG * block_pixels()
+    /// cells, an invocation's cells WG apart.
+    pub(super) fn degraded_units(&self) -> u64 {
+        let (ncx, ncy) = self.degraded_cells();
+        let per_group = u64::from(WG) * u64::from(self.config.block.0 * self.config.block.1);
+        (u64::from(ncx) * u64::from(ncy)).div_ceil(per_group) * u64::from(WG)
     }
 
     /// Pixels traced by a degraded frame: the on-screen foveal pixels, plus one sample per cell

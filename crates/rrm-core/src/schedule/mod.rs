@@ -2,6 +2,7 @@
 //! groups of the periphery, and the refresh order inside a group.
 
 use crate::error::{invalid, Result};
+use crate::gpu::types::WG;
 
 pub mod adaptive;
 mod degraded;
@@ -308,10 +309,14 @@ impl Schedule {
     }
 
     /// Invocations of the primary and resolve dispatches, one per work unit: the foveal
-    /// blocks, then one block per cycle group.
+    /// blocks, then one block per cycle group; in degraded mode, from the next whole workgroup
+    /// on, one per block_pixels() cells (shaders/common/schedule.wgsl, `scheduled_unit`).
     pub fn invocations(&self) -> u64 {
-        u64::from(self.fovea_blocks.0) * u64::from(self.fovea_blocks.1)
-            + u64::from(self.groups.0) * u64::from(self.groups.1)
+        let fovea = u64::from(self.fovea_blocks.0) * u64::from(self.fovea_blocks.1);
+        match self.config.mode {
+            Mode::Rrm => fovea + u64::from(self.groups.0) * u64::from(self.groups.1),
+            Mode::Degraded => fovea.next_multiple_of(u64::from(WG)) + self.degraded_units(),
+        }
     }
 
     pub fn plan(&self, gaze: (f32, f32), frame: u64) -> FramePlan {
