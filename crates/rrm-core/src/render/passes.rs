@@ -106,9 +106,8 @@ mod tests {
 
     #[test]
     fn a_frame_is_primary_levels_resolve_and_the_baseline_upsample() {
-        let names = |d, r| -> Vec<String> {
-            frame_passes(d, r).into_iter().map(|p| p.label).collect()
-        };
+        let names =
+            |d, r| -> Vec<String> { frame_passes(d, r).into_iter().map(|p| p.label).collect() };
         assert_eq!(names(0, false), ["primary"]);
         assert_eq!(
             names(2, false),
@@ -134,10 +133,7 @@ mod tests {
             ]
         );
         assert_eq!(max_passes(3), 8);
-        let levels: Vec<u32> = frame_passes(3, false)
-            .iter()
-            .map(|p| p.level)
-            .collect();
+        let levels: Vec<u32> = frame_passes(3, false).iter().map(|p| p.level).collect();
         assert_eq!(levels, [0, 1, 2, 3, 0]);
         let holes = frame_passes(2, true);
         assert!(holes
