@@ -5,7 +5,9 @@
 # Debian bookworm's 22.3 and has ray queries. On bookworm that Mesa comes from bookworm-backports.
 set -euo pipefail
 if [ "$(id -u)" = 0 ]; then sudo=; else sudo=sudo; fi
-have() { dpkg-query -W -f='${Status} ${Version}\n' "$1" 2>/dev/null | awk '/install ok installed/ {print $4}'; }
+# A package that is not installed makes dpkg-query fail: under pipefail that is an empty answer,
+# not the end of the script.
+have() { { dpkg-query -W -f='${Status} ${Version}\n' "$1" 2>/dev/null || true; } | awk '/install ok installed/ {print $4}'; }
 apt_install() {
     $sudo apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "$@" >/dev/null

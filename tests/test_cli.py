@@ -39,8 +39,15 @@ def test_bench_degraded_prints_the_baseline_against_full_refresh(capsys):
     out = capsys.readouterr().out
     assert "degraded N=12" in out and "degraded ms" in out
     (row,) = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
-    # The baseline traces one ray per 3x4 cell outside the fovea, as RRM does per group.
-    assert float(row[4].rstrip("x")) > 1.0 and row[-1] == "-"
+    # depth, full ms, degraded ms, speedup, ideal, efficiency, cpu ms, paper, upsample ms,
+    # efficiency with the upsample charged to the frame.
+    assert len(row) == 10
+    # The baseline traces one ray per 3x4 cell outside the fovea, as RRM does per group; the
+    # paper has no figure for it.
+    assert float(row[4].rstrip("x")) > 1.0 and row[7] == "-"
+    # The upsample ran and was timed on its own; charging it to every frame can only lower the
+    # efficiency (printed to two decimals, hence the equality).
+    assert float(row[8]) > 0 and float(row[9]) <= float(row[5])
 
 
 def test_demo_writes_images_and_resolves(tmp_path, capsys):
