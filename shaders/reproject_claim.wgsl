@@ -1,5 +1,6 @@
-// Reprojection, pass 2 of 3: the sources whose depth won a pixel claim it; among equal depths the
-// highest source index wins (atomicMax), so the result never depends on the order of execution.
+// Reprojection's scatter without 64-bit atomics, 2 of 2: the sources whose depth won a pixel
+// claim it; among equal depths the highest source index wins (atomicMax), so the result never
+// depends on the order of execution.
 
 @group(3) @binding(3) var<storage, read_write> landing: array<atomic<u32>>;
 
@@ -16,8 +17,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         }
         var q: u32;
         var bits: u32;
-        if (landing_of(s, &q, &bits) && atomicLoad(&landing[2u * q]) == bits) {
-            atomicMax(&landing[2u * q + 1u], s + 1u);
+        if (landing_of(s, &q, &bits) && atomicLoad(&landing[2u * q + 1u]) == bits) {
+            atomicMax(&landing[2u * q], s + 1u);
         }
     }
 }

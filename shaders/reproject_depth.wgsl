@@ -1,6 +1,7 @@
-// Reprojection, pass 1 of 3: every pixel of the last frame projects its recorded surface through
-// this frame's camera and keeps the nearest depth at the pixel it lands on (a z-buffer by
-// atomicMax of the inverted depth, so the order the sources run in does not matter).
+// Reprojection's scatter without 64-bit atomics, 1 of 2 (reproject_scatter does both in one
+// pass where the device has them): every pixel of the last frame projects its recorded surface
+// through this frame's camera and keeps the nearest depth at the pixel it lands on (a z-buffer
+// by atomicMax of the inverted depth, so the order the sources run in does not matter).
 
 @group(3) @binding(3) var<storage, read_write> landing: array<atomic<u32>>;
 
@@ -18,7 +19,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         var q: u32;
         var bits: u32;
         if (landing_of(s, &q, &bits)) {
-            atomicMax(&landing[2u * q], bits);
+            atomicMax(&landing[2u * q + 1u], bits);
         }
     }
 }

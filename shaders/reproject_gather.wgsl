@@ -1,8 +1,8 @@
-// Reprojection, pass 3 of 3: every pixel this frame does not trace takes the colour, age and
-// surface of the source that claimed it. One that nothing landed on is either a gap where a
-// surface spread out (both neighbours on a line got that surface: it takes the first one's
-// colour, and records no surface of its own) or a disocclusion or the screen edge: those join
-// the hole list, which the primary pass traces this frame.
+// Reprojection's last pass, after the scatter: every pixel this frame does not trace takes the
+// colour, age and surface of the source that claimed it. One that nothing landed on is either a
+// gap where a surface spread out (both neighbours on a line got that surface: it takes the
+// first one's colour, and records no surface of its own) or a disocclusion or the screen edge:
+// those join the hole list, which the primary pass traces this frame.
 //
 // The counters, the hole list and the groups' scores are shared by every invocation, and an
 // atomic on one address from every lane is slow (on lavapipe it serialises the cores): each
@@ -38,29 +38,44 @@ fn score(p: vec2<u32>, w: u32, acc: ptr<function, Score>) {
     (*acc).sum += w;
 }
 
-// The source of pixel i's neighbour at a (in the image), with its depth; 0 for none.
-fn neighbour(a: vec2<i32>, out_depth: ptr<function, f32>) -> u32 {
-    if (any(a < vec2<i32>(0)) || any(a >= vec2<i32>(frame.size))) {
-        return 0u;
-    }
-    let j = pixel_index(vec2<u32>(a));
-    *out_depth = bitcast<f32>(~landing[2u * j]);
-    return landing[2u * j + 1u];
+// What landed on a pixel: 1 + the source that won it (0: none), and its depth.
+struct Landed {
+    src: u32,
+    depth: f32,
 }
 
-// The source a gap at p takes: the first of two opposite neighbours that both got a source at
-// depths within GAP_DEPTH_REL; 0 for a hole.
-fn gap_source(p: vec2<u32>) -> u32 {
+const NOTHING = Landed(0u, 0.0);
+
+fn landed(j: u32) -> Landed {
+    return Landed(landing[2u * j], bitcast<f32>(~landing[2u * j + 1u]));
+}
+
+// What landed on the pixel at a, NOTHING off the image.
+fn neighbour(a: vec2<i32>) -> Landed {
+    if (any(a < vec2<i32>(0)) || any(a >= vec2<i32>(frame.size))) {
+        return NOTHING;
+    }
+    return landed(pixel_index(vec2<u32>(a)));
+}
+
+// Whether a gap between opposite neighbours a and b is one surface spread out: both got a
+// source, at depths within GAP_DEPTH_REL.
+fn bridges(a: Landed, b: Landed) -> bool {
+    let near = min(a.depth, b.depth);
+    return a.src != 0u && b.src != 0u && abs(a.depth - b.depth) <= GAP_DEPTH_REL * near;
+}
+
+// The source a gap at p takes: the first (left, then above) of two opposite neighbours that
+// bridge it; 0 for a hole. Its left and right neighbours come from the span's walk, which reads
+// each pixel's landing once: reading them here cost the gather as much as the rest of it.
+fn gap_source(p: vec2<u32>, left: Landed, right: Landed) -> u32 {
+    if (bridges(left, right)) {
+        return left.src;
+    }
     let c = vec2<i32>(p);
-    let axes = array<vec2<i32>, 2>(vec2<i32>(1, 0), vec2<i32>(0, 1));
-    for (var k = 0u; k < 2u; k++) {
-        var da: f32;
-        var db: f32;
-        let a = neighbour(c - axes[k], &da);
-        let b = neighbour(c + axes[k], &db);
-        if (a != 0u && b != 0u && abs(da - db) <= GAP_DEPTH_REL * min(da, db)) {
-            return a;
-        }
+    let above = neighbour(c - vec2<i32>(0, 1));
+    if (bridges(above, neighbour(c + vec2<i32>(0, 1)))) {
+        return above.src;
     }
     return 0u;
 }
@@ -71,29 +86,52 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let first = span_start(wid, nwg, lid);
     let n = pixel_count();
+    if (first >= n) {
+        return;
+    }
     // Holes per SPREAD workgroups of hole units: the dispatch grows by SPREAD at a time.
     let per_spread = SPREAD * WG * block_pixels();
     var y = div_u(first, frame.size.x);
     var x = first - y * frame.size.x;
+    // What landed on the pixel before this one in its row (NOTHING at a row's start), and on
+    // this one.
+    var before = NOTHING;
+    if (x > 0u) {
+        before = landed(first - 1u);
+    }
+    var here = landed(first);
     var acc = Score(0u, 0u);
     var filled = 0u;
-    var found: array<u32, REPROJECT_SPAN>;  // the span's holes, x | y << 16
-    var found_n = 0u;
+    // The span's holes, bit k for pixel first + k: a private array indexed per lane would live
+    // in scratch memory on CPU backends.
+    var found = 0u;
     for (var k = 0u; k < REPROJECT_SPAN; k++) {
         let i = first + k;
         if (i >= n) {
             break;
         }
         let px = vec2<u32>(x, y);
+        let left = before;
+        let src = here.src;
+        // The next pixel in memory: this one's right neighbour, or the next row's first.
+        var next = NOTHING;
+        if (i + 1u < n) {
+            next = landed(i + 1u);
+        }
+        var right = NOTHING;
         x += 1u;
         if (x == frame.size.x) {
             x = 0u;
             y += 1u;
+            before = NOTHING;
+        } else {
+            right = next;
+            before = here;
         }
+        here = next;
         if (traced_now(px)) {
             continue;
         }
-        let src = landing[2u * i + 1u];
         if (src != 0u) {
             pixels[i] = prev_pixels[src - 1u];
             last_refresh[i] = prev_last[src - 1u];
@@ -106,7 +144,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             }
             continue;
         }
-        let gap = gap_source(px);
+        let gap = gap_source(px, left, right);
         if (gap != 0u) {
             // The neighbour's colour, but not its surface: two pixels holding one point would
             // compete for one pixel next frame, and the loser could cover a fresh one.
@@ -117,20 +155,24 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             score(px, GAP_SCORE, &acc);
         } else {
             score(px, HOLE_SCORE, &acc);
-            found[found_n] = px.x | (px.y << 16u);
-            found_n += 1u;
+            found |= 1u << k;
         }
     }
     flush_score(&acc);
     if (filled != 0u) {
         atomicAdd(&control.filled, filled);
     }
-    if (found_n == 0u) {
+    if (found == 0u) {
         return;
     }
+    let found_n = countOneBits(found);
     let j = atomicAdd(&control.holes, found_n);
     for (var h = 0u; h < found_n; h++) {
-        holes[j + h] = found[h];
+        let k = firstTrailingBit(found);
+        found &= found - 1u;
+        let i = first + k;
+        let hy = div_u(i, frame.size.x);
+        holes[j + h] = (i - hy * frame.size.x) | (hy << 16u);
     }
     // SPREAD more workgroups of hole units for every multiple of per_spread in [j, j + found_n).
     let grown = (j + found_n + per_spread - 1u) / per_spread - (j + per_spread - 1u) / per_spread;

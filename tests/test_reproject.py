@@ -121,6 +121,40 @@ def test_a_still_scene_stays_byte_identical_to_the_full_render(depth):
     assert np.array_equal(img, r.render_full())
 
 
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_the_one_pass_scatter_gives_the_two_pass_scatters_frames(adaptive):
+    # Devices with 64-bit atomic max scatter in one pass (depth and source in one u64), the
+    # others in two (the nearest depth, then the sources at it claim): the same nearest depth
+    # and the same tie-break (the highest source), so the same frames, byte for byte, holes,
+    # gaps and adaptive refresh's scores included. The eval's moving sequence: surfaces spread
+    # out, pile up and uncover each other.
+    import rrm
+    from rrm.bench import make_scene
+
+    rs = [
+        rrm.Renderer(make_scene("whitted", 3), W, H, debug=debug)
+        for debug in ({}, {"two_pass_scatter": 1})
+    ]
+    if rs[0].stats()["scatter"] != "atomic64":
+        pytest.skip(f"'{rs[0].adapter}' has no 64-bit atomic max: both would scatter in two passes")
+    assert rs[1].stats()["scatter"] == "two-pass"
+    seq = whitted_sequence(3, moving_frames=24)
+    for r in rs:
+        r.configure(reproject=True, adaptive=adaptive)
+    filled = 0
+    for i in range(24):
+        imgs = []
+        for r in rs:
+            seq.apply(r, i)
+            imgs.append(r.step())
+        assert np.array_equal(imgs[0], imgs[1]), f"frame {i}"
+        assert np.array_equal(rs[0].last_refresh(), rs[1].last_refresh()), f"frame {i}"
+        a, b = (r.stats() for r in rs)
+        assert (a["holes"], a["filled"], a["rays"]) == (b["holes"], b["filled"], b["rays"])
+        filled += a["filled"]
+    assert filled > 0, "no gap was filled: the motion is too small to test them"
+
+
 def test_reprojection_is_deterministic():
     imgs = []
     for _ in range(2):

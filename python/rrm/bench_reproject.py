@@ -1,8 +1,8 @@
-"""What reprojection costs and what it buys: plain RRM, RRM with reprojection, and with adaptive
-refresh on top, on three renderers stepping the same moving sequence (the eval's Whitted swing),
-frame by frame interleaved, timed side by side; with the reprojection passes' GPU times, the
-holes traced and the gaps filled, and each one's error against the full render of the same
-frame.
+"""What reprojection costs and what it buys: plain RRM, RRM with reprojection, with adaptive
+refresh on top, and with reprojection through the two-pass scatter of devices without 64-bit
+atomics, on four renderers stepping the same moving sequence (the eval's Whitted swing), frame by
+frame interleaved, timed side by side; with the reprojection passes' GPU times, the holes traced
+and the gaps filled, and each one's error against the full render of the same frame.
 
     python -m rrm.bench_reproject [--size 1920x1080] [--depth 3] [--frames 48]
 """
@@ -23,25 +23,31 @@ from .eval.sequences import whitted_sequence
 # A pixel counts as wrong when a channel is off by more than this (of 255): well above the
 # sRGB rounding of equal colours, below any visible edge.
 WRONG_LEVELS = 8
-REPROJECT_PASSES = ("reproject_depth", "reproject_claim", "reproject_gather")
+REPROJECT_PASSES = ("reproject_scatter", "reproject_depth", "reproject_claim", "reproject_gather")
+# name -> (reproject, adaptive, debug options)
+CONFIGS = {
+    "plain": (False, False, {}),
+    "reproject": (True, False, {}),
+    "adaptive": (True, True, {}),
+    "two-pass": (True, False, {"two_pass_scatter": 1}),
+}
 
 
 def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:
     seq = whitted_sequence(depth, moving_frames=10_000)  # moving all along
     rs = {}
-    for name, rp, ad in (
-        ("plain", False, False),
-        ("reproject", True, False),
-        ("adaptive", True, True),
-    ):
-        r = Renderer(scenes.whitted(depth), width, height, device=device)
+    for name, (rp, ad, debug) in CONFIGS.items():
+        r = Renderer(scenes.whitted(depth), width, height, device=device, debug=debug)
         r.configure(reproject=rp, adaptive=ad)
         rs[name] = r
     n = rs["plain"].config["n"]
     ms: dict[str, list[float]] = {k: [] for k in rs}
     rays: dict[str, list[int]] = {k: [] for k in rs}
     wrong: dict[str, list[float]] = {k: [] for k in rs}
-    passes: dict[str, list[float]] = {p: [] for p in REPROJECT_PASSES}
+    # The reprojection passes' GPU ms, of the default scatter and of the two-pass one.
+    passes: dict[str, dict[str, list[float]]] = {
+        k: {p: [] for p in REPROJECT_PASSES} for k in ("reproject", "two-pass")
+    }
     holes, filled = [], []
     for i in range(n + frames):
         measured = i >= n  # the first cycle fills both buffers
@@ -59,9 +65,9 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
             if name == "reproject":
                 holes.append(int(s["holes"]))
                 filled.append(int(s["filled"]))
-                for p, v in s["gpu_ms"].items():
-                    if p in passes:
-                        passes[p].append(v)
+            for p, v in s["gpu_ms"].items():
+                if name in passes and p in passes[name]:
+                    passes[name][p].append(v)
             if check:
                 full = r.render_full()
                 d = np.abs(img[..., :3].astype(np.int16) - full[..., :3].astype(np.int16))
@@ -79,9 +85,12 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
         **{k + "_wrong": float(np.mean(v)) for k, v in wrong.items()},
         "holes": float(np.mean(holes)),
         "filled": float(np.mean(filled)),
-        "pass_ms": {p: float(np.mean(v)) if v else None for p, v in passes.items()},
+        "pass_ms": {
+            k: {p: float(np.mean(v)) for p, v in ps.items() if v} for k, ps in passes.items()
+        },
     }
     out["cost"] = out["reproject_ms"] / out["plain_ms"] - 1.0
+    out["two_pass_cost"] = out["two-pass_ms"] / out["plain_ms"] - 1.0
     return out
 
 
@@ -98,16 +107,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"rrm bench_reproject: whitted depth {r['depth']}, {w}x{h}, N={r['n']}, camera moving")
     print(f"adapter: {r['adapter']}")
     print(f"{'':>10} {'frame ms':>9} {'rays':>9} {'wrong px':>9}")
-    for k in ("plain", "reproject", "adaptive"):
+    for k in CONFIGS:
         print(f"{k:>10} {r[k + '_ms']:>9.2f} {r[k + '_rays']:>9.0f} {100 * r[k + '_wrong']:>8.2f}%")
-    passes = ", ".join(
-        f"{p.removeprefix('reproject_')} {v:.2f}" for p, v in r["pass_ms"].items() if v is not None
-    )
+
+    def passes(k: str) -> str:
+        ps = r["pass_ms"][k]
+        return ", ".join(f"{p.removeprefix('reproject_')} {v:.2f}" for p, v in ps.items())
+
     print(
         f"reprojection costs {100 * r['cost']:+.1f}% of a plain frame (passes, GPU ms: "
-        f"{passes or 'no timestamps'}); holes traced {r['holes']:.0f}, gaps filled "
-        f"{r['filled']:.0f} per frame; wrong px = a channel off by > {WRONG_LEVELS} "
-        "against render_full()"
+        f"{passes('reproject') or 'no timestamps'}); through the two-pass scatter "
+        f"{100 * r['two_pass_cost']:+.1f}% ({passes('two-pass') or 'no timestamps'}); "
+        f"holes traced {r['holes']:.0f}, gaps filled {r['filled']:.0f} per frame; "
+        f"wrong px = a channel off by > {WRONG_LEVELS} against render_full()"
     )
     return 0
 

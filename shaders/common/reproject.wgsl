@@ -1,4 +1,5 @@
-// Reprojection's own bindings and its scatter (reproject_depth, reproject_claim, reproject_gather).
+// Reprojection's own bindings and its scatter (reproject_scatter, or reproject_depth then
+// reproject_claim where the device has no 64-bit atomics; then reproject_gather).
 // Frames alternate between two persistent targets: group 1 is the one this frame writes, group 3
 // the one the last frame wrote. Each pass takes REPROJECT_SPAN consecutive pixels per invocation
 // (CPU backends pay a fixed cost per invocation).
@@ -7,8 +8,9 @@
 @group(3) @binding(1) var<storage, read> prev_last: array<u32>;
 @group(3) @binding(2) var<storage, read> prev_surface: array<vec4<f32>>;
 // Landing (the pass files declare it, atomic for the scatter, plain for the gather): per pixel
-// [2i] the nearest depth that lands there as ~bits (so the nearest is the largest and 0 is
-// none), [2i + 1] 1 + the source pixel that won (0: none). Cleared to 0 before each frame.
+// [2i] 1 + the source pixel that won (0: none), [2i + 1] the nearest depth that lands there as
+// ~bits (so the nearest is the largest and 0 is none): the low and high words of one u64 for
+// reproject_scatter. Cleared to 0 before each frame.
 // The primary and resolve passes' indirect arguments: the host writes the scheduled units'
 // workgroups, the gather pass adds the holes'.
 @group(3) @binding(4) var<storage, read_write> hole_args: array<atomic<u32>, 3>;

@@ -11,14 +11,19 @@ use rrm_core::gpu::types::{
     QueryHitGpu, QueryRayGpu, RayGpu, SceneGpu, SphereGpu, TriGpu, WG,
 };
 
-/// What wgpu hands naga for the device `rrm_core::gpu::Gpu` opens on plain Vulkan: the only
-/// feature it requests (TIMESTAMP_QUERY) maps to no naga capability, and the downlevel flags of a
-/// compliant device give MULTISAMPLED_SHADING | CUBE_ARRAY_TEXTURES, which is exactly
-/// `Capabilities::default()`. (Vulkan may add SHADER_FLOAT16_IN_FLOAT32; the shaders need none of
-/// it, so leaving it out only makes the check stricter.)
+/// What wgpu hands naga for the device `rrm_core::gpu::Gpu` opens on plain Vulkan: TIMESTAMP_QUERY
+/// maps to no naga capability, and the downlevel flags of a compliant device give
+/// MULTISAMPLED_SHADING | CUBE_ARRAY_TEXTURES, which is exactly `Capabilities::default()`. (Vulkan
+/// may add SHADER_FLOAT16_IN_FLOAT32; the shaders need none of it, so leaving it out only makes
+/// the check stricter.) The optional features add theirs, and only the passes that need them
+/// get them here.
 fn device_capabilities() -> Capabilities {
     Capabilities::default()
 }
+
+/// What SHADER_INT64 | SHADER_INT64_ATOMIC_MIN_MAX (`Gpu::int64_atomics`) give naga.
+const INT64_ATOMICS: Capabilities =
+    Capabilities::SHADER_INT64.union(Capabilities::SHADER_INT64_ATOMIC_MIN_MAX);
 
 fn parse(what: &str, src: &str) -> naga::Module {
     naga::front::wgsl::parse_str(src)
@@ -38,11 +43,13 @@ fn every_pass_parses_and_validates() {
         let name = name.as_str();
         let src = shaders::source_for(pass, hardware);
         let module = parse(name, &src);
-        let caps = if hardware {
-            device_capabilities() | Capabilities::RAY_QUERY
-        } else {
-            device_capabilities()
-        };
+        let mut caps = device_capabilities();
+        if hardware {
+            caps |= Capabilities::RAY_QUERY;
+        }
+        if pass.needs_int64_atomics() {
+            caps |= INT64_ATOMICS;
+        }
         // `validate` (not `validate_resolved`): the overrides are left for pipeline creation to fill.
         Validator::new(ValidationFlags::all(), caps)
             .validate(&module)
@@ -77,6 +84,25 @@ fn every_pass_parses_and_validates() {
             ep.workgroup_size,
             [WG, 1, 1],
             "{name}: workgroup size differs from rrm_core::gpu::types::WG"
+        );
+    }
+}
+
+#[test]
+fn only_the_one_pass_scatter_needs_64_bit_atomics() {
+    // The device asks for them only where the adapter has them, and the renderer falls back to
+    // the two-pass scatter without: a pass that needed them and said not would fail to build on
+    // such a device, and one that said so needlessly would lose the fallback.
+    for pass in Pass::ALL {
+        let src = shaders::source(pass);
+        let ok = Validator::new(ValidationFlags::all(), device_capabilities())
+            .validate(&parse(pass.name(), &src))
+            .is_ok();
+        assert_eq!(
+            ok,
+            !pass.needs_int64_atomics(),
+            "{}: validates without 64-bit atomics: {ok}",
+            pass.name()
         );
     }
 }

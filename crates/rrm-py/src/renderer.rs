@@ -65,10 +65,11 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
             }
             "max_binding_bytes" => o.max_binding_bytes = Some(n),
             "unchecked_shaders" => o.unchecked_shaders = n != 0,
+            "two_pass_scatter" => o.two_pass_scatter = n != 0,
             _ => {
                 return Err(PyValueError::new_err(format!(
-                    "unknown debug option '{key}'; use queue_capacity, max_binding_bytes or \
-                     unchecked_shaders"
+                    "unknown debug option '{key}'; use queue_capacity, max_binding_bytes, \
+                     unchecked_shaders or two_pass_scatter"
                 )))
             }
         }
@@ -105,7 +106,8 @@ impl PyRenderer {
     /// `debug` is for tests of the failure paths: `{"queue_capacity": rays}` forces queue
     /// overflows, `{"max_binding_bytes": bytes}` splits a small mesh over several bindings;
     /// and for a measurement: `{"unchecked_shaders": 1}` builds the passes without naga's
-    /// runtime checks (benchmarks/bounds_checks.py).
+    /// runtime checks (benchmarks/bounds_checks.py), `{"two_pass_scatter": 1}` reprojects
+    /// through the two-pass scatter of devices without 64-bit atomics.
     #[new]
     #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto", debug = None))]
     fn new(
@@ -331,7 +333,7 @@ impl PyRenderer {
 
     /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (s, adapter, capacity, bvh, f, ray_queries) = self
+        let (s, adapter, capacity, bvh, f, (ray_queries, scatter)) = self
             .with(py, |r| {
                 Ok::<_, rrm_core::Error>((
                     r.stats()?,
@@ -339,7 +341,7 @@ impl PyRenderer {
                     r.queue_capacity(),
                     r.bvh_info().cloned(),
                     r.features(),
-                    r.ray_queries(),
+                    (r.ray_queries(), r.scatter()),
                 ))
             })
             .map_err(to_py)?;
@@ -364,6 +366,7 @@ impl PyRenderer {
         d.set_item("fovea", s.fovea)?;
         d.set_item("queue_capacity", capacity)?;
         d.set_item("ray_queries", ray_queries)?;
+        d.set_item("scatter", scatter.name())?;
         if let Some(b) = bvh {
             let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;

@@ -33,6 +33,9 @@ pub struct Gpu {
     pub timestamps: bool,
     /// Ray queries and acceleration structures (`Traversal::Hardware`) are available.
     pub ray_queries: bool,
+    /// 64-bit integers and their atomic max on storage buffers: reprojection scatters in one
+    /// pass instead of two (shaders/reproject_scatter.wgsl).
+    pub int64_atomics: bool,
     /// Validation errors wgpu reported outside an error scope; checked after every frame so a
     /// failure becomes an `Error`, never a panic.
     errors: Arc<Mutex<Vec<String>>>,
@@ -58,12 +61,20 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(instance_descriptor())
 }
 
-/// The features and limits the renderer needs from `adapter`: timestamps and ray queries where
-/// it has them, and the adapter's own limits (the defaults cap storage bindings at 128 MiB
-/// everywhere).
+/// 64-bit atomic max needs 64-bit integers too.
+const INT64_ATOMICS: wgpu::Features =
+    wgpu::Features::SHADER_INT64.union(wgpu::Features::SHADER_INT64_ATOMIC_MIN_MAX);
+
+/// The features and limits the renderer needs from `adapter`: timestamps, ray queries and
+/// 64-bit atomic max where it has them, and the adapter's own limits (the defaults cap storage
+/// bindings at 128 MiB everywhere).
 pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
-    let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::EXPERIMENTAL_RAY_QUERY;
-    let features = adapter.features() & wanted;
+    let wanted =
+        wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::EXPERIMENTAL_RAY_QUERY | INT64_ATOMICS;
+    let mut features = adapter.features() & wanted;
+    if !features.contains(INT64_ATOMICS) {
+        features.remove(INT64_ATOMICS);
+    }
     let ray_queries = features.contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
     wgpu::DeviceDescriptor {
         label: Some("rrm"),
@@ -182,6 +193,7 @@ impl Gpu {
             limits: device.limits(),
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
             ray_queries: features.contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY),
+            int64_atomics: features.contains(INT64_ATOMICS),
             device,
             queue,
             errors,

@@ -43,7 +43,9 @@ pub enum Pass {
     Resolve,
     /// The spatial-degradation baseline's fill of the untraced peripheral pixels.
     Upsample,
-    /// Reprojection of the stale pixels: the z-test, the claim, and the gather with its holes.
+    /// Reprojection of the stale pixels: the scatter (one pass with 64-bit atomics, or the z-test
+    /// and the claim), then the gather with its holes.
+    ReprojectScatter,
     ReprojectDepth,
     ReprojectClaim,
     ReprojectGather,
@@ -52,11 +54,12 @@ pub enum Pass {
 }
 
 impl Pass {
-    pub const ALL: [Pass; 8] = [
+    pub const ALL: [Pass; 9] = [
         Pass::Primary,
         Pass::Secondary,
         Pass::Resolve,
         Pass::Upsample,
+        Pass::ReprojectScatter,
         Pass::ReprojectDepth,
         Pass::ReprojectClaim,
         Pass::ReprojectGather,
@@ -69,6 +72,7 @@ impl Pass {
             Pass::Secondary => shader!("secondary.wgsl"),
             Pass::Resolve => shader!("resolve.wgsl"),
             Pass::Upsample => shader!("upsample.wgsl"),
+            Pass::ReprojectScatter => shader!("reproject_scatter.wgsl"),
             Pass::ReprojectDepth => shader!("reproject_depth.wgsl"),
             Pass::ReprojectClaim => shader!("reproject_claim.wgsl"),
             Pass::ReprojectGather => shader!("reproject_gather.wgsl"),
@@ -82,6 +86,7 @@ impl Pass {
             Pass::Secondary => "secondary",
             Pass::Resolve => "resolve",
             Pass::Upsample => "upsample",
+            Pass::ReprojectScatter => "reproject_scatter",
             Pass::ReprojectDepth => "reproject_depth",
             Pass::ReprojectClaim => "reproject_claim",
             Pass::ReprojectGather => "reproject_gather",
@@ -98,8 +103,16 @@ impl Pass {
     pub fn reprojects(self) -> bool {
         matches!(
             self,
-            Pass::ReprojectDepth | Pass::ReprojectClaim | Pass::ReprojectGather
+            Pass::ReprojectScatter
+                | Pass::ReprojectDepth
+                | Pass::ReprojectClaim
+                | Pass::ReprojectGather
         )
+    }
+
+    /// Whether the pass needs 64-bit integers and their atomic max (`Gpu::int64_atomics`).
+    pub fn needs_int64_atomics(self) -> bool {
+        self == Pass::ReprojectScatter
     }
 }
 

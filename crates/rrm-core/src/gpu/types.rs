@@ -38,6 +38,8 @@ pub const SURF_PLANE: u32 = SURF_SPHERE + MAX_SPHERES as u32;
 pub const SKY_DEPTH: f32 = 1e30;
 /// Pixels per invocation of the full-screen reprojection passes.
 pub const REPROJECT_SPAN: u32 = 8;
+// reproject_gather.wgsl keeps a span's holes as the bits of one u32.
+const _: () = assert!(REPROJECT_SPAN <= 32);
 /// A pixel nothing landed on whose two neighbours (left and right, or above and below) did,
 /// at depths within this fraction, is a gap where one surface spread out (the camera came
 /// closer or turned), not a disocclusion: it takes a neighbour's pixel instead of a new ray.

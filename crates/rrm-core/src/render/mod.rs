@@ -30,7 +30,7 @@ use timing::Timer;
 
 pub use buffers::NEVER;
 pub use pack::{frame_gpu, scene_gpu};
-pub use passes::{frame_passes, shown_passes, Dispatch, PassSpec};
+pub use passes::{frame_passes, shown_passes, Dispatch, PassSpec, Scatter};
 pub use pipelines::constants;
 
 /// What the last rendered frame did.
@@ -75,6 +75,9 @@ pub struct DebugOptions {
     /// Builds the passes without naga's runtime checks (bounds, loop bounding), to measure what
     /// they cost (benchmarks/bounds_checks.py); the shaders index in range by construction.
     pub unchecked_shaders: bool,
+    /// Reprojects through the two-pass scatter even where the device has 64-bit atomics: the
+    /// path of devices without them, to test and measure it on one that has them.
+    pub two_pass_scatter: bool,
 }
 
 /// How the scene's BVH was obtained.
@@ -127,6 +130,8 @@ pub struct Renderer {
     follower: Option<Follower>,
     /// Reprojection's buffers and second target, made when it is first turned on.
     reprojection: Option<reproject::Reprojection>,
+    /// How reprojection scatters on this device.
+    scatter: Scatter,
     /// Whether the newest RRM frame is in `reprojection.alt` rather than `rrm.target`.
     flipped: bool,
     /// Adaptive refresh's per-group state, and whether the scores' readback holds the last
@@ -296,11 +301,16 @@ impl Renderer {
         let timer = Timer::new(&gpu, passes::max_passes(features.max_depth));
         gpu.take_error()?;
         let depth = features.max_depth;
+        let scatter = match gpu.int64_atomics && !debug.two_pass_scatter {
+            true => Scatter::Atomic64,
+            false => Scatter::TwoPass,
+        };
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
-            passes: frame_passes(depth, false).into(),
-            shown_passes: shown_passes(&frame_passes(depth, false), schedule.config.mode).into(),
-            full_passes: frame_passes(depth, false).into(),
+            passes: frame_passes(depth, None).into(),
+            shown_passes: shown_passes(&frame_passes(depth, None), schedule.config.mode).into(),
+            full_passes: frame_passes(depth, None).into(),
+            scatter,
             composable: None,
             gpu,
             mesh,
@@ -336,6 +346,10 @@ impl Renderer {
     /// Whether the device can trace meshes through ray queries (`Traversal::Hardware`).
     pub fn ray_queries(&self) -> bool {
         self.gpu.ray_queries
+    }
+    /// How reprojection scatters on this renderer's device.
+    pub fn scatter(&self) -> Scatter {
+        self.scatter
     }
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
@@ -373,7 +387,7 @@ impl Renderer {
             let max = self.gpu.limits.max_compute_workgroups_per_dimension;
             reproject::unit_workgroups(&schedule, max)?;
         }
-        let passes = frame_passes(self.features.max_depth, reproject);
+        let passes = frame_passes(self.features.max_depth, reproject.then_some(self.scatter));
         let shown = shown_passes(&passes, schedule.config.mode);
         for p in &shown {
             self.pipelines.prepare(&self.gpu.device, p.pass)?;

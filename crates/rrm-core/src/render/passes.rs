@@ -20,6 +20,24 @@ pub enum Dispatch {
     UnitsAndHoles,
 }
 
+/// How reprojection's scatter finds each pixel's nearest source.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scatter {
+    /// One pass: depth and source packed in one 64-bit atomic max (`Gpu::int64_atomics`).
+    Atomic64,
+    /// Two passes: the nearest depth, then the sources at that depth claim the pixel.
+    TwoPass,
+}
+
+impl Scatter {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scatter::Atomic64 => "atomic64",
+            Scatter::TwoPass => "two-pass",
+        }
+    }
+}
+
 /// One pass of a frame.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PassSpec {
@@ -41,33 +59,26 @@ fn spec(label: &str, pass: Pass, dispatch: Dispatch, level: u32) -> PassSpec {
 }
 
 /// The passes of one frame, in order; a pass's timestamp slot is its index. With `reproject`
-/// the stale pixels move first and the primary and resolve passes also take the holes. The
+/// the stale pixels move first (scattered as it says) and the primary and resolve passes also
+/// take the holes. The
 /// degraded baseline's upsample is not one of them: it runs where the image is wanted
 /// (`shown_passes`, `Renderer::compose`), as a compositor would fold it into the draw.
-pub fn frame_passes(depth: u32, reproject: bool) -> Vec<PassSpec> {
+pub fn frame_passes(depth: u32, reproject: Option<Scatter>) -> Vec<PassSpec> {
     let mut v = Vec::new();
-    let units = if reproject {
-        v.push(spec(
-            "reproject_depth",
-            Pass::ReprojectDepth,
-            Dispatch::Spans,
-            0,
-        ));
-        v.push(spec(
-            "reproject_claim",
-            Pass::ReprojectClaim,
-            Dispatch::Spans,
-            0,
-        ));
-        v.push(spec(
-            "reproject_gather",
-            Pass::ReprojectGather,
-            Dispatch::Spans,
-            0,
-        ));
-        Dispatch::UnitsAndHoles
-    } else {
-        Dispatch::Units
+    let spans = |pass: Pass| spec(pass.name(), pass, Dispatch::Spans, 0);
+    let units = match reproject {
+        None => Dispatch::Units,
+        Some(scatter) => {
+            match scatter {
+                Scatter::Atomic64 => v.push(spans(Pass::ReprojectScatter)),
+                Scatter::TwoPass => {
+                    v.push(spans(Pass::ReprojectDepth));
+                    v.push(spans(Pass::ReprojectClaim));
+                }
+            }
+            v.push(spans(Pass::ReprojectGather));
+            Dispatch::UnitsAndHoles
+        }
     };
     v.push(spec("primary", Pass::Primary, units, 0));
     if depth > 0 {
@@ -97,7 +108,7 @@ pub fn shown_passes(passes: &[PassSpec], mode: Mode) -> Vec<PassSpec> {
 /// The most passes a frame of a `depth` scene has (the timestamp slots it needs).
 pub fn max_passes(depth: u32) -> u32 {
     let n = |m, r| shown_passes(&frame_passes(depth, r), m).len() as u32;
-    n(Mode::Degraded, false).max(n(Mode::Rrm, true))
+    n(Mode::Degraded, None).max(n(Mode::Rrm, Some(Scatter::TwoPass)))
 }
 
 #[cfg(test)]
@@ -108,13 +119,13 @@ mod tests {
     fn a_frame_is_primary_levels_resolve_and_the_baseline_upsample() {
         let names =
             |d, r| -> Vec<String> { frame_passes(d, r).into_iter().map(|p| p.label).collect() };
-        assert_eq!(names(0, false), ["primary"]);
+        assert_eq!(names(0, None), ["primary"]);
         assert_eq!(
-            names(2, false),
+            names(2, None),
             ["primary", "secondary1", "secondary2", "resolve"]
         );
         let shown = |d, m| -> Vec<String> {
-            shown_passes(&frame_passes(d, false), m)
+            shown_passes(&frame_passes(d, None), m)
                 .into_iter()
                 .map(|p| p.label)
                 .collect()
@@ -122,7 +133,7 @@ mod tests {
         assert_eq!(shown(0, Mode::Degraded), ["primary", "upsample"]);
         assert_eq!(shown(1, Mode::Rrm), ["primary", "secondary1", "resolve"]);
         assert_eq!(
-            names(1, true),
+            names(1, Some(Scatter::TwoPass)),
             [
                 "reproject_depth",
                 "reproject_claim",
@@ -132,13 +143,19 @@ mod tests {
                 "resolve"
             ]
         );
+        assert_eq!(
+            names(0, Some(Scatter::Atomic64)),
+            ["reproject_scatter", "reproject_gather", "primary"]
+        );
         assert_eq!(max_passes(3), 8);
-        let levels: Vec<u32> = frame_passes(3, false).iter().map(|p| p.level).collect();
+        let levels: Vec<u32> = frame_passes(3, None).iter().map(|p| p.level).collect();
         assert_eq!(levels, [0, 1, 2, 3, 0]);
-        let holes = frame_passes(2, true);
-        assert!(holes
-            .iter()
-            .filter(|p| matches!(p.pass, Pass::Primary | Pass::Resolve))
-            .all(|p| p.dispatch == Dispatch::UnitsAndHoles));
+        for scatter in [Scatter::Atomic64, Scatter::TwoPass] {
+            let holes = frame_passes(2, Some(scatter));
+            assert!(holes
+                .iter()
+                .filter(|p| matches!(p.pass, Pass::Primary | Pass::Resolve))
+                .all(|p| p.dispatch == Dispatch::UnitsAndHoles));
+        }
     }
 }

@@ -8,6 +8,7 @@ use crate::gpu::pipelines::{
 };
 use crate::gpu::shaders::Pass;
 use crate::scene::Features;
+use std::collections::HashMap;
 
 /// The override constants for a scene's features and its mesh's split.
 pub fn constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
@@ -45,11 +46,9 @@ pub struct Pipelines {
     /// None when the scene has depth 0: no secondary code is even compiled.
     secondary: Option<wgpu::ComputePipeline>,
     resolve: Option<wgpu::ComputePipeline>,
-    /// The spatial-degradation baseline's pass, built on the first degraded frame, so RRM
-    /// renderers never compile it.
-    upsample: Option<wgpu::ComputePipeline>,
-    /// Reprojection's three passes, built when it is first turned on.
-    reprojection: Option<[wgpu::ComputePipeline; 3]>,
+    /// The spatial-degradation baseline's upsample and reprojection's passes, each built when
+    /// a configuration first runs it, so a renderer never compiles what it does not use.
+    on_demand: HashMap<Pass, wgpu::ComputePipeline>,
 }
 
 impl Pipelines {
@@ -127,8 +126,7 @@ impl Pipelines {
             primary: make(Pass::Primary)?,
             secondary: deep.then(|| make(Pass::Secondary)).transpose()?,
             resolve: deep.then(|| make(Pass::Resolve)).transpose()?,
-            upsample: None,
-            reprojection: None,
+            on_demand: HashMap::new(),
             globals,
             targets,
             queues,
@@ -144,22 +142,20 @@ impl Pipelines {
     }
 
     /// Builds the pipeline of `pass` now if it is built on demand (the upsample and the
-    /// reprojection passes).
+    /// reprojection passes) and not built yet.
     pub fn prepare(&mut self, device: &wgpu::Device, pass: Pass) -> Result<()> {
-        if pass == Pass::Upsample && self.upsample.is_none() {
-            let (l, c) = (&self.layout, &self.consts);
-            let p = compute_pipeline(device, pass, l, c, self.hardware, self.checks)?;
-            self.upsample = Some(p);
+        let on_demand = pass == Pass::Upsample || pass.reprojects();
+        if !on_demand || self.on_demand.contains_key(&pass) {
+            return Ok(());
         }
-        if pass.reprojects() && self.reprojection.is_none() {
+        let p = if pass.reprojects() {
             let (l, c) = (&self.reproject_layout, &self.scene_consts);
-            let make = |p| compute_pipeline(device, p, l, c, false, self.checks);
-            self.reprojection = Some([
-                make(Pass::ReprojectDepth)?,
-                make(Pass::ReprojectClaim)?,
-                make(Pass::ReprojectGather)?,
-            ]);
-        }
+            compute_pipeline(device, pass, l, c, false, self.checks)?
+        } else {
+            let (l, c) = (&self.layout, &self.consts);
+            compute_pipeline(device, pass, l, c, self.hardware, self.checks)?
+        };
+        self.on_demand.insert(pass, p);
         Ok(())
     }
 
@@ -169,11 +165,8 @@ impl Pipelines {
             Pass::Primary => Some(&self.primary),
             Pass::Secondary => self.secondary.as_ref(),
             Pass::Resolve => self.resolve.as_ref(),
-            Pass::Upsample => self.upsample.as_ref(),
-            Pass::ReprojectDepth => self.reprojection.as_ref().map(|r| &r[0]),
-            Pass::ReprojectClaim => self.reprojection.as_ref().map(|r| &r[1]),
-            Pass::ReprojectGather => self.reprojection.as_ref().map(|r| &r[2]),
             Pass::Trace => None,
+            _ => self.on_demand.get(&pass),
         };
         p.expect("the pass list only names pipelines that were built")
     }
