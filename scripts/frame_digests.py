@@ -57,6 +57,25 @@ def run_renderer(scene: rrm.Scene, **config: object) -> dict[str, str]:
     return out
 
 
+def run_moving(depth: int, debug: dict[str, int] | None = None, **config: object) -> dict[str, str]:
+    """The eval's Whitted swing (the camera and the glass sphere moving, then still), where
+    reprojection and adaptive refresh do something: one digest over every frame's image and
+    refresh ages, and its holes, gaps and rays."""
+    from rrm.eval.sequences import whitted_sequence
+
+    seq = whitted_sequence(depth, moving_frames=STEPS)
+    r = rrm.Renderer(rrm.scenes.whitted(depth), W, H, device="auto", debug=debug)
+    r.configure(**config)
+    h = hashlib.sha256()
+    for i in range(STEPS + 2):
+        seq.apply(r, i)
+        h.update(np.ascontiguousarray(r.step()).tobytes())
+        h.update(np.ascontiguousarray(r.last_refresh()).tobytes())
+        s = r.stats()
+        h.update(repr((s["holes"], s["filled"], s["rays"])).encode())
+    return {"frames": h.hexdigest()[:16], "scatter": str(r.stats().get("scatter"))}
+
+
 def run_trace(hardware: bool) -> dict[str, str]:
     mesh = rrm.Mesh.lumpy_torus(64, 24)
     rng = np.random.default_rng(7)
@@ -85,6 +104,13 @@ def collect() -> dict[str, dict[str, str]]:
         rrm.scenes.whitted(1), group=(4, 2), order="serpentine", block=(4, 4)
     )
     res["whitted1-nofovea"] = run_renderer(rrm.scenes.whitted(1), fovea_deg=0.0)
+    for depth in (0, 3):
+        res[f"whitted{depth}-moving-reproject"] = run_moving(depth, reproject=True)
+    # The same frames as whitted3-moving-reproject where the device scatters in one pass.
+    res["whitted3-moving-reproject-two-pass"] = run_moving(
+        3, {"two_pass_scatter": 1}, reproject=True
+    )
+    res["whitted3-moving-adaptive"] = run_moving(3, reproject=True, adaptive=True)
     if hardware:
         res["lumpy-mirror-hardware"] = run_renderer(
             rrm.scenes.lumpy_mirror(48, 16).with_mesh_options(traversal="hardware")
