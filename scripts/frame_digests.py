@@ -73,7 +73,7 @@ def run_moving(depth: int, debug: dict[str, int] | None = None, **config: object
         h.update(np.ascontiguousarray(r.last_refresh()).tobytes())
         s = r.stats()
         h.update(repr((s["holes"], s["filled"], s["rays"])).encode())
-    return {"frames": h.hexdigest()[:16], "scatter": str(r.stats().get("scatter"))}
+    return {"frames": h.hexdigest()[:16], "scatter": str(s.get("scatter"))}
 
 
 def run_trace(hardware: bool) -> dict[str, str]:

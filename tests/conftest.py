@@ -77,15 +77,23 @@ def gpu_ms(r: rrm.Renderer) -> dict[str, float]:
     return ms
 
 
-def make(depth: int = 3, w: int = W, h: int = H, scene: str = "whitted", **cfg) -> rrm.Renderer:
+def make(
+    depth: int = 3,
+    w: int = W,
+    h: int = H,
+    scene: str = "whitted",
+    debug: dict[str, int] | None = None,
+    **cfg,
+) -> rrm.Renderer:
     """A small renderer of a bench scene: "whitted", "bunny" (a mesh, depth 0) or
     "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles), and
-    "lumpy" / "lumpy-mirror", the same with a procedural mesh."""
+    "lumpy" / "lumpy-mirror", the same with a procedural mesh. `debug` goes to the
+    constructor, the rest to configure()."""
     from rrm.bench import make_scene
 
     if scene in SHARED_SCENES:
         shared_file(SHARED_SCENES[scene])
-    r = rrm.Renderer(make_scene(scene, depth), w, h, device="auto")
+    r = rrm.Renderer(make_scene(scene, depth), w, h, device="auto", debug=debug)
     if cfg:
         r.configure(**cfg)
     return r

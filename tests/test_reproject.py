@@ -128,19 +128,14 @@ def test_the_one_pass_scatter_gives_the_two_pass_scatters_frames(adaptive):
     # and the same tie-break (the highest source), so the same frames, byte for byte, holes,
     # gaps and adaptive refresh's scores included. The eval's moving sequence: surfaces spread
     # out, pile up and uncover each other.
-    import rrm
-    from rrm.bench import make_scene
-
     rs = [
-        rrm.Renderer(make_scene("whitted", 3), W, H, debug=debug)
+        make(3, debug=debug, reproject=True, adaptive=adaptive)
         for debug in ({}, {"two_pass_scatter": 1})
     ]
     if rs[0].stats()["scatter"] != "atomic64":
         pytest.skip(f"'{rs[0].adapter}' has no 64-bit atomic max: both would scatter in two passes")
     assert rs[1].stats()["scatter"] == "two-pass"
     seq = whitted_sequence(3, moving_frames=24)
-    for r in rs:
-        r.configure(reproject=True, adaptive=adaptive)
     filled = 0
     for i in range(24):
         imgs = []

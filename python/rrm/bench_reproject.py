@@ -23,7 +23,8 @@ from .eval.sequences import whitted_sequence
 # A pixel counts as wrong when a channel is off by more than this (of 255): well above the
 # sRGB rounding of equal colours, below any visible edge.
 WRONG_LEVELS = 8
-REPROJECT_PASSES = ("reproject_scatter", "reproject_depth", "reproject_claim", "reproject_gather")
+# The reprojection passes are those whose names in stats()["gpu_ms"] start with this.
+REPROJECT_PREFIX = "reproject_"
 # name -> (reproject, adaptive, debug options)
 CONFIGS = {
     "plain": (False, False, {}),
@@ -45,9 +46,7 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
     rays: dict[str, list[int]] = {k: [] for k in rs}
     wrong: dict[str, list[float]] = {k: [] for k in rs}
     # The reprojection passes' GPU ms, of the default scatter and of the two-pass one.
-    passes: dict[str, dict[str, list[float]]] = {
-        k: {p: [] for p in REPROJECT_PASSES} for k in ("reproject", "two-pass")
-    }
+    passes: dict[str, dict[str, list[float]]] = {"reproject": {}, "two-pass": {}}
     holes, filled = [], []
     for i in range(n + frames):
         measured = i >= n  # the first cycle fills both buffers
@@ -66,8 +65,8 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
                 holes.append(int(s["holes"]))
                 filled.append(int(s["filled"]))
             for p, v in s["gpu_ms"].items():
-                if name in passes and p in passes[name]:
-                    passes[name][p].append(v)
+                if name in passes and p.startswith(REPROJECT_PREFIX):
+                    passes[name].setdefault(p, []).append(v)
             if check:
                 full = r.render_full()
                 d = np.abs(img[..., :3].astype(np.int16) - full[..., :3].astype(np.int16))
@@ -85,9 +84,7 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
         **{k + "_wrong": float(np.mean(v)) for k, v in wrong.items()},
         "holes": float(np.mean(holes)),
         "filled": float(np.mean(filled)),
-        "pass_ms": {
-            k: {p: float(np.mean(v)) for p, v in ps.items() if v} for k, ps in passes.items()
-        },
+        "pass_ms": {k: {p: float(np.mean(v)) for p, v in ps.items()} for k, ps in passes.items()},
     }
     out["cost"] = out["reproject_ms"] / out["plain_ms"] - 1.0
     out["two_pass_cost"] = out["two-pass_ms"] / out["plain_ms"] - 1.0
@@ -112,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def passes(k: str) -> str:
         ps = r["pass_ms"][k]
-        return ", ".join(f"{p.removeprefix('reproject_')} {v:.2f}" for p, v in ps.items())
+        return ", ".join(f"{p.removeprefix(REPROJECT_PREFIX)} {v:.2f}" for p, v in ps.items())
 
     print(
         f"reprojection costs {100 * r['cost']:+.1f}% of a plain frame (passes, GPU ms: "

@@ -60,9 +60,8 @@ fn spec(label: &str, pass: Pass, dispatch: Dispatch, level: u32) -> PassSpec {
 
 /// The passes of one frame, in order; a pass's timestamp slot is its index. With `reproject`
 /// the stale pixels move first (scattered as it says) and the primary and resolve passes also
-/// take the holes. The
-/// degraded baseline's upsample is not one of them: it runs where the image is wanted
-/// (`shown_passes`, `Renderer::compose`), as a compositor would fold it into the draw.
+/// take the holes. The degraded baseline's upsample is not one of them: it runs where the image
+/// is wanted (`shown_passes`, `Renderer::compose`), as a compositor would fold it into the draw.
 pub fn frame_passes(depth: u32, reproject: Option<Scatter>) -> Vec<PassSpec> {
     let mut v = Vec::new();
     let spans = |pass: Pass| spec(pass.name(), pass, Dispatch::Spans, 0);
