@@ -1,15 +1,18 @@
 //! Shader checks that need no GPU: every assembled pass parses and validates under naga, and the
 //! WGSL structs in shaders/common/types.wgsl have the byte layout of their `#[repr(C)]` Rust
-//! mirrors in `rrm_core::gpu::types`.
+//! mirrors in `rrm_core::gpu::types`. "A program" is one of the renderer's passes
+//! (`rrm_core::render::Pass`) or the ray queries' trace program.
 
 use std::mem::{offset_of, size_of};
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
-use rrm_core::gpu::shaders::{self, Pass};
+use rrm_core::gpu::prelude::Const;
 use rrm_core::gpu::types::{
     ControlGpu, DispatchArgsGpu, FrameGpu, MaterialGpu, NodeGpu, PassInfoGpu, PlaneGpu, QueryGpu,
     QueryHitGpu, QueryRayGpu, RayGpu, SceneGpu, SphereGpu, TriGpu, WG,
 };
+use rrm_core::query::trace_source;
+use rrm_core::render::{shaders, Pass};
 
 /// What wgpu hands naga for the device `rrm_core::gpu::Gpu` opens on plain Vulkan: TIMESTAMP_QUERY
 /// maps to no naga capability, and the downlevel flags of a compliant device give
@@ -25,6 +28,41 @@ fn device_capabilities() -> Capabilities {
 const INT64_ATOMICS: Capabilities =
     Capabilities::SHADER_INT64.union(Capabilities::SHADER_INT64_ATOMIC_MIN_MAX);
 
+/// One program: its name, its source with and without ray queries, and whether it needs 64-bit
+/// atomics.
+struct Program {
+    name: &'static str,
+    source: Box<dyn Fn(bool) -> String>,
+    int64_atomics: bool,
+    /// The constants its prelude holds besides `gpu::prelude::CORE`.
+    consts: Vec<Const>,
+}
+
+fn programs() -> Vec<Program> {
+    let mut v: Vec<Program> = Pass::ALL
+        .iter()
+        .map(|&pass| Program {
+            name: pass.name(),
+            source: Box::new(move |hw| shaders::source(pass, hw)),
+            int64_atomics: pass.needs_int64_atomics(),
+            consts: shaders::constants(),
+        })
+        .collect();
+    v.push(Program {
+        name: "trace",
+        source: Box::new(trace_source),
+        int64_atomics: false,
+        consts: Vec::new(),
+    });
+    v
+}
+
+/// Every constant a prelude defines, in any program.
+fn all_constants() -> Vec<Const> {
+    let core = rrm_core::gpu::prelude::CORE.iter().copied();
+    core.chain(shaders::constants()).collect()
+}
+
 fn parse(what: &str, src: &str) -> naga::Module {
     naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{what}: WGSL parse error:\n{}", e.emit_to_string(src)))
@@ -34,20 +72,16 @@ fn parse(what: &str, src: &str) -> naga::Module {
 fn every_pass_parses_and_validates() {
     // Each pass with the WGSL traversal, and with ray queries (validated with the capability
     // the device has when it offers EXPERIMENTAL_RAY_QUERY).
-    for (pass, hardware) in Pass::ALL.iter().flat_map(|&p| [(p, false), (p, true)]) {
-        let name = format!(
-            "{}{}",
-            pass.name(),
-            if hardware { " (ray queries)" } else { "" }
-        );
+    for (p, hardware) in programs().iter().flat_map(|p| [(p, false), (p, true)]) {
+        let name = format!("{}{}", p.name, if hardware { " (ray queries)" } else { "" });
         let name = name.as_str();
-        let src = shaders::source_for(pass, hardware);
+        let src = (p.source)(hardware);
         let module = parse(name, &src);
         let mut caps = device_capabilities();
         if hardware {
             caps |= Capabilities::RAY_QUERY;
         }
-        if pass.needs_int64_atomics() {
+        if p.int64_atomics {
             caps |= INT64_ATOMICS;
         }
         // `validate` (not `validate_resolved`): the overrides are left for pipeline creation to fill.
@@ -93,16 +127,15 @@ fn only_the_one_pass_scatter_needs_64_bit_atomics() {
     // The device asks for them only where the adapter has them, and the renderer falls back to
     // the two-pass scatter without: a pass that needed them and said not would fail to build on
     // such a device, and one that said so needlessly would lose the fallback.
-    for pass in Pass::ALL {
-        let src = shaders::source(pass);
+    for p in programs() {
+        let src = (p.source)(false);
         let ok = Validator::new(ValidationFlags::all(), device_capabilities())
-            .validate(&parse(pass.name(), &src))
+            .validate(&parse(p.name, &src))
             .is_ok();
         assert_eq!(
-            ok,
-            !pass.needs_int64_atomics(),
+            ok, !p.int64_atomics,
             "{}: validates without 64-bit atomics: {ok}",
-            pass.name()
+            p.name
         );
     }
 }
@@ -303,9 +336,10 @@ fn mirrors() -> Vec<Mirror> {
 
 #[test]
 fn gpu_struct_layouts_match_rust_mirrors() {
-    // The renderer's common declarations, and the ray-query pass (mesh.wgsl + trace.wgsl).
+    // The renderer's declarations (its primary pass holds every struct of types.wgsl), and the
+    // ray-query program (mesh.wgsl + trace.wgsl).
     let modules: Vec<(naga::Module, naga::proc::Layouter)> =
-        [shaders::common_source(), shaders::source(Pass::Trace)]
+        [shaders::source(Pass::Primary, false), trace_source(false)]
             .iter()
             .map(|src| {
                 let module = parse("common", src);
@@ -404,7 +438,7 @@ fn mesh_wgsl_declares_every_chunk_binding_the_host_binds() {
     // gpu/mesh.rs binds MAX_MESH_CHUNKS chunks of nodes and of triangles, interleaved, in group
     // 3; mesh.wgsl must declare exactly those, of the node and triangle types.
     use rrm_core::gpu::mesh::MAX_MESH_CHUNKS;
-    let module = parse("trace", &shaders::source(Pass::Trace));
+    let module = parse("trace", &trace_source(false));
     let mut found: Vec<(u32, String)> = module
         .global_variables
         .iter()
@@ -443,14 +477,13 @@ fn wgsl_files() -> Vec<(String, String)> {
 
 #[test]
 fn no_wgsl_file_declares_a_constant_the_prelude_defines() {
-    use rrm_core::gpu::prelude::CORE;
     for (path, text) in wgsl_files() {
-        for c in CORE {
+        for c in all_constants() {
             for decl in ["const", "override"] {
                 let pattern = format!("{decl} {}:", c.name);
                 assert!(
                     !text.contains(&pattern),
-                    "{path} declares `{pattern}` by hand; it comes from gpu/prelude.rs"
+                    "{path} declares `{pattern}` by hand; it comes from the Rust prelude"
                 );
             }
         }
@@ -473,13 +506,13 @@ fn naga_const(module: &naga::Module, name: &str) -> naga::Literal {
 #[test]
 fn the_prelude_gives_every_pass_the_exact_rust_values() {
     use rrm_core::gpu::prelude::{Value, CORE};
-    for pass in Pass::ALL {
-        let module = parse(pass.name(), &shaders::source(pass));
-        for c in CORE {
+    for p in programs() {
+        let module = parse(p.name, &(p.source)(false));
+        for c in CORE.iter().chain(&p.consts) {
             let got = naga_const(&module, c.name);
             match (c.value, got) {
                 (Value::U32(want), naga::Literal::U32(v)) => {
-                    assert_eq!(v, want, "{}: {} in WGSL", c.name, pass.name())
+                    assert_eq!(v, want, "{}: {} in WGSL", c.name, p.name)
                 }
                 // Bit for bit: the decimal written must read back as the same f32.
                 (Value::F32(want), naga::Literal::F32(v)) => assert_eq!(

@@ -39,7 +39,7 @@ const SHARED: &[Const] = &[
     },
     Const {
         name: "NEVER",
-        value: Value::U32(rrm_core::gpu::types::NEVER),
+        value: Value::U32(rrm_core::render::NEVER),
     },
     Const {
         name: "CURSOR_RADIUS",

@@ -2,7 +2,6 @@
 //! override constants (the renderer's set is in render/pipelines.rs, the ray queries' in query/).
 
 use super::mesh::{MeshChunks, MAX_MESH_CHUNKS};
-use super::shaders::{source_for, Pass};
 use crate::bvh::{Bounds, MeshFeatures, Traversal};
 use crate::error::{Error, Result};
 use std::borrow::Cow;
@@ -92,21 +91,20 @@ pub enum Checks {
     Unchecked,
 }
 
-/// Compiles one pass's pipeline, turning validation errors into `Error::Device`. Every pipeline
-/// of the crate is built here. With `hardware` the pass traces meshes through ray queries
-/// (mesh_hardware.wgsl).
+/// Compiles one program's pipeline (`source`: its assembled WGSL, `shaders::assemble`), turning
+/// validation errors into `Error::Device`. Every pipeline of the crate is built here.
 pub fn compute_pipeline(
     device: &wgpu::Device,
-    pass: Pass,
+    label: &str,
+    source: String,
     layout: &wgpu::PipelineLayout,
     consts: &[(&str, f64)],
-    hardware: bool,
     checks: Checks,
 ) -> Result<wgpu::ComputePipeline> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let desc = wgpu::ShaderModuleDescriptor {
-        label: Some(pass.name()),
-        source: wgpu::ShaderSource::Wgsl(Cow::Owned(source_for(pass, hardware))),
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(Cow::Owned(source)),
     };
     let module = match checks {
         Checks::Checked => device.create_shader_module(desc),
@@ -119,7 +117,7 @@ pub fn compute_pipeline(
         },
     };
     let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(pass.name()),
+        label: Some(label),
         layout: Some(layout),
         module: &module,
         entry_point: Some("main"),
@@ -132,8 +130,7 @@ pub fn compute_pipeline(
     match pollster::block_on(scope.pop()) {
         None => Ok(p),
         Some(e) => Err(Error::Device(format!(
-            "building the {} pipeline failed: {e}",
-            pass.name()
+            "building the {label} pipeline failed: {e}"
         ))),
     }
 }

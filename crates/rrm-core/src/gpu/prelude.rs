@@ -5,11 +5,7 @@
 use crate::bvh::traverse::{BIG, EDGE_REL, MIN_DIR, SLAB_SCALE, SPHERE_WIDEN, TMAX_SLACK};
 use crate::bvh::wide::WIDE_MASK_BITS;
 use crate::bvh::{LEAF_COUNT_BITS, MAX_LEAF_SIZE, NO_PRIM, STACK_SIZE};
-use crate::gpu::types::{
-    FIXED_MAX, FIXED_SCALE, GAP_DEPTH_REL, GAP_SCORE, HOLE_SCORE, MAX_LEVELS, MIN_WEIGHT,
-    MOTION_SCORE_CAP, NEVER, REPROJECT_SPAN, RESOLVED, SKY_DEPTH, SPREAD, SURF_NONE, SURF_PLANE,
-    SURF_SKY, SURF_SPHERE, SURF_STATIC, WG,
-};
+use crate::gpu::types::{MAX_LEVELS, SPREAD, WG};
 use crate::scene::{MAX_MATERIALS, MAX_PLANES, MAX_SPHERES};
 use std::fmt::Write;
 
@@ -27,18 +23,28 @@ pub struct Const {
     pub value: Value,
 }
 
-const fn u(name: &'static str, v: u32) -> Const {
-    Const {
-        name,
-        value: Value::U32(v),
+impl Const {
+    pub const fn u32(name: &'static str, v: u32) -> Const {
+        Const {
+            name,
+            value: Value::U32(v),
+        }
+    }
+
+    pub const fn f32(name: &'static str, v: f32) -> Const {
+        Const {
+            name,
+            value: Value::F32(v),
+        }
     }
 }
 
+const fn u(name: &'static str, v: u32) -> Const {
+    Const::u32(name, v)
+}
+
 const fn f(name: &'static str, v: f32) -> Const {
-    Const {
-        name,
-        value: Value::F32(v),
-    }
+    Const::f32(name, v)
 }
 
 // The traversal stack lives in workgroup memory, one slice per invocation, within the 16 KiB
@@ -47,7 +53,8 @@ const _: () = assert!(WG * STACK_SIZE * 4 <= 16384);
 // linear_id splits a dispatch into SPREAD equal slices.
 const _: () = assert!(SPREAD.is_power_of_two());
 
-/// The constants of the renderer's and the ray queries' shaders.
+/// The constants every program shares (the renderer's passes and the ray queries); each
+/// program adds its own (`render::shaders::CONSTS`).
 pub const CORE: &[Const] = &[
     u("WG", WG),
     u("SPREAD", SPREAD),
@@ -55,22 +62,6 @@ pub const CORE: &[Const] = &[
     u("MAX_PLANES", MAX_PLANES as u32),
     u("MAX_MATERIALS", MAX_MATERIALS as u32),
     u("MAX_LEVELS", MAX_LEVELS as u32),
-    f("FIXED_SCALE", FIXED_SCALE),
-    f("FIXED_MAX", FIXED_MAX),
-    u("RESOLVED", RESOLVED),
-    f("MIN_WEIGHT", MIN_WEIGHT),
-    u("NEVER", NEVER),
-    u("SURF_NONE", SURF_NONE),
-    u("SURF_SKY", SURF_SKY),
-    u("SURF_STATIC", SURF_STATIC),
-    u("SURF_SPHERE", SURF_SPHERE),
-    u("SURF_PLANE", SURF_PLANE),
-    f("SKY_DEPTH", SKY_DEPTH),
-    u("REPROJECT_SPAN", REPROJECT_SPAN),
-    f("GAP_DEPTH_REL", GAP_DEPTH_REL),
-    u("MOTION_SCORE_CAP", MOTION_SCORE_CAP),
-    u("GAP_SCORE", GAP_SCORE),
-    u("HOLE_SCORE", HOLE_SCORE),
     u("NO_PRIM", NO_PRIM),
     u("LEAF_COUNT_BITS", LEAF_COUNT_BITS),
     u("LEAF_COUNT_MASK", MAX_LEAF_SIZE),

@@ -15,40 +15,6 @@ pub const SPREAD: u32 = 16;
 /// Counters and dispatch arguments per secondary level: level d <= scene::MAX_DEPTH indexes them.
 pub const MAX_LEVELS: usize = 16;
 const _: () = assert!((crate::scene::MAX_DEPTH as usize) < MAX_LEVELS);
-/// Secondary rays add their colour into a per-pixel fixed-point accumulator: integer atomics
-/// are order-independent, so a pixel's colour never depends on the order its rays ran in.
-pub const FIXED_SCALE: f32 = 65536.0;
-/// Colour channels are clamped to this before the fixed-point conversion.
-pub const FIXED_MAX: f32 = 1024.0;
-/// In a pixel's first accumulator channel: the primary pass finished the pixel itself (it
-/// queued no secondary ray), so the resolve pass skips it. Sums stay below 2^26 per ray.
-pub const RESOLVED: u32 = u32::MAX;
-/// Child rays weaker than this are not traced (the same cut-off in the CPU reference).
-pub const MIN_WEIGHT: f32 = 0.001;
-/// Marks a pixel that has never been traced in `last_refresh`.
-pub const NEVER: u32 = u32::MAX;
-/// Reprojection's per-pixel surface ids (shaders/common/surface.wgsl): nothing recorded, the sky,
-/// a static mesh, then one id per sphere and one per plane, so a point follows its object.
-pub const SURF_NONE: u32 = 0;
-pub const SURF_SKY: u32 = 1;
-pub const SURF_STATIC: u32 = 2;
-pub const SURF_SPHERE: u32 = 3;
-pub const SURF_PLANE: u32 = SURF_SPHERE + MAX_SPHERES as u32;
-/// The sky's depth in reprojection's z-test: behind every surface.
-pub const SKY_DEPTH: f32 = 1e30;
-/// Pixels per invocation of the full-screen reprojection passes.
-pub const REPROJECT_SPAN: u32 = 8;
-// reproject_gather.wgsl keeps a span's holes as the bits of one u32.
-const _: () = assert!(REPROJECT_SPAN <= 32);
-/// A pixel nothing landed on whose two neighbours (left and right, or above and below) did,
-/// at depths within this fraction, is a gap where one surface spread out (the camera came
-/// closer or turned), not a disocclusion: it takes a neighbour's pixel instead of a new ray.
-pub const GAP_DEPTH_REL: f32 = 0.02;
-/// Adaptive refresh's per-group score (schedule/adaptive.rs), added per pixel by the gather:
-/// how far it moved in pixels, capped; a gap it filled; a hole it left.
-pub const MOTION_SCORE_CAP: u32 = 16;
-pub const GAP_SCORE: u32 = 8;
-pub const HOLE_SCORE: u32 = 16;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]

@@ -13,7 +13,7 @@ use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::pipelines::{
     compute_pipeline, entry, mesh_constants, mesh_layout, storage_rw, uniform, Checks,
 };
-use crate::gpu::shaders::Pass;
+use crate::gpu::shaders::{self, shader};
 use crate::gpu::types::{QueryGpu, QueryHitGpu, QueryRayGpu, NO_PRIM};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
@@ -23,6 +23,14 @@ use std::sync::Mutex;
 
 /// Stands for "no limit" on the GPU, which must never see an infinity.
 const FAR: f32 = 1e30;
+
+/// The ray-query program's WGSL: the mesh traversal alone, without the renderer's state;
+/// `hardware` walks the device's acceleration structure through ray queries.
+pub fn trace_source(hardware: bool) -> String {
+    let m = shaders::mesh_files(hardware);
+    let files = [shaders::DISPATCH, m[0], m[1], m[2]];
+    shaders::assemble(&[], &files, shader!("trace.wgsl"), hardware)
+}
 /// Rays per GPU batch at most (48 bytes each in flight).
 const MAX_BATCH: u64 = 1 << 22;
 
@@ -301,10 +309,10 @@ impl Tracer {
         let hardware = mesh.traversal == Traversal::Hardware;
         let p = compute_pipeline(
             &self.gpu.device,
-            Pass::Trace,
+            "trace",
+            trace_source(hardware),
             &self.layouts(hardware)?.1,
             &mesh_constants(Some(mesh), chunks),
-            hardware,
             Checks::Checked,
         )?;
         cache.insert((mesh, chunks), p.clone());

@@ -2,7 +2,7 @@
 //! WGSL in shaders/ step by step in f32, recursing where the GPU queues rays.
 
 use crate::bvh::traverse::{brute_force, BIG};
-use crate::gpu::types::{FIXED_MAX, FIXED_SCALE, MIN_WEIGHT};
+use crate::render::shaders::{FIXED_MAX, FIXED_SCALE, MIN_WEIGHT};
 use crate::scene::{Material, Scene};
 use glam::Vec3;
 

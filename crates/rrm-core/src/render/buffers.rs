@@ -16,7 +16,7 @@ pub struct Target {
     pub bind_group: wgpu::BindGroup,
 }
 
-pub use crate::gpu::types::NEVER;
+pub use super::shaders::NEVER;
 
 /// Dynamic-offset stride of the per-level PassInfo uniforms.
 pub const PASS_STRIDE: u64 = 256;

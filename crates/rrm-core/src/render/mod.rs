@@ -1,67 +1,48 @@
-//! The frame loop. A configuration's frame is a list of passes (`passes.rs`: primary, one
-//! compacted secondary pass per level, resolve; the baseline's upsample where the image is
-//! wanted) built once; a frame uploads its uniforms, encodes by walking that list, and submits.
-//! The persistent buffers keep the stale periphery between frames.
+//! The frame loop and the renderer's common state. A frame uploads its uniforms, builds its
+//! list of passes (`passes.rs`: primary, one compacted secondary pass per level, resolve), encodes
+//! by walking it and submits; the frame features a configuration turns on (reprojection,
+//! adaptive refresh, the degraded baseline) each add their part through `feature::FrameFeature`,
+//! from their own module. The persistent buffers keep the stale periphery between frames.
 
+mod adaptive;
 mod buffers;
+mod degraded;
+mod feature;
 mod pack;
 mod passes;
 mod pipelines;
 mod reproject;
+mod scene_mesh;
+pub mod shaders;
+mod stats;
 mod timing;
 
-use crate::bvh::cache::{self, CacheOutcome};
-use crate::bvh::{BuildStats, Traversal, WideBvh};
 use crate::error::{check_finite, invalid, Result};
 use crate::gaze::{Feed, Followed, Follower};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::pipelines::Checks;
-use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu, MAX_LEVELS, REPROJECT_SPAN, WG};
+use crate::gpu::types::{ControlGpu, DispatchArgsGpu, SceneGpu};
 use crate::gpu::Gpu;
 use crate::scene::{Camera, Features, ObjectUpdate, Scene};
-use crate::schedule::adaptive::Adaptive;
 use crate::schedule::{FramePlan, Mode, Schedule, ScheduleConfig};
-use buffers::{readback_buffer, Bundle, Scratch, Target, PASS_STRIDE};
+use buffers::{readback_buffer, Bundle, Scratch, Target};
 use bytemuck::Zeroable;
+use feature::{Extras, FrameCx, PassCx};
+use passes::FrameGroups;
+use stats::{fovea_pixels, Pending};
 use std::sync::Arc;
 use std::time::Instant;
 use timing::Timer;
 
 pub use buffers::NEVER;
 pub use pack::{frame_gpu, scene_gpu};
-pub use passes::{frame_passes, shown_passes, Dispatch, PassSpec, Scatter};
+pub use passes::{Dispatch, PassSpec};
 pub use pipelines::constants;
-
-/// What the last rendered frame did.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct FrameStats {
-    /// "rrm" for `step()`, "full" for `render_full()`.
-    pub kind: &'static str,
-    pub frame: u64,
-    pub primary_rays: u64,
-    /// Rays traced by secondary level 1, 2, ... (counted on the GPU).
-    pub secondary_rays: Vec<u64>,
-    pub dropped_rays: u64,
-    /// Pixels reprojection left empty (disocclusions, the screen edge), traced this frame;
-    /// included in `primary_rays`.
-    pub holes: u64,
-    /// Gaps reprojection filled from a neighbour instead (shaders/reproject_gather.wgsl).
-    pub filled: u64,
-    /// GPU time of each pass, from timestamp queries; empty where the adapter has none.
-    pub gpu_ms: Vec<(String, f64)>,
-    /// CPU time to schedule, encode and submit the frame.
-    pub cpu_ms: f64,
-    /// Wall time from the start of the call until the GPU finished the frame.
-    pub frame_ms: f64,
-    /// The gaze the frame was scheduled with, image pixels.
-    pub gaze: (f32, f32),
-    /// The traced foveal rectangle, image pixels [x0, y0, x1, y1) clipped to the image; None
-    /// when the fovea is empty or off screen.
-    pub fovea: Option<[u32; 4]>,
-    /// What the attached gaze source gave this frame; None without one.
-    pub followed: Option<Followed>,
-}
+pub use reproject::Scatter;
+pub use scene_mesh::BvhInfo;
+pub use shaders::Pass;
+pub use stats::FrameStats;
 
 /// Knobs for tests of the failure paths; the defaults are what every user gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -78,19 +59,6 @@ pub struct DebugOptions {
     /// Reprojects through the two-pass scatter even where the device has 64-bit atomics: the
     /// path of devices without them, to test and measure it on one that has them.
     pub two_pass_scatter: bool,
-}
-
-/// How the scene's BVH was obtained.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BvhInfo {
-    pub stats: BuildStats,
-    pub cache: CacheOutcome,
-    /// Time to load or build it in this process (and to collapse it, for `Traversal::Wide`).
-    pub ms: f64,
-    /// Bytes of the GPU buffers.
-    pub gpu_bytes: u64,
-    /// Storage buffers they occupy: 2 unless the mesh is split over several bindings.
-    pub bindings: usize,
 }
 
 pub struct Renderer {
@@ -111,14 +79,9 @@ pub struct Renderer {
     rrm: Bundle,
     /// `render_full()`'s, made on first use.
     full: Option<Bundle>,
-    /// The passes of `step()` for the current configuration; those of a `step()` whose image
-    /// is read back (in degraded mode the upsample follows); and of `render_full()`.
-    passes: Arc<[PassSpec]>,
-    shown_passes: Arc<[PassSpec]>,
-    full_passes: Arc<[PassSpec]>,
-    /// The schedule of the newest `step()` where it was a degraded frame, whose image
-    /// `compose` can fill in (its frame uniform is still the one `step()` wrote).
-    composable: Option<Schedule>,
+    /// The schedule of the newest `step()`, whose frame uniform is still the one it wrote
+    /// (`compose` completes a degraded one).
+    newest_step: Option<Schedule>,
     scratch: Scratch,
     staging: wgpu::Buffer,
     control_readback: wgpu::Buffer,
@@ -128,64 +91,18 @@ pub struct Renderer {
     stats_pending: Option<Pending>,
     /// The attached gaze source: `step()` takes its newest sample just before encoding.
     follower: Option<Follower>,
-    /// Reprojection's buffers and second target, made when it is first turned on.
-    reprojection: Option<reproject::Reprojection>,
     /// How reprojection scatters on this device.
     scatter: Scatter,
-    /// Whether the newest RRM frame is in `reprojection.alt` rather than `rrm.target`.
-    flipped: bool,
-    /// Adaptive refresh's per-group state, and whether the scores' readback holds the last
-    /// frame's.
-    adaptive: Option<Adaptive>,
-    scores_ready: bool,
-}
-
-/// What `stats()` needs of the last frame to read its counters and name its passes.
-struct Pending {
-    schedule: Schedule,
-    plan: FramePlan,
-    passes: Arc<[PassSpec]>,
-    /// Pixels an adaptive frame scheduled (the schedule cannot say).
-    scheduled: Option<u64>,
+    /// Reprojection, adaptive refresh and the degraded baseline.
+    extras: Extras,
 }
 
 /// A frame whose uniforms are written: what encoding and the stats need of it.
 struct Uploaded {
     full: bool,
-    /// An RRM frame with reprojection: it reads the newest target and writes the other.
-    reprojecting: bool,
-    /// For adaptive refresh: the groups scored, and the pixels scheduled.
-    adaptive: Option<(u32, u64)>,
     schedule: Schedule,
     plan: FramePlan,
     followed: Option<Followed>,
-}
-
-/// What a frame's passes are recorded on.
-#[derive(Clone, Copy)]
-struct Bound<'a> {
-    bundle: &'a Bundle,
-    target: &'a Target,
-    /// Reprojection's state while the frame reprojects.
-    reprojection: Option<&'a reproject::Reprojection>,
-    schedule: &'a Schedule,
-}
-
-/// The frame's foveal rectangle in pixels, clipped to the image.
-fn fovea_pixels(s: &Schedule, plan: &FramePlan) -> Option<[u32; 4]> {
-    let (bw, bh) = (s.config.block.0 as i64, s.config.block.1 as i64);
-    let x0 = i64::from(plan.fovea_origin.0) * bw;
-    let y0 = i64::from(plan.fovea_origin.1) * bh;
-    let x1 = x0 + i64::from(s.fovea_blocks.0) * bw;
-    let y1 = y0 + i64::from(s.fovea_blocks.1) * bh;
-    let (w, h) = (i64::from(s.width), i64::from(s.height));
-    let r = [
-        x0.clamp(0, w),
-        y0.clamp(0, h),
-        x1.clamp(0, w),
-        y1.clamp(0, h),
-    ];
-    (r[0] < r[2] && r[1] < r[3]).then(|| r.map(|v| v as u32))
 }
 
 impl Renderer {
@@ -232,21 +149,8 @@ impl Renderer {
             gpu.require_ray_queries()?;
         }
         // The BVH first: its size decides how the pipelines address it.
-        let bvh = match scene.combined_mesh() {
-            None => None,
-            Some((m, materials)) => {
-                let (bvh, outcome, ms) =
-                    cache::load_or_build(&m, scene.bvh, cache::default_dir().as_deref())?;
-                let wide = features
-                    .mesh
-                    .is_some_and(|f| f.traversal == Traversal::Wide)
-                    .then(|| WideBvh::collapse(&bvh))
-                    .transpose()?;
-                let chunks = gpu.mesh_chunks(&bvh, wide.as_ref(), debug.max_binding_bytes)?;
-                Some((bvh, wide, materials, outcome, ms, chunks))
-            }
-        };
-        let chunks = bvh.as_ref().map_or(MeshChunks::default(), |(.., c)| *c);
+        let bvh = scene_mesh::SceneBvh::load(&scene, &features, &gpu, debug.max_binding_bytes)?;
+        let chunks = bvh.as_ref().map_or(MeshChunks::default(), |b| b.chunks);
         let checks = match debug.unchecked_shaders {
             true => Checks::Unchecked,
             false => Checks::Checked,
@@ -254,18 +158,8 @@ impl Renderer {
         let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks, checks)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
-            Some((bvh, wide, materials, outcome, ms, chunks)) => {
-                let hw = features.mesh_hardware();
-                let (w, mats) = (wide.as_ref(), Some(materials.as_slice()));
-                let g = GpuBvh::upload(&gpu, &pipelines.mesh, &bvh, w, mats, chunks, hw)?;
-                let info = BvhInfo {
-                    stats: bvh.stats,
-                    cache: outcome,
-                    // The wide BVH is collapsed from the (cached) BVH2 each time.
-                    ms: ms + wide.map_or(0.0, |w| w.stats.collapse_ms),
-                    gpu_bytes: g.bytes,
-                    bindings: g.buffer_count(),
-                };
+            Some(b) => {
+                let (g, info) = b.upload(&gpu, &pipelines.mesh, features.mesh_hardware())?;
                 (g, Some(info))
             }
         };
@@ -298,20 +192,19 @@ impl Renderer {
             "control readback",
             std::mem::size_of::<ControlGpu>() as u64,
         );
-        let timer = Timer::new(&gpu, passes::max_passes(features.max_depth));
+        // A frame's passes: the tracing ones and those of the feature that adds the most.
+        let slots = passes::tracing_count(features.max_depth)
+            + reproject::MAX_PASSES.max(degraded::MAX_PASSES);
+        let timer = Timer::new(&gpu, slots);
         gpu.take_error()?;
-        let depth = features.max_depth;
         let scatter = match gpu.int64_atomics && !debug.two_pass_scatter {
             true => Scatter::Atomic64,
             false => Scatter::TwoPass,
         };
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
-            passes: frame_passes(depth, None).into(),
-            shown_passes: shown_passes(&frame_passes(depth, None), schedule.config.mode).into(),
-            full_passes: frame_passes(depth, None).into(),
             scatter,
-            composable: None,
+            newest_step: None,
             gpu,
             mesh,
             bvh_info,
@@ -333,10 +226,7 @@ impl Renderer {
             stats: FrameStats::default(),
             stats_pending: None,
             follower: None,
-            reprojection: None,
-            flipped: false,
-            adaptive: None,
-            scores_ready: false,
+            extras: Extras::default(),
         })
     }
 
@@ -382,78 +272,28 @@ impl Renderer {
     /// (the baseline's upsample pass and reprojection are made the first time they are chosen).
     pub fn configure(&mut self, config: ScheduleConfig) -> Result<()> {
         let schedule = Schedule::new(self.width, self.height, config)?;
-        let reproject = schedule.config.reproject;
-        if reproject {
-            let max = self.gpu.limits.max_compute_workgroups_per_dimension;
-            reproject::unit_workgroups(&schedule, max)?;
-        }
-        let passes = frame_passes(self.features.max_depth, reproject.then_some(self.scatter));
-        let shown = shown_passes(&passes, schedule.config.mode);
-        for p in &shown {
-            self.pipelines.prepare(&self.gpu.device, p.pass)?;
-        }
-        if reproject && self.reprojection.is_none() {
-            let shared = self.scratch.shared(&self.pipelines.targets);
-            let n = u64::from(self.width) * u64::from(self.height);
-            let r = reproject::Reprojection::new(
-                &self.gpu,
-                &self.pipelines.reproject,
-                &shared,
-                &mut self.rrm.target,
-                n,
-            )?;
-            self.reprojection = Some(r);
-        }
-        self.gpu.take_error()?;
-        if reproject && !self.schedule.config.reproject {
-            self.forget_surfaces();
-        }
-        // The credits and phases are per group of this schedule: start afresh.
-        self.adaptive = schedule.config.adaptive.then(|| Adaptive::new(&schedule));
-        self.scores_ready = false;
+        let (gpu, scratch, scatter) = (&self.gpu, &self.scratch, self.scatter);
+        let (pipelines, own) = (&mut self.pipelines, &mut self.rrm.target);
+        self.extras
+            .configure(&schedule, gpu, scratch, scatter, pipelines, own)?;
         self.schedule = schedule;
-        self.passes = passes.into();
-        self.shown_passes = shown.into();
         Ok(())
     }
 
-    /// Clears both targets' surface records: while reprojection was off nothing kept them, so
-    /// its first frame traces every pixel it does not schedule (nothing lands anywhere).
-    fn forget_surfaces(&self) {
-        let Some(r) = &self.reprojection else {
-            return;
-        };
-        let mut enc = self
-            .gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("forget surfaces"),
-            });
-        enc.clear_buffer(&self.rrm.target.surface, 0, None);
-        enc.clear_buffer(&r.alt.surface, 0, None);
-        self.gpu.queue.submit([enc.finish()]);
-    }
-
-    /// The target a frame writes: `render_full()`'s own, the newest RRM one, or for a
-    /// reprojecting frame the other one.
-    fn written(&self, full: bool, reprojecting: bool) -> &Target {
+    /// The target a frame writes: `render_full()`'s own, or where a feature moves the image
+    /// (reprojection's other target), or the newest RRM one.
+    fn written(&self, full: bool) -> &Target {
         if full {
             return &self.bundle(true).target;
         }
-        match (&self.reprojection, self.flipped ^ reprojecting) {
-            (Some(r), true) => &r.alt,
-            _ => &self.rrm.target,
-        }
+        let own = &self.rrm.target;
+        let moved = self.extras.active().find_map(|f| f.written(own));
+        moved.unwrap_or_else(|| self.newest())
     }
 
     /// The target holding the newest RRM frame.
     fn newest(&self) -> &Target {
-        self.written(false, false)
-    }
-
-    /// The passes `step()` runs for the current configuration, in order.
-    pub fn passes(&self) -> &[PassSpec] {
-        &self.passes
+        self.extras.newest(&self.rrm.target)
     }
 
     /// Gaze in image pixels, top-left origin. Off-screen positions are allowed.
@@ -547,35 +387,24 @@ impl Renderer {
             )?;
             self.full = Some(b);
         }
-        let q = &self.gpu.queue;
-        let reprojecting = !full && schedule.config.reproject;
-        // The holes' units follow the scheduled ones in the primary dispatch, from this index.
-        let hole_base = match (&self.reprojection, reprojecting) {
-            (Some(r), true) => {
-                let max = self.gpu.limits.max_compute_workgroups_per_dimension;
-                let x = reproject::unit_workgroups(&schedule, max)?;
-                q.write_buffer(&r.args, 0, bytemuck::bytes_of(&[x, 1, 1, 0]));
-                x * WG
-            }
-            _ => 0,
-        };
         let mut fu = frame_gpu(
             &self.scene.camera,
             &schedule,
             &plan,
             self.frame,
             self.scratch.queue_capacity,
-            hole_base,
         );
-        let adaptive = match (&self.reprojection, &mut self.adaptive) {
-            (Some(r), Some(a)) if reprojecting => {
-                let up = r.upload_blocks(&self.gpu, a, &schedule, &plan, self.scores_ready)?;
-                fu.adaptive = 1;
-                fu.units = up.units;
-                Some((up.groups, up.pixels))
+        if !full {
+            let cx = FrameCx {
+                gpu: &self.gpu,
+                schedule: &schedule,
+                plan: &plan,
+            };
+            for f in self.extras.active_mut() {
+                f.upload(&cx, &mut fu)?;
             }
-            _ => None,
-        };
+        }
+        let q = &self.gpu.queue;
         q.write_buffer(&self.bundle(full).frame, 0, bytemuck::bytes_of(&fu));
         q.write_buffer(
             &self.scratch.control,
@@ -587,8 +416,6 @@ impl Renderer {
         }
         Ok(Uploaded {
             full,
-            reprojecting,
-            adaptive,
             schedule,
             plan,
             followed,
@@ -602,47 +429,59 @@ impl Renderer {
         }
     }
 
-    /// The passes a frame runs: a full refresh's, or `step()`'s with (where `readback` wants
-    /// the image) the degraded baseline's upsample.
-    fn frame_pass_list(&self, full: bool, readback: bool) -> &Arc<[PassSpec]> {
-        match (full, readback) {
-            (true, _) => &self.full_passes,
-            (false, true) => &self.shown_passes,
-            (false, false) => &self.passes,
+    /// The bind groups every pass of a frame on `target` shares.
+    fn groups<'a>(&'a self, bundle: &'a Bundle, target: &'a Target) -> FrameGroups<'a> {
+        FrameGroups {
+            globals: &bundle.globals,
+            target: &target.bind_group,
+            mesh: &self.mesh.bind_group,
+            scratch: &self.scratch,
         }
     }
 
+    /// The frame's passes: the tracing ones, with what the active features add (an RRM frame's;
+    /// `readback`: its image is wanted).
+    fn frame_passes(&self, frame: &Uploaded, readback: bool) -> Result<Vec<PassSpec>> {
+        let groups = self.groups(self.bundle(frame.full), self.written(frame.full));
+        let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+        let units = dispatch::for_invocations(frame.schedule.invocations(), max)?;
+        let mut list = passes::tracing(self.features.max_depth, &groups, units.into());
+        if !frame.full {
+            let cx = FrameCx {
+                gpu: &self.gpu,
+                schedule: &frame.schedule,
+                plan: &frame.plan,
+            };
+            let pcx = PassCx {
+                frame: &cx,
+                groups: &groups,
+                readback,
+            };
+            for f in self.extras.active() {
+                f.passes(&pcx, &mut list)?;
+            }
+        }
+        Ok(list)
+    }
+
     /// Records the frame's passes, walking its pass list, then the copies for readback.
-    fn encode(&self, frame: &Uploaded, readback: bool) -> Result<wgpu::CommandBuffer> {
-        let bundle = self.bundle(frame.full);
-        let target = self.written(frame.full, frame.reprojecting);
-        let passes = self.frame_pass_list(frame.full, readback);
+    fn encode(&self, frame: &Uploaded, passes: &[PassSpec], readback: bool) -> wgpu::CommandBuffer {
         let mut enc = self
             .gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        let reprojection = self.reprojection.as_ref().filter(|_| frame.reprojecting);
-        if let Some(r) = reprojection {
-            enc.clear_buffer(&r.landing, 0, None);
-            if let Some((groups, _)) = frame.adaptive {
-                enc.clear_buffer(&r.scores, 0, Some(u64::from(groups) * 4));
-            }
+        let features = || self.extras.active().filter(|_| !frame.full);
+        for f in features() {
+            f.before(&mut enc);
         }
-        let on = Bound {
-            bundle,
-            target,
-            reprojection,
-            schedule: &frame.schedule,
-        };
-        self.record(&mut enc, passes, &on, self.timer.as_ref())?;
+        self.record(&mut enc, passes, self.timer.as_ref());
         if let Some(t) = &self.timer {
             t.resolve(&mut enc, passes.len() as u32);
         }
-        if let (Some(r), Some((groups, _))) = (reprojection, frame.adaptive) {
-            let bytes = u64::from(groups) * 4;
-            enc.copy_buffer_to_buffer(&r.scores, 0, &r.scores_readback, 0, bytes);
+        for f in features() {
+            f.after(&mut enc);
         }
         let control_size = std::mem::size_of::<ControlGpu>() as u64;
         enc.copy_buffer_to_buffer(
@@ -654,62 +493,18 @@ impl Renderer {
         );
         if readback {
             let bytes = u64::from(self.width) * u64::from(self.height) * 4;
+            let target = self.written(frame.full);
             enc.copy_buffer_to_buffer(&target.pixels, 0, &self.staging, 0, bytes);
         }
-        Ok(enc.finish())
+        enc.finish()
     }
 
-    /// Records `passes` on what `on` names, each with its timestamp slot (the pass's index)
-    /// where `timer` is given.
-    fn record(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        passes: &[PassSpec],
-        on: &Bound,
-        timer: Option<&Timer>,
-    ) -> Result<()> {
-        let Bound {
-            bundle,
-            target,
-            reprojection,
-            schedule: s,
-        } = *on;
-        let max = self.gpu.limits.max_compute_workgroups_per_dimension;
-        let units = dispatch::for_invocations(s.invocations(), max)?;
-        let (cx, cy) = s.degraded_cells();
-        let cells = dispatch::for_invocations(u64::from(cx) * u64::from(cy), max)?;
-        let pixels = u64::from(self.width) * u64::from(self.height);
-        let spans = dispatch::for_invocations(pixels.div_ceil(u64::from(REPROJECT_SPAN)), max)?;
-        for (slot, spec) in passes.iter().enumerate() {
-            let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some(&spec.label),
-                timestamp_writes: timer.and_then(|t| t.writes(slot as u32)),
-            });
-            p.set_pipeline(self.pipelines.get(spec.pass));
-            p.set_bind_group(0, &bundle.globals, &[]);
-            p.set_bind_group(1, &target.bind_group, &[]);
-            let parity = (spec.level % 2) as usize;
-            let offset = (u64::from(spec.level) * PASS_STRIDE) as u32;
-            p.set_bind_group(2, &self.scratch.queue_groups[parity], &[offset]);
-            match (reprojection, spec.pass.reprojects()) {
-                (Some(r), true) => p.set_bind_group(3, &r.groups[usize::from(self.flipped)], &[]),
-                _ => p.set_bind_group(3, &self.mesh.bind_group, &[]),
-            }
-            match (spec.dispatch, reprojection) {
-                (Dispatch::Units, _) => p.dispatch_workgroups(units.0, units.1, 1),
-                (Dispatch::Cells, _) => p.dispatch_workgroups(cells.0, cells.1, 1),
-                (Dispatch::Spans, _) => p.dispatch_workgroups(spans.0, spans.1, 1),
-                (Dispatch::Indirect, _) => p.dispatch_workgroups_indirect(
-                    &self.scratch.args[parity],
-                    DispatchArgsGpu::offset(spec.level),
-                ),
-                (Dispatch::UnitsAndHoles, Some(r)) => p.dispatch_workgroups_indirect(&r.args, 0),
-                (Dispatch::UnitsAndHoles, None) => {
-                    unreachable!("a frame's pass list takes holes only while it reprojects")
-                }
-            }
-        }
-        Ok(())
+    /// Records `passes`, each with its timestamp slot (the pass's index) where `timer` is given.
+    fn record(&self, enc: &mut wgpu::CommandEncoder, passes: &[PassSpec], timer: Option<&Timer>) {
+        let pipeline = |p| self.pipelines.get(p);
+        passes::record(enc, passes, pipeline, |slot| {
+            timer.and_then(|t| t.writes(slot))
+        });
     }
 
     /// Submits an encoded frame, waits for the GPU to finish it and records its stats.
@@ -717,17 +512,21 @@ impl Renderer {
         &mut self,
         commands: wgpu::CommandBuffer,
         frame: Uploaded,
+        passes: &[PassSpec],
         readback: bool,
         t0: Instant,
     ) -> Result<Option<Vec<u8>>> {
         self.gpu.queue.submit([commands]);
         let cpu_ms = t0.elapsed().as_secs_f64() * 1e3;
-        self.flipped ^= frame.reprojecting;
-        self.gpu.wait()?;
+        let mut scheduled = None;
         if !frame.full {
-            // (A full refresh between two RRM frames leaves the last one's scores alone.)
-            self.scores_ready = frame.adaptive.is_some();
+            for f in self.extras.active_mut() {
+                f.submitted();
+                scheduled = scheduled.or(f.scheduled_pixels());
+            }
+            self.newest_step = Some(frame.schedule.clone());
         }
+        self.gpu.wait()?;
         self.stats = FrameStats {
             kind: if frame.full { "full" } else { "rrm" },
             frame: self.frame,
@@ -738,16 +537,11 @@ impl Renderer {
             followed: frame.followed,
             ..FrameStats::default()
         };
-        let passes = self.frame_pass_list(frame.full, readback).clone();
-        if !frame.full {
-            self.composable =
-                (frame.schedule.config.mode == Mode::Degraded).then(|| frame.schedule.clone());
-        }
         self.stats_pending = Some(Pending {
             schedule: frame.schedule,
             plan: frame.plan,
-            passes,
-            scheduled: frame.adaptive.map(|(_, px)| px),
+            labels: passes.iter().map(|p| p.label.clone()).collect(),
+            scheduled,
         });
         if readback {
             let bytes = u64::from(self.width) * u64::from(self.height) * 4;
@@ -762,8 +556,9 @@ impl Renderer {
         let t0 = Instant::now();
         self.gpu.alive()?;
         let frame = self.upload(full)?;
-        let commands = self.encode(&frame, readback)?;
-        self.submit(commands, frame, readback, t0)
+        let passes = self.frame_passes(&frame, readback)?;
+        let commands = self.encode(&frame, &passes, readback);
+        self.submit(commands, frame, &passes, readback, t0)
     }
 
     /// One RRM frame; with `readback`, the persistent buffer as RGBA8 rows.
@@ -779,22 +574,20 @@ impl Renderer {
     /// RRM frame, or before the first degraded one.
     pub fn compose(&mut self) -> Result<()> {
         self.gpu.alive()?;
-        let Some(schedule) = &self.composable else {
+        let degraded = |s: &&Schedule| s.config.mode == Mode::Degraded;
+        let Some(schedule) = self.newest_step.as_ref().filter(degraded) else {
             return Ok(());
         };
+        let max = self.gpu.limits.max_compute_workgroups_per_dimension;
+        let groups = self.groups(&self.rrm, self.newest());
+        let upsample = degraded::upsample(&groups, schedule, max)?;
         let mut enc = self
             .gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("compose"),
             });
-        let on = Bound {
-            bundle: &self.rrm,
-            target: self.newest(),
-            reprojection: None,
-            schedule,
-        };
-        self.record(&mut enc, &[passes::upsample_pass()], &on, None)?;
+        self.record(&mut enc, &[upsample], None);
         self.gpu.queue.submit([enc.finish()]);
         self.gpu.wait()
     }
@@ -831,28 +624,17 @@ impl Renderer {
     pub fn stats(&mut self) -> Result<FrameStats> {
         self.gpu.alive()?;
         if let Some(p) = self.stats_pending.take() {
-            let size = std::mem::size_of::<ControlGpu>() as u64;
-            let c: ControlGpu =
-                bytemuck::pod_read_unaligned(&self.gpu.read_buffer(&self.control_readback, size)?);
-            self.stats.holes = u64::from(c.holes);
-            self.stats.filled = u64::from(c.filled);
-            let scheduled = p
-                .scheduled
-                .unwrap_or_else(|| p.schedule.traced_pixels(&p.plan));
-            self.stats.primary_rays = scheduled + self.stats.holes;
-            let depth = self.features.max_depth as usize;
-            // count[] is what each level tried to queue; past the capacity rays were dropped.
+            let depth = self.features.max_depth;
             let cap = self.scratch.queue_capacity;
-            self.stats.secondary_rays = c.count[1..=depth.min(MAX_LEVELS - 1)]
-                .iter()
-                .map(|&x| u64::from(x.min(cap)))
-                .collect();
-            self.stats.dropped_rays = u64::from(c.dropped);
-            if let Some(t) = &self.timer {
-                let ms = t.read_ms(&self.gpu, p.passes.len() as u32)?;
-                let names = p.passes.iter().map(|s| s.label.clone());
-                self.stats.gpu_ms = names.zip(ms).collect();
-            }
+            let timer = self.timer.as_ref();
+            p.read(
+                &mut self.stats,
+                &self.gpu,
+                &self.control_readback,
+                timer,
+                depth,
+                cap,
+            )?;
         }
         Ok(self.stats.clone())
     }

@@ -38,15 +38,14 @@ pub fn scene_gpu(s: &Scene) -> SceneGpu {
     g
 }
 
-/// The frame uniform for `plan` of `schedule` at frame index `frame`, seen by `camera`; with
-/// reprojection the primary dispatch's holes start at invocation `hole_base`.
+/// The frame uniform for `plan` of `schedule` at frame index `frame`, seen by `camera`. The frame
+/// features write their own fields (`FrameFeature::upload`).
 pub fn frame_gpu(
     camera: &Camera,
     schedule: &Schedule,
     plan: &FramePlan,
     frame: u64,
     queue_capacity: u32,
-    hole_base: u32,
 ) -> FrameGpu {
     let (width, height) = (schedule.width, schedule.height);
     let ip = camera.image_plane(width, height);
@@ -71,7 +70,7 @@ pub fn frame_gpu(
         mode: c.mode.gpu(),
         upsample: c.upsample.gpu(),
         reproject: u32::from(c.reproject),
-        hole_base,
+        hole_base: 0,
         adaptive: 0,
         units: 0,
         cells: schedule.degraded_cells().into(),

@@ -1,160 +1,139 @@
-//! A frame as data: the list of compute passes a configuration runs, built once when the
-//! configuration changes. `Renderer` encodes a frame by walking it, and `stats()` names its GPU
-//! times from it.
+//! A frame as data: the list of compute passes it runs, each with the bind groups it reads and
+//! where its workgroup count comes from. The frame loop builds the tracing passes (primary, one
+//! compacted secondary pass per level, resolve); each active frame feature adds its own or
+//! changes how these dispatch (`feature.rs`). `Renderer` records a frame by walking the list,
+//! and `stats()` names its GPU times from it.
 
-use crate::gpu::shaders::Pass;
-use crate::schedule::Mode;
+use super::buffers::{Scratch, PASS_STRIDE};
+use super::shaders::Pass;
+use crate::gpu::types::DispatchArgsGpu;
 
-/// How a pass's workgroup count is found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Where a pass's workgroup count comes from.
+#[derive(Debug, Clone)]
 pub enum Dispatch {
-    /// One invocation per scheduled work unit (`Schedule::invocations`).
-    Units,
-    /// One invocation per degraded cell (gw x gh pixels) of the whole image.
-    Cells,
-    /// Sized on the GPU by the previous level, which counted the rays it queued.
-    Indirect,
-    /// One invocation per REPROJECT_SPAN pixels of the whole image.
-    Spans,
-    /// The scheduled units, then the holes reprojection left: sized on the GPU by the gather.
-    UnitsAndHoles,
+    /// Known on the host: [x, y] workgroups.
+    Direct([u32; 2]),
+    /// Sized on the GPU (by the pass before it): the arguments at this offset of the buffer.
+    Indirect(wgpu::Buffer, u64),
 }
 
-/// How reprojection's scatter finds each pixel's nearest source.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scatter {
-    /// One pass: depth and source packed in one 64-bit atomic max (`Gpu::int64_atomics`).
-    Atomic64,
-    /// Two passes: the nearest depth, then the sources at that depth claim the pixel.
-    TwoPass,
+/// A bind group and its dynamic offsets.
+#[derive(Debug, Clone)]
+pub struct Group {
+    pub bind: wgpu::BindGroup,
+    pub offsets: Vec<u32>,
 }
 
-impl Scatter {
-    pub fn name(self) -> &'static str {
-        match self {
-            Scatter::Atomic64 => "atomic64",
-            Scatter::TwoPass => "two-pass",
+impl Group {
+    pub fn plain(bind: &wgpu::BindGroup) -> Group {
+        Group {
+            bind: bind.clone(),
+            offsets: Vec::new(),
         }
     }
 }
 
 /// One pass of a frame.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct PassSpec {
     /// The pass's label in debuggers and its name in `stats().gpu_ms`.
     pub label: String,
     pub pass: Pass,
+    /// Bind groups 0-3, in order.
+    pub groups: [Group; 4],
     pub dispatch: Dispatch,
-    /// The secondary level the pass reads (it selects the queue bind group); 0 otherwise.
-    pub level: u32,
 }
 
-fn spec(label: &str, pass: Pass, dispatch: Dispatch, level: u32) -> PassSpec {
-    PassSpec {
-        label: label.into(),
-        pass,
-        dispatch,
-        level,
+/// The bind groups a frame's passes share: the globals (frame uniform and scene) and the target
+/// of the frame, the mesh (group 3 of the tracing passes), and the ray queues.
+pub struct FrameGroups<'a> {
+    pub globals: &'a wgpu::BindGroup,
+    pub target: &'a wgpu::BindGroup,
+    pub mesh: &'a wgpu::BindGroup,
+    pub scratch: &'a Scratch,
+}
+
+impl FrameGroups<'_> {
+    /// Groups 0-3 of a pass: the frame's, the queues of secondary level `level` (level 0 for
+    /// the passes outside the secondary chain, which ignore them) and `group3`.
+    pub fn with(&self, level: u32, group3: &wgpu::BindGroup) -> [Group; 4] {
+        let queues = Group {
+            bind: self.scratch.queue_groups[(level % 2) as usize].clone(),
+            offsets: vec![(u64::from(level) * PASS_STRIDE) as u32],
+        };
+        [
+            Group::plain(self.globals),
+            Group::plain(self.target),
+            queues,
+            Group::plain(group3),
+        ]
     }
 }
 
-/// The passes of one frame, in order; a pass's timestamp slot is its index. With `reproject`
-/// the stale pixels move first (scattered as it says) and the primary and resolve passes also
-/// take the holes. The degraded baseline's upsample is not one of them: it runs where the image
-/// is wanted (`shown_passes`, `Renderer::compose`), as a compositor would fold it into the draw.
-pub fn frame_passes(depth: u32, reproject: Option<Scatter>) -> Vec<PassSpec> {
-    let mut v = Vec::new();
-    let spans = |pass: Pass| spec(pass.name(), pass, Dispatch::Spans, 0);
-    let units = match reproject {
-        None => Dispatch::Units,
-        Some(scatter) => {
-            match scatter {
-                Scatter::Atomic64 => v.push(spans(Pass::ReprojectScatter)),
-                Scatter::TwoPass => {
-                    v.push(spans(Pass::ReprojectDepth));
-                    v.push(spans(Pass::ReprojectClaim));
-                }
-            }
-            v.push(spans(Pass::ReprojectGather));
-            Dispatch::UnitsAndHoles
-        }
-    };
-    v.push(spec("primary", Pass::Primary, units, 0));
+/// The tracing passes of a frame of a `depth` scene: primary, one compacted secondary pass per
+/// level, resolve; the primary and resolve passes dispatch `units`, the secondary ones as the
+/// level before counted.
+pub fn tracing(depth: u32, on: &FrameGroups, units: [u32; 2]) -> Vec<PassSpec> {
+    let mut v = vec![PassSpec {
+        label: "primary".into(),
+        pass: Pass::Primary,
+        groups: on.with(0, on.mesh),
+        dispatch: Dispatch::Direct(units),
+    }];
     if depth > 0 {
         for level in 1..=depth {
-            let label = format!("secondary{level}");
-            v.push(spec(&label, Pass::Secondary, Dispatch::Indirect, level));
+            let args = &on.scratch.args[(level % 2) as usize];
+            v.push(PassSpec {
+                label: format!("secondary{level}"),
+                pass: Pass::Secondary,
+                groups: on.with(level, on.mesh),
+                dispatch: Dispatch::Indirect(args.clone(), DispatchArgsGpu::offset(level)),
+            });
         }
-        v.push(spec("resolve", Pass::Resolve, units, 0));
+        v.push(PassSpec {
+            label: "resolve".into(),
+            pass: Pass::Resolve,
+            groups: on.with(0, on.mesh),
+            dispatch: Dispatch::Direct(units),
+        });
     }
     v
 }
 
-/// The baseline's upsample pass: fills the periphery from the compact target of samples.
-pub fn upsample_pass() -> PassSpec {
-    spec("upsample", Pass::Upsample, Dispatch::Cells, 0)
-}
-
-/// `passes` of a frame whose image is read back: in degraded mode the upsample follows.
-pub fn shown_passes(passes: &[PassSpec], mode: Mode) -> Vec<PassSpec> {
-    let mut v = passes.to_vec();
-    if mode == Mode::Degraded {
-        v.push(upsample_pass());
+/// How many tracing passes a frame of a `depth` scene has.
+pub fn tracing_count(depth: u32) -> u32 {
+    match depth {
+        0 => 1,
+        d => d + 2,
     }
-    v
 }
 
-/// The most passes a frame of a `depth` scene has (the timestamp slots it needs).
-pub fn max_passes(depth: u32) -> u32 {
-    let n = |m, r| shown_passes(&frame_passes(depth, r), m).len() as u32;
-    n(Mode::Degraded, None).max(n(Mode::Rrm, Some(Scatter::TwoPass)))
+/// Whether a pass is one the primary dispatch feeds: the primary pass and the resolve pass
+/// after it take the same units (reprojection adds its holes to both).
+pub fn takes_units(p: &PassSpec) -> bool {
+    matches!(p.pass, Pass::Primary | Pass::Resolve)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_frame_is_primary_levels_resolve_and_the_baseline_upsample() {
-        let names =
-            |d, r| -> Vec<String> { frame_passes(d, r).into_iter().map(|p| p.label).collect() };
-        assert_eq!(names(0, None), ["primary"]);
-        assert_eq!(
-            names(2, None),
-            ["primary", "secondary1", "secondary2", "resolve"]
-        );
-        let shown = |d, m| -> Vec<String> {
-            shown_passes(&frame_passes(d, None), m)
-                .into_iter()
-                .map(|p| p.label)
-                .collect()
-        };
-        assert_eq!(shown(0, Mode::Degraded), ["primary", "upsample"]);
-        assert_eq!(shown(1, Mode::Rrm), ["primary", "secondary1", "resolve"]);
-        assert_eq!(
-            names(1, Some(Scatter::TwoPass)),
-            [
-                "reproject_depth",
-                "reproject_claim",
-                "reproject_gather",
-                "primary",
-                "secondary1",
-                "resolve"
-            ]
-        );
-        assert_eq!(
-            names(0, Some(Scatter::Atomic64)),
-            ["reproject_scatter", "reproject_gather", "primary"]
-        );
-        assert_eq!(max_passes(3), 8);
-        let levels: Vec<u32> = frame_passes(3, None).iter().map(|p| p.level).collect();
-        assert_eq!(levels, [0, 1, 2, 3, 0]);
-        for scatter in [Scatter::Atomic64, Scatter::TwoPass] {
-            let holes = frame_passes(2, Some(scatter));
-            assert!(holes
-                .iter()
-                .filter(|p| matches!(p.pass, Pass::Primary | Pass::Resolve))
-                .all(|p| p.dispatch == Dispatch::UnitsAndHoles));
+/// Records `passes` with `pipeline` giving each pass's pipeline, each with its timestamp
+/// slot (its index) where `timestamps` gives them.
+pub fn record<'a>(
+    enc: &mut wgpu::CommandEncoder,
+    passes: &[PassSpec],
+    pipeline: impl Fn(Pass) -> &'a wgpu::ComputePipeline,
+    timestamps: impl Fn(u32) -> Option<wgpu::ComputePassTimestampWrites<'a>>,
+) {
+    for (slot, spec) in passes.iter().enumerate() {
+        let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(&spec.label),
+            timestamp_writes: timestamps(slot as u32),
+        });
+        p.set_pipeline(pipeline(spec.pass));
+        for (i, g) in spec.groups.iter().enumerate() {
+            p.set_bind_group(i as u32, &g.bind, &g.offsets);
+        }
+        match &spec.dispatch {
+            Dispatch::Direct([x, y]) => p.dispatch_workgroups(*x, *y, 1),
+            Dispatch::Indirect(buffer, offset) => p.dispatch_workgroups_indirect(buffer, *offset),
         }
     }
 }

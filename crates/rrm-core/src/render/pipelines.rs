@@ -1,12 +1,12 @@
 //! The renderer's bind group layouts and pipelines, specialised to its scene with WGSL override
 //! constants: a scene without refraction or with depth 0 compiles none of that code.
 
+use super::shaders::{self, Pass};
 use crate::error::Result;
 use crate::gpu::mesh::MeshChunks;
 use crate::gpu::pipelines::{
     b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, storage_rw, uniform, Checks,
 };
-use crate::gpu::shaders::Pass;
 use crate::scene::Features;
 use std::collections::HashMap;
 
@@ -120,7 +120,10 @@ impl Pipelines {
             immediate_size: 0,
         });
         let consts = constants(features, chunks);
-        let make = |pass| compute_pipeline(device, pass, &pl, &consts, hardware, checks);
+        let make = |pass: Pass| {
+            let src = shaders::source(pass, hardware);
+            compute_pipeline(device, pass.name(), src, &pl, &consts, checks)
+        };
         let deep = features.max_depth > 0;
         Ok(Pipelines {
             primary: make(Pass::Primary)?,
@@ -144,17 +147,15 @@ impl Pipelines {
     /// Builds the pipeline of `pass` now if it is built on demand (the upsample and the
     /// reprojection passes) and not built yet.
     pub fn prepare(&mut self, device: &wgpu::Device, pass: Pass) -> Result<()> {
-        let on_demand = pass == Pass::Upsample || pass.reprojects();
-        if !on_demand || self.on_demand.contains_key(&pass) {
+        if !pass.on_demand() || self.on_demand.contains_key(&pass) {
             return Ok(());
         }
-        let p = if pass.reprojects() {
-            let (l, c) = (&self.reproject_layout, &self.scene_consts);
-            compute_pipeline(device, pass, l, c, false, self.checks)?
-        } else {
-            let (l, c) = (&self.layout, &self.consts);
-            compute_pipeline(device, pass, l, c, self.hardware, self.checks)?
+        let (l, c) = match pass.reprojects() {
+            true => (&self.reproject_layout, &self.scene_consts),
+            false => (&self.layout, &self.consts),
         };
+        let src = shaders::source(pass, self.hardware);
+        let p = compute_pipeline(device, pass.name(), src, l, c, self.checks)?;
         self.on_demand.insert(pass, p);
         Ok(())
     }
@@ -165,7 +166,6 @@ impl Pipelines {
             Pass::Primary => Some(&self.primary),
             Pass::Secondary => self.secondary.as_ref(),
             Pass::Resolve => self.resolve.as_ref(),
-            Pass::Trace => None,
             _ => self.on_demand.get(&pass),
         };
         p.expect("the pass list only names pipelines that were built")

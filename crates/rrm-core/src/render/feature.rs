@@ -1,0 +1,151 @@
+//! The one interface between the frame loop (render/mod.rs) and the frame features a
+//! configuration turns on: reprojection (`reproject.rs`), adaptive refresh (`adaptive.rs`) and
+//! the degraded baseline (`degraded.rs`). Each owns its buffers and its per-frame steps; the
+//! loop calls every active feature at each step of an RRM frame, in the order of `Extras::active`.
+//! A full refresh runs none of them.
+
+use super::adaptive::AdaptiveRefresh;
+use super::buffers::Scratch;
+use super::buffers::Target;
+use super::degraded::Degraded;
+use super::passes::{FrameGroups, PassSpec};
+use super::pipelines::Pipelines;
+use super::reproject::{self, Reprojection, Scatter};
+use super::shaders::Pass;
+use crate::error::Result;
+use crate::gpu::types::FrameGpu;
+use crate::gpu::Gpu;
+use crate::schedule::{FramePlan, Mode, Schedule};
+
+/// What a feature sees of the frame being made.
+pub struct FrameCx<'a> {
+    pub gpu: &'a Gpu,
+    pub schedule: &'a Schedule,
+    pub plan: &'a FramePlan,
+}
+
+/// What a feature sees of the frame's pass list being built.
+pub struct PassCx<'a> {
+    pub frame: &'a FrameCx<'a>,
+    /// The bind groups every pass of the frame shares.
+    pub groups: &'a FrameGroups<'a>,
+    /// Whether the frame's image is read back (the degraded baseline completes it then).
+    pub readback: bool,
+}
+
+pub trait FrameFeature {
+    /// Before the frame is encoded: writes the feature's buffers and its fields of the frame
+    /// uniform.
+    fn upload(&mut self, _cx: &FrameCx, _frame: &mut FrameGpu) -> Result<()> {
+        Ok(())
+    }
+
+    /// Adds the feature's passes to the frame's list, or changes how the others dispatch.
+    fn passes(&self, _cx: &PassCx, _list: &mut Vec<PassSpec>) -> Result<()> {
+        Ok(())
+    }
+
+    /// Commands recorded before the frame's passes (clears) and after them (copies for the host).
+    fn before(&self, _enc: &mut wgpu::CommandEncoder) {}
+    fn after(&self, _enc: &mut wgpu::CommandEncoder) {}
+
+    /// The target the frame writes, where the feature moves the image into one of its own
+    /// (None: the newest, in place).
+    fn written<'a>(&'a self, _newest: &'a Target) -> Option<&'a Target> {
+        None
+    }
+
+    /// Once the frame is submitted.
+    fn submitted(&mut self) {}
+
+    /// The pixels the frame scheduled, where the feature chose them rather than the schedule.
+    fn scheduled_pixels(&self) -> Option<u64> {
+        None
+    }
+}
+
+/// The frame features of a renderer. Reprojection's state is made the first time it is turned
+/// on and kept (its second target may hold the newest frame); the others exist while configured.
+#[derive(Default)]
+pub struct Extras {
+    pub reprojection: Option<Reprojection>,
+    pub adaptive: Option<AdaptiveRefresh>,
+    pub degraded: Option<Degraded>,
+}
+
+impl Extras {
+    /// Makes what `s` turns on, reprojection's state the first time (it gives `own`, the
+    /// bundle's target, its surface record), and builds the pipelines of their passes.
+    pub fn configure(
+        &mut self,
+        s: &Schedule,
+        gpu: &Gpu,
+        scratch: &Scratch,
+        scatter: Scatter,
+        pipelines: &mut Pipelines,
+        own: &mut Target,
+    ) -> Result<()> {
+        let c = &s.config;
+        let (reproject, degraded) = (c.reproject, c.mode == Mode::Degraded);
+        if reproject {
+            let max = gpu.limits.max_compute_workgroups_per_dimension;
+            reproject::unit_workgroups(s, max)?;
+        }
+        let mut on_demand = Vec::new();
+        if reproject {
+            on_demand.extend(scatter.passes());
+        }
+        if degraded {
+            on_demand.push(Pass::Upsample);
+        }
+        for p in on_demand {
+            pipelines.prepare(&gpu.device, p)?;
+        }
+        if reproject && self.reprojection.is_none() {
+            let shared = scratch.shared(&pipelines.targets);
+            let n = u64::from(s.width) * u64::from(s.height);
+            let layout = &pipelines.reproject;
+            let r = Reprojection::new(gpu, layout, &shared, own, n, scatter)?;
+            self.reprojection = Some(r);
+        }
+        gpu.take_error()?;
+        if let Some(r) = &mut self.reprojection {
+            if reproject && !r.on {
+                r.forget_surfaces(gpu, own);
+            }
+            r.on = reproject;
+        }
+        self.adaptive = match (&self.reprojection, c.adaptive) {
+            (Some(r), true) => Some(AdaptiveRefresh::new(s, &r.adaptive)),
+            _ => None,
+        };
+        self.degraded = degraded.then_some(Degraded);
+        Ok(())
+    }
+
+    /// The features an RRM frame of the current configuration runs, in order.
+    pub fn active(&self) -> impl Iterator<Item = &dyn FrameFeature> {
+        let r = self.reprojection.as_ref().filter(|r| r.on);
+        let r = r.map(|r| r as &dyn FrameFeature);
+        let a = self.adaptive.as_ref().map(|a| a as &dyn FrameFeature);
+        let d = self.degraded.as_ref().map(|d| d as &dyn FrameFeature);
+        [r, a, d].into_iter().flatten()
+    }
+
+    /// `active`, to change them.
+    pub fn active_mut(&mut self) -> impl Iterator<Item = &mut dyn FrameFeature> {
+        let r = self.reprojection.as_mut().filter(|r| r.on);
+        let r = r.map(|r| r as &mut dyn FrameFeature);
+        let a = self.adaptive.as_mut().map(|a| a as &mut dyn FrameFeature);
+        let d = self.degraded.as_mut().map(|d| d as &mut dyn FrameFeature);
+        [r, a, d].into_iter().flatten()
+    }
+
+    /// The target holding the newest RRM frame, of the bundle's own target and the features'.
+    pub fn newest<'a>(&'a self, own: &'a Target) -> &'a Target {
+        match &self.reprojection {
+            Some(r) => r.newest(own),
+            None => own,
+        }
+    }
+}
