@@ -64,7 +64,13 @@ def run_moving(depth: int, debug: dict[str, int] | None = None, **config: object
     from rrm.eval.sequences import whitted_sequence
 
     seq = whitted_sequence(depth, moving_frames=STEPS)
-    r = rrm.Renderer(rrm.scenes.whitted(depth), W, H, device="auto", debug=debug)
+    try:
+        r = rrm.Renderer(rrm.scenes.whitted(depth), W, H, device="auto", debug=debug)
+    except ValueError:
+        # A build from before the backward warp: it knows no scatter_reprojection, and its
+        # reprojection is the scatter.
+        debug = {k: v for k, v in (debug or {}).items() if k != "scatter_reprojection"}
+        r = rrm.Renderer(rrm.scenes.whitted(depth), W, H, device="auto", debug=debug)
     r.configure(**config)
     h = hashlib.sha256()
     for i in range(STEPS + 2):
@@ -104,13 +110,19 @@ def collect() -> dict[str, dict[str, str]]:
         rrm.scenes.whitted(1), group=(4, 2), order="serpentine", block=(4, 4)
     )
     res["whitted1-nofovea"] = run_renderer(rrm.scenes.whitted(1), fovea_deg=0.0)
+    # Reprojection through the reference scatter (the default before the backward warp), then
+    # through the warp.
+    scatter = {"scatter_reprojection": 1}
     for depth in (0, 3):
-        res[f"whitted{depth}-moving-reproject"] = run_moving(depth, reproject=True)
+        res[f"whitted{depth}-moving-reproject"] = run_moving(depth, scatter, reproject=True)
     # The same frames as whitted3-moving-reproject where the device scatters in one pass.
     res["whitted3-moving-reproject-two-pass"] = run_moving(
-        3, {"two_pass_scatter": 1}, reproject=True
+        3, {"two_pass_scatter": 1, **scatter}, reproject=True
     )
-    res["whitted3-moving-adaptive"] = run_moving(3, reproject=True, adaptive=True)
+    res["whitted3-moving-adaptive"] = run_moving(3, scatter, reproject=True, adaptive=True)
+    for depth in (0, 3):
+        res[f"whitted{depth}-moving-warp"] = run_moving(depth, reproject=True)
+    res["whitted3-moving-warp-adaptive"] = run_moving(3, reproject=True, adaptive=True)
     if hardware:
         res["lumpy-mirror-hardware"] = run_renderer(
             rrm.scenes.lumpy_mirror(48, 16).with_mesh_options(traversal="hardware")
@@ -137,13 +149,18 @@ def main() -> int:
         return 0
     with open(a.compare) as f:
         old = json.load(f)
+    both = sorted(set(old) & set(res))
     bad = [
         f"{k}.{field}"
-        for k in sorted(set(old) | set(res))
-        for field in sorted(set(old.get(k, {})) | set(res.get(k, {})))
-        if old.get(k, {}).get(field) != res.get(k, {}).get(field)
+        for k in both
+        for field in sorted(set(old[k]) | set(res[k]))
+        if old[k].get(field) != res[k].get(field)
     ]
-    print("identical" if not bad else "DIFFERENT: " + ", ".join(bad))
+    # A configuration only one build has (one added since) is listed, not compared.
+    only = sorted(set(old) ^ set(res))
+    print(("identical" if not bad else "DIFFERENT: " + ", ".join(bad)) + f" ({len(both)} compared)")
+    if only:
+        print("in one file only: " + ", ".join(only))
     return 1 if bad else 0
 
 

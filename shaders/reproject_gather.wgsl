@@ -3,40 +3,9 @@
 // gap where a surface spread out (both neighbours on a line got that surface: it takes the
 // first one's colour, and records no surface of its own) or a disocclusion or the screen edge:
 // those join the hole list, which the primary pass traces this frame.
-//
-// The counters, the hole list and the groups' scores are shared by every invocation, and an
-// atomic on one address from every lane is slow (on lavapipe it serialises the cores): each
-// invocation sums its span's and adds once.
+// (Its counters, holes and scores are added once per span: common/reproject.wgsl.)
 
 @group(3) @binding(3) var<storage, read_write> landing: array<u32>;
-
-// A run of score for one cycle group: consecutive pixels of a span mostly share their group.
-struct Score {
-    group: u32,
-    sum: u32,
-}
-
-fn flush_score(acc: ptr<function, Score>) {
-    if ((*acc).sum != 0u) {
-        atomicAdd(&group_score[(*acc).group], (*acc).sum);
-    }
-    (*acc).sum = 0u;
-}
-
-// Adds w to pixel p's cycle group's score (adaptive refresh only), through the run in acc.
-fn score(p: vec2<u32>, w: u32, acc: ptr<function, Score>) {
-    if (frame.adaptive == 0u) {
-        return;
-    }
-    let b = vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y));
-    let g = vec2<u32>(div_u(b.x, frame.group.x), div_u(b.y, frame.group.y));
-    let gi = g.y * frame.groups.x + g.x;
-    if (gi != (*acc).group) {
-        flush_score(acc);
-        (*acc).group = gi;
-    }
-    (*acc).sum += w;
-}
 
 // What landed on a pixel: 1 + the source that won it (0: none), and its depth.
 struct Landed {
@@ -89,8 +58,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     if (first >= n) {
         return;
     }
-    // Holes per SPREAD workgroups of hole units: the dispatch grows by SPREAD at a time.
-    let per_spread = SPREAD * WG * block_pixels();
     var y = div_u(first, frame.size.x);
     var x = first - y * frame.size.x;
     // What landed on the pixel before this one in its row (NOTHING at a row's start), and on
@@ -159,24 +126,5 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         }
     }
     flush_score(&acc);
-    if (filled != 0u) {
-        atomicAdd(&control.filled, filled);
-    }
-    if (found == 0u) {
-        return;
-    }
-    let found_n = countOneBits(found);
-    let j = atomicAdd(&control.holes, found_n);
-    for (var h = 0u; h < found_n; h++) {
-        let k = firstTrailingBit(found);
-        found &= found - 1u;
-        let i = first + k;
-        let hy = div_u(i, frame.size.x);
-        holes[j + h] = (i - hy * frame.size.x) | (hy << 16u);
-    }
-    // SPREAD more workgroups of hole units for every multiple of per_spread in [j, j + found_n).
-    let grown = (j + found_n + per_spread - 1u) / per_spread - (j + per_spread - 1u) / per_spread;
-    if (grown != 0u) {
-        atomicAdd(&hole_args[0], SPREAD * grown);
-    }
+    end_span(first, 1u, found, filled);
 }

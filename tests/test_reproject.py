@@ -1,5 +1,7 @@
 """Reprojection (`configure(reproject=True)`): stale pixels move to where their surface is now,
-checked against `render_full()` of the same state and from what the GPU wrote (`last_refresh`)."""
+checked against `render_full()` of the same state and from what the GPU wrote (`last_refresh`).
+Both ways of finding a pixel's source are tested: the backward warp (the default) and the
+reference scatter and gather (`debug={"scatter_reprojection": 1}`)."""
 
 import math
 
@@ -18,11 +20,15 @@ STEP = 0.4
 # compared with the full render's 3 x 3 neighbourhood; this many levels (of 255) allow for the
 # sRGB rounding and the smooth diffuse shading across one pixel.
 NEIGHBOUR_LEVELS = 6
+# How each method is asked for.
+METHODS = {"warp": {}, "scatter": {"scatter_reprojection": 1}}
+methods = pytest.mark.parametrize("method", list(METHODS))
 
 
-def converged(depth: int, reproject: bool = True, **cfg):
+def converged(depth: int, reproject: bool = True, method: str = "warp", **cfg):
     """A renderer whose buffer equals the full render at the scene's own view."""
-    r = make(depth, reproject=reproject, **cfg)
+    r = make(depth, debug=METHODS[method], reproject=reproject, **cfg)
+    assert r.stats()["reprojection"] == method
     for _ in range(r.config["n"] + 1):
         r.step(readback=False)
     return r
@@ -44,12 +50,13 @@ def translate(r, dx: float) -> None:
     r.set_camera(eye=(EYE[0] + dx, *EYE[1:]), target=(TARGET[0] + dx, *TARGET[1:]))
 
 
-def test_a_camera_translation_moves_the_stale_pixels_to_the_full_render():
+@methods
+def test_a_camera_translation_moves_the_stale_pixels_to_the_full_render(method):
     # Depth 0: no mirror or glass, whose view-dependent shading would drift (measured by
     # python -m rrm.bench_reproject instead).
     got = {}
     for rp in (False, True):
-        r = converged(0, reproject=rp)
+        r = converged(0, reproject=rp, method=method)
         translate(r, STEP)
         img = r.step()
         frame = r.frame - 1
@@ -65,8 +72,9 @@ def test_a_camera_translation_moves_the_stale_pixels_to_the_full_render():
     assert got[False] < 0.9, f"plain RRM matched {got[False]:.4f}: the step is too small"
 
 
-def test_disocclusions_are_traced_in_the_same_frame():
-    r = converged(0)
+@methods
+def test_disocclusions_are_traced_in_the_same_frame(method):
+    r = converged(0, method=method)
     translate(r, STEP)
     img = r.step()
     s = r.stats()
@@ -84,10 +92,11 @@ def test_disocclusions_are_traced_in_the_same_frame():
     assert traced.sum() == s["rays"][0]
 
 
-def test_a_moving_spheres_stale_pixels_follow_it():
+@methods
+def test_a_moving_spheres_stale_pixels_follow_it(method):
     wrong = {}
     for rp in (False, True):
-        r = converged(0, reproject=rp)
+        r = converged(0, reproject=rp, method=method)
         before = r.render_full()
         r.set_object("glass", center=(1.05, 0.8, 1.0))  # 0.2 to the right of its place
         img = r.step()
@@ -100,12 +109,13 @@ def test_a_moving_spheres_stale_pixels_follow_it():
     assert wrong[True] < 0.1 * wrong[False], wrong
 
 
+@methods
 @pytest.mark.parametrize("depth", [0, 3])
-def test_a_still_scene_stays_byte_identical_to_the_full_render(depth):
+def test_a_still_scene_stays_byte_identical_to_the_full_render(depth, method):
     # The eval's Whitted sequence: the camera swings and bobs and the glass sphere circles, so
     # surfaces spread out (gaps), pile up and uncover each other; then everything stops.
     seq = whitted_sequence(depth, moving_frames=16)
-    r = make(depth, reproject=True)
+    r = make(depth, debug=METHODS[method], reproject=True)
     n = r.config["n"]
     filled = 0
     for i in range(16):
@@ -129,7 +139,7 @@ def test_the_one_pass_scatter_gives_the_two_pass_scatters_frames(adaptive):
     # gaps and adaptive refresh's scores included. The eval's moving sequence: surfaces spread
     # out, pile up and uncover each other.
     rs = [
-        make(3, debug=debug, reproject=True, adaptive=adaptive)
+        make(3, debug={"scatter_reprojection": 1, **debug}, reproject=True, adaptive=adaptive)
         for debug in ({}, {"two_pass_scatter": 1})
     ]
     if rs[0].stats()["scatter"] != "atomic64":
@@ -150,10 +160,11 @@ def test_the_one_pass_scatter_gives_the_two_pass_scatters_frames(adaptive):
     assert filled > 0, "no gap was filled: the motion is too small to test them"
 
 
-def test_reprojection_is_deterministic():
+@methods
+def test_reprojection_is_deterministic(method):
     imgs = []
     for _ in range(2):
-        r = converged(3)
+        r = converged(3, method=method)
         for i in range(3):
             translate(r, 0.1 * (i + 1))
             img = r.step()
@@ -161,8 +172,9 @@ def test_reprojection_is_deterministic():
     assert np.array_equal(imgs[0], imgs[1])
 
 
-def test_turning_it_on_traces_what_nothing_recorded_and_off_keeps_rrm():
-    r = converged(0, reproject=False)
+@methods
+def test_turning_it_on_traces_what_nothing_recorded_and_off_keeps_rrm(method):
+    r = converged(0, reproject=False, method=method)
     r.configure(reproject=True)
     r.step(readback=False)
     # Nothing was recorded while it was off: every pixel is traced in the first frame.
@@ -273,3 +285,69 @@ def test_adaptive_refresh_needs_reprojection():
     with pytest.raises(TypeError):
         r.configure(reproject=True, adaptive=2.5)
     assert r.config == before
+
+
+# The backward warp (the default method) only.
+
+
+def test_a_frame_where_nothing_moved_skips_the_warp():
+    r = converged(0)
+    img = r.step()
+    s = r.stats()
+    # Nothing moved since the frames that converged it: no reprojection pass ran, no hole, and
+    # the image is still the full render's.
+    assert s["reprojected"] is False and s["holes"] == 0
+    assert not [p for p in s["gpu_ms"] if p.startswith("reproject_")]
+    assert np.array_equal(img, r.render_full())
+    translate(r, 0.05)
+    r.step(readback=False)
+    s = r.stats()
+    assert s["reprojected"] is True
+    assert {"reproject_seed", "reproject_warp"} <= set(s["gpu_ms"])
+    # The camera stays where it went: nothing moves since that frame.
+    r.step(readback=False)
+    assert r.stats()["reprojected"] is False
+    # The gaze alone moving is no motion either.
+    r.set_gaze(30.0, 30.0)
+    r.step(readback=False)
+    assert r.stats()["reprojected"] is False
+
+
+def test_the_warp_fills_a_surface_that_spreads_out():
+    # The camera moves towards the scene: every surface grows on screen, so a destination pixel's
+    # source is shared with a neighbour's. The warp finds one for each where one surface moves as
+    # one, so the image stays the full render's, pixel for neighbourhood, and it traces no more
+    # holes (the zoom's new screen edge, and what no source covers around the spheres) than the
+    # reference scatter does for the same step.
+    holes = {}
+    for method in METHODS:
+        r = converged(0, method=method)
+        r.set_camera(eye=(EYE[0], EYE[1], EYE[2] - 0.5), target=TARGET)
+        img = r.step()
+        s = r.stats()
+        stale = r.last_refresh() != r.frame - 1
+        assert s["filled"] > 0, f"{method}: no pixel filled: the surface did not grow"
+        full = r.render_full()
+        assert neighbour_match(img, full)[stale].mean() >= 0.99, method
+        holes[method] = s["holes"]
+    assert 0 < holes["warp"] <= holes["scatter"], holes
+
+
+def test_the_warp_is_as_accurate_as_the_scatter_on_the_moving_sequence():
+    # The eval's Whitted swing at depth 0 (no view-dependent shading to drift): both methods
+    # against the full render of the same frame, every frame. The warp's wrong pixels are at
+    # most the scatter's plus a quarter (and a tenth of a percent): what the eval's 5% on FLIP
+    # allows for at this size, where a few edge pixels are a large share.
+    seq = whitted_sequence(0, moving_frames=24)
+    wrong = {}
+    for method in METHODS:
+        r = make(0, debug=METHODS[method], reproject=True)
+        bad = []
+        for i in range(24):
+            seq.apply(r, i)
+            img = r.step()
+            if i >= r.config["n"]:
+                full = r.render_full()
+                bad.append((~neighbour_match(img, full)).mean())
+        wrong[method] = float(np.mean(bad))
+    assert wrong["warp"] <= 1.25 * wrong["scatter"] + 0.001, wrong

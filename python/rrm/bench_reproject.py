@@ -1,8 +1,10 @@
-"""What reprojection costs and what it buys: plain RRM, RRM with reprojection, with adaptive
-refresh on top, and with reprojection through the two-pass scatter of devices without 64-bit
-atomics, on four renderers stepping the same moving sequence (the eval's Whitted swing), frame by
-frame interleaved, timed side by side; with the reprojection passes' GPU times, the holes traced
-and the gaps filled, and each one's error against the full render of the same frame.
+"""What reprojection costs and what it buys: plain RRM; RRM with reprojection by backward warping
+(the default) and with adaptive refresh on top; and the reference reprojection, the scatter and
+gather, in one pass where the device has 64-bit atomics and through the two-pass scatter of
+devices without. Five renderers step the same moving sequence (the eval's Whitted swing), frame
+by frame interleaved, timed side by side; with the reprojection passes' GPU times, the holes
+traced and the gaps filled, and each one's error against the full render of the same frame
+(wrong pixels, and FLIP where flip-evaluator is installed: pip install 'rrm[eval]').
 
     python -m rrm.bench_reproject [--size 1920x1080] [--depth 3] [--frames 48]
 """
@@ -17,7 +19,9 @@ import numpy as np
 
 from . import scenes
 from ._core import Renderer
+from ._extras import MissingExtra
 from .cli import _pair
+from .eval.metrics import Display, flip
 from .eval.sequences import whitted_sequence
 
 # A pixel counts as wrong when a channel is off by more than this (of 255): well above the
@@ -25,13 +29,17 @@ from .eval.sequences import whitted_sequence
 WRONG_LEVELS = 8
 # The reprojection passes are those whose names in stats()["gpu_ms"] start with this.
 REPROJECT_PREFIX = "reproject_"
+SCATTER = {"scatter_reprojection": 1}
 # name -> (reproject, adaptive, debug options)
 CONFIGS = {
     "plain": (False, False, {}),
     "reproject": (True, False, {}),
     "adaptive": (True, True, {}),
-    "two-pass": (True, False, {"two_pass_scatter": 1}),
+    "scatter": (True, False, SCATTER),
+    "two-pass": (True, False, {"two_pass_scatter": 1, **SCATTER}),
 }
+# The configurations whose reprojection passes are timed.
+TIMED = ("reproject", "scatter", "two-pass")
 
 
 def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:
@@ -45,8 +53,10 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
     ms: dict[str, list[float]] = {k: [] for k in rs}
     rays: dict[str, list[int]] = {k: [] for k in rs}
     wrong: dict[str, list[float]] = {k: [] for k in rs}
-    # The reprojection passes' GPU ms, of the default scatter and of the two-pass one.
-    passes: dict[str, dict[str, list[float]]] = {"reproject": {}, "two-pass": {}}
+    flips: dict[str, list[float]] = {k: [] for k in rs}
+    ppd = Display(width, height).pixels_per_degree
+    # The reprojection passes' GPU ms, of the warp and of the reference's two scatters.
+    passes: dict[str, dict[str, list[float]]] = {k: {} for k in TIMED}
     holes, filled = [], []
     for i in range(n + frames):
         measured = i >= n  # the first cycle fills both buffers
@@ -71,6 +81,10 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
                 full = r.render_full()
                 d = np.abs(img[..., :3].astype(np.int16) - full[..., :3].astype(np.int16))
                 wrong[name].append(float((d.max(axis=2) > WRONG_LEVELS).mean()))
+                try:
+                    flips[name].append(flip(full, img, ppd))
+                except MissingExtra:
+                    pass
         if measured and (i - n) % 12 == 0:
             print(f"  frame {i - n + 1}/{frames}", file=sys.stderr, flush=True)
     out: dict = {
@@ -82,12 +96,17 @@ def run(width: int, height: int, depth: int, frames: int, every: int, device: st
         **{k + "_ms": float(np.mean(v)) for k, v in ms.items()},
         **{k + "_rays": float(np.mean(v)) for k, v in rays.items()},
         **{k + "_wrong": float(np.mean(v)) for k, v in wrong.items()},
+        **{k + "_flip": float(np.mean(v)) if v else None for k, v in flips.items()},
         "holes": float(np.mean(holes)),
         "filled": float(np.mean(filled)),
         "pass_ms": {k: {p: float(np.mean(v)) for p, v in ps.items()} for k, ps in passes.items()},
     }
-    out["cost"] = out["reproject_ms"] / out["plain_ms"] - 1.0
-    out["two_pass_cost"] = out["two-pass_ms"] / out["plain_ms"] - 1.0
+    for k in CONFIGS:
+        # What a frame costs beyond plain RRM's, and beyond the rays it adds priced at plain
+        # RRM's cost per ray (the issue's measure).
+        extra_rays = out[k + "_rays"] / out["plain_rays"]
+        out[k + "_cost"] = out[k + "_ms"] / out["plain_ms"] - 1.0
+        out[k + "_cost_beyond_rays"] = out[k + "_ms"] / (out["plain_ms"] * extra_rays) - 1.0
     return out
 
 
@@ -103,20 +122,25 @@ def main(argv: list[str] | None = None) -> int:
     w, h = r["size"]
     print(f"rrm bench_reproject: whitted depth {r['depth']}, {w}x{h}, N={r['n']}, camera moving")
     print(f"adapter: {r['adapter']}")
-    print(f"{'':>10} {'frame ms':>9} {'rays':>9} {'wrong px':>9}")
-    for k in CONFIGS:
-        print(f"{k:>10} {r[k + '_ms']:>9.2f} {r[k + '_rays']:>9.0f} {100 * r[k + '_wrong']:>8.2f}%")
-
-    def passes(k: str) -> str:
-        ps = r["pass_ms"][k]
-        return ", ".join(f"{p.removeprefix(REPROJECT_PREFIX)} {v:.2f}" for p, v in ps.items())
-
     print(
-        f"reprojection costs {100 * r['cost']:+.1f}% of a plain frame (passes, GPU ms: "
-        f"{passes('reproject') or 'no timestamps'}); through the two-pass scatter "
-        f"{100 * r['two_pass_cost']:+.1f}% ({passes('two-pass') or 'no timestamps'}); "
-        f"holes traced {r['holes']:.0f}, gaps filled {r['filled']:.0f} per frame; "
-        f"wrong px = a channel off by > {WRONG_LEVELS} against render_full()"
+        f"{'':>10} {'frame ms':>9} {'rays':>9} {'wrong px':>9} {'FLIP':>7} {'cost':>8} "
+        f"{'beyond rays':>12}"
+    )
+    for k in CONFIGS:
+        fl = r[k + "_flip"]
+        print(
+            f"{k:>10} {r[k + '_ms']:>9.2f} {r[k + '_rays']:>9.0f} {100 * r[k + '_wrong']:>8.2f}% "
+            f"{'-' if fl is None else f'{fl:.4f}':>7} {100 * r[k + '_cost']:>+7.1f}% "
+            f"{100 * r[k + '_cost_beyond_rays']:>+11.1f}%"
+        )
+    for k in TIMED:
+        ps = r["pass_ms"][k]
+        got = ", ".join(f"{p.removeprefix(REPROJECT_PREFIX)} {v:.2f}" for p, v in ps.items())
+        print(f"{k} passes, GPU ms: {got or 'no timestamps'}")
+    print(
+        f"warp: holes traced {r['holes']:.0f}, pixels repeating a neighbour's source "
+        f"{r['filled']:.0f} per frame; wrong px = a channel off by > {WRONG_LEVELS} against "
+        "render_full(); cost beyond rays = frame ms / (plain ms x rays / plain rays) - 1"
     )
     return 0
 

@@ -46,10 +46,11 @@ fn surface_now(r: vec4<f32>, out_v: ptr<function, vec4<f32>>) -> bool {
     return true;
 }
 
-// The pixel a vector from the eye projects to through this frame's image plane, and its depth
-// (distance along the view axis in units of the image-plane distance; SKY_DEPTH for the sky).
-// The inverse of camera_ray: v = s (corner + fx du + fy dv) with du, dv orthogonal.
-fn project(v: vec4<f32>, out_px: ptr<function, vec2<u32>>, out_depth: ptr<function, f32>) -> bool {
+// Where a vector from the eye projects through this frame's image plane: xy the image position
+// (pixel i spans [i, i + 1)), z its depth (distance along the view axis in units of the
+// image-plane distance; SKY_DEPTH for the sky). False behind the eye. The inverse of camera_ray:
+// v = s (corner + fx du + fy dv) with du, dv orthogonal.
+fn project_xy(v: vec4<f32>, out_f: ptr<function, vec3<f32>>) -> bool {
     let axis = cross(frame.du.xyz, frame.dv.xyz);
     let s = dot(v.xyz, axis) / dot(frame.corner.xyz, axis);
     // Behind the eye, or so close to its plane that the division would overflow.
@@ -59,11 +60,22 @@ fn project(v: vec4<f32>, out_px: ptr<function, vec2<u32>>, out_depth: ptr<functi
     let r = v.xyz / s - frame.corner.xyz;
     let fx = dot(r, frame.du.xyz) / dot(frame.du.xyz, frame.du.xyz);
     let fy = dot(r, frame.dv.xyz) / dot(frame.dv.xyz, frame.dv.xyz);
-    if (!(fx >= 0.0 && fy >= 0.0 && fx < f32(frame.size.x) && fy < f32(frame.size.y))) {
+    *out_f = vec3<f32>(fx, fy, select(SKY_DEPTH, s, v.w > 0.0));
+    return true;
+}
+
+// The pixel a vector from the eye projects to through this frame's image plane, and its depth;
+// false where it leaves the image or goes behind the eye.
+fn project(v: vec4<f32>, out_px: ptr<function, vec2<u32>>, out_depth: ptr<function, f32>) -> bool {
+    var f: vec3<f32>;
+    if (!project_xy(v, &f)) {
         return false;
     }
-    *out_px = min(vec2<u32>(u32(fx), u32(fy)), frame.size - vec2<u32>(1u));
-    *out_depth = select(SKY_DEPTH, s, v.w > 0.0);
+    if (!(f.x >= 0.0 && f.y >= 0.0 && f.x < f32(frame.size.x) && f.y < f32(frame.size.y))) {
+        return false;
+    }
+    *out_px = min(vec2<u32>(u32(f.x), u32(f.y)), frame.size - vec2<u32>(1u));
+    *out_depth = f.z;
     return true;
 }
 

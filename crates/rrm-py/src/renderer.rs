@@ -66,10 +66,11 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
             "max_binding_bytes" => o.max_binding_bytes = Some(n),
             "unchecked_shaders" => o.unchecked_shaders = n != 0,
             "two_pass_scatter" => o.two_pass_scatter = n != 0,
+            "scatter_reprojection" => o.scatter_reprojection = n != 0,
             _ => {
                 return Err(PyValueError::new_err(format!(
                     "unknown debug option '{key}'; use queue_capacity, max_binding_bytes, \
-                     unchecked_shaders or two_pass_scatter"
+                     unchecked_shaders, two_pass_scatter or scatter_reprojection"
                 )))
             }
         }
@@ -107,7 +108,8 @@ impl PyRenderer {
     /// overflows, `{"max_binding_bytes": bytes}` splits a small mesh over several bindings;
     /// and for a measurement: `{"unchecked_shaders": 1}` builds the passes without naga's
     /// runtime checks (benchmarks/bounds_checks.py), `{"two_pass_scatter": 1}` reprojects
-    /// through the two-pass scatter of devices without 64-bit atomics.
+    /// through the two-pass scatter of devices without 64-bit atomics, `{"scatter_reprojection":
+    /// 1}` through the reference scatter and gather instead of the backward warp.
     #[new]
     #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto", debug = None))]
     fn new(
@@ -333,7 +335,7 @@ impl PyRenderer {
 
     /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (s, adapter, capacity, bvh, f, (ray_queries, scatter)) = self
+        let (s, adapter, capacity, bvh, f, (ray_queries, scatter, method)) = self
             .with(py, |r| {
                 Ok::<_, rrm_core::Error>((
                     r.stats()?,
@@ -341,7 +343,7 @@ impl PyRenderer {
                     r.queue_capacity(),
                     r.bvh_info().cloned(),
                     r.features(),
-                    (r.ray_queries(), r.scatter()),
+                    (r.ray_queries(), r.scatter(), r.reprojection_method()),
                 ))
             })
             .map_err(to_py)?;
@@ -367,6 +369,8 @@ impl PyRenderer {
         d.set_item("queue_capacity", capacity)?;
         d.set_item("ray_queries", ray_queries)?;
         d.set_item("scatter", scatter.name())?;
+        d.set_item("reprojection", method.name())?;
+        d.set_item("reprojected", s.reprojected)?;
         if let Some(b) = bvh {
             let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;

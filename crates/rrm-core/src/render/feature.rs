@@ -10,16 +10,19 @@ use super::buffers::Target;
 use super::degraded::Degraded;
 use super::passes::{FrameGroups, PassSpec};
 use super::pipelines::Pipelines;
-use super::reproject::{self, Reprojection, Scatter};
+use super::reproject::{self, Method, Reprojection};
 use super::shaders::Pass;
+use super::stats::FrameStats;
 use crate::error::Result;
 use crate::gpu::types::FrameGpu;
 use crate::gpu::Gpu;
+use crate::scene::Scene;
 use crate::schedule::{FramePlan, Mode, Schedule};
 
 /// What a feature sees of the frame being made.
 pub struct FrameCx<'a> {
     pub gpu: &'a Gpu,
+    pub scene: &'a Scene,
     pub schedule: &'a Schedule,
     pub plan: &'a FramePlan,
 }
@@ -62,6 +65,9 @@ pub trait FrameFeature {
     fn scheduled_pixels(&self) -> Option<u64> {
         None
     }
+
+    /// What the feature reports of the submitted frame in its stats.
+    fn describe(&self, _stats: &mut FrameStats) {}
 }
 
 /// The frame features of a renderer. Reprojection's state is made the first time it is turned
@@ -81,7 +87,7 @@ impl Extras {
         s: &Schedule,
         gpu: &Gpu,
         scratch: &Scratch,
-        scatter: Scatter,
+        method: Method,
         pipelines: &mut Pipelines,
         own: &mut Target,
     ) -> Result<()> {
@@ -93,7 +99,7 @@ impl Extras {
         }
         let mut on_demand = Vec::new();
         if reproject {
-            on_demand.extend(scatter.passes());
+            on_demand.extend(method.passes());
         }
         if degraded {
             on_demand.push(Pass::Upsample);
@@ -103,9 +109,9 @@ impl Extras {
         }
         if reproject && self.reprojection.is_none() {
             let shared = scratch.shared(&pipelines.targets);
-            let n = u64::from(s.width) * u64::from(s.height);
+            let size = (s.width, s.height);
             let layout = &pipelines.reproject;
-            let r = Reprojection::new(gpu, layout, &shared, own, n, scatter)?;
+            let r = Reprojection::new(gpu, layout, &shared, own, size, method)?;
             self.reprojection = Some(r);
         }
         gpu.take_error()?;

@@ -39,7 +39,7 @@ pub use buffers::NEVER;
 pub use pack::{frame_gpu, scene_gpu};
 pub use passes::{Dispatch, PassSpec};
 pub use pipelines::constants;
-pub use reproject::Scatter;
+pub use reproject::{Method, Scatter};
 pub use scene_mesh::BvhInfo;
 pub use shaders::Pass;
 pub use stats::FrameStats;
@@ -59,6 +59,9 @@ pub struct DebugOptions {
     /// Reprojects through the two-pass scatter even where the device has 64-bit atomics: the
     /// path of devices without them, to test and measure it on one that has them.
     pub two_pass_scatter: bool,
+    /// Reprojects through the reference scatter and gather instead of the backward warp, to
+    /// compare the two (`python -m rrm.bench_reproject`).
+    pub scatter_reprojection: bool,
 }
 
 pub struct Renderer {
@@ -91,7 +94,8 @@ pub struct Renderer {
     stats_pending: Option<Pending>,
     /// The attached gaze source: `step()` takes its newest sample just before encoding.
     follower: Option<Follower>,
-    /// How reprojection scatters on this device.
+    /// How reprojection finds each pixel's source, and how its reference scatters on this device.
+    method: Method,
     scatter: Scatter,
     /// Reprojection, adaptive refresh and the degraded baseline.
     extras: Extras,
@@ -201,8 +205,13 @@ impl Renderer {
             true => Scatter::Atomic64,
             false => Scatter::TwoPass,
         };
+        let method = match debug.scatter_reprojection {
+            true => Method::Scatter(scatter),
+            false => Method::Warp,
+        };
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
+            method,
             scatter,
             newest_step: None,
             gpu,
@@ -237,7 +246,11 @@ impl Renderer {
     pub fn ray_queries(&self) -> bool {
         self.gpu.ray_queries
     }
-    /// How reprojection scatters on this renderer's device.
+    /// How reprojection finds each pixel's source on this renderer.
+    pub fn reprojection_method(&self) -> Method {
+        self.method
+    }
+    /// How the reference reprojection scatters on this renderer's device.
     pub fn scatter(&self) -> Scatter {
         self.scatter
     }
@@ -272,10 +285,10 @@ impl Renderer {
     /// (the baseline's upsample pass and reprojection are made the first time they are chosen).
     pub fn configure(&mut self, config: ScheduleConfig) -> Result<()> {
         let schedule = Schedule::new(self.width, self.height, config)?;
-        let (gpu, scratch, scatter) = (&self.gpu, &self.scratch, self.scatter);
+        let (gpu, scratch, method) = (&self.gpu, &self.scratch, self.method);
         let (pipelines, own) = (&mut self.pipelines, &mut self.rrm.target);
         self.extras
-            .configure(&schedule, gpu, scratch, scatter, pipelines, own)?;
+            .configure(&schedule, gpu, scratch, method, pipelines, own)?;
         self.schedule = schedule;
         Ok(())
     }
@@ -397,6 +410,7 @@ impl Renderer {
         if !full {
             let cx = FrameCx {
                 gpu: &self.gpu,
+                scene: &self.scene,
                 schedule: &schedule,
                 plan: &plan,
             };
@@ -449,6 +463,7 @@ impl Renderer {
         if !frame.full {
             let cx = FrameCx {
                 gpu: &self.gpu,
+                scene: &self.scene,
                 schedule: &frame.schedule,
                 plan: &frame.plan,
             };
@@ -537,6 +552,11 @@ impl Renderer {
             followed: frame.followed,
             ..FrameStats::default()
         };
+        if !frame.full {
+            for f in self.extras.active() {
+                f.describe(&mut self.stats);
+            }
+        }
         self.stats_pending = Some(Pending {
             schedule: frame.schedule,
             plan: frame.plan,

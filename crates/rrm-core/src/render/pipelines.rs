@@ -34,7 +34,8 @@ pub struct Pipelines {
     pub targets: wgpu::BindGroupLayout,
     pub queues: wgpu::BindGroupLayout,
     pub mesh: wgpu::BindGroupLayout,
-    /// Group 3 of the reprojection passes: the last frame's target, landing and hole arguments.
+    /// Group 3 of the reprojection passes: the last frame's target, landing, hole arguments,
+    /// the groups' scores and the warp's seeds and tiles.
     pub reproject: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     reproject_layout: wgpu::PipelineLayout,
@@ -107,6 +108,7 @@ impl Pipelines {
                 entry(3, storage()),
                 entry(4, storage()),
                 entry(5, storage()),
+                entry(6, storage()),
             ],
         );
         let reproject_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

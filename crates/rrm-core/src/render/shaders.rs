@@ -38,6 +38,7 @@ const SHADE: File = shader!("common/shade.wgsl");
 const ACCUM: File = shader!("common/accum.wgsl");
 const SURFACE: File = shader!("common/surface.wgsl");
 const REPROJECT: File = shader!("common/reproject.wgsl");
+const WARP: File = shader!("common/warp.wgsl");
 
 /// What the tracing passes share: the frame, the schedule, the scene and its shading.
 const TRACING: [File; 7] = [
@@ -50,7 +51,7 @@ const TRACING: [File; 7] = [
     SURFACE,
 ];
 /// What the reprojection passes need: no tracing, so no mesh (their group 3 is their own).
-const REPROJECTION: [File; 5] = [TYPES, shaders::DISPATCH, SCHEDULE, SURFACE, REPROJECT];
+const REPROJECTION: [File; 6] = [TYPES, shaders::DISPATCH, SCHEDULE, SURFACE, REPROJECT, WARP];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
@@ -59,8 +60,13 @@ pub enum Pass {
     Resolve,
     /// The spatial-degradation baseline's fill of the untraced peripheral pixels.
     Upsample,
-    /// Reprojection of the stale pixels: the scatter (one pass with 64-bit atomics, or the z-test
-    /// and the claim), then the gather with its holes.
+    /// Reprojection of the stale pixels by backward warping: the seed grid, each tile's guesses,
+    /// then each pixel's search for its source.
+    ReprojectSeed,
+    ReprojectTiles,
+    ReprojectWarp,
+    /// The reference reprojection: the scatter (one pass with 64-bit atomics, or the z-test and
+    /// the claim), then the gather with its holes.
     ReprojectScatter,
     ReprojectDepth,
     ReprojectClaim,
@@ -68,11 +74,14 @@ pub enum Pass {
 }
 
 impl Pass {
-    pub const ALL: [Pass; 8] = [
+    pub const ALL: [Pass; 11] = [
         Pass::Primary,
         Pass::Secondary,
         Pass::Resolve,
         Pass::Upsample,
+        Pass::ReprojectSeed,
+        Pass::ReprojectTiles,
+        Pass::ReprojectWarp,
         Pass::ReprojectScatter,
         Pass::ReprojectDepth,
         Pass::ReprojectClaim,
@@ -85,6 +94,9 @@ impl Pass {
             Pass::Secondary => shader!("secondary.wgsl"),
             Pass::Resolve => shader!("resolve.wgsl"),
             Pass::Upsample => shader!("upsample.wgsl"),
+            Pass::ReprojectSeed => shader!("reproject_seed.wgsl"),
+            Pass::ReprojectTiles => shader!("reproject_tiles.wgsl"),
+            Pass::ReprojectWarp => shader!("reproject_warp.wgsl"),
             Pass::ReprojectScatter => shader!("reproject_scatter.wgsl"),
             Pass::ReprojectDepth => shader!("reproject_depth.wgsl"),
             Pass::ReprojectClaim => shader!("reproject_claim.wgsl"),
@@ -98,6 +110,9 @@ impl Pass {
             Pass::Secondary => "secondary",
             Pass::Resolve => "resolve",
             Pass::Upsample => "upsample",
+            Pass::ReprojectSeed => "reproject_seed",
+            Pass::ReprojectTiles => "reproject_tiles",
+            Pass::ReprojectWarp => "reproject_warp",
             Pass::ReprojectScatter => "reproject_scatter",
             Pass::ReprojectDepth => "reproject_depth",
             Pass::ReprojectClaim => "reproject_claim",
@@ -115,7 +130,10 @@ impl Pass {
     pub fn reprojects(self) -> bool {
         matches!(
             self,
-            Pass::ReprojectScatter
+            Pass::ReprojectSeed
+                | Pass::ReprojectTiles
+                | Pass::ReprojectWarp
+                | Pass::ReprojectScatter
                 | Pass::ReprojectDepth
                 | Pass::ReprojectClaim
                 | Pass::ReprojectGather

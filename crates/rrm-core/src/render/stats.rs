@@ -21,8 +21,12 @@ pub struct FrameStats {
     /// Pixels reprojection left empty (disocclusions, the screen edge), traced this frame;
     /// included in `primary_rays`.
     pub holes: u64,
-    /// Gaps reprojection filled from a neighbour instead (shaders/reproject_gather.wgsl).
+    /// Pixels reprojection gave a neighbour's source: where a surface spread out (the warp: the
+    /// left neighbour's source again; the scatter: a gap filled from a neighbour).
     pub filled: u64,
+    /// Whether the frame moved its stale pixels (false without reprojection, and for a frame
+    /// where neither the camera nor any object moved since the last one that did).
+    pub reprojected: bool,
     /// GPU time of each pass, from timestamp queries; empty where the adapter has none.
     pub gpu_ms: Vec<(String, f64)>,
     /// CPU time to schedule, encode and submit the frame.
