@@ -11,6 +11,7 @@ pub mod physics;
 pub mod query;
 pub mod reference;
 pub mod render;
+pub mod rng;
 pub mod scene;
 pub mod schedule;
 

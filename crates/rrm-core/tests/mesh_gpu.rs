@@ -9,31 +9,12 @@ use rrm_core::mesh::procedural::lumpy_torus;
 use rrm_core::mesh::{icosphere, Mesh};
 use rrm_core::query::{trace_cpu, Rays, Tracer};
 use rrm_core::reference::offset_ray;
+use rrm_core::rng::Rng;
 use std::sync::OnceLock;
 
 fn tracer() -> &'static Tracer {
     static T: OnceLock<Tracer> = OnceLock::new();
     T.get_or_init(|| Tracer::new("auto").expect("a Vulkan adapter (lavapipe) is needed"))
-}
-
-/// Seeded xorshift: the same rays on every run.
-struct Rng(u64);
-impl Rng {
-    fn f32(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = Vec3::new(self.f32(), self.f32(), self.f32()) * 2.0 - 1.0;
-            let l = v.length_squared();
-            if l > 1e-4 && l <= 1.0 {
-                return v / l.sqrt();
-            }
-        }
-    }
 }
 
 /// Whether the adapter traces through ray queries. CI (lavapipe from Mesa 25) sets
@@ -89,7 +70,7 @@ fn gpu_trace(m: &Mesh, traversal: Traversal, bounds: Bounds, rays: &Rays) -> rrm
 /// that could hide a crack.
 fn perturbed_icosphere(levels: u32, seed: u64) -> Mesh {
     let ico = icosphere(levels);
-    let mut rng = Rng(seed | 1);
+    let mut rng = Rng::new(seed);
     let v = ico
         .vertices()
         .iter()
@@ -101,7 +82,7 @@ fn perturbed_icosphere(levels: u32, seed: u64) -> Mesh {
 #[test]
 fn gpu_queries_match_the_cpu_oracle() {
     let m = perturbed_icosphere(4, 3);
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let n = 50_000;
     let origins: Vec<[f32; 3]> = (0..n).map(|_| (rng.unit() * 3.0).to_array()).collect();
     // Aim roughly at the sphere, directions deliberately not unit length.
@@ -153,7 +134,7 @@ fn no_ray_escapes_a_closed_mesh() {
     // Rays from inside, a third aimed exactly at vertices, a third at the midpoints of shared
     // edges, a third random: 1.2M rays per traversal and bounds.
     let m = perturbed_icosphere(3, 5);
-    let mut rng = Rng(17);
+    let mut rng = Rng::new(17);
     let verts = m.vertices();
     let faces = m.faces();
     let n = 1_200_000;
@@ -253,7 +234,7 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
     // Hit points from the GPU, Wachter-Binder offsets, then rays into the hemisphere the
     // offset points to: none may hit the face it left, at scales 2^-8 .. 2^8.
     let base = perturbed_icosphere(3, 9);
-    let mut rng = Rng(23);
+    let mut rng = Rng::new(23);
     let traversals = [Traversal::Stack, Traversal::Wide, Traversal::Hardware];
     for (traversal, e) in traversals[..2 + usize::from(hardware())]
         .iter()
@@ -366,7 +347,7 @@ fn bad_rays_are_rejected() {
 
 /// Rays from a sphere of radius 3 around the origin aimed near it, not unit length.
 fn rays_around(n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let origins: Vec<[f32; 3]> = (0..n).map(|_| (rng.unit() * 3.0).to_array()).collect();
     let dirs = origins
         .iter()

@@ -287,29 +287,7 @@ mod tests {
     use super::*;
     use crate::bvh::BuildParams;
     use crate::mesh::icosphere;
-
-    /// A seeded xorshift generator: the tests' rays are the same on every run.
-    pub struct Rng(u64);
-    impl Rng {
-        pub fn new(seed: u64) -> Self {
-            Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-        }
-        pub fn f32(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-        pub fn unit(&mut self) -> Vec3 {
-            loop {
-                let v = Vec3::new(self.f32(), self.f32(), self.f32()) * 2.0 - 1.0;
-                let l = v.length_squared();
-                if l > 1e-4 && l <= 1.0 {
-                    return v / l.sqrt();
-                }
-            }
-        }
-    }
+    use crate::rng::Rng;
 
     #[test]
     fn bvh_agrees_with_brute_force() {

@@ -424,23 +424,12 @@ mod tests {
         }
     }
 
-    /// Seeded xorshift in [0, 1).
-    struct Rng(u64);
-    impl Rng {
-        fn f32(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
-
     #[test]
     fn boxes_at_every_scale_are_contained() {
         // Boxes too small or too large for a mesh to keep its faces (their areas underflow or
         // overflow): subnormal, near MIN_NORMAL, straddling 0, up to WIDE_MAX_COORD, some flat
         // and some a point, quantised directly.
-        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut rng = crate::rng::Rng::new(0x9e37_79b9_7f4a_7c15);
         for exp in (-149..=100).step_by(3) {
             for _ in 0..40 {
                 let size = 2f32.powi(exp);

@@ -223,7 +223,7 @@ impl GazeFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gaze::synthetic::Rng;
+    use crate::rng::Rng;
 
     fn sd(v: &[f64]) -> f64 {
         let m = v.iter().sum::<f64>() / v.len() as f64;

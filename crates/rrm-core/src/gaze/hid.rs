@@ -482,7 +482,7 @@ pub fn example_report(timestamp_us: u64, gaze_x_um: i32, gaze_y_um: i32) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gaze::synthetic::Rng;
+    use crate::rng::Rng;
 
     #[test]
     fn example_descriptor_layout() {

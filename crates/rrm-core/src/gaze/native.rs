@@ -81,7 +81,7 @@ pub fn parse(d: &[u8]) -> Parsed {
 mod tests {
     use super::*;
     use crate::gaze::feed::{Checks, Config, Feed};
-    use crate::gaze::synthetic::Rng;
+    use crate::rng::Rng;
 
     #[test]
     fn round_trip_and_layout() {

@@ -119,7 +119,7 @@ pub fn parse_datagram(d: &[u8], mut each: impl FnMut(Parsed)) {
 mod tests {
     use super::*;
     use crate::gaze::feed::{Checks, Config, Feed};
-    use crate::gaze::synthetic::Rng;
+    use crate::rng::Rng;
 
     fn raw(p: Parsed) -> Raw {
         match p {
