@@ -6,6 +6,28 @@ use crate::mesh::Mesh;
 use glam::Vec3;
 use std::sync::Arc;
 
+/// The Whitted scene's view.
+pub const WHITTED_CAMERA: Camera = Camera {
+    eye: Vec3::new(0.0, 1.6, 5.5),
+    target: Vec3::new(0.0, 0.9, 0.0),
+    up: Vec3::Y,
+    fov_deg: 45.0,
+};
+
+/// The view of a mesh on the floor (scaled to stand 1 unit tall).
+pub const MESH_CAMERA: Camera = Camera {
+    eye: Vec3::new(0.0, 0.75, 2.6),
+    target: Vec3::new(0.0, 0.45, 0.0),
+    up: Vec3::Y,
+    fov_deg: 40.0,
+};
+
+/// The view of a mesh beside the mirror sphere: a little higher, right and back.
+pub const MESH_MIRROR_CAMERA: Camera = Camera {
+    eye: Vec3::new(0.3, 0.9, 2.9),
+    ..MESH_CAMERA
+};
+
 /// The classic Whitted scene (the paper's Fig. 11a/b): a red and yellow checkerboard floor, a
 /// mirror sphere behind a glass sphere, one point light with hard shadows, and a sky.
 pub fn whitted(depth: u32) -> Scene {
@@ -25,12 +47,7 @@ pub fn whitted(depth: u32) -> Scene {
         ..Material::diffuse(Vec3::ONE)
     };
     Scene {
-        camera: Camera {
-            eye: Vec3::new(0.0, 1.6, 5.5),
-            target: Vec3::new(0.0, 0.9, 0.0),
-            up: Vec3::Y,
-            fov_deg: 45.0,
-        },
+        camera: WHITTED_CAMERA,
         spheres: vec![
             Sphere {
                 name: "mirror".into(),
@@ -110,12 +127,7 @@ pub fn mesh_floor(mesh: &Mesh) -> Scene {
         ..Material::diffuse(Vec3::new(0.85, 0.75, 0.62))
     };
     Scene {
-        camera: Camera {
-            eye: Vec3::new(0.0, 0.75, 2.6),
-            target: Vec3::new(0.0, 0.45, 0.0),
-            up: Vec3::Y,
-            fov_deg: 40.0,
-        },
+        camera: MESH_CAMERA,
         spheres: vec![],
         planes: vec![Plane {
             name: "floor".into(),
@@ -163,7 +175,7 @@ pub fn mesh_mirror(mesh: &Mesh, depth: u32) -> Scene {
         radius: 0.55,
         material: 2,
     });
-    s.camera.eye = Vec3::new(0.3, 0.9, 2.9);
+    s.camera = MESH_MIRROR_CAMERA;
     s.max_depth = depth.max(1);
     s
 }

@@ -2,9 +2,13 @@
 //! and a sky.
 
 mod builtin;
+pub mod registry;
 mod serial;
 
-pub use builtin::{mesh_floor, mesh_mirror, mesh_rain, whitted, RAIN_RADIUS};
+pub use builtin::{
+    mesh_floor, mesh_mirror, mesh_rain, whitted, MESH_CAMERA, MESH_MIRROR_CAMERA, RAIN_RADIUS,
+    WHITTED_CAMERA,
+};
 pub use serial::EXTENSION as FILE_EXTENSION;
 
 use crate::bvh::{BuildParams, MeshFeatures, Traversal};

@@ -6,7 +6,9 @@ use crate::gpu::types::WG;
 
 pub mod adaptive;
 mod degraded;
+mod presets;
 pub use degraded::{Mode, Upsample};
+pub use presets::Preset;
 
 /// Physical display the image is shown on, full screen. Pixels per degree follow from it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +42,15 @@ impl Display {
         let (a, b) = (ray(a), ray(b));
         // atan2 of |a x b| and a.b: exact for tiny angles, where acos of a cosine near 1 is not.
         a.cross(b).length().atan2(a.dot(b)).to_degrees()
+    }
+
+    /// The visual angle in degrees between each pixel centre of a `width` x `height` image and
+    /// `gaze` (image pixels), in rows: the eccentricity map.
+    pub fn eccentricity_deg(&self, width: u32, height: u32, gaze: (f32, f32)) -> Vec<f32> {
+        (0..height)
+            .flat_map(|y| (0..width).map(move |x| (x as f32 + 0.5, y as f32 + 0.5)))
+            .map(|p| self.angle_deg(width, height, p, gaze))
+            .collect()
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -86,6 +97,9 @@ pub enum RefreshOrder {
 }
 
 impl RefreshOrder {
+    /// The named orders, as `parse` takes them.
+    pub const NAMES: [&'static str; 3] = ["horizontal", "serpentine", "scattered"];
+
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "horizontal" => Ok(RefreshOrder::Horizontal),
@@ -186,6 +200,21 @@ impl Default for ScheduleConfig {
 }
 
 impl ScheduleConfig {
+    /// Frames per peripheral refresh cycle.
+    pub fn n(&self) -> u32 {
+        self.group.0 * self.group.1
+    }
+
+    /// The most frames between two traces of a pixel outside the fovea: N, or adaptive
+    /// refresh's longest period.
+    pub fn max_period(&self) -> u32 {
+        if self.adaptive {
+            adaptive::max_period(self.n())
+        } else {
+            self.n()
+        }
+    }
+
     /// Full refresh: every block every frame, no fovea. The same pipeline as RRM.
     pub fn full(block: (u32, u32)) -> Self {
         ScheduleConfig {
@@ -305,7 +334,7 @@ impl Schedule {
 
     /// Frames per peripheral refresh cycle.
     pub fn n(&self) -> u32 {
-        self.config.group.0 * self.config.group.1
+        self.config.n()
     }
 
     /// Invocations of the primary and resolve dispatches, one per work unit: the foveal
@@ -467,6 +496,32 @@ mod tests {
             "{:?}",
             s.fovea_radius_px
         );
+    }
+
+    #[test]
+    fn the_eccentricity_map_is_the_angle_to_each_pixel_centre() {
+        let d = Display::DEFAULT;
+        let (w, h) = (8, 6);
+        let gaze = (2.25, 4.5);
+        let m = d.eccentricity_deg(w, h, gaze);
+        assert_eq!(m.len(), (w * h) as usize);
+        let at = |x: u32, y: u32| m[(y * w + x) as usize];
+        assert_eq!(at(5, 1), d.angle_deg(w, h, (5.5, 1.5), gaze));
+        // The pixel whose centre is nearest the gaze is the least eccentric.
+        let min = m.iter().copied().fold(f32::INFINITY, f32::min);
+        assert_eq!(min, at(2, 4));
+    }
+
+    #[test]
+    fn max_period_is_n_or_adaptive_refreshs_longest() {
+        let mut c = ScheduleConfig {
+            group: (3, 4),
+            ..ScheduleConfig::default()
+        };
+        assert_eq!(c.max_period(), 12);
+        (c.reproject, c.adaptive) = (true, true);
+        assert_eq!(c.max_period(), adaptive::max_period(12));
+        assert!(c.max_period() > 12);
     }
 
     #[test]
