@@ -353,3 +353,29 @@ fn bad_input_is_rejected_and_changes_nothing() {
         .is_err());
     assert_eq!((w.positions(), w.steps(), w.len()), before);
 }
+
+#[test]
+fn sync_moves_the_renderers_spheres_to_the_bodies_or_nothing() {
+    let balls = [Vec3::new(0.0, 1.5, 0.0), Vec3::new(0.3, 1.8, 0.1)];
+    let scene = scene_with(&balls);
+    let mut w = World::from_scene(&scene, config(Mode::Exact, Depth::Auto)).unwrap();
+    for _ in 0..5 {
+        w.step(AWAY).unwrap();
+    }
+    let mut r = rrm_core::Renderer::new(scene.clone(), 16, 16, "auto").unwrap();
+    rrm_core::physics::sync(&w, &mut r).unwrap();
+    let centres: Vec<Vec3> = r.scene().spheres.iter().map(|s| s.center).collect();
+    assert_eq!(centres, w.positions());
+    assert_ne!(
+        centres[0], balls[0],
+        "the bodies fell, and the spheres with them"
+    );
+
+    // A renderer of another scene (no sphere 'ball1'): an error, and nothing moved.
+    let mut other = rrm_core::Renderer::new(scene_with(&balls[..1]), 16, 16, "auto").unwrap();
+    let e = rrm_core::physics::sync(&w, &mut other)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("ball1"), "{e}");
+    assert_eq!(other.scene().spheres[0].center, balls[0]);
+}

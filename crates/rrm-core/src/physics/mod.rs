@@ -6,9 +6,11 @@
 mod acuity;
 mod choice;
 mod coarse;
+mod sync;
 mod world;
 
 pub use acuity::{mar_deg, OMEGA0_DEG, SLOPE};
+pub use sync::sync;
 pub use world::{
     BallSpec, BodyState, PlaneSpec, StepTiming, World, ANGULAR_DAMPING, DEFAULT_SKIN_M,
     DEFAULT_SOFT_CCD_M, MAX_COARSE,
@@ -101,8 +103,8 @@ impl Default for Config {
             dt: 1.0 / 60.0,
             skin_m: DEFAULT_SKIN_M,
             soft_ccd_m: DEFAULT_SOFT_CCD_M,
-            width: 1920,
-            height: 1080,
+            width: crate::scene::registry::DEFAULT_SIZE.0,
+            height: crate::scene::registry::DEFAULT_SIZE.1,
             display: Display::default(),
         }
     }
