@@ -1,21 +1,16 @@
 //! BVH build time on the 69,451-triangle Stanford bunny (one core), boxes and spheres, and the
 //! collapse of the box BVH into the wide BVH (`Traversal::Wide`).
-//! The mesh is read from ../shared/models beside the repository ($RRM_MODELS, or $RRM_SHARED
-//! for the shared folder, override it).
+//! The mesh is read from the registry's models folder (../shared/models beside the repository;
+//! $RRM_MODELS, or $RRM_SHARED for the shared folder, override it).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rrm_core::bvh::{Bounds, BuildParams, Bvh, WideBvh};
-use std::path::PathBuf;
 
 fn bunny() -> rrm_core::mesh::Mesh {
-    let dir = std::env::var_os("RRM_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models")
-        });
-    let path = dir.join("stanford-bunny.obj");
-    rrm_core::mesh::obj::load(&path)
-        .unwrap_or_else(|e| panic!("the bench needs {}: {e}", path.display()))
+    use rrm_core::scene::registry;
+    registry::bunny_file(69451)
+        .and_then(registry::load_model)
+        .unwrap_or_else(|e| panic!("the bench needs the 69k bunny: {e}"))
 }
 
 fn build(c: &mut Criterion) {

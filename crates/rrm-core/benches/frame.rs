@@ -5,7 +5,9 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rrm_core::{scene, Renderer, ScheduleConfig};
+use rrm_core::scene::registry::WHITTED;
+use rrm_core::schedule::Preset;
+use rrm_core::{Renderer, ScheduleConfig};
 use std::time::{Duration, Instant};
 
 /// Gaze positions on a 4 x 3 grid, the paper's averaging over foveal positions.
@@ -18,10 +20,11 @@ fn gazes(w: u32, h: u32) -> Vec<(f32, f32)> {
 
 fn frames(c: &mut Criterion) {
     let (w, h) = common::size((960, 540));
-    for depth in [0, 3] {
-        let mut r = Renderer::new(scene::whitted(depth), w, h, "auto").expect("renderer");
+    for &depth in WHITTED.bench_depths {
+        let scene = WHITTED.build(Some(depth), None).expect("the Whitted scene");
+        let mut r = Renderer::new(scene, w, h, "auto").expect("renderer");
         let rrm = ScheduleConfig::default();
-        let full = ScheduleConfig::full(rrm.block);
+        let full = Preset::Full.apply(rrm.clone());
         let g = gazes(w, h);
         let mut group = c.benchmark_group(format!("whitted_d{depth}_{w}x{h}"));
         group

@@ -244,7 +244,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let (w, h) = common::size((1920, 1080));
+    let (w, h) = common::size(rrm_core::scene::registry::DEFAULT_SIZE);
     let selector = std::env::var("RRM_DEVICE").unwrap_or_else(|_| "auto".into());
     let gpu = Gpu::open(&selector).expect("adapter");
     let dev = &gpu.device;

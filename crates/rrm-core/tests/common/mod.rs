@@ -2,14 +2,12 @@
 
 use std::path::PathBuf;
 
-/// A file of the project's shared data (../shared beside the repository, or $RRM_SHARED), or
-/// None with the reason printed when it is absent, so that a fresh clone without the data
-/// skips the test. Under RRM_REQUIRE_SHARED=1 (CI) a missing file fails instead.
+/// A file of the project's shared data (`registry::shared_dir()`: ../shared beside the
+/// repository, or $RRM_SHARED), or None with the reason printed when it is absent, so that a
+/// fresh clone without the data skips the test. Under RRM_REQUIRE_SHARED=1 (CI) a missing file
+/// fails instead.
 pub fn shared_file(rel: &str) -> Option<PathBuf> {
-    let base = std::env::var_os("RRM_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
-    let path = base.join(rel);
+    let path = rrm_core::scene::registry::shared_dir().join(rel);
     if path.is_file() {
         return Some(path);
     }
