@@ -11,7 +11,7 @@ use crate::{scenes, screenshot};
 use eframe::egui;
 use rrm_core::gpu::Gpu;
 use rrm_core::scene::MAX_DEPTH;
-use rrm_core::schedule::{Mode, RefreshOrder, ScheduleConfig};
+use rrm_core::schedule::{RefreshOrder, ScheduleConfig};
 use rrm_core::{FrameStats, Renderer};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
@@ -25,7 +25,7 @@ const HISTORY: usize = 240;
 const MIN_RENDER: u32 = 16;
 /// While minimised, how often to look again (nothing is rendered).
 const MINIMISED_POLL: Duration = Duration::from_millis(100);
-const ORDERS: [&str; 3] = ["horizontal", "serpentine", "scattered"];
+const ORDERS: [&str; 3] = RefreshOrder::NAMES;
 
 /// Shared with `run`: the first error that ended the session.
 pub type Outcome = Arc<Mutex<Option<String>>>;
@@ -76,6 +76,7 @@ pub struct ViewerApp {
     outcome: Outcome,
 }
 
+/// The panel's schedule in the panel's mode (the core's presets).
 fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
     let mut c = ScheduleConfig {
         block: p.block,
@@ -87,20 +88,7 @@ fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
     c.display.width_m = p.screen_m.0;
     c.display.height_m = p.screen_m.1;
     c.display.distance_m = p.distance_m;
-    match p.mode {
-        ViewMode::Rrm => {}
-        ViewMode::Reproject => c.reproject = true,
-        ViewMode::Adaptive => (c.reproject, c.adaptive) = (true, true),
-        ViewMode::Degraded => c.mode = Mode::Degraded,
-        ViewMode::Full => {
-            let display = c.display;
-            c = ScheduleConfig {
-                display,
-                ..ScheduleConfig::full(p.block)
-            };
-        }
-    }
-    Ok(c)
+    Ok(p.mode.apply(c))
 }
 
 impl ViewerApp {
@@ -379,13 +367,7 @@ impl ViewerApp {
             });
         ui.add(egui::Slider::new(&mut p.fovea_deg, 0.0..=30.0).text("fovea deg"));
         ui.horizontal(|ui| {
-            for m in [
-                ViewMode::Rrm,
-                ViewMode::Reproject,
-                ViewMode::Adaptive,
-                ViewMode::Full,
-                ViewMode::Degraded,
-            ] {
+            for m in ViewMode::ALL {
                 ui.radio_value(&mut p.mode, m, m.name());
             }
         });

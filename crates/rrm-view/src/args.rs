@@ -1,41 +1,208 @@
 //! The command line of `rrm-view` (and `rrm view`, which passes its arguments through).
 
 use crate::physics::PhysicsMode;
-use rrm_core::schedule::Display;
+use rrm_core::scene::{self, registry};
+use rrm_core::schedule::{Display, RefreshOrder, ScheduleConfig};
+use std::fmt;
 use std::path::PathBuf;
 
-pub const USAGE: &str = "\
-usage: rrm-view [options]
-  --scene NAME|FILE       whitted (default), bunny, bunny-mirror, bunny-rain (50 balls falling
-                          on the bunny), an OBJ mesh file, or a .rrmscene file (Python:
-                          open(f, 'wb').write(scene.to_bytes()))
-  --physics MODE          off, exact or perceptual (coarse collisions outside the fovea): the
-                          scene's spheres fall onto its mesh (default: perceptual for
-                          bunny-rain, off otherwise)
-  --depth D               secondary ray levels (default: the scene's)
-  --gaze SPEC             mouse (default), udp:PORT, smi:PORT, hid[:PATH], replay:CSV[@SPEED],
-                          synthetic[:SEED]
-  --tracker-size WxH      the tracker's screen in its pixels (default: the render size)
-  --size WxH              fixed render size, shown 1:1 and letterboxed (default: follow the
-                          window with the mouse, 1280x720 with a tracker)
-  --window WxH            initial window size in physical pixels
-  --group GWxGH           cycle group (default 3x4)
-  --block BWxBH           pixel block (default 2x2)
-  --order NAME            horizontal, serpentine (default), scattered
-  --fovea-deg DEG         foveal radius (default 5)
-  --mode MODE             rrm (default), reproject (RRM with reprojection), adaptive (and
-                          adaptive refresh), full, degraded
-  --screen-size-m WxH     physical screen size in metres (default 0.5313x0.2989)
-  --viewing-distance-m D  eye to screen in metres (default 0.6)
-  --overlays LIST         comma-separated: fovea, cursor, age, phase, none (default fovea,cursor)
-  --present MODE          vsync (default) or immediate
-  --device SEL            auto (default), cpu, or part of an adapter name
-  --frames N              exit after N presented frames
-  --screenshot PATH       write the last presented window contents as PNG (with --frames, at the end)
-  --stats-json PATH       one JSON record per frame (JSON lines)
-  --help                  this text
-keys: Space pause, N single step, F full refresh, O overlays, 1-4 each overlay, S screenshot,
-      F11 fullscreen, Esc quit";
+/// `--help`'s text, generated from the core's registry of scenes, modes and defaults and this
+/// file's own (`{USAGE}` formats it).
+pub const USAGE: Usage = Usage;
+
+pub struct Usage;
+
+/// Where an option's description starts, and how wide the text is.
+const HELP_COLUMN: usize = 26;
+const HELP_WIDTH: usize = 96;
+
+/// One option: its flag, then its description wrapped at HELP_WIDTH under HELP_COLUMN.
+fn option(f: &mut fmt::Formatter<'_>, flag: &str, text: &str) -> fmt::Result {
+    let mut line = format!("  {flag:<w$}", w = HELP_COLUMN - 2);
+    if line.len() > HELP_COLUMN {
+        writeln!(f, "{}", line.trim_end())?;
+        line = " ".repeat(HELP_COLUMN);
+    }
+    let mut empty = true;
+    for word in text.split(' ') {
+        if !empty && line.len() + 1 + word.len() > HELP_WIDTH {
+            writeln!(f, "{line}")?;
+            line = " ".repeat(HELP_COLUMN);
+            empty = true;
+        }
+        if !empty {
+            line.push(' ');
+        }
+        line.push_str(word);
+        empty = false;
+    }
+    writeln!(f, "{line}")
+}
+
+/// "a (default), b, c" with the default marked.
+fn choices<'a>(names: impl IntoIterator<Item = &'a str>, default: &str) -> String {
+    names
+        .into_iter()
+        .map(|n| {
+            if n == default {
+                format!("{n} (default)")
+            } else {
+                n.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl fmt::Display for Usage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let o = Options::default();
+        let pair = |(a, b): (u32, u32)| format!("{a}x{b}");
+        writeln!(f, "usage: rrm-view [options]")?;
+        let scenes: Vec<String> = registry::SCENES
+            .iter()
+            .map(|s| {
+                let d = if s.name == o.scene {
+                    ", the default"
+                } else {
+                    ""
+                };
+                format!("{} ({}{d})", s.name, s.about)
+            })
+            .collect();
+        option(
+            f,
+            "--scene NAME|FILE",
+            &format!(
+                "{}, an OBJ mesh file, or a .{} file (Python: open(f, 'wb').write(scene.to_bytes()))",
+                scenes.join(", "),
+                scene::FILE_EXTENSION
+            ),
+        )?;
+        let rain: Vec<&str> = registry::SCENES
+            .iter()
+            .filter(|s| s.rain)
+            .map(|s| s.name)
+            .collect();
+        option(
+            f,
+            "--physics MODE",
+            &format!(
+                "off, exact or perceptual (coarse collisions outside the fovea): the scene's \
+                 spheres fall onto its mesh (default: perceptual for {}, off otherwise)",
+                rain.join(", ")
+            ),
+        )?;
+        option(
+            f,
+            "--depth D",
+            "secondary ray levels (default: the scene's)",
+        )?;
+        option(
+            f,
+            "--gaze SPEC",
+            &format!(
+                "{}, udp:PORT, smi:PORT, hid[:PATH], replay:CSV[@SPEED], synthetic[:SEED]",
+                choices(["mouse"], &o.gaze)
+            ),
+        )?;
+        option(
+            f,
+            "--tracker-size WxH",
+            "the tracker's screen in its pixels (default: the render size)",
+        )?;
+        option(
+            f,
+            "--size WxH",
+            &format!(
+                "fixed render size, shown 1:1 and letterboxed (default: follow the window with \
+                 the mouse, {} with a tracker)",
+                pair(TRACKER_RENDER_SIZE)
+            ),
+        )?;
+        option(
+            f,
+            "--window WxH",
+            &format!(
+                "initial window size in physical pixels (default {})",
+                pair(DEFAULT_WINDOW)
+            ),
+        )?;
+        option(
+            f,
+            "--group GWxGH",
+            &format!("cycle group (default {})", pair(o.group)),
+        )?;
+        option(
+            f,
+            "--block BWxBH",
+            &format!("pixel block (default {})", pair(o.block)),
+        )?;
+        option(f, "--order NAME", &choices(RefreshOrder::NAMES, &o.order))?;
+        option(
+            f,
+            "--fovea-deg DEG",
+            &format!("foveal radius (default {})", o.fovea_deg),
+        )?;
+        let modes: Vec<String> = ViewMode::ALL
+            .iter()
+            .map(|m| {
+                let d = if *m == o.mode { ", the default" } else { "" };
+                format!("{} ({}{d})", m.name(), m.about())
+            })
+            .collect();
+        option(f, "--mode MODE", &modes.join(", "))?;
+        option(
+            f,
+            "--screen-size-m WxH",
+            &format!(
+                "physical screen size in metres (default {:.4}x{:.4})",
+                o.display.width_m, o.display.height_m
+            ),
+        )?;
+        option(
+            f,
+            "--viewing-distance-m D",
+            &format!("eye to screen in metres (default {})", o.display.distance_m),
+        )?;
+        option(
+            f,
+            "--overlays LIST",
+            &format!(
+                "comma-separated: {}, none (default {})",
+                Overlays::NAMES.join(", "),
+                o.overlays.names().join(",")
+            ),
+        )?;
+        option(f, "--present MODE", "vsync (default) or immediate")?;
+        option(
+            f,
+            "--device SEL",
+            &format!(
+                "{}, cpu, or part of an adapter name",
+                choices(["auto"], &o.device)
+            ),
+        )?;
+        option(f, "--frames N", "exit after N presented frames")?;
+        option(
+            f,
+            "--screenshot PATH",
+            "write the last presented window contents as PNG (with --frames, at the end)",
+        )?;
+        option(
+            f,
+            "--stats-json PATH",
+            "one JSON record per frame (JSON lines)",
+        )?;
+        option(f, "--help", "this text")?;
+        writeln!(
+            f,
+            "keys: Space pause, N single step, F full refresh, O overlays, 1-4 each overlay, \
+             S screenshot,"
+        )?;
+        write!(f, "      F11 fullscreen, Esc quit")
+    }
+}
 
 /// The render size when a tracker drives the gaze and no --size is given: a tracker's
 /// calibration is in fixed pixels, so the render does not follow the window.
@@ -43,39 +210,9 @@ pub const TRACKER_RENDER_SIZE: (u32, u32) = (1280, 720);
 /// The window's first size when none is asked for.
 pub const DEFAULT_WINDOW: (u32, u32) = (1280, 800);
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ViewMode {
-    Rrm,
-    /// RRM with the stale pixels reprojected, and with adaptive refresh on top.
-    Reproject,
-    Adaptive,
-    Full,
-    Degraded,
-}
-
-impl ViewMode {
-    pub fn parse(s: &str) -> Result<Self, String> {
-        match s {
-            "rrm" => Ok(ViewMode::Rrm),
-            "reproject" => Ok(ViewMode::Reproject),
-            "adaptive" => Ok(ViewMode::Adaptive),
-            "full" => Ok(ViewMode::Full),
-            "degraded" => Ok(ViewMode::Degraded),
-            _ => Err(format!(
-                "unknown mode '{s}'; use 'rrm', 'reproject', 'adaptive', 'full' or 'degraded'"
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            ViewMode::Rrm => "rrm",
-            ViewMode::Reproject => "reproject",
-            ViewMode::Adaptive => "adaptive",
-            ViewMode::Full => "full",
-            ViewMode::Degraded => "degraded",
-        }
-    }
-}
+/// `--mode`: the core's presets (RRM, reprojection, adaptive refresh, full refresh, the
+/// degraded baseline).
+pub use rrm_core::schedule::Preset as ViewMode;
 
 /// Which overlays are drawn; each has a key and a checkbox.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,6 +226,9 @@ pub struct Overlays {
 }
 
 impl Overlays {
+    /// The overlays, in key order (1-4).
+    pub const NAMES: [&str; 4] = ["fovea", "cursor", "age", "phase"];
+
     pub fn parse(s: &str) -> Result<Self, String> {
         let mut o = Overlays {
             fovea: false,
@@ -106,7 +246,8 @@ impl Overlays {
                 "none" => {}
                 _ => {
                     return Err(format!(
-                        "unknown overlay '{part}'; use fovea, cursor, age, phase or none"
+                        "unknown overlay '{part}'; use {} or none",
+                        Overlays::NAMES.join(", ")
                     ))
                 }
             }
@@ -117,12 +258,8 @@ impl Overlays {
     pub fn names(&self) -> Vec<&'static str> {
         let mut v = Vec::new();
         if self.shown {
-            for (on, n) in [
-                (self.fovea, "fovea"),
-                (self.cursor, "cursor"),
-                (self.age, "age"),
-                (self.phase, "phase"),
-            ] {
+            let on = [self.fovea, self.cursor, self.age, self.phase];
+            for (on, n) in on.into_iter().zip(Overlays::NAMES) {
                 if on {
                     v.push(n);
                 }
@@ -157,21 +294,24 @@ pub struct Options {
 }
 
 impl Default for Options {
+    /// The core's defaults (registry::WHITTED, ScheduleConfig::default(), Display::DEFAULT) and
+    /// the viewer's own.
     fn default() -> Self {
+        let c = ScheduleConfig::default();
         Options {
-            scene: "whitted".into(),
+            scene: registry::WHITTED.name.into(),
             depth: None,
             physics: None,
             gaze: "mouse".into(),
             tracker_size: None,
             size: None,
             window: None,
-            group: (3, 4),
-            block: (2, 2),
-            order: "serpentine".into(),
-            fovea_deg: 5.0,
-            mode: ViewMode::Rrm,
-            display: Display::default(),
+            group: c.group,
+            block: c.block,
+            order: c.order.name().into(),
+            fovea_deg: c.fovea_deg,
+            mode: ViewMode::of(&c),
+            display: c.display,
             overlays: Overlays::parse("fovea,cursor").expect("valid"),
             immediate: false,
             device: "auto".into(),
@@ -236,7 +376,7 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--block" => o.block = pair(flag, &value()?)?,
             "--order" => o.order = value()?,
             "--fovea-deg" => o.fovea_deg = number(flag, &value()?)?,
-            "--mode" => o.mode = ViewMode::parse(&value()?)?,
+            "--mode" => o.mode = ViewMode::parse(&value()?).map_err(|e| e.to_string())?,
             "--screen-size-m" => {
                 let (w, h) = pair::<f32>(flag, &value()?)?;
                 (o.display.width_m, o.display.height_m) = (w, h);
@@ -304,5 +444,47 @@ mod tests {
     #[test]
     fn help_is_not_an_error() {
         assert!(p(&["--help"]).unwrap().is_none());
+    }
+
+    #[test]
+    fn the_usage_text_shows_the_cores_names_and_defaults() {
+        let u = USAGE.to_string();
+        let c = ScheduleConfig::default();
+        for s in registry::SCENES {
+            assert!(u.contains(s.name), "{}: {u}", s.name);
+        }
+        for m in ViewMode::ALL {
+            assert!(u.contains(m.name()), "{}: {u}", m.name());
+        }
+        let (gw, gh) = c.group;
+        assert!(
+            u.contains(&format!("cycle group (default {gw}x{gh})")),
+            "{u}"
+        );
+        assert!(u.contains(&format!("{} (default)", c.order.name())), "{u}");
+        assert!(
+            u.contains("(default 0.5313x0.2989)") && u.contains("(default 0.6)"),
+            "{u}"
+        );
+        assert!(u.contains("whitted (the Whitted scene"), "{u}");
+        for line in u.lines() {
+            assert!(line.len() <= HELP_WIDTH, "too long: '{line}'");
+            assert_eq!(line, line.trim_end(), "trailing blanks: '{line}'");
+        }
+        // Every flag the parser takes is in the text, and no other.
+        let flags: Vec<&str> = u
+            .lines()
+            .filter_map(|l| l.trim_start().strip_prefix("--"))
+            .map(|l| l.split([' ', '=']).next().unwrap_or(""))
+            .collect();
+        for f in &flags {
+            let flag = format!("--{f}");
+            let err = p(&[flag.as_str()]);
+            assert!(
+                !matches!(&err, Err(e) if e.contains("unknown option")),
+                "{flag}: {err:?}"
+            );
+        }
+        assert_eq!(flags.len(), 21, "{flags:?}");
     }
 }

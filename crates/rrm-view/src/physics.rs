@@ -1,9 +1,10 @@
 //! Falling balls in the window (`--physics`, on by default for `--scene bunny-rain`): the core's
 //! perceptual physics stepped once per rendered frame with the gaze the last frame used, its
-//! balls moved through the renderer's dynamic-object path before the frame is traced.
+//! balls moved through the renderer's dynamic-object path before the frame is traced
+//! (`rrm_core::physics::sync`, as `rrm.physics.sync` does).
 
-use rrm_core::physics::{Config, Depth, Mode, World};
-use rrm_core::scene::{ObjectUpdate, Scene};
+use rrm_core::physics::{self, Config, Depth, Mode, World};
+use rrm_core::scene::{registry, Scene};
 use rrm_core::schedule::Display;
 use rrm_core::Renderer;
 use std::time::Instant;
@@ -27,9 +28,9 @@ impl PhysicsMode {
     }
 }
 
-/// What `--physics` is when not given: on for the scene made for it.
+/// What `--physics` is when not given: on for the scenes made for it.
 pub fn default_mode(scene: &str) -> PhysicsMode {
-    if scene == crate::scenes::RAIN {
+    if registry::find(scene).is_ok_and(|b| b.rain) {
         PhysicsMode::Perceptual
     } else {
         PhysicsMode::Off
@@ -93,13 +94,6 @@ impl Rain {
             .map_err(|e| e.to_string())?;
         self.step_ms = t.elapsed().as_secs_f64() * 1e3;
         self.coarse_bodies = self.world.timing().coarse_bodies;
-        for (name, c) in self.world.names().iter().zip(self.world.positions()) {
-            let u = ObjectUpdate {
-                center: Some(c),
-                radius: None,
-            };
-            renderer.update_object(name, u).map_err(|e| e.to_string())?;
-        }
-        Ok(())
+        physics::sync(&self.world, renderer).map_err(|e| e.to_string())
     }
 }
