@@ -1,11 +1,12 @@
 //! The per-frame log (`--stats-json`): one JSON object per line, written as frames are shown,
 //! so what an experiment keeps is what the person saw.
 
-use std::io::Write;
+use serde::Serialize;
+use std::io::{self, Write};
 use std::path::Path;
 
-/// One presented frame.
-#[derive(Debug, Clone, Default)]
+/// One presented frame, a JSON object in field order.
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct Record {
     pub frame: u64,
     /// Gaze as used for the frame, image pixels.
@@ -35,48 +36,44 @@ pub struct Record {
     pub coarse_bodies: Option<u32>,
 }
 
-fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.4}")
-    } else {
-        "null".into()
+/// The log's JSON style, which its readers (tests/view_helpers.py, rrm.view_bench) and the
+/// experiments' scripts have seen from the start: ", " and ": " between items, every float
+/// with 4 decimals (serde_json writes a non-finite one as null).
+struct Style;
+
+impl serde_json::ser::Formatter for Style {
+    fn begin_array_value<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
+        if first {
+            Ok(())
+        } else {
+            w.write_all(b", ")
+        }
+    }
+
+    fn begin_object_key<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
+        self.begin_array_value(w, first)
+    }
+
+    fn begin_object_value<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        w.write_all(b": ")
+    }
+
+    fn write_f32<W: ?Sized + Write>(&mut self, w: &mut W, v: f32) -> io::Result<()> {
+        self.write_f64(w, f64::from(v))
+    }
+
+    fn write_f64<W: ?Sized + Write>(&mut self, w: &mut W, v: f64) -> io::Result<()> {
+        write!(w, "{v:.4}")
     }
 }
 
 impl Record {
     pub fn json(&self) -> String {
-        let fovea = match self.fovea {
-            Some(f) => format!("[{}, {}, {}, {}]", f[0], f[1], f[2], f[3]),
-            None => "null".into(),
-        };
-        let overlays: Vec<String> = self.overlays.iter().map(|o| format!("\"{o}\"")).collect();
-        format!(
-            "{{\"frame\": {}, \"gaze\": [{}, {}], \"fovea\": {fovea}, \"cpu_ms\": {}, \
-             \"gpu_ms\": {}, \"present_ms\": {}, \"frame_ms\": {}, \"gaze_age_ms\": {}, \
-             \"gaze_stale\": {}, \"gaze_drops\": {}, \"mode\": \"{}\", \"overlays\": [{}], \
-             \"paused\": {}, \"image\": [{}, {}, {}, {}], \"rays\": {}, \"physics_ms\": {}, \
-             \"coarse_bodies\": {}}}",
-            self.frame,
-            num(f64::from(self.gaze.0)),
-            num(f64::from(self.gaze.1)),
-            num(self.cpu_ms),
-            num(self.gpu_ms),
-            num(self.present_ms),
-            num(self.frame_ms),
-            self.gaze_age_ms.map_or("null".into(), num),
-            self.gaze_stale,
-            self.gaze_drops,
-            self.mode,
-            overlays.join(", "),
-            self.paused,
-            self.image[0],
-            self.image[1],
-            self.image[2],
-            self.image[3],
-            self.rays,
-            self.physics_ms.map_or("null".into(), num),
-            self.coarse_bodies.map_or("null".into(), |n| n.to_string()),
-        )
+        let mut out = Vec::new();
+        let mut ser = serde_json::Serializer::with_formatter(&mut out, Style);
+        self.serialize(&mut ser)
+            .expect("a record of numbers and strings always serialises");
+        String::from_utf8(out).expect("serde_json writes UTF-8")
     }
 }
 
@@ -124,5 +121,45 @@ mod tests {
             "{j}"
         );
         assert!(j.contains("\"overlays\": [\"fovea\"]"), "{j}");
+    }
+
+    #[test]
+    fn a_record_reads_byte_for_byte_as_the_log_always_has() {
+        let r = Record {
+            frame: 12,
+            gaze: (480.25, 270.0),
+            fovea: None,
+            cpu_ms: 0.123_456,
+            gpu_ms: 3.0,
+            present_ms: f64::INFINITY,
+            frame_ms: 16.666_666,
+            gaze_age_ms: Some(1.5),
+            gaze_stale: true,
+            gaze_drops: 7,
+            mode: "reproject",
+            overlays: vec!["fovea", "cursor"],
+            paused: false,
+            image: [300, 0, 960, 540],
+            rays: 123_456,
+            physics_ms: None,
+            coarse_bodies: Some(3),
+        };
+        assert_eq!(
+            r.json(),
+            "{\"frame\": 12, \"gaze\": [480.2500, 270.0000], \"fovea\": null, \"cpu_ms\": 0.1235, \
+             \"gpu_ms\": 3.0000, \"present_ms\": null, \"frame_ms\": 16.6667, \"gaze_age_ms\": \
+             1.5000, \"gaze_stale\": true, \"gaze_drops\": 7, \"mode\": \"reproject\", \"overlays\": \
+             [\"fovea\", \"cursor\"], \"paused\": false, \"image\": [300, 0, 960, 540], \"rays\": \
+             123456, \"physics_ms\": null, \"coarse_bodies\": 3}"
+        );
+        let empty = Record {
+            overlays: vec![],
+            ..Record::default()
+        };
+        assert!(
+            empty.json().contains("\"overlays\": [], "),
+            "{}",
+            empty.json()
+        );
     }
 }
