@@ -1,4 +1,5 @@
 import os
+import pathlib
 from collections.abc import Callable, Sequence
 from typing import final
 
@@ -10,8 +11,18 @@ from typing_extensions import disjoint_base
 # PyO3's text signatures show them as `...`, and stubtest compares every other default.
 
 __all__ = [
+    "BUNNY_FILES",
+    "BUNNY_TRIANGLES",
     "DEFAULT_SCREEN_SIZE_M",
+    "DEFAULT_SIZE",
     "DEFAULT_VIEWING_DISTANCE_M",
+    "HID_USAGE_EYE_TRACKER",
+    "HID_USAGE_PAGE",
+    "LUMPY_SIZE",
+    "PRESETS",
+    "RAIN_BODIES",
+    "RAIN_SEED",
+    "SCHEDULE_DEFAULTS",
     "DeviceError",
     "FilterConfig",
     "Mapping",
@@ -26,6 +37,7 @@ __all__ = [
     "UdpSource",
     "World",
     "adapters",
+    "eccentricity_deg",
     "gaze_clock_ns",
     "gaze_hid_example",
     "gaze_load_trace",
@@ -33,6 +45,10 @@ __all__ = [
     "gaze_parse_hid_report",
     "gaze_remap",
     "gaze_synthetic_trace",
+    "max_period",
+    "models_dir",
+    "scene_registry",
+    "shared_dir",
     "trace",
     "trace_reference",
     "view_main",
@@ -42,6 +58,34 @@ __all__ = [
 # monitor viewed from 0.6 m.
 DEFAULT_SCREEN_SIZE_M: tuple[float, float]
 DEFAULT_VIEWING_DISTANCE_M: float
+
+# The core's registry (rrm_core::scene::registry, schedule::Preset): the image size every API
+# defaults to, the modes configure(preset=...) takes, ScheduleConfig's defaults (with
+# Renderer.config's keys less the ones derived for an image size), the bundled bunnies by
+# triangle count, the procedural mesh's size and the physics scene's balls and seed.
+DEFAULT_SIZE: tuple[int, int]
+PRESETS: list[str]
+SCHEDULE_DEFAULTS: dict[str, object]
+BUNNY_FILES: dict[int, str]
+BUNNY_TRIANGLES: int
+LUMPY_SIZE: tuple[int, int]
+RAIN_BODIES: int
+RAIN_SEED: int
+# The HID usage page of eye trackers (HUTRR74) and its Eye Tracker usage.
+HID_USAGE_PAGE: int
+HID_USAGE_EYE_TRACKER: int
+
+def scene_registry() -> list[dict[str, object]]: ...
+def shared_dir(bases: Sequence[str | os.PathLike[str]]) -> pathlib.Path: ...
+def models_dir(bases: Sequence[str | os.PathLike[str]]) -> pathlib.Path: ...
+def max_period(n: int, adaptive: bool = False) -> int: ...
+def eccentricity_deg(
+    width: int,
+    height: int,
+    gaze: Sequence[float],
+    screen_size_m: tuple[float, float] = ...,  # DEFAULT_SCREEN_SIZE_M
+    viewing_distance_m: float = ...,  # DEFAULT_VIEWING_DISTANCE_M
+) -> npt.NDArray[np.float32]: ...
 
 class DeviceError(RuntimeError): ...
 
@@ -276,6 +320,8 @@ class Scene:
     @staticmethod
     def whitted(depth: int = 3) -> Scene: ...
     @staticmethod
+    def builtin(name: str, depth: int | None = None, mesh: Mesh | None = None) -> Scene: ...
+    @staticmethod
     def mesh_floor(mesh: Mesh) -> Scene: ...
     @staticmethod
     def mesh_mirror(mesh: Mesh, depth: int = 2) -> Scene: ...
@@ -285,6 +331,8 @@ class Scene:
     def mesh(self) -> Mesh | None: ...
     @property
     def spheres(self) -> list[tuple[str, list[float], float]]: ...
+    @property
+    def camera(self) -> dict[str, object]: ...
     def with_mesh_options(
         self,
         *,
@@ -329,6 +377,7 @@ class Renderer:
         upsample: str | None = None,
         reproject: bool | None = None,
         adaptive: bool | None = None,
+        preset: str | None = None,
     ) -> None: ...
     @property
     def config(self) -> dict[str, object]: ...
@@ -336,6 +385,8 @@ class Renderer:
     def attach_gaze(self, source: object | None) -> None: ...
     @property
     def gaze(self) -> tuple[float, float]: ...
+    @property
+    def camera(self) -> dict[str, object]: ...
     def set_camera(
         self,
         eye: Sequence[float] | npt.ArrayLike,
@@ -405,6 +456,7 @@ class World:
     def cut_gap(self, depth: int) -> float: ...
     def states(self, gaze: Sequence[float]) -> dict[str, np.ndarray]: ...
     def timing(self) -> dict[str, float]: ...
+    def sync(self, renderer: Renderer) -> None: ...
     def add_ball(self, name: str, center: Sequence[float], radius: float) -> None: ...
     def place(
         self, name: str, center: Sequence[float], velocity: Sequence[float] | None = None

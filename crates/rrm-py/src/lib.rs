@@ -1,9 +1,12 @@
-//! The thin PyO3 layer over rrm-core: one file per topic, one error mapping.
+//! The thin PyO3 layer over rrm-core: one file per topic, one error mapping (`errors`), and one
+//! place that builds what the API returns (`convert`).
 
+mod convert;
 mod errors;
 mod gaze;
 mod mesh;
 mod physics;
+mod registry;
 mod renderer;
 mod scene;
 mod view;
@@ -18,6 +21,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DEFAULT_VIEWING_DISTANCE_M",
         gaze::DEFAULT_VIEWING_DISTANCE_M,
     )?;
+    registry::add_constants(m)?;
+    m.add_function(wrap_pyfunction!(registry::scene_registry, m)?)?;
+    m.add_function(wrap_pyfunction!(registry::shared_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(registry::models_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(registry::max_period, m)?)?;
+    m.add_function(wrap_pyfunction!(registry::eccentricity_deg, m)?)?;
     m.add_class::<scene::PyScene>()?;
     m.add_class::<renderer::PyRenderer>()?;
     m.add_class::<mesh::PyMesh>()?;

@@ -1,16 +1,20 @@
 //! Meshes, their BVH and ray queries (`rrm.Mesh`, `rrm.trace`).
 
+use crate::convert;
 use crate::errors::to_py;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rrm_core::bvh::cache::CacheOutcome;
-use rrm_core::bvh::NO_PRIM;
-use rrm_core::bvh::{Bounds, BuildParams, BuildStats, Traversal};
+use rrm_core::bvh::{Bounds, BuildParams, Traversal};
 use rrm_core::mesh::Mesh;
-use rrm_core::query::{trace_cpu, Built, CachedMesh, Hits, Rays};
+use rrm_core::query::{trace_cpu, CachedMesh, Rays};
 use std::sync::Arc;
+
+// `lumpy_torus`'s literal default size (a literal, so help() shows it) is the registry's.
+const _: () = assert!(
+    rrm_core::scene::registry::LUMPY_SIZE.0 == 96 && rrm_core::scene::registry::LUMPY_SIZE.1 == 32
+);
 
 /// A validated triangle mesh. Degenerate faces are dropped (counted in `dropped`).
 #[pyclass(name = "Mesh", module = "rrm._core", frozen)]
@@ -153,15 +157,6 @@ impl PyMesh {
     }
 }
 
-fn stats_dict<'py>(py: Python<'py>, built: &Built) -> PyResult<Bound<'py, PyDict>> {
-    let d = bvh_dict(py, &built.bvh.stats, &built.cache, built.ms)?;
-    d.set_item("leaf_size", built.bvh.params.leaf_size)?;
-    d.set_item("bounds", built.bvh.params.bounds.name())?;
-    d.set_item("bins", built.bvh.params.bins)?;
-    d.set_item("bytes", built.bvh.gpu_bytes())?;
-    Ok(d)
-}
-
 impl From<Mesh> for PyMesh {
     fn from(m: Mesh) -> Self {
         PyMesh::wrap(Arc::new(m), BuildParams::default())
@@ -205,13 +200,7 @@ impl PyMesh {
 
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let rows: Vec<Vec<f32>> = self
-            .mesh()
-            .vertices()
-            .iter()
-            .map(|v| v.to_array().to_vec())
-            .collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+        convert::rows(py, self.mesh().vertices().iter().copied())
     }
 
     /// Whether every edge is shared by two faces running it in opposite directions (physics
@@ -231,8 +220,7 @@ impl PyMesh {
     /// The kept faces (degenerate ones dropped); `prim` in ray queries indexes these.
     #[getter]
     fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
-        let rows: Vec<Vec<u32>> = self.mesh().faces().iter().map(|f| f.to_vec()).collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+        convert::table(py, self.mesh().faces())
     }
 
     #[getter]
@@ -249,8 +237,7 @@ impl PyMesh {
     /// (min corner, max corner) of the faces' vertices.
     #[getter]
     fn bounds(&self) -> ([f32; 3], [f32; 3]) {
-        let (lo, hi) = self.mesh().bounds();
-        (lo.to_array(), hi.to_array())
+        convert::bounds(self.mesh().bounds())
     }
 
     /// Builds the BVH (binned SAH) with these parameters, or loads it from the cache; returns
@@ -268,13 +255,13 @@ impl PyMesh {
             .set_params(build_params(leaf_size, bounds, bins)?)
             .map_err(to_py)?;
         let built = py.detach(|| self.inner.bvh(cache)).map_err(to_py)?;
-        stats_dict(py, &built)
+        convert::build_stats(py, &built)
     }
 
     /// build_ms, sah_cost, nodes, leaves, max_depth, triangles, bytes, cache, load_ms.
     fn build_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let built = py.detach(|| self.inner.bvh(true)).map_err(to_py)?;
-        stats_dict(py, &built)
+        convert::build_stats(py, &built)
     }
 
     fn __len__(&self) -> usize {
@@ -289,26 +276,6 @@ impl PyMesh {
             self.mesh().dropped()
         )
     }
-}
-
-/// A BVH's build statistics and how it was obtained, as `build_stats()` and
-/// `Renderer.stats()["bvh"]` report them.
-pub fn bvh_dict<'py>(
-    py: Python<'py>,
-    s: &BuildStats,
-    cache: &CacheOutcome,
-    load_ms: f64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("build_ms", s.build_ms)?;
-    d.set_item("sah_cost", s.sah_cost)?;
-    d.set_item("nodes", s.nodes)?;
-    d.set_item("leaves", s.leaves)?;
-    d.set_item("max_depth", s.max_depth)?;
-    d.set_item("triangles", s.triangles)?;
-    d.set_item("cache", cache.describe())?;
-    d.set_item("load_ms", load_ms)?;
-    Ok(d)
 }
 
 fn tmax_values(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f32>>> {
@@ -329,20 +296,6 @@ fn tmax_values(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f32>>> {
         "tmax must be None, a number or a 1-D float array, got {}",
         kind(obj)
     )))
-}
-
-fn hits_dict<'py>(py: Python<'py>, h: Hits) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let prim: Vec<i64> = h
-        .prim
-        .iter()
-        .map(|&p| if p == NO_PRIM { -1 } else { i64::from(p) })
-        .collect();
-    d.set_item("t", PyArray1::from_vec(py, h.t))?;
-    d.set_item("prim", PyArray1::from_vec(py, prim))?;
-    d.set_item("u", PyArray1::from_vec(py, h.u))?;
-    d.set_item("v", PyArray1::from_vec(py, h.v))?;
-    Ok(d)
 }
 
 /// Closest hits of rays against `mesh` on the GPU: a dict of numpy arrays `t` (inf for a
@@ -372,7 +325,7 @@ pub fn trace<'py>(
     let hits = py
         .detach(|| mesh.inner.trace(device, trav, &rays))
         .map_err(to_py)?;
-    hits_dict(py, hits)
+    convert::hits(py, hits)
 }
 
 /// `trace` on the CPU (the tests' oracle): the BVH's CPU traversal, or every triangle with
@@ -403,5 +356,5 @@ pub fn trace_reference<'py>(
     let hits = py
         .detach(|| trace_cpu(mesh.mesh(), bvh.as_deref(), &rays))
         .map_err(to_py)?;
-    hits_dict(py, hits)
+    convert::hits(py, hits)
 }

@@ -1,12 +1,15 @@
 //! `rrm.physics.World`: conversion and errors only; the logic is in rrm_core::physics.
 
+use crate::convert;
 use crate::errors::{floats, to_py, vec3};
+use crate::renderer::PyRenderer;
 use crate::scene::PyScene;
-use numpy::{PyArray1, PyArray2};
+use numpy::PyArray2;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::physics::{BallSpec, Config, Depth, Mode, World};
+use rrm_core::scene::registry::DEFAULT_SIZE;
 use rrm_core::scene::Camera;
 
 fn depth(obj: &Bound<'_, PyAny>) -> PyResult<Depth> {
@@ -31,13 +34,8 @@ fn gaze(obj: &Bound<'_, PyAny>) -> PyResult<(f32, f32)> {
     Ok((g[0], g[1]))
 }
 
-fn rows<'py>(
-    py: Python<'py>,
-    v: impl Iterator<Item = glam::Vec3>,
-) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let r: Vec<Vec<f32>> = v.map(|p| p.to_array().to_vec()).collect();
-    PyArray2::from_vec2(py, &r).map_err(|e| PyValueError::new_err(e.to_string()))
-}
+// The literal default size (so help() shows it) is the registry's.
+const _: () = assert!(DEFAULT_SIZE.0 == 1920 && DEFAULT_SIZE.1 == 1080);
 
 /// Rigid balls on the static mesh of a scene, stepped by Rapier; outside the fovea each ball
 /// collides with a cut of rrm's BVH instead of the triangles.
@@ -119,7 +117,7 @@ impl PyWorld {
     /// Body centres, (n, 3) float32, in the order of `names`.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        rows(py, self.inner.positions().into_iter())
+        convert::rows(py, self.inner.positions().into_iter())
     }
 
     #[getter]
@@ -163,43 +161,21 @@ impl PyWorld {
         gaze: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.states(self::gaze(gaze)?).map_err(to_py)?;
-        let d = PyDict::new(py);
-        d.set_item("center", rows(py, s.iter().map(|b| b.center))?)?;
-        d.set_item("velocity", rows(py, s.iter().map(|b| b.velocity))?)?;
-        let col = |f: fn(&rrm_core::physics::BodyState) -> f32| {
-            PyArray1::from_vec(py, s.iter().map(f).collect())
-        };
-        d.set_item("eccentricity_deg", col(|b| b.eccentricity_deg))?;
-        d.set_item("limit_deg", col(|b| b.limit_deg))?;
-        d.set_item("surface_m", col(|b| b.surface_m))?;
-        d.set_item("surface_deg", col(|b| b.surface_deg))?;
-        d.set_item("energy", col(|b| b.energy))?;
-        let depth: Vec<i64> = s.iter().map(|b| b.depth.map_or(-1, i64::from)).collect();
-        d.set_item("depth", PyArray1::from_vec(py, depth))?;
-        d.set_item(
-            "sleeping",
-            PyArray1::from_vec(py, s.iter().map(|b| b.sleeping).collect()),
-        )?;
-        d.set_item(
-            "on_mesh",
-            PyArray1::from_vec(py, s.iter().map(|b| b.on_mesh).collect()),
-        )?;
-        d.set_item(
-            "switches",
-            PyArray1::from_vec(py, s.iter().map(|b| b.switches).collect()),
-        )?;
-        Ok(d)
+        convert::body_states(py, &s)
     }
 
     /// The last step's timings (ms) and how many bodies were coarse in it.
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let t = self.inner.timing();
-        let d = PyDict::new(py);
-        d.set_item("step_ms", t.step_ms)?;
-        d.set_item("choose_ms", t.choose_ms)?;
-        d.set_item("collision_ms", t.collision_ms)?;
-        d.set_item("coarse_bodies", t.coarse_bodies)?;
-        Ok(d)
+        convert::step_timing(py, &self.inner.timing())
+    }
+
+    /// Moves `renderer`'s spheres to the bodies of the same names, for its next frame
+    /// (`rrm.physics.sync`); ValueError, and nothing moves, if it lacks one of them.
+    fn sync(&self, py: Python<'_>, renderer: &PyRenderer) -> PyResult<()> {
+        let world = &self.inner;
+        renderer
+            .with(py, |r| rrm_core::physics::sync(world, r))
+            .map_err(to_py)
     }
 
     /// Adds a ball; bad input (a non-finite centre, radius <= 0, a taken name) changes nothing.
@@ -252,30 +228,7 @@ impl PyWorld {
     /// The settings: mode, depth, fovea_deg, margin_deg, hysteresis_deg, dt, width, height.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = self.inner.config();
-        let d = PyDict::new(py);
-        d.set_item(
-            "mode",
-            if c.mode == Mode::Exact {
-                "exact"
-            } else {
-                "perceptual"
-            },
-        )?;
-        match c.depth {
-            Depth::Auto => d.set_item("depth", "auto")?,
-            Depth::Fixed(k) => d.set_item("depth", k)?,
-        }
-        d.set_item("fovea_deg", c.fovea_deg)?;
-        d.set_item("margin_deg", c.margin_deg)?;
-        d.set_item("hysteresis_deg", c.hysteresis_deg)?;
-        d.set_item("dt", c.dt)?;
-        d.set_item("skin_m", c.skin_m)?;
-        d.set_item("soft_ccd_m", c.soft_ccd_m)?;
-        d.set_item("angular_damping", rrm_core::physics::ANGULAR_DAMPING)?;
-        d.set_item("width", c.width)?;
-        d.set_item("height", c.height)?;
-        Ok(d)
+        convert::world_config(py, self.inner.config())
     }
 
     fn __repr__(&self) -> String {

@@ -1,13 +1,14 @@
+use crate::convert;
 use crate::errors::{floats, to_py, vec3};
 use crate::scene::PyScene;
-use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use numpy::{PyArray2, PyArray3};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::render::DebugOptions;
-use rrm_core::render::NEVER;
+use rrm_core::scene::registry::DEFAULT_SIZE;
 use rrm_core::scene::{Camera, ObjectUpdate};
-use rrm_core::schedule::{Display, Mode, Upsample};
+use rrm_core::schedule::{Display, Mode, Preset, Upsample};
 use rrm_core::{RefreshOrder, Renderer};
 use std::sync::{Mutex, PoisonError};
 
@@ -16,14 +17,7 @@ use std::sync::{Mutex, PoisonError};
 pub fn adapters(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
     py.detach(rrm_core::gpu::adapters)
         .into_iter()
-        .map(|a| {
-            let d = PyDict::new(py);
-            d.set_item("name", a.name)?;
-            d.set_item("backend", a.backend)?;
-            d.set_item("device_type", a.device_type)?;
-            d.set_item("driver", a.driver)?;
-            Ok(d)
-        })
+        .map(|a| convert::adapter(py, a))
         .collect()
 }
 
@@ -77,14 +71,8 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
     Ok(o)
 }
 
-/// An (H, W, 4) uint8 array of RGBA8 rows.
-fn image<'py>(
-    py: Python<'py>,
-    (w, h): (u32, u32),
-    v: Vec<u8>,
-) -> PyResult<Bound<'py, PyArray3<u8>>> {
-    PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
-}
+// The constructor's literal default size (a literal, so help() shows it) is the registry's.
+const _: () = assert!(DEFAULT_SIZE.0 == 1920 && DEFAULT_SIZE.1 == 1080);
 
 /// The renderer: a scene, an image size and an adapter. Frames are stepped with `step()`.
 /// Calls from several Python threads take turns on one lock, taken with the GIL released.
@@ -96,7 +84,7 @@ pub struct PyRenderer {
 impl PyRenderer {
     /// Runs `f` on the renderer with the GIL released, so other Python threads run meanwhile
     /// (and one waiting for the lock never holds the GIL that the holder needs to return).
-    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Renderer) -> T + Send) -> T {
+    pub fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Renderer) -> T + Send) -> T {
         py.detach(|| f(&mut self.inner.lock().unwrap_or_else(PoisonError::into_inner)))
     }
 }
@@ -133,11 +121,13 @@ impl PyRenderer {
     }
 
     /// Changes any subset of the schedule between frames; nothing on the GPU is rebuilt.
+    /// `preset` ("rrm", "reproject", "adaptive", "full", "degraded") puts the current
+    /// configuration in that mode first; the other keywords then change what they name.
     // One argument per Python keyword: the signature is the Python API.
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
                         screen_size_m = None, viewing_distance_m = None, mode = None,
-                        upsample = None, reproject = None, adaptive = None))]
+                        upsample = None, reproject = None, adaptive = None, preset = None))]
     fn configure(
         &self,
         py: Python<'_>,
@@ -151,8 +141,12 @@ impl PyRenderer {
         upsample: Option<&str>,
         reproject: Option<bool>,
         adaptive: Option<bool>,
+        preset: Option<&str>,
     ) -> PyResult<()> {
         let mut c = self.with(py, |r| r.schedule().config.clone());
+        if let Some(p) = preset {
+            c = Preset::parse(p).map_err(to_py)?.apply(c);
+        }
         if let Some(g) = group {
             c.group = pair("group", &g)?;
         }
@@ -203,28 +197,7 @@ impl PyRenderer {
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.with(py, |r| r.schedule().clone());
-        let c = &s.config;
-        let d = PyDict::new(py);
-        d.set_item("group", c.group)?;
-        d.set_item("block", c.block)?;
-        d.set_item("n", s.n())?;
-        d.set_item("order", c.order.name())?;
-        d.set_item("fovea_deg", c.fovea_deg)?;
-        d.set_item("fovea_radius_px", s.fovea_radius_px)?;
-        d.set_item("fovea_blocks", s.fovea_blocks)?;
-        d.set_item("screen_size_m", (c.display.width_m, c.display.height_m))?;
-        d.set_item("viewing_distance_m", c.display.distance_m)?;
-        d.set_item("mode", c.mode.name())?;
-        d.set_item("upsample", c.upsample.name())?;
-        d.set_item("reproject", c.reproject)?;
-        d.set_item("adaptive", c.adaptive)?;
-        // The most frames between two traces of any pixel outside the fovea.
-        let period = match c.adaptive {
-            true => rrm_core::schedule::adaptive::max_period(s.n()),
-            false => s.n(),
-        };
-        d.set_item("max_period", period)?;
-        Ok(d)
+        convert::schedule(py, &s)
     }
 
     /// Gaze in image pixels, top-left origin; off-screen positions are allowed.
@@ -244,6 +217,13 @@ impl PyRenderer {
     fn attach_gaze(&self, py: Python<'_>, source: Option<Bound<'_, PyAny>>) -> PyResult<()> {
         let feed = source.map(|s| crate::gaze::feed_of(&s)).transpose()?;
         self.with(py, |r| r.attach_gaze(feed)).map_err(to_py)
+    }
+
+    /// The camera the next frame is traced from, as the keywords of `set_camera`.
+    #[getter]
+    fn camera<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.with(py, |r| r.scene().camera);
+        convert::camera(py, &c)
     }
 
     #[pyo3(signature = (eye, target, up = None, fov_deg = 45.0))]
@@ -304,7 +284,7 @@ impl PyRenderer {
                 Ok::<_, rrm_core::Error>((r.size(), r.step(readback)?))
             })
             .map_err(to_py)?;
-        out.map(|v| image(py, size, v)).transpose()
+        out.map(|v| convert::image(py, size, v)).transpose()
     }
 
     /// A full refresh of the current state, (H, W, 4) uint8; the RRM state is untouched.
@@ -314,70 +294,23 @@ impl PyRenderer {
                 Ok::<_, rrm_core::Error>((r.size(), r.render_full()?))
             })
             .map_err(to_py)?;
-        image(py, size, v)
+        convert::image(py, size, v)
     }
 
     /// (H, W) int64: the frame index at which each pixel was last traced, -1 for never.
     fn last_refresh<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
-        let ((w, h), v) = self
+        let (size, v) = self
             .with(py, |r| {
                 Ok::<_, rrm_core::Error>((r.size(), r.last_refresh()?))
             })
             .map_err(to_py)?;
-        let v: Vec<i64> = v
-            .into_iter()
-            .map(|f| if f == NEVER { -1 } else { i64::from(f) })
-            .collect();
-        PyArray1::from_vec(py, v).reshape([h as usize, w as usize])
+        convert::last_refresh(py, size, v)
     }
 
     /// Statistics of the last frame: adapter, frame, rays per pass, GPU ms per pass, CPU ms.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (s, adapter, capacity, bvh, f, (ray_queries, scatter)) = self
-            .with(py, |r| {
-                Ok::<_, rrm_core::Error>((
-                    r.stats()?,
-                    r.adapter().name.clone(),
-                    r.queue_capacity(),
-                    r.bvh_info().cloned(),
-                    r.features(),
-                    (r.ray_queries(), r.scatter()),
-                ))
-            })
-            .map_err(to_py)?;
-        let d = PyDict::new(py);
-        d.set_item("adapter", adapter)?;
-        d.set_item("kind", s.kind)?;
-        d.set_item("frame", s.frame)?;
-        let mut rays = vec![s.primary_rays];
-        rays.extend(&s.secondary_rays);
-        d.set_item("rays", rays)?;
-        d.set_item("dropped_rays", s.dropped_rays)?;
-        d.set_item("holes", s.holes)?;
-        d.set_item("filled", s.filled)?;
-        let ms = PyDict::new(py);
-        for (name, v) in &s.gpu_ms {
-            ms.set_item(name, v)?;
-        }
-        d.set_item("gpu_ms", ms)?;
-        d.set_item("cpu_ms", s.cpu_ms)?;
-        d.set_item("frame_ms", s.frame_ms)?;
-        d.set_item("gaze", s.gaze)?;
-        d.set_item("fovea", s.fovea)?;
-        d.set_item("queue_capacity", capacity)?;
-        d.set_item("ray_queries", ray_queries)?;
-        d.set_item("scatter", scatter.name())?;
-        if let Some(b) = bvh {
-            let bd = crate::mesh::bvh_dict(py, &b.stats, &b.cache, b.ms)?;
-            bd.set_item("gpu_bytes", b.gpu_bytes)?;
-            bd.set_item("bindings", b.bindings)?;
-            if let Some(m) = f.mesh {
-                bd.set_item("traversal", m.traversal.name())?;
-                bd.set_item("bounds", m.bounds.name())?;
-            }
-            d.set_item("bvh", bd)?;
-        }
-        Ok(d)
+        let s = self.with(py, convert::Stats::of).map_err(to_py)?;
+        s.to_dict(py)
     }
 
     #[getter]

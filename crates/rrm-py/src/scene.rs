@@ -1,8 +1,31 @@
+use crate::convert;
+use crate::errors::to_py;
 use crate::mesh::PyMesh;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
-use rrm_core::scene::{self, Scene};
+use pyo3::types::{PyBytes, PyDict};
+use rrm_core::scene::{self, registry, Scene};
+
+fn depth_arg(depth: Option<i64>) -> PyResult<Option<u32>> {
+    depth
+        .map(|d| {
+            u32::try_from(d).map_err(|_| {
+                PyValueError::new_err(format!(
+                    "depth must be in 0..={}, got {d}",
+                    scene::MAX_DEPTH
+                ))
+            })
+        })
+        .transpose()
+}
+
+// The constructors' literal defaults (literals, so help() shows them) are the registry's.
+const _: () = assert!(
+    registry::WHITTED.depth == 3
+        && registry::BUNNY_MIRROR.depth == 2
+        && registry::RAIN_BODIES == 50
+        && registry::RAIN_SEED == 0
+);
 
 /// A scene description; build one with `rrm.scenes`.
 #[pyclass(name = "Scene", module = "rrm._core", frozen, from_py_object)]
@@ -26,6 +49,28 @@ impl PyScene {
         Ok(PyScene {
             inner: scene::whitted(depth as u32),
         })
+    }
+
+    /// The built-in scene `name` (`rrm.scenes.registry()`) at `depth` (None: its own), around
+    /// `mesh` where it has one (None: its own, the bunny read from the models folder by the
+    /// OBJ reader, or the procedural mesh). A mesh scene at depth 0 stands on the floor,
+    /// above 0 beside a mirror sphere.
+    #[staticmethod]
+    #[pyo3(signature = (name, depth = None, mesh = None))]
+    fn builtin(
+        py: Python<'_>,
+        name: &str,
+        depth: Option<i64>,
+        mesh: Option<PyRef<'_, PyMesh>>,
+    ) -> PyResult<Self> {
+        let b = registry::find(name).map_err(to_py)?;
+        let depth = depth_arg(depth)?;
+        let m = mesh.as_ref().map(|m| m.mesh().clone());
+        let mut s = py.detach(|| b.build(depth, m.as_deref())).map_err(to_py)?;
+        if let Some(m) = &mesh {
+            s.bvh = m.params();
+        }
+        Ok(PyScene { inner: s })
     }
 
     /// The paper's Fig. 11c: `mesh` (scaled to stand 1 unit tall) on a checkered floor, depth 0.
@@ -108,11 +153,13 @@ impl PyScene {
     /// The spheres as (name, centre, radius).
     #[getter]
     fn spheres(&self) -> Vec<(String, [f32; 3], f32)> {
-        self.inner
-            .spheres
-            .iter()
-            .map(|s| (s.name.clone(), s.center.to_array(), s.radius))
-            .collect()
+        convert::spheres(&self.inner)
+    }
+
+    /// The scene's camera, as the keywords of `Renderer.set_camera`.
+    #[getter]
+    fn camera<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::camera(py, &self.inner.camera)
     }
 
     #[getter]

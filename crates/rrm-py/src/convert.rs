@@ -1,0 +1,422 @@
+//! Every dict, tuple and array the Python API returns, built from the core's own types, so the
+//! topic modules hold only argument parsing and calls.
+
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rrm_core::bvh::cache::CacheOutcome;
+use rrm_core::bvh::{BuildStats, MeshFeatures, NO_PRIM};
+use rrm_core::gaze::hid::TrackingData;
+use rrm_core::gaze::{FilterConfig, StatsSnapshot, Trace};
+use rrm_core::gpu::AdapterSummary;
+use rrm_core::physics::{self, BodyState, Depth, StepTiming};
+use rrm_core::query::{Built, Hits};
+use rrm_core::render::{BvhInfo, NEVER};
+use rrm_core::scene::registry::Builtin;
+use rrm_core::scene::{Camera, Scene};
+use rrm_core::{FrameStats, Renderer, Schedule, ScheduleConfig};
+
+type Dict<'py> = PyResult<Bound<'py, PyDict>>;
+
+// ---- renderer ---------------------------------------------------------------------------------
+
+pub fn adapter<'py>(py: Python<'py>, a: AdapterSummary) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("name", a.name)?;
+    d.set_item("backend", a.backend)?;
+    d.set_item("device_type", a.device_type)?;
+    d.set_item("driver", a.driver)?;
+    Ok(d)
+}
+
+/// An f32 as the shortest decimal that reads back as it (1.6, not 1.600000023841858): a value
+/// the user or a scene wrote reads back as written.
+fn decimal(v: f32) -> f64 {
+    v.to_string().parse().unwrap_or(f64::from(v))
+}
+
+fn decimals(v: glam::Vec3) -> (f64, f64, f64) {
+    (decimal(v.x), decimal(v.y), decimal(v.z))
+}
+
+/// The keywords of `Renderer.set_camera`: `r.set_camera(**camera)` sets it back.
+pub fn camera<'py>(py: Python<'py>, c: &Camera) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("eye", decimals(c.eye))?;
+    d.set_item("target", decimals(c.target))?;
+    d.set_item("up", decimals(c.up))?;
+    d.set_item("fov_deg", decimal(c.fov_deg))?;
+    Ok(d)
+}
+
+/// A configuration as `configure()` takes it: the keywords it has in common.
+fn config_into(d: &Bound<'_, PyDict>, c: &ScheduleConfig) -> PyResult<()> {
+    d.set_item("group", c.group)?;
+    d.set_item("block", c.block)?;
+    d.set_item("n", c.n())?;
+    d.set_item("order", c.order.name())?;
+    d.set_item("fovea_deg", c.fovea_deg)?;
+    Ok(())
+}
+
+fn motion_into(d: &Bound<'_, PyDict>, c: &ScheduleConfig) -> PyResult<()> {
+    d.set_item("screen_size_m", (c.display.width_m, c.display.height_m))?;
+    d.set_item("viewing_distance_m", c.display.distance_m)?;
+    d.set_item("mode", c.mode.name())?;
+    d.set_item("upsample", c.upsample.name())?;
+    d.set_item("reproject", c.reproject)?;
+    d.set_item("adaptive", c.adaptive)?;
+    d.set_item("max_period", c.max_period())?;
+    Ok(())
+}
+
+/// `Renderer.config`: the configuration and what the schedule derived from it.
+pub fn schedule<'py>(py: Python<'py>, s: &Schedule) -> Dict<'py> {
+    let d = PyDict::new(py);
+    config_into(&d, &s.config)?;
+    d.set_item("fovea_radius_px", s.fovea_radius_px)?;
+    d.set_item("fovea_blocks", s.fovea_blocks)?;
+    motion_into(&d, &s.config)?;
+    Ok(d)
+}
+
+/// A configuration alone (`rrm._core.SCHEDULE_DEFAULTS`), with `Renderer.config`'s keys less
+/// the ones a schedule derives for an image size.
+pub fn schedule_config<'py>(py: Python<'py>, c: &ScheduleConfig) -> Dict<'py> {
+    let d = PyDict::new(py);
+    config_into(&d, c)?;
+    motion_into(&d, c)?;
+    Ok(d)
+}
+
+/// What `Renderer.stats()` reports, gathered with the GIL released.
+pub struct Stats {
+    frame: FrameStats,
+    adapter: String,
+    queue_capacity: u32,
+    bvh: Option<BvhInfo>,
+    mesh: Option<MeshFeatures>,
+    ray_queries: bool,
+    scatter: &'static str,
+}
+
+impl Stats {
+    pub fn of(r: &mut Renderer) -> rrm_core::Result<Stats> {
+        Ok(Stats {
+            frame: r.stats()?,
+            adapter: r.adapter().name.clone(),
+            queue_capacity: r.queue_capacity(),
+            bvh: r.bvh_info().cloned(),
+            mesh: r.features().mesh,
+            ray_queries: r.ray_queries(),
+            scatter: r.scatter().name(),
+        })
+    }
+
+    pub fn to_dict<'py>(&self, py: Python<'py>) -> Dict<'py> {
+        let s = &self.frame;
+        let d = PyDict::new(py);
+        d.set_item("adapter", &self.adapter)?;
+        d.set_item("kind", s.kind)?;
+        d.set_item("frame", s.frame)?;
+        let mut rays = vec![s.primary_rays];
+        rays.extend(&s.secondary_rays);
+        d.set_item("rays", rays)?;
+        d.set_item("dropped_rays", s.dropped_rays)?;
+        d.set_item("holes", s.holes)?;
+        d.set_item("filled", s.filled)?;
+        let ms = PyDict::new(py);
+        for (name, v) in &s.gpu_ms {
+            ms.set_item(name, v)?;
+        }
+        d.set_item("gpu_ms", ms)?;
+        d.set_item("cpu_ms", s.cpu_ms)?;
+        d.set_item("frame_ms", s.frame_ms)?;
+        d.set_item("gaze", s.gaze)?;
+        d.set_item("fovea", s.fovea)?;
+        d.set_item("queue_capacity", self.queue_capacity)?;
+        d.set_item("ray_queries", self.ray_queries)?;
+        d.set_item("scatter", self.scatter)?;
+        if let Some(b) = &self.bvh {
+            let bd = bvh(py, &b.stats, &b.cache, b.ms)?;
+            bd.set_item("gpu_bytes", b.gpu_bytes)?;
+            bd.set_item("bindings", b.bindings)?;
+            if let Some(m) = self.mesh {
+                bd.set_item("traversal", m.traversal.name())?;
+                bd.set_item("bounds", m.bounds.name())?;
+            }
+            d.set_item("bvh", bd)?;
+        }
+        Ok(d)
+    }
+}
+
+/// An (H, W, 4) uint8 array of RGBA8 rows.
+pub fn image<'py>(
+    py: Python<'py>,
+    (w, h): (u32, u32),
+    v: Vec<u8>,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    PyArray1::from_vec(py, v).reshape([h as usize, w as usize, 4])
+}
+
+/// (H, W) int64 frame indices, -1 for never.
+pub fn last_refresh<'py>(
+    py: Python<'py>,
+    (w, h): (u32, u32),
+    v: Vec<u32>,
+) -> PyResult<Bound<'py, PyArray2<i64>>> {
+    let v: Vec<i64> = v
+        .into_iter()
+        .map(|f| if f == NEVER { -1 } else { i64::from(f) })
+        .collect();
+    PyArray1::from_vec(py, v).reshape([h as usize, w as usize])
+}
+
+/// An (H, W) float32 map of rows.
+pub fn map<'py>(
+    py: Python<'py>,
+    (w, h): (u32, u32),
+    v: Vec<f32>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    PyArray1::from_vec(py, v).reshape([h as usize, w as usize])
+}
+
+// ---- scenes -----------------------------------------------------------------------------------
+
+/// The spheres as (name, centre, radius).
+pub fn spheres(s: &Scene) -> Vec<(String, [f32; 3], f32)> {
+    s.spheres
+        .iter()
+        .map(|s| (s.name.clone(), s.center.to_array(), s.radius))
+        .collect()
+}
+
+/// One built-in scene of the registry: name, about, depth, bench_depths, mesh ("bunny",
+/// "lumpy" or None), rain, camera (at its own depth).
+pub fn builtin<'py>(py: Python<'py>, b: &Builtin) -> Dict<'py> {
+    use rrm_core::scene::registry::MeshSource;
+    let d = PyDict::new(py);
+    d.set_item("name", b.name)?;
+    d.set_item("about", b.about)?;
+    d.set_item("depth", b.depth)?;
+    d.set_item("bench_depths", b.bench_depths.to_vec())?;
+    d.set_item(
+        "mesh",
+        b.mesh.map(|m| match m {
+            MeshSource::Bunny => "bunny",
+            MeshSource::Lumpy => "lumpy",
+        }),
+    )?;
+    d.set_item("rain", b.rain)?;
+    let cam = b.camera(None).map_err(crate::errors::to_py)?;
+    d.set_item("camera", camera(py, &cam)?)?;
+    Ok(d)
+}
+
+// ---- meshes -----------------------------------------------------------------------------------
+
+/// A BVH's build statistics and how it was obtained, as `build_stats()` and
+/// `Renderer.stats()["bvh"]` report them.
+pub fn bvh<'py>(py: Python<'py>, s: &BuildStats, cache: &CacheOutcome, load_ms: f64) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("build_ms", s.build_ms)?;
+    d.set_item("sah_cost", s.sah_cost)?;
+    d.set_item("nodes", s.nodes)?;
+    d.set_item("leaves", s.leaves)?;
+    d.set_item("max_depth", s.max_depth)?;
+    d.set_item("triangles", s.triangles)?;
+    d.set_item("cache", cache.describe())?;
+    d.set_item("load_ms", load_ms)?;
+    Ok(d)
+}
+
+/// `Mesh.build_stats()`: `bvh` and the parameters and size of the tree.
+pub fn build_stats<'py>(py: Python<'py>, built: &Built) -> Dict<'py> {
+    let d = bvh(py, &built.bvh.stats, &built.cache, built.ms)?;
+    d.set_item("leaf_size", built.bvh.params.leaf_size)?;
+    d.set_item("bounds", built.bvh.params.bounds.name())?;
+    d.set_item("bins", built.bvh.params.bins)?;
+    d.set_item("bytes", built.bvh.gpu_bytes())?;
+    Ok(d)
+}
+
+/// `rrm.trace`: arrays t (inf: miss), prim (-1: miss), u, v.
+pub fn hits<'py>(py: Python<'py>, h: Hits) -> Dict<'py> {
+    let d = PyDict::new(py);
+    let prim: Vec<i64> = h
+        .prim
+        .iter()
+        .map(|&p| if p == NO_PRIM { -1 } else { i64::from(p) })
+        .collect();
+    d.set_item("t", PyArray1::from_vec(py, h.t))?;
+    d.set_item("prim", PyArray1::from_vec(py, prim))?;
+    d.set_item("u", PyArray1::from_vec(py, h.u))?;
+    d.set_item("v", PyArray1::from_vec(py, h.v))?;
+    Ok(d)
+}
+
+/// Rows of points as an (n, 3) float32 array.
+pub fn rows<'py>(
+    py: Python<'py>,
+    v: impl Iterator<Item = glam::Vec3>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let r: Vec<Vec<f32>> = v.map(|p| p.to_array().to_vec()).collect();
+    PyArray2::from_vec2(py, &r).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Rows of equal length as a 2-D array.
+pub fn table<'py, T: numpy::Element + Copy, const N: usize>(
+    py: Python<'py>,
+    v: &[[T; N]],
+) -> PyResult<Bound<'py, PyArray2<T>>> {
+    let r: Vec<Vec<T>> = v.iter().map(|row| row.to_vec()).collect();
+    PyArray2::from_vec2(py, &r).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// (min corner, max corner).
+pub fn bounds((lo, hi): (glam::Vec3, glam::Vec3)) -> ([f32; 3], [f32; 3]) {
+    (lo.to_array(), hi.to_array())
+}
+
+// ---- gaze -------------------------------------------------------------------------------------
+
+/// A trace: arrays t_us, x, y, valid.
+pub fn trace<'py>(py: Python<'py>, t: Trace) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("t_us", PyArray1::from_vec(py, t.t_us))?;
+    d.set_item("x", PyArray1::from_vec(py, t.x))?;
+    d.set_item("y", PyArray1::from_vec(py, t.y))?;
+    d.set_item("valid", PyArray1::from_vec(py, t.valid))?;
+    Ok(d)
+}
+
+/// A synthetic trace: `trace`'s arrays and `saccade` (whether each sample is in one).
+pub fn synthetic_trace<'py>(py: Python<'py>, t: Trace, saccade: Vec<bool>) -> Dict<'py> {
+    let d = trace(py, t)?;
+    d.set_item("saccade", PyArray1::from_vec(py, saccade))?;
+    Ok(d)
+}
+
+/// Two float64 columns, as a pair of arrays.
+pub fn columns(
+    py: Python<'_>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+) -> (Bound<'_, PyArray1<f64>>, Bound<'_, PyArray1<f64>>) {
+    (PyArray1::from_vec(py, a), PyArray1::from_vec(py, b))
+}
+
+/// `Source.stats()`: the feed's counts, whether it is stale, then the source's own counters.
+pub fn feed_stats<'py>(
+    py: Python<'py>,
+    s: &StatsSnapshot,
+    stale: bool,
+    counters: Vec<(&'static str, u64)>,
+) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("received", s.received)?;
+    d.set_item("accepted", s.accepted)?;
+    d.set_item("ignored", s.ignored)?;
+    d.set_item("invalid", s.invalid)?;
+    d.set_item("lost", s.lost)?;
+    d.set_item("saccades", s.saccades)?;
+    let dr = PyDict::new(py);
+    for (k, v) in &s.dropped {
+        dr.set_item(k, v)?;
+    }
+    d.set_item("dropped", dr)?;
+    d.set_item("dropped_total", s.dropped_total())?;
+    d.set_item("last_seq", s.last_seq)?;
+    d.set_item("last_drop", &s.last_drop)?;
+    d.set_item("stale", stale)?;
+    for (k, v) in counters {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+pub fn filter<'py>(py: Python<'py>, f: &FilterConfig) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("enabled", f.enabled)?;
+    d.set_item("min_cutoff", f.min_cutoff)?;
+    d.set_item("beta", f.beta)?;
+    d.set_item("d_cutoff", f.d_cutoff)?;
+    d.set_item("saccade_deg_s", f.saccade_deg_s)?;
+    d.set_item("velocity_cutoff_hz", f.velocity_cutoff_hz)?;
+    d.set_item("saccade_passthrough", f.saccade_passthrough)?;
+    d.set_item("reset_gap_ms", f.reset_gap_ms)?;
+    Ok(d)
+}
+
+pub fn hid_report<'py>(py: Python<'py>, t: &TrackingData) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("report_id", t.report_id)?;
+    d.set_item("timestamp", t.timestamp)?;
+    d.set_item("timestamp_us", t.timestamp_us)?;
+    d.set_item("gaze_x", t.gaze_x)?;
+    d.set_item("gaze_y", t.gaze_y)?;
+    d.set_item("valid", t.valid)?;
+    Ok(d)
+}
+
+// ---- physics ----------------------------------------------------------------------------------
+
+/// `World.states()`: a dict of arrays, one row per body.
+pub fn body_states<'py>(py: Python<'py>, s: &[BodyState]) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("center", rows(py, s.iter().map(|b| b.center))?)?;
+    d.set_item("velocity", rows(py, s.iter().map(|b| b.velocity))?)?;
+    let col = |f: fn(&BodyState) -> f32| PyArray1::from_vec(py, s.iter().map(f).collect());
+    d.set_item("eccentricity_deg", col(|b| b.eccentricity_deg))?;
+    d.set_item("limit_deg", col(|b| b.limit_deg))?;
+    d.set_item("surface_m", col(|b| b.surface_m))?;
+    d.set_item("surface_deg", col(|b| b.surface_deg))?;
+    d.set_item("energy", col(|b| b.energy))?;
+    let depth: Vec<i64> = s.iter().map(|b| b.depth.map_or(-1, i64::from)).collect();
+    d.set_item("depth", PyArray1::from_vec(py, depth))?;
+    let flag = |f: fn(&BodyState) -> bool| PyArray1::from_vec(py, s.iter().map(f).collect());
+    d.set_item("sleeping", flag(|b| b.sleeping))?;
+    d.set_item("on_mesh", flag(|b| b.on_mesh))?;
+    d.set_item(
+        "switches",
+        PyArray1::from_vec(py, s.iter().map(|b| b.switches).collect()),
+    )?;
+    Ok(d)
+}
+
+pub fn step_timing<'py>(py: Python<'py>, t: &StepTiming) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("step_ms", t.step_ms)?;
+    d.set_item("choose_ms", t.choose_ms)?;
+    d.set_item("collision_ms", t.collision_ms)?;
+    d.set_item("coarse_bodies", t.coarse_bodies)?;
+    Ok(d)
+}
+
+pub fn world_config<'py>(py: Python<'py>, c: &physics::Config) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item(
+        "mode",
+        if c.mode == physics::Mode::Exact {
+            "exact"
+        } else {
+            "perceptual"
+        },
+    )?;
+    match c.depth {
+        Depth::Auto => d.set_item("depth", "auto")?,
+        Depth::Fixed(k) => d.set_item("depth", k)?,
+    }
+    d.set_item("fovea_deg", c.fovea_deg)?;
+    d.set_item("margin_deg", c.margin_deg)?;
+    d.set_item("hysteresis_deg", c.hysteresis_deg)?;
+    d.set_item("dt", c.dt)?;
+    d.set_item("skin_m", c.skin_m)?;
+    d.set_item("soft_ccd_m", c.soft_ccd_m)?;
+    d.set_item("angular_damping", physics::ANGULAR_DAMPING)?;
+    d.set_item("width", c.width)?;
+    d.set_item("height", c.height)?;
+    Ok(d)
+}
