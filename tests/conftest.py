@@ -39,10 +39,16 @@ def shared_file(rel: str) -> Path:
 TEST_SEED = 20261216
 
 
+def seeded_rng(seed: int = TEST_SEED) -> np.random.Generator:
+    """The tests' one random generator: every test that draws random numbers takes it, from the
+    `rng` fixture or, with its own seed (said why where it is), from here."""
+    return np.random.default_rng(seed)
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A fresh generator per test, so a test's data does not depend on which tests ran first."""
-    return np.random.default_rng(TEST_SEED)
+    return seeded_rng()
 
 
 @pytest.fixture(scope="session")
@@ -85,15 +91,13 @@ def make(
     debug: dict[str, int] | None = None,
     **cfg,
 ) -> rrm.Renderer:
-    """A small renderer of a bench scene: "whitted", "bunny" (a mesh, depth 0) or
-    "bunny-mirror" (a mesh seen in a mirror sphere, so secondary rays hit triangles), and
-    "lumpy" / "lumpy-mirror", the same with a procedural mesh. `debug` goes to the
-    constructor, the rest to configure()."""
-    from rrm.bench import make_scene
-
+    """A small renderer of a built-in scene (`rrm.scenes.build`): "whitted", "bunny" (a mesh,
+    at depth 0 on the floor) or "bunny-mirror" (a mesh seen in a mirror sphere, so secondary
+    rays hit triangles), and "lumpy" / "lumpy-mirror", the same with a procedural mesh. `debug`
+    goes to the constructor, the rest to configure()."""
     if scene in SHARED_SCENES:
         shared_file(SHARED_SCENES[scene])
-    r = rrm.Renderer(make_scene(scene, depth), w, h, device="auto", debug=debug)
+    r = rrm.Renderer(rrm.scenes.build(scene, depth), w, h, device="auto", debug=debug)
     if cfg:
         r.configure(**cfg)
     return r

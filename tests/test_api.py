@@ -110,7 +110,8 @@ def test_bad_input_raises_and_changes_nothing(call, exc, match):
 
 def test_numpy_inputs_are_accepted():
     r = make(0)
-    r.set_camera(eye=np.array([0, 1.6, 5.5], np.float32), target=np.array([0, 0.9, 0.0]))
+    cam = r.camera
+    r.set_camera(eye=np.array(cam["eye"], np.float32), target=np.array(cam["target"]))
     r.set_object("glass", center=np.array([0.5, 0.8, 1.0]))
     r.set_gaze(np.float32(10.0), np.float64(20.0))
     assert r.step().shape == (H, W, 4)

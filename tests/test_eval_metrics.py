@@ -90,8 +90,27 @@ def test_eccentricity_from_the_display_geometry():
     def deg(dx, dy):  # a pixel centre (dx, dy) pixels from the centre
         return math.degrees(math.atan(math.hypot(dx * px, dy * py) / 0.6))
 
-    assert ecc[539, 959] == pytest.approx(deg(0.5, 0.5), rel=1e-9)
-    assert ecc[540, 1359] == pytest.approx(deg(399.5, 0.5), rel=1e-9)
+    # The core computes in f32: a pixel's place on the screen is rounded to about 2^-25 of its
+    # width (1e-6 degree here), and the angle from it to a relative 1e-6 or so.
+    tol = {"abs": 1e-5, "rel": 1e-5}
+    assert ecc.shape == (1080, 1920) and ecc.dtype == np.float32
+    assert ecc[539, 959] == pytest.approx(deg(0.5, 0.5), **tol)
+    assert ecc[540, 1359] == pytest.approx(deg(399.5, 0.5), **tol)
+    # Off the axis too: the angle between the two view rays, not a distance on the screen.
+    off = d.eccentricity_deg((100.0, 80.0))
+    a = np.array([(1359.5 - 960) * px, (540.5 - 540) * py, 0.6])
+    b = np.array([(100.0 - 960) * px, (80.0 - 540) * py, 0.6])
+    want = math.degrees(math.acos(a @ b / np.linalg.norm(a) / np.linalg.norm(b)))
+    assert off[540, 1359] == pytest.approx(want, **tol)
+
+
+def test_eccentricity_rejects_bad_displays_and_gazes():
+    with pytest.raises(ValueError, match="viewing distance"):
+        m.Display(64, 48, (0.5, 0.3), 0.0).eccentricity_deg((1.0, 1.0))
+    with pytest.raises(ValueError, match="gaze"):
+        m.Display(64, 48).eccentricity_deg((math.nan, 1.0))
+    with pytest.raises(ValueError, match="width"):
+        m.Display(0, 48).eccentricity_deg((1.0, 1.0))
 
 
 def test_bad_inputs_raise(rng):

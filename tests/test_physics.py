@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import rrm
 import trimesh
-from conftest import BUNNY_5K, shared_file
+from conftest import BUNNY_5K, seeded_rng, shared_file
 
 RADIUS = 0.04  # rrm's bunny-rain ball radius (m)
 AWAY = (-5000.0, -5000.0)  # a gaze far off the image: every body is peripheral
@@ -44,7 +44,7 @@ def drop_targets(scene: rrm.Scene, per_kind: int = 10) -> np.ndarray:
     out: list[np.ndarray] = []
     # Its own seed, not the rng fixture's: the penetration bounds of the tests were measured on
     # the drops this choice makes.
-    rng = np.random.default_rng(0)
+    rng = seeded_rng(0)
     for pts in kinds:
         # Only points open to the sky: a ball dropped over one under an overhang would start
         # inside the mesh.
@@ -304,6 +304,20 @@ def test_bodies_are_rendered_where_the_world_puts_them():
     assert (first != moved).any(axis=-1).mean() > 0.01, "the balls fell in the image"
     r.set_object("ball49", center=(50.0, 50.0, 50.0))
     assert (r.render_full() != moved).any(), "the 50th sphere is drawn"
+
+
+def test_sync_with_a_renderer_of_another_scene_moves_nothing():
+    scene = rrm.Scene.mesh_rain(bumpy_mesh(), 3, 1)
+    w = rrm.physics.World(scene, width=160, height=96)
+    for _ in range(10):
+        w.step((80.0, 48.0))
+    other = rrm.Renderer(rrm.Scene.mesh_rain(bumpy_mesh(), 2, 1), 32, 32)
+    before = other.render_full()
+    with pytest.raises(ValueError, match="no object 'ball2'"):
+        rrm.physics.sync(w, other)
+    assert np.array_equal(other.render_full(), before)
+    with pytest.raises(TypeError):
+        rrm.physics.sync(w, "a renderer")
 
 
 def test_bench_physics_writes_every_key(tmp_path):

@@ -5,11 +5,12 @@ import math
 
 import numpy as np
 import pytest
+import rrm
 from conftest import H, W, make
 from rrm.eval.sequences import whitted_sequence
 
-EYE = (0.0, 1.6, 5.5)  # the Whitted scene's own view
-TARGET = (0.0, 0.9, 0.0)
+# The Whitted scene's own view.
+EYE, TARGET = rrm.scenes.whitted().camera["eye"], rrm.scenes.whitted().camera["target"]
 # A sideways step of the camera, eye and target together (a pure translation): about 10 pixels
 # at the spheres, more on the near floor, at 160 x 96 (plain RRM then matches only 82%).
 STEP = 0.4

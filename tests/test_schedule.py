@@ -1,10 +1,9 @@
 """The RRM schedule, checked from what the GPU wrote (last_refresh), never from the schedule's
 own arithmetic."""
 
-import math
-
 import numpy as np
 import pytest
+import rrm
 from conftest import H, W, block_map, fovea_blocks, make
 
 ORDERS = ["horizontal", "serpentine", "scattered"]
@@ -99,9 +98,10 @@ def test_each_frame_refreshes_fovea_plus_one_block_per_group(order, group, scene
 def test_moving_camera_refreshes_every_pixel_every_n_frames(order, scene, obj, center):
     r = make(3, group=(3, 4), order=order, scene=scene)
     n = r.config["n"]
+    # The Whitted scene's view swung round, whatever the scene (as this test always has).
+    start = rrm.scenes.whitted().camera
     for f in range(3 * n):
-        a = 0.05 * f
-        r.set_camera(eye=(5.5 * math.sin(a), 1.6, 5.5 * math.cos(a)), target=(0, 0.9, 0))
+        r.set_camera(eye=rrm.scenes.orbit(start, 0.05 * f)["eye"], target=start["target"])
         r.set_object(obj, center=(center[0] + 0.02 * f, center[1], center[2]))
         r.set_gaze((37 * f) % W, (23 * f) % H)
         r.step(readback=False)

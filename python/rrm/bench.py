@@ -5,34 +5,26 @@ a grid covering the screen, full refresh and RRM (or the spatial-degradation bas
 from __future__ import annotations
 
 import sys
-import time
 from dataclasses import dataclass
 
-import numpy as np
-
 from . import scenes
-from ._core import Renderer, Scene
+from ._core import DEFAULT_SIZE, PRESETS, SCHEDULE_DEFAULTS, Renderer, Scene
+from .speed import FULL_FRAMES, Speed, gaze_grid, measure_speed, rays_traced
 
 # The paper's speedups at N = 12, 1080p: (scene, depth) -> speedup.
 PAPER_SPEEDUP = {("whitted", 0): 3.2, ("whitted", 3): 6.3, ("bunny", 0): 2.8}
-SCENES = ("whitted", "bunny", "bunny-mirror", "lumpy", "lumpy-mirror")
+SCENES = scenes.NAMES
+# What `--mode` measures against full refresh: the core's presets but full refresh itself.
+MODES = tuple(m for m in PRESETS if m != "full")
+# The foveal positions the frame time is averaged over (the paper's method).
+GRID = (4, 3)
 
 
 def make_scene(name: str, depth: int) -> Scene:
-    """A bench scene by name: the Whitted scene at `depth`, the 5k bunny (depth 0), or the
-    bunny beside a mirror sphere at `depth` (at least 1); "lumpy" and "lumpy-mirror" are the
-    same with a procedural mesh (no model file needed)."""
-    if name == "whitted":
-        return scenes.whitted(depth)
-    if name in ("bunny", "lumpy"):
-        if depth != 0:
-            raise ValueError(f"the {name} scene has no secondary rays: use --depth 0")
-        return scenes.bunny() if name == "bunny" else scenes.lumpy()
-    if name == "bunny-mirror":
-        return scenes.bunny_mirror(depth=max(depth, 1))
-    if name == "lumpy-mirror":
-        return scenes.lumpy_mirror(depth=max(depth, 1))
-    raise ValueError(f"unknown scene '{name}'; choose from {', '.join(SCENES)}")
+    """A bench scene by name (`rrm.scenes.registry()`) at `depth`: a mesh scene at depth 0 stands
+    on the floor, above 0 beside a mirror sphere; "lumpy" and "lumpy-mirror" have a procedural
+    mesh (no model file needed)."""
+    return scenes.build(name, depth)
 
 
 @dataclass
@@ -46,6 +38,10 @@ class BenchRow:
     # The degraded baseline's upsample (GPU ms of the pass): it runs where the image is wanted
     # (a readback, the window's draw), not in the frame, so it is measured apart. None for RRM.
     upsample_ms: float | None = None
+
+    @classmethod
+    def of(cls, depth: int, s: Speed) -> BenchRow:
+        return cls(depth, s.full_ms, s.ms, s.full_rays, s.rays, s.cpu_ms, s.upsample_ms)
 
     @property
     def speedup(self) -> float:
@@ -67,30 +63,6 @@ class BenchRow:
         return self.full_ms / (self.rrm_ms + self.upsample_ms) / self.ideal
 
 
-def gaze_grid(width: int, height: int, nx: int, ny: int) -> list[tuple[float, float]]:
-    """Centres of an nx x ny grid of cells covering the screen."""
-    xs = (np.arange(nx) + 0.5) * width / nx
-    ys = (np.arange(ny) + 0.5) * height / ny
-    return [(float(x), float(y)) for y in ys for x in xs]
-
-
-def rays_traced(stats: dict) -> float:
-    """Rays a frame traced at every level: what an ideal speedup divides. (A sparse frame's
-    secondary rays per primary ray differ from a full frame's, by where its samples fall on
-    mirrors and glass, so its primary rays alone would misstate its ideal.)"""
-    return float(sum(stats["rays"]))
-
-
-def _time_frames(r: Renderer, frames: int, times: list, rays: list, cpu: list) -> None:
-    for _ in range(frames):
-        t = time.perf_counter()
-        r.step(readback=False)  # returns once the GPU has finished the frame
-        times.append(time.perf_counter() - t)
-        s = r.stats()
-        rays.append(rays_traced(s))
-        cpu.append(s["cpu_ms"])
-
-
 def bench_depth(
     depth: int,
     width: int,
@@ -101,56 +73,37 @@ def bench_depth(
     grid: tuple[int, int],
     device: str,
     block: tuple[int, int] | None = None,
-    full_frames: int = 2,
+    full_frames: int = FULL_FRAMES,
     log=None,
     scene: str = "whitted",
     mode: str = "rrm",
 ) -> tuple[BenchRow, str]:
-    """Full refresh against `mode` ("rrm", or "degraded": the same rays spread one per cell and
-    upsampled), interleaved per foveal position."""
+    """Full refresh against `mode` (a preset: "rrm", "reproject", "adaptive", or "degraded":
+    the same rays spread one per cell and upsampled), interleaved per foveal position, one whole
+    cycle of `mode` at each (`rrm.speed.measure_speed`)."""
     r = Renderer(make_scene(scene, depth), width, height, device=device)
-    r.configure(fovea_deg=fovea_deg, order=order)
     if block is not None:
         r.configure(block=block)
-    n = group[0] * group[1]
-    # Warm up both schedules: the first dispatches compile the pipelines in the driver.
-    for g, m in (((1, 1), "rrm"), (group, mode)):
-        r.configure(group=g, mode=m)
-        r.step(readback=False)
     if log:
-        what = "RRM" if mode == "rrm" else "the degraded baseline"
+        what = {"rrm": "RRM", "degraded": "the degraded baseline"}.get(mode, f"RRM ({mode})")
+        n = group[0] * group[1]
         log(
             f"  depth {depth}: full refresh and {what} (N={n}) at {grid[0]}x{grid[1]} "
             "foveal positions"
         )
-    full: tuple[list, list, list] = ([], [], [])
-    rrm: tuple[list, list, list] = ([], [], [])
-    upsample: list[float] = []
-    # Interleaved per foveal position, so drift in the machine's speed affects both alike.
-    for gx, gy in gaze_grid(width, height, *grid):
-        r.set_gaze(gx, gy)
-        r.configure(group=(1, 1), mode="rrm")
-        _time_frames(r, full_frames, *full)
-        r.configure(group=group, mode=mode)
-        _time_frames(r, n, *rrm)  # one full cycle
-        if mode == "degraded":
-            r.step()  # a frame whose image is wanted: the upsample runs, timed on its own
-            upsample.extend(v for k, v in r.stats()["gpu_ms"].items() if k == "upsample")
-    mean = [float(np.mean(x)) for x in (*full, *rrm)]
-    row = BenchRow(depth, 1e3 * mean[0], 1e3 * mean[3], mean[1], mean[4], mean[5])
-    if upsample:
-        row.upsample_ms = float(np.mean(upsample))
-    return row, r.adapter
+    config = {"preset": mode, "group": group, "order": order, "fovea_deg": fovea_deg}
+    (speed,) = measure_speed(r, [config], grid, full_frames=full_frames, upsample=True)
+    return BenchRow.of(depth, speed), r.adapter
 
 
 def run_bench(
-    width: int = 1920,
-    height: int = 1080,
-    depths: tuple[int, ...] = (0, 3),
-    group: tuple[int, int] = (3, 4),
-    order: str = "serpentine",
-    fovea_deg: float = 5.0,
-    grid: tuple[int, int] = (4, 3),
+    width: int = DEFAULT_SIZE[0],
+    height: int = DEFAULT_SIZE[1],
+    depths: tuple[int, ...] | None = None,
+    group: tuple[int, int] = SCHEDULE_DEFAULTS["group"],
+    order: str = SCHEDULE_DEFAULTS["order"],
+    fovea_deg: float = SCHEDULE_DEFAULTS["fovea_deg"],
+    grid: tuple[int, int] = GRID,
     device: str = "auto",
     block: tuple[int, int] | None = None,
     out=None,
@@ -162,6 +115,8 @@ def run_bench(
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
+    if depths is None:
+        depths = tuple(scenes.registry()[scenes.NAMES.index(scene)]["bench_depths"])
     rows, adapter = [], "?"
     for d in depths:
         row, adapter = bench_depth(
@@ -212,3 +167,17 @@ def run_bench(
             file=out,
         )
     return rows
+
+
+__all__ = [
+    "GRID",
+    "MODES",
+    "PAPER_SPEEDUP",
+    "SCENES",
+    "BenchRow",
+    "bench_depth",
+    "gaze_grid",
+    "make_scene",
+    "rays_traced",
+    "run_bench",
+]

@@ -11,28 +11,22 @@ import numpy as np
 from ._core import Renderer
 from .bench import run_bench
 from .png import write_png
-from .scenes import whitted
+from .scenes import orbit, whitted
 
 
 def outline_fovea(img: np.ndarray, r: Renderer, color=(255, 255, 255, 255)) -> np.ndarray:
-    """A copy of `img` with the foveal rectangle of the current gaze drawn in."""
+    """A copy of `img` (the last frame) with the foveal rectangle that frame traced drawn in
+    (`stats()["fovea"]`, clipped to the image; none when it was empty or off screen)."""
     out = img.copy()
-    cfg = r.config
-    bw, bh = cfg["block"]
-    rx, ry = cfg["fovea_radius_px"]
-    fw, fh = cfg["fovea_blocks"]
-    gx, gy = r.gaze
-    x0 = int(math.floor((gx - rx) / bw)) * bw
-    y0 = int(math.floor((gy - ry) / bh)) * bh
-    x1, y1 = x0 + fw * bw - 1, y0 + fh * bh - 1
-    h, w = out.shape[:2]
-    for t in range(2):  # two pixels thick
-        for y in (y0 + t, y1 - t):
-            if 0 <= y < h:
-                out[y, max(x0, 0) : min(x1 + 1, w)] = color
-        for x in (x0 + t, x1 - t):
-            if 0 <= x < w:
-                out[max(y0, 0) : min(y1 + 1, h), x] = color
+    rect = r.stats()["fovea"]
+    if rect is None:
+        return out
+    x0, y0, x1, y1 = rect  # [x0, x1) x [y0, y1)
+    # Two pixels thick, inside the rectangle.
+    ys = sorted({y for y in (y0, y0 + 1, y1 - 2, y1 - 1) if y0 <= y < y1})
+    xs = sorted({x for x in (x0, x0 + 1, x1 - 2, x1 - 1) if x0 <= x < x1})
+    out[ys, x0:x1] = color
+    out[y0:y1, xs] = color
     return out
 
 
@@ -47,6 +41,7 @@ def run_demo(
     out = Path(out_dir)
     r = Renderer(whitted(3), width, height, device=device)
     r.configure(group=(3, 4), order="serpentine", fovea_deg=5.0)
+    start = r.camera
     print(f"rrm demo: {r}", flush=True)
     # The gaze sweeps an ellipse while the camera orbits slowly: RRM's fragmentation shows only
     # under motion; the last 12 frames are still and the image resolves to the full render.
@@ -54,8 +49,7 @@ def run_demo(
     for f in range(frames):
         a = 2 * math.pi * min(f, moving) / 48
         r.set_gaze(width * (0.5 + 0.3 * math.cos(a)), height * (0.5 + 0.3 * math.sin(a)))
-        cam = 0.25 * math.sin(2 * math.pi * min(f, moving) / 96)
-        r.set_camera(eye=(5.5 * math.sin(cam), 1.6, 5.5 * math.cos(cam)), target=(0, 0.9, 0))
+        r.set_camera(**orbit(start, 0.25 * math.sin(2 * math.pi * min(f, moving) / 96)))
         img = r.step()
         if f == moving - 1:
             write_png(out / "rrm_moving.png", img)

@@ -61,9 +61,10 @@ from ._extras import require
 DEFAULT_SCREEN_M: tuple[float, float] = _core.DEFAULT_SCREEN_SIZE_M
 DEFAULT_DISTANCE_M: float = _core.DEFAULT_VIEWING_DISTANCE_M
 
-# HID usage page "Eye and Head Trackers" (HUTRR74) and its Eye Tracker usage.
-HID_USAGE_PAGE = 0x12
-HID_USAGE_EYE_TRACKER = 0x01
+# HID usage page "Eye and Head Trackers" (HUTRR74) and its Eye Tracker usage, as the core's
+# report parser knows them (rrm_core::gaze::hid).
+HID_USAGE_PAGE: int = _core.HID_USAGE_PAGE
+HID_USAGE_EYE_TRACKER: int = _core.HID_USAGE_EYE_TRACKER
 
 __all__ = [
     "FilterConfig",

@@ -17,16 +17,17 @@ at its eccentricity; ``"top"`` (the paper's choice, depth 0) or an integer fixes
 
 from __future__ import annotations
 
-from ._core import World
+from ._core import Renderer, World
 
 # The acuity limit at each body's eccentricity (rrm-core physics/acuity.rs: MAR = 1/48 deg +
 # 0.022 x eccentricity, Guenter et al. 2012) is in World.states()["limit_deg"].
 
 
-def sync(world: World, renderer) -> None:
-    """Moves the renderer's spheres to the world's bodies (same names) for the next frame."""
-    for name, c in zip(world.names, world.positions, strict=True):
-        renderer.set_object(name, center=c)
+def sync(world: World, renderer: Renderer) -> None:
+    """Moves the renderer's spheres to the world's bodies (same names) for the next frame: the
+    core's sync, which the live view runs too. ValueError, and nothing moves, if the renderer's
+    scene lacks one of them."""
+    world.sync(renderer)
 
 
 __all__ = ["World", "sync"]

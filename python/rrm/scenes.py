@@ -1,19 +1,45 @@
-"""Built-in scenes."""
+"""Built-in scenes, by name from the core's registry (``registry()``: names, default depths and
+cameras, the model files) or by their own functions with their extra options.
+
+A mesh scene at depth 0 stands its mesh on the floor; above 0 it puts the mesh beside a mirror
+sphere (``bunny`` and ``bunny-mirror`` differ only in their default depth)."""
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
+from typing import Any
 
+from . import _core
 from ._core import Mesh, Scene
 
+_REGISTRY: dict[str, dict[str, Any]] = {s["name"]: s for s in _core.scene_registry()}
 # The test meshes and gaze recordings live beside the repository (../shared), never inside it.
-_SHARED_ENV = "RRM_SHARED"
 _MODELS_ENV = "RRM_MODELS"
-BUNNY_FILES = {5000: "stanford-bunny-5k.obj", 69451: "stanford-bunny.obj"}
+BUNNY_FILES: dict[int, str] = dict(_core.BUNNY_FILES)
+NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
-def whitted(depth: int = 3) -> Scene:
+def registry() -> list[dict[str, Any]]:
+    """The built-in scenes, in order: ``name``, ``about``, ``depth`` (the default),
+    ``bench_depths``, ``mesh`` ("bunny", "lumpy" or None), ``rain`` (the physics scene) and
+    ``camera`` (its start, as ``Renderer.set_camera``'s keywords)."""
+    return [dict(s) for s in _REGISTRY.values()]
+
+
+def default_depth(name: str) -> int:
+    """The depth the built-in scene ``name`` has when none is asked for."""
+    return int(_info(name)["depth"])
+
+
+def _info(name: str) -> dict[str, Any]:
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown scene '{name}'; choose from {', '.join(NAMES)}")
+    return _REGISTRY[name]
+
+
+def whitted(depth: int = _REGISTRY["whitted"]["depth"]) -> Scene:
     """The classic Whitted scene (the paper's Fig. 11a/b): checkerboard floor, mirror sphere,
     glass sphere, one point light with hard shadows, a sky.
 
@@ -23,28 +49,26 @@ def whitted(depth: int = 3) -> Scene:
     return Scene.whitted(depth)
 
 
+def _bases() -> list[Path]:
+    # ../shared beside this package's repository, or beside the current directory.
+    return [Path(__file__).resolve().parents[2], Path.cwd()]
+
+
 def shared_dir() -> Path:
     """The project's shared data (test meshes in ``models/``, gaze recordings in ``gaze/``):
     ``$RRM_SHARED``, else ``../shared`` beside the repository (or beside the current directory)."""
-    env = os.environ.get(_SHARED_ENV)
-    if env:
-        return Path(env)
-    repo = Path(__file__).resolve().parents[2]
-    for base in (repo, Path.cwd()):
-        d = base.parent / "shared"
-        if d.is_dir():
-            return d
-    return repo.parent / "shared"
+    return Path(_core.shared_dir(_bases()))
 
 
 def models_dir() -> Path:
     """Where the bundled test meshes are looked for: ``$RRM_MODELS``, else
     ``shared_dir()/models``."""
-    env = os.environ.get(_MODELS_ENV)
-    return Path(env) if env else shared_dir() / "models"
+    return Path(_core.models_dir(_bases()))
 
 
-def bunny_mesh(path: str | os.PathLike | None = None, triangles: int = 5000) -> Mesh:
+def bunny_mesh(
+    path: str | os.PathLike | None = None, triangles: int = _core.BUNNY_TRIANGLES
+) -> Mesh:
     """The Stanford bunny as an :class:`rrm.Mesh`: 5,000 triangles (the paper's) or 69,451."""
     from .mesh import load_mesh
 
@@ -62,7 +86,15 @@ def bunny_mesh(path: str | os.PathLike | None = None, triangles: int = 5000) -> 
     return load_mesh(path)
 
 
-def bunny(path: str | os.PathLike | None = None, triangles: int = 5000) -> Scene:
+def build(name: str, depth: int | None = None) -> Scene:
+    """The built-in scene ``name`` (``registry()``) at ``depth`` (None: its own). The bunny is
+    read with trimesh (``bunny_mesh``), the others as their functions make them."""
+    info = _info(name)
+    mesh = {"bunny": bunny_mesh, "lumpy": Mesh.lumpy_torus}.get(info["mesh"])
+    return Scene.builtin(name, depth, mesh() if mesh else None)
+
+
+def bunny(path: str | os.PathLike | None = None, triangles: int = _core.BUNNY_TRIANGLES) -> Scene:
     """The paper's Fig. 11c: the Stanford bunny on a textured floor, primary rays and shadows.
 
     ``path`` defaults to the 5,000-triangle bunny in ``models_dir()``; ``triangles=69451``
@@ -72,25 +104,34 @@ def bunny(path: str | os.PathLike | None = None, triangles: int = 5000) -> Scene
 
 
 def bunny_mirror(
-    path: str | os.PathLike | None = None, triangles: int = 5000, depth: int = 2
+    path: str | os.PathLike | None = None,
+    triangles: int = _core.BUNNY_TRIANGLES,
+    depth: int = _REGISTRY["bunny-mirror"]["depth"],
 ) -> Scene:
     """The bunny beside a mirror sphere: secondary rays hit the mesh."""
     return Scene.mesh_mirror(bunny_mesh(path, triangles), depth)
 
 
-def lumpy(nu: int = 96, nv: int = 32) -> Scene:
+def lumpy(nu: int = _core.LUMPY_SIZE[0], nv: int = _core.LUMPY_SIZE[1]) -> Scene:
     """A procedural closed mesh on the textured floor (``Mesh.lumpy_torus``: a dented torus,
     2 * nu * nv triangles): the bunny scene's properties with no model file."""
     return Scene.mesh_floor(Mesh.lumpy_torus(nu, nv))
 
 
-def lumpy_mirror(nu: int = 96, nv: int = 32, depth: int = 2) -> Scene:
+def lumpy_mirror(
+    nu: int = _core.LUMPY_SIZE[0],
+    nv: int = _core.LUMPY_SIZE[1],
+    depth: int = _REGISTRY["lumpy-mirror"]["depth"],
+) -> Scene:
     """The procedural mesh beside a mirror sphere: secondary rays hit the mesh."""
     return Scene.mesh_mirror(Mesh.lumpy_torus(nu, nv), depth)
 
 
 def bunny_rain(
-    bodies: int = 50, triangles: int = 5000, seed: int = 0, path: str | os.PathLike | None = None
+    bodies: int = _core.RAIN_BODIES,
+    triangles: int = _core.BUNNY_TRIANGLES,
+    seed: int = _core.RAIN_SEED,
+    path: str | os.PathLike | None = None,
 ) -> Scene:
     """The paper's physics scene: ``bodies`` balls held above the bunny on the floor, random for
     ``seed``, to be dropped by :class:`rrm.physics.World`. The holes in the bunny's base are
@@ -104,16 +145,30 @@ def mesh(m: Mesh) -> Scene:
     return Scene.mesh_floor(m)
 
 
+def orbit(camera: dict[str, Any], yaw: float, rise: float = 0.0) -> dict[str, Any]:
+    """``camera`` (``Renderer.set_camera``'s keywords, as ``Scene.camera`` gives them) swung
+    ``yaw`` radians about the vertical axis through its target, its eye ``rise`` higher."""
+    (ex, ey, ez), (tx, _, tz) = camera["eye"], camera["target"]
+    r = math.hypot(ex - tx, ez - tz)
+    a = math.atan2(ex - tx, ez - tz) + yaw
+    return {**camera, "eye": (tx + r * math.sin(a), ey + rise, tz + r * math.cos(a))}
+
+
 __all__ = [
     "BUNNY_FILES",
+    "NAMES",
+    "build",
     "bunny",
     "bunny_mesh",
     "bunny_mirror",
+    "bunny_rain",
+    "default_depth",
     "lumpy",
     "lumpy_mirror",
-    "bunny_rain",
     "mesh",
     "models_dir",
+    "orbit",
+    "registry",
     "shared_dir",
     "whitted",
 ]

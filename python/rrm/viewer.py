@@ -9,6 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from . import scenes
 from ._core import Scene
 
 # Settings that are pairs on the command line (AxB).
@@ -37,9 +38,10 @@ def args(
 ) -> list[str]:
     """The viewer's command line for these settings (see `rrm view --help`)."""
     if not isinstance(scene, (str, os.PathLike)):
+        names = ", ".join(f"'{n}'" for n in scenes.NAMES)
         raise TypeError(
-            "scene must be an rrm.Scene, a name ('whitted', 'bunny', 'bunny-mirror'), an OBJ "
-            f"file path or a .rrmscene file, got {type(scene).__name__}"
+            f"scene must be an rrm.Scene, a name ({names}), an OBJ file path or a .rrmscene "
+            f"file, got {type(scene).__name__}"
         )
     out = ["--scene", os.fspath(scene), "--gaze", str(gaze)]
     for name, value in settings.items():

@@ -5,8 +5,8 @@
 
 `rrm eval [--quick] --out DIR` runs the same from the command line. Modules: metrics (PSNR, SSIM,
 FLIP over masks), sequences (scenes in motion, gaze per frame), baseline (the configurations, the
-equal-speedup comparison), speed (the paper's frame-rate method), sweep (the error pass),
-report (Markdown, plots, JSON/CSV).
+equal-speedup comparison), sweep (the error pass), report (Markdown, plots, JSON/CSV); the
+speed is `rrm.speed`'s, the paper's frame-rate method that `rrm bench` uses too.
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M
+from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_SIZE, DEFAULT_VIEWING_DISTANCE_M, Renderer
 from .._extras import require
 from ..scenes import models_dir
+from ..speed import measure_speed
 from .baseline import (
     BRACKET_NS,
     GROUPS,
@@ -32,7 +33,6 @@ from .baseline import (
 from .metrics import Display, fovvdp_available
 from .report import write_report
 from .sequences import default_sequences, gaze_per_frame, has_bunny
-from .speed import measure_speed
 from .sweep import new_renderer, render_references, run_config
 
 __all__ = ["Config", "Settings", "run"]
@@ -54,7 +54,7 @@ class Settings:
     still_tail: int = 2
     stride: int = 10
     gaze: str = "synthetic"
-    speed_size: tuple[int, int] = (1920, 1080)
+    speed_size: tuple[int, int] = DEFAULT_SIZE
     speed_grid: tuple[int, int] = (3, 2)
     speed_frames: int = 2
     quick: bool = False
@@ -128,20 +128,19 @@ def run(
             f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)"
         )
 
-        def setup(r, seq=seq):
-            r.configure(screen_size_m=s.screen_size_m, viewing_distance_m=s.viewing_distance_m)
-            seq.apply(r, 0)
-
-        sp, adapter = measure_speed(
-            seq.scene(),
-            configs,
-            *s.speed_size,
-            s.speed_grid,
-            s.speed_frames,
-            device,
-            setup=setup,
-            log=say,
+        r = Renderer(seq.scene(), *s.speed_size, device=device)
+        r.configure(screen_size_m=s.screen_size_m, viewing_distance_m=s.viewing_distance_m)
+        seq.apply(r, 0)
+        sp = dict(
+            zip(
+                configs,
+                measure_speed(
+                    r, [c.keywords for c in configs], s.speed_grid, s.speed_frames, log=say
+                ),
+                strict=True,
+            )
         )
+        adapter = r.adapter
         for c, v in sp.items():
             speeds[(seq.name, c)] = v
         say(f"rrm eval: {seq.name}: references ({time.perf_counter() - t0:.0f} s)")

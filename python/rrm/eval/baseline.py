@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .._core import Renderer
+from .._core import SCHEDULE_DEFAULTS, Renderer, max_period
 
 # Near-square cycle groups for the paper's range of N (gw x gh blocks; the paper's default 3x4).
 GROUPS: dict[int, tuple[int, int]] = {
@@ -26,7 +27,7 @@ GROUPS: dict[int, tuple[int, int]] = {
 ORDERS = ("serpentine", "horizontal", "scattered")
 UPSAMPLES = ("nearest", "blur")
 FOVEAE_DEG = (2.5, 5.0, 10.0)
-BLOCK = (2, 2)  # the renderer's default work unit, for every configuration
+BLOCK = SCHEDULE_DEFAULTS["block"]  # the renderer's default work unit, for every configuration
 
 # What the report compares: the paper's default N and fovea, RRM with its default order against
 # both baseline filters (Config.family names).
@@ -74,8 +75,15 @@ class Config:
     @property
     def max_period(self) -> int:
         """The most frames between two traces of a peripheral pixel: Renderer.config's
-        "max_period" (rrm_core::schedule::adaptive::max_period), known here before a renderer."""
-        return 2 * self.n + 1 if self.adaptive else self.n
+        "max_period", from the core before a renderer exists."""
+        return max_period(self.n, self.adaptive)
+
+    @property
+    def preset(self) -> str:
+        """The core's preset this configuration is in."""
+        if self.mode != "rrm":
+            return self.mode
+        return "adaptive" if self.adaptive else "reproject" if self.reproject else "rrm"
 
     @property
     def family(self) -> str:
@@ -90,17 +98,20 @@ class Config:
     def label(self) -> str:
         return f"{self.family}, N={self.n}, fovea {self.fovea_deg:g} deg"
 
-    def apply(self, r: Renderer) -> None:
+    @property
+    def keywords(self) -> dict[str, Any]:
+        """`Renderer.configure`'s keywords for it, from any configuration."""
         kw = {"order": self.order} if self.mode == "rrm" else {"upsample": self.upsample}
-        r.configure(
-            group=self.group,
-            fovea_deg=self.fovea_deg,
-            mode=self.mode,
-            block=BLOCK,
-            reproject=self.reproject,
-            adaptive=self.adaptive,
+        return {
+            "preset": self.preset,
+            "group": self.group,
+            "fovea_deg": self.fovea_deg,
+            "block": BLOCK,
             **kw,
-        )
+        }
+
+    def apply(self, r: Renderer) -> None:
+        r.configure(**self.keywords)
 
 
 def vdp_selected(cfg: Config, ns: tuple[int, ...] = VDP_NS) -> bool:

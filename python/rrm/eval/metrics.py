@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M
+from .._core import DEFAULT_SCREEN_SIZE_M, DEFAULT_VIEWING_DISTANCE_M, eccentricity_deg
 from .._extras import require
 
 MASKS = ("fovea", "periphery", "overall")
@@ -42,20 +42,11 @@ class Display:
         return self.viewing_distance_m * (self.width_px / w_m) * math.pi / 180.0
 
     def eccentricity_deg(self, gaze: tuple[float, float]) -> np.ndarray:
-        """(H, W) visual angle in degrees between each pixel centre and the gaze point."""
-        sx = self.screen_size_m[0] / self.width_px
-        sy = self.screen_size_m[1] / self.height_px
-        x = (np.arange(self.width_px) + 0.5 - self.width_px / 2) * sx
-        y = (np.arange(self.height_px) + 0.5 - self.height_px / 2) * sy
-        gx = (gaze[0] - self.width_px / 2) * sx
-        gy = (gaze[1] - self.height_px / 2) * sy
-        d = self.viewing_distance_m
-        # The angle between the two view rays (eye at the screen centre's normal).
-        px, py = np.meshgrid(x, y)
-        dot = px * gx + py * gy + d * d
-        n1 = np.sqrt(px * px + py * py + d * d)
-        n2 = math.sqrt(gx * gx + gy * gy + d * d)
-        return np.degrees(np.arccos(np.clip(dot / (n1 * n2), -1.0, 1.0)))
+        """(H, W) float32 visual angle in degrees between each pixel centre and the gaze point
+        (the core's `Display::angle_deg`, the eye on the screen centre's normal)."""
+        return eccentricity_deg(
+            self.width_px, self.height_px, gaze, self.screen_size_m, self.viewing_distance_m
+        )
 
 
 def _rgb(img: np.ndarray) -> np.ndarray:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..speed import Speed
 from .baseline import (
     BASELINE_FAMILIES,
     BRACKET_NS,
@@ -25,7 +26,6 @@ from .baseline import (
     at_equal_speedup,
 )
 from .plots import eccentricity_plot, jod_plot, pareto_plot, snapshots, still_plot
-from .speed import Speed
 from .sweep import ErrorResult
 
 # Decimals: errors (FLIP, SSIM) and ratios (speedups, efficiency; PSNR in dB).

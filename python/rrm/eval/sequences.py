@@ -7,6 +7,7 @@ resolve to the full render of that state N frames later, at frame moving_frames 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,12 +45,16 @@ class Sequence:
         return min(i, self.moving_frames)
 
 
-def _whitted_apply(r: Renderer, i: int, moving: int) -> None:
+def _set_view(r: Renderer, camera: dict) -> None:
+    # Eye and target only: the field of view is set_camera's default, as it always was here.
+    r.set_camera(eye=camera["eye"], target=camera["target"])
+
+
+def _whitted_apply(r: Renderer, i: int, moving: int, start: dict) -> None:
     t = min(i, moving) / FPS  # time stops at frame `moving`
     # The camera swings +-11.5 degrees about the scene every 4 s (at most 18 degrees/s) and bobs.
     a = 0.20 * math.sin(2 * math.pi * t / 4.0)
-    y = 1.6 + 0.15 * math.sin(2 * math.pi * t / 2.0)
-    r.set_camera(eye=(5.5 * math.sin(a), y, 5.5 * math.cos(a)), target=(0.0, 0.9, 0.0))
+    _set_view(r, scenes.orbit(start, a, rise=0.15 * math.sin(2 * math.pi * t / 2.0)))
     # The glass sphere circles in front of the mirror sphere, once every 3 s.
     w = 2 * math.pi * t / 3.0
     r.set_object("glass", center=(0.85 + 0.7 * math.sin(w), 0.8, 1.0 + 0.5 * math.cos(w)))
@@ -57,32 +62,34 @@ def _whitted_apply(r: Renderer, i: int, moving: int) -> None:
 
 def whitted_sequence(depth: int = 3, moving_frames: int = MOVING_FRAMES) -> Sequence:
     """The Whitted scene: camera swinging and bobbing, the glass sphere circling, then still."""
+    start = scenes.whitted(depth).camera
     return Sequence(
         name=f"whitted{depth}",
         scene=lambda: scenes.whitted(depth),
-        apply=lambda r, i: _whitted_apply(r, i, moving_frames),
+        apply=lambda r, i: _whitted_apply(r, i, moving_frames, start),
         moving_frames=moving_frames,
     )
 
 
-def _pan_apply(r: Renderer, i: int, moving: int) -> None:
+def _pan_apply(r: Renderer, i: int, moving: int, start: dict) -> None:
     t = min(i, moving) / FPS
     # The camera turns on the spot, 20 degrees left to right over the moving frames (10
     # degrees/s at 2 s), looking at the scene's centre half way: every pixel moves, nothing else.
     yaw = math.radians(20.0 * (t / (moving / FPS) - 0.5))
-    eye = (0.0, 1.6, 5.5)
-    dx, dy, dz = 0.0, 0.9 - eye[1], -eye[2]  # towards the scene's own target
+    eye, to = start["eye"], start["target"]
+    dx, dy, dz = to[0] - eye[0], to[1] - eye[1], to[2] - eye[2]  # towards the scene's own target
     c, s = math.cos(yaw), math.sin(yaw)
     target = (eye[0] + c * dx + s * dz, eye[1] + dy, eye[2] - s * dx + c * dz)
-    r.set_camera(eye=eye, target=target)
+    _set_view(r, {"eye": eye, "target": target})
 
 
 def pan_sequence(depth: int = 3, moving_frames: int = MOVING_FRAMES) -> Sequence:
     """The Whitted scene under a pure camera pan (a turn on the spot), then still."""
+    start = scenes.whitted(depth).camera
     return Sequence(
         name=f"pan{depth}",
         scene=lambda: scenes.whitted(depth),
-        apply=lambda r, i: _pan_apply(r, i, moving_frames),
+        apply=lambda r, i: _pan_apply(r, i, moving_frames, start),
         moving_frames=moving_frames,
     )
 
@@ -98,11 +105,14 @@ def mesh_orbit_sequence(
     """A mesh scene (``Scene.mesh_floor``) with the camera orbiting it (a quarter turn over the
     moving frames)."""
 
+    @functools.cache
+    def start() -> dict:
+        return scene().camera
+
     def apply(r: Renderer, i: int) -> None:
         t = min(i, moving_frames) / FPS
         a = 0.5 * math.pi * t / (moving_frames / FPS)
-        # The scene's own view (eye 2.6 units out at 0.75 up, looking at 0.45), swung round.
-        r.set_camera(eye=(2.6 * math.sin(a), 0.75, 2.6 * math.cos(a)), target=(0.0, 0.45, 0.0))
+        _set_view(r, scenes.orbit(start(), a))  # the scene's own view, swung round
 
     return Sequence(name=name, scene=scene, apply=apply, moving_frames=moving_frames)
 
