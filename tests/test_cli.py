@@ -4,7 +4,10 @@ import struct
 import zlib
 
 import numpy as np
-from rrm.cli import main
+import pytest
+import rrm
+from conftest import make
+from rrm.cli import main, parser
 from rrm.png import write_png
 
 
@@ -63,3 +66,53 @@ def test_demo_writes_images_and_resolves(tmp_path, capsys):
 def test_cli_reports_bad_arguments(capsys):
     assert main(["bench", "--size", "0x10", "--grid", "1x1"]) == 2
     assert "width" in capsys.readouterr().err
+
+
+def test_bench_measures_any_preset_but_full(capsys):
+    assert (
+        main(["bench", "--size", "64x48", "--depth", "0", "--grid", "1x1", "--mode", "adaptive"])
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "adaptive N=12" in out and "adaptive ms" in out
+    with pytest.raises(SystemExit):
+        parser().parse_args(["bench", "--mode", "full"])
+
+
+def test_every_subcommand_parses_its_defaults():
+    p = parser()
+    a = p.parse_args(["bench"])
+    assert (a.size, a.group, a.order, a.fovea_deg, a.depth) == (
+        rrm._core.DEFAULT_SIZE,
+        rrm._core.SCHEDULE_DEFAULTS["group"],
+        rrm._core.SCHEDULE_DEFAULTS["order"],
+        rrm._core.SCHEDULE_DEFAULTS["fovea_deg"],
+        None,
+    )
+    for argv in (["demo"], ["bench-mesh"], ["bench-physics"], ["eval"], ["adapters"], ["view"]):
+        assert p.parse_args(argv).cmd == argv[0]
+    assert p.parse_args(["gaze", "send", "--port", "5"]).gaze_cmd == "send"
+    assert p.parse_args(["gaze", "bench"]).gaze_cmd == "bench"
+
+
+def test_bad_depth_lists_are_the_commands_errors(capsys):
+    assert main(["bench", "--depth", "0,x", "--grid", "1x1"]) == 2
+    assert "invalid literal" in capsys.readouterr().err
+
+
+def test_the_fovea_outline_is_drawn_on_the_traced_rectangle():
+    from rrm.demo import outline_fovea
+
+    r = make(0, fovea_deg=3.0)
+    r.set_gaze(40.0, 30.0)
+    img = r.step()
+    x0, y0, x1, y1 = r.stats()["fovea"]
+    out = outline_fovea(img, r, color=(1, 2, 3, 4))
+    mark = (out != img).any(axis=-1) | (out == (1, 2, 3, 4)).all(axis=-1)
+    ring = np.zeros(img.shape[:2], bool)
+    ring[y0:y1, x0:x1] = True
+    ring[y0 + 2 : y1 - 2, x0 + 2 : x1 - 2] = False
+    assert np.array_equal(mark, ring), "two pixels thick on the rectangle's own border"
+    r.configure(fovea_deg=0.0)
+    img = r.step()
+    assert np.array_equal(outline_fovea(img, r), img), "no fovea, no outline"

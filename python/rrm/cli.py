@@ -1,10 +1,16 @@
 """The `rrm` command line: `rrm demo [--physics]`, `rrm bench`, `rrm bench-mesh`,
-`rrm bench-physics`, `rrm eval`, `rrm adapters`, `rrm gaze send|bench`, `rrm view`."""
+`rrm bench-physics`, `rrm eval`, `rrm adapters`, `rrm gaze send|bench`, `rrm view`.
+
+Each subcommand is two small functions here: `_add_NAME` declares its flags (defaults from the
+core's registry where it has them), `_run_NAME` calls the module that does the work."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
+
+from ._core import DEFAULT_SIZE, SCHEDULE_DEFAULTS
 
 
 def _pair(s: str, sep: str = "x") -> tuple[int, int]:
@@ -15,16 +21,17 @@ def _pair(s: str, sep: str = "x") -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"expected A{sep}B, got '{s}'") from None
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if args[:1] == ["view"]:
-        # The viewer parses its own flags (the same as `cargo run -p rrm-view -- ...`).
-        from .viewer import run_view
+def _ints(s: str) -> tuple[int, ...]:
+    """A comma-separated list of integers (parsed when the command runs, so a bad one is the
+    command's error, exit status 2)."""
+    return tuple(int(x) for x in s.split(","))
 
-        return run_view(args[1:])
-    p = argparse.ArgumentParser(prog="rrm", description="Refresh Rate Modulation ray tracer")
-    sub = p.add_subparsers(dest="cmd", required=True)
 
+def _wxh(p: tuple[int, int]) -> str:
+    return f"{p[0]}x{p[1]}"
+
+
+def _add_demo(sub) -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="render the Whitted scene under a moving gaze, then bench")
     d.add_argument("--out", default="out", help="folder for the images (default: out)")
     d.add_argument("--size", type=_pair, default=(960, 540), help="demo image WxH")
@@ -34,32 +41,86 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument(
         "--physics", action="store_true", help="the bunny-rain physics scene instead (images)"
     )
+    return d
+
+
+def _run_demo(a: argparse.Namespace) -> None:
+    if a.physics:
+        from .demo_physics import run_demo_physics
+
+        run_demo_physics(a.out, a.size[0], a.size[1], device=a.device)
+    else:
+        from .demo import run_demo
+
+        run_demo(a.out, a.size[0], a.size[1], a.frames, a.device, bench=not a.no_bench)
+
+
+def _add_bench(sub) -> argparse.ArgumentParser:
+    from .bench import GRID, MODES, SCENES
 
     b = sub.add_parser("bench", help="full refresh vs RRM frame times (the paper's method)")
-    b.add_argument("--size", type=_pair, default=(1920, 1080), help="image WxH (default 1920x1080)")
+    b.add_argument(
+        "--size",
+        type=_pair,
+        default=DEFAULT_SIZE,
+        help=f"image WxH (default {_wxh(DEFAULT_SIZE)})",
+    )
     b.add_argument(
         "--scene",
-        default="whitted",
-        help="whitted, bunny, bunny-mirror, or lumpy / lumpy-mirror (a procedural mesh) "
-        "(default whitted)",
+        default=SCENES[0],
+        help=f"{', '.join(SCENES)} (lumpy ones: a procedural mesh, no model file; default "
+        f"{SCENES[0]})",
     )
-    b.add_argument("--depth", default=None, help="comma-separated depths (default 0,3; bunny: 0)")
-    b.add_argument("--group", type=_pair, default=(3, 4), help="cycle group GWxGH (default 3x4)")
+    b.add_argument(
+        "--depth",
+        default=None,
+        help="comma-separated depths (default: the scene's, 0,3 for whitted; a mesh scene at "
+        "depth 0 stands on the floor, above 0 beside a mirror sphere)",
+    )
+    group = SCHEDULE_DEFAULTS["group"]
+    b.add_argument(
+        "--group", type=_pair, default=group, help=f"cycle group GWxGH (default {_wxh(group)})"
+    )
     b.add_argument("--block", type=_pair, default=None, help="pixel block BWxBH")
-    b.add_argument("--order", default="serpentine")
-    b.add_argument("--fovea-deg", type=float, default=5.0)
-    b.add_argument("--grid", type=_pair, default=(4, 3), help="foveal positions NXxNY")
+    b.add_argument("--order", default=SCHEDULE_DEFAULTS["order"])
+    b.add_argument("--fovea-deg", type=float, default=SCHEDULE_DEFAULTS["fovea_deg"])
+    b.add_argument("--grid", type=_pair, default=GRID, help="foveal positions NXxNY")
     b.add_argument("--device", default="auto")
     b.add_argument(
         "--mode",
-        choices=("rrm", "degraded"),
-        default="rrm",
-        help="against full refresh: RRM (default) or the spatial-degradation baseline",
+        choices=MODES,
+        default=MODES[0],
+        help="against full refresh: RRM (default), with reprojection or adaptive refresh, or "
+        "the spatial-degradation baseline",
+    )
+    return b
+
+
+def _run_bench(a: argparse.Namespace) -> None:
+    from .bench import run_bench
+
+    run_bench(
+        a.size[0],
+        a.size[1],
+        _ints(a.depth) if a.depth else None,
+        a.group,
+        a.order,
+        a.fovea_deg,
+        a.grid,
+        a.device,
+        a.block,
+        scene=a.scene,
+        mode=a.mode,
     )
 
+
+def _add_bench_mesh(sub) -> argparse.ArgumentParser:
     bm = sub.add_parser("bench-mesh", help="BVH build and ray throughput on meshes vs Embree")
     bm.add_argument(
-        "--size", type=_pair, default=(1920, 1080), help="image WxH (default 1920x1080)"
+        "--size",
+        type=_pair,
+        default=DEFAULT_SIZE,
+        help=f"image WxH (default {_wxh(DEFAULT_SIZE)})",
     )
     bm.add_argument(
         "--triangles", default="69451,500000,2000000", help="comma-separated mesh sizes"
@@ -67,6 +128,18 @@ def main(argv: list[str] | None = None) -> int:
     bm.add_argument("--repeats", type=int, default=3)
     bm.add_argument("--no-embree", action="store_true", help="skip the Embree comparison")
     bm.add_argument("--device", default="auto")
+    return bm
+
+
+def _run_bench_mesh(a: argparse.Namespace) -> None:
+    from .bench_mesh import run_bench_mesh
+
+    run_bench_mesh(
+        a.size[0], a.size[1], _ints(a.triangles), a.device, a.repeats, embree=not a.no_embree
+    )
+
+
+def _add_bench_physics(sub) -> argparse.ArgumentParser:
     bp = sub.add_parser("bench-physics", help="exact vs perceptual collisions vs pybullet")
     bp.add_argument("--bodies", type=int, default=50)
     bp.add_argument("--triangles", default="5000,69451", help="comma-separated bunny sizes")
@@ -74,6 +147,19 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--steps", type=int, default=1000)
     bp.add_argument("--json", default=None, help="also write the records to this file")
     bp.add_argument("--no-pybullet", action="store_true", help="skip the pybullet comparison")
+    return bp
+
+
+def _run_bench_physics(a: argparse.Namespace) -> None:
+    from .bench_physics import run_bench_physics
+
+    depth = int(a.depth) if a.depth.isdigit() else a.depth
+    run_bench_physics(
+        a.bodies, _ints(a.triangles), depth, a.steps, a.json, pybullet=not a.no_pybullet
+    )
+
+
+def _add_eval(sub) -> argparse.ArgumentParser:
     e = sub.add_parser("eval", help="speed against error: RRM and the degraded baseline, report")
     e.add_argument("--out", default="out/eval", help="folder for the report (default: out/eval)")
     e.add_argument("--quick", action="store_true", help="the same pipeline, tiny (CI, < 2 min)")
@@ -86,10 +172,37 @@ def main(argv: list[str] | None = None) -> int:
         help="FovVideoVDP (JOD) on a subset, needs pip install 'rrm[vdp]' (default: where "
         "pyfvvdp is installed)",
     )
+    return e
 
-    sub.add_parser("adapters", help="list the Vulkan adapters")
-    sub.add_parser("view", help="the live view: a window driven by the mouse or an eye tracker")
 
+def _run_eval(a: argparse.Namespace) -> None:
+    from .eval import run
+
+    cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
+    if a.vdp is not None:
+        cmd += " --vdp" if a.vdp else " --no-vdp"
+    run(a.out, a.quick, gaze=a.gaze, device=a.device, vdp=a.vdp, command=cmd)
+
+
+def _add_adapters(sub) -> argparse.ArgumentParser:
+    return sub.add_parser("adapters", help="list the Vulkan adapters")
+
+
+def _run_adapters(a: argparse.Namespace) -> None:
+    from . import adapters
+
+    for ad in adapters():
+        print(f"{ad['name']}  [{ad['device_type']}, {ad['backend']}, {ad['driver']}]")
+
+
+def _add_view(sub) -> argparse.ArgumentParser:
+    # Listed for --help only: `main` hands `rrm view ...` to the viewer before parsing.
+    return sub.add_parser(
+        "view", help="the live view: a window driven by the mouse or an eye tracker"
+    )
+
+
+def _add_gaze(sub) -> argparse.ArgumentParser:
     g = sub.add_parser("gaze", help="gaze tools: stream a trace over UDP, latency bench")
     gsub = g.add_subparsers(dest="gaze_cmd", required=True)
     gs = gsub.add_parser("send", help="stream gaze over UDP (native datagrams or SMI ET_SPL lines)")
@@ -101,98 +214,64 @@ def main(argv: list[str] | None = None) -> int:
     src.add_argument("--synthetic", action="store_true", help="synthetic fixations (default)")
     gs.add_argument("--rate", type=float, default=1000.0, help="synthetic sample rate, Hz")
     gs.add_argument("--duration", type=float, default=None, help="seconds (synthetic default 10)")
-    gs.add_argument("--size", type=_pair, default=(1920, 1080), help="synthetic screen WxH px")
+    gs.add_argument("--size", type=_pair, default=DEFAULT_SIZE, help="synthetic screen WxH px")
     gs.add_argument("--seed", type=int, default=0)
     gb = gsub.add_parser("bench", help="latency: datagram -> sample, sample -> frame")
     gb.add_argument("--n", type=int, default=5000, help="datagrams for the arrival latency")
     gb.add_argument("--size", type=_pair, default=(320, 180), help="render WxH for frame latency")
     gb.add_argument("--jumps", type=int, default=100)
     gb.add_argument("--device", default="auto")
+    return g
 
-    a = p.parse_args(argv)
+
+def _run_gaze(a: argparse.Namespace) -> None:
+    if a.gaze_cmd == "send":
+        from .gaze_send import run_send
+
+        run_send(
+            a.format, a.port, a.host, a.trace, a.rate, a.duration, a.size[0], a.size[1], a.seed
+        )
+    else:
+        from .gaze_bench import run_gaze_bench
+
+        run_gaze_bench(a.n, a.size, a.jumps, a.device)
+
+
+# name -> (declare its flags, run it); None: handled before parsing.
+_COMMANDS: dict[str, tuple[Callable, Callable[[argparse.Namespace], None] | None]] = {
+    "demo": (_add_demo, _run_demo),
+    "bench": (_add_bench, _run_bench),
+    "bench-mesh": (_add_bench_mesh, _run_bench_mesh),
+    "bench-physics": (_add_bench_physics, _run_bench_physics),
+    "eval": (_add_eval, _run_eval),
+    "adapters": (_add_adapters, _run_adapters),
+    "view": (_add_view, None),
+    "gaze": (_add_gaze, _run_gaze),
+}
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rrm", description="Refresh Rate Modulation ray tracer")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    for add, _ in _COMMANDS.values():
+        add(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["view"]:
+        # The viewer parses its own flags (the same as `cargo run -p rrm-view -- ...`).
+        from .viewer import run_view
+
+        return run_view(args[1:])
+    a = parser().parse_args(args)
     from ._extras import MissingExtra
 
+    run = _COMMANDS[a.cmd][1]
+    assert run is not None, "rrm view is handed to the viewer above"
     try:
-        if a.cmd == "demo" and a.physics:
-            from .demo_physics import run_demo_physics
-
-            run_demo_physics(a.out, a.size[0], a.size[1], device=a.device)
-        elif a.cmd == "demo":
-            from .demo import run_demo
-
-            run_demo(a.out, a.size[0], a.size[1], a.frames, a.device, bench=not a.no_bench)
-        elif a.cmd == "bench":
-            from .bench import run_bench
-
-            default = "0" if a.scene in ("bunny", "lumpy") else "0,3"
-            depths = tuple(int(x) for x in (a.depth or default).split(","))
-            run_bench(
-                a.size[0],
-                a.size[1],
-                depths,
-                a.group,
-                a.order,
-                a.fovea_deg,
-                a.grid,
-                a.device,
-                a.block,
-                scene=a.scene,
-                mode=a.mode,
-            )
-        elif a.cmd == "bench-mesh":
-            from .bench_mesh import run_bench_mesh
-
-            run_bench_mesh(
-                a.size[0],
-                a.size[1],
-                tuple(int(x) for x in a.triangles.split(",")),
-                a.device,
-                a.repeats,
-                embree=not a.no_embree,
-            )
-        elif a.cmd == "bench-physics":
-            from .bench_physics import run_bench_physics
-
-            depth = int(a.depth) if a.depth.isdigit() else a.depth
-            run_bench_physics(
-                a.bodies,
-                tuple(int(x) for x in a.triangles.split(",")),
-                depth,
-                a.steps,
-                a.json,
-                pybullet=not a.no_pybullet,
-            )
-        elif a.cmd == "gaze":
-            if a.gaze_cmd == "send":
-                from .gaze_send import run_send
-
-                run_send(
-                    a.format,
-                    a.port,
-                    a.host,
-                    a.trace,
-                    a.rate,
-                    a.duration,
-                    a.size[0],
-                    a.size[1],
-                    a.seed,
-                )
-            else:
-                from .gaze_bench import run_gaze_bench
-
-                run_gaze_bench(a.n, a.size, a.jumps, a.device)
-        elif a.cmd == "eval":
-            from .eval import run
-
-            cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
-            if a.vdp is not None:
-                cmd += " --vdp" if a.vdp else " --no-vdp"
-            run(a.out, a.quick, gaze=a.gaze, device=a.device, vdp=a.vdp, command=cmd)
-        else:
-            from . import adapters
-
-            for ad in adapters():
-                print(f"{ad['name']}  [{ad['device_type']}, {ad['backend']}, {ad['driver']}]")
+        run(a)
     except MissingExtra as e:
         print(f"rrm {a.cmd}: {e}", file=sys.stderr)
         return 2
