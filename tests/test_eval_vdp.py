@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import seeded_rng
 from rrm._extras import MissingExtra
 from rrm.eval import baseline, metrics, sequences, sweep
 
@@ -36,7 +37,7 @@ def vdp():
 @pytest.fixture(scope="module")
 def video() -> np.ndarray:
     """(F, H, W, 3) uint8: a still, blocky texture of mid-range values (4x4-pixel blocks)."""
-    g = np.random.default_rng(1)
+    g = seeded_rng(1)  # its own seed: the scores the tests expect were measured on this texture
     tex = g.integers(60, 196, size=(H // 4, W // 4, 3)).astype(np.uint8)
     return np.repeat(tex.repeat(4, axis=0).repeat(4, axis=1)[None], F, axis=0)
 
@@ -45,7 +46,7 @@ def distort(frames: np.ndarray, at: tuple[int, int], r: int = 8, amp: int = 40) 
     """Pixel noise of +-`amp` on a 2r x 2r square centred `at`, the same on every frame."""
     out = frames.astype(np.int32)
     x, y = at
-    noise = np.random.default_rng(NOISE_SEED).integers(-amp, amp + 1, size=(2 * r, 2 * r, 3))
+    noise = seeded_rng(NOISE_SEED).integers(-amp, amp + 1, size=(2 * r, 2 * r, 3))
     out[:, y - r : y + r, x - r : x + r] += noise
     return np.clip(out, 0, 255).astype(np.uint8)
 

@@ -3,11 +3,12 @@ class of bad input, floods, sequence numbers, staleness and clean shutdown."""
 
 import math
 import os
-import random
 import socket
 
+import numpy as np
 import pytest
 import rrm.gaze
+from conftest import seeded_rng
 from gaze_helpers import Sender, pack, received, wait_until
 
 G = rrm.gaze
@@ -93,7 +94,7 @@ BAD = {
     "duplicate": pack(10, 1_001_000, 300.0, 400.0),
     "out_of_order": pack(9, 1_001_000, 300.0, 400.0),
     # A fixed table entry (parametrize needs it before fixtures exist), so its own seed.
-    "garbage": bytes(random.Random(3).getrandbits(8) for _ in range(32)),
+    "garbage": seeded_rng(3).integers(0, 256, 32, dtype=np.uint8).tobytes(),
 }
 
 
