@@ -25,21 +25,21 @@ from .eval.sequences import whitted_sequence
 WRONG_LEVELS = 8
 # The reprojection passes are those whose names in stats()["gpu_ms"] start with this.
 REPROJECT_PREFIX = "reproject_"
-# name -> (reproject, adaptive, debug options)
+# name -> (the core's preset, debug options)
 CONFIGS = {
-    "plain": (False, False, {}),
-    "reproject": (True, False, {}),
-    "adaptive": (True, True, {}),
-    "two-pass": (True, False, {"two_pass_scatter": 1}),
+    "plain": ("rrm", {}),
+    "reproject": ("reproject", {}),
+    "adaptive": ("adaptive", {}),
+    "two-pass": ("reproject", {"two_pass_scatter": 1}),
 }
 
 
 def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:
     seq = whitted_sequence(depth, moving_frames=10_000)  # moving all along
     rs = {}
-    for name, (rp, ad, debug) in CONFIGS.items():
+    for name, (preset, debug) in CONFIGS.items():
         r = Renderer(scenes.whitted(depth), width, height, device=device, debug=debug)
-        r.configure(reproject=rp, adaptive=ad)
+        r.configure(preset=preset)
         rs[name] = r
     n = rs["plain"].config["n"]
     ms: dict[str, list[float]] = {k: [] for k in rs}
