@@ -15,7 +15,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     var s: Source;
     // A seed is a guess: it need not be the nearest source, only near one.
     let tol = WARP_SEED_TOL;
-    if (find_source(c, vec2<f32>(0.0), WARP_SEED_ITERATIONS, tol, tol, &s)) {
+    let none = vec4<f32>(0.0);
+    if (find_source(c, vec2<f32>(0.0), WARP_SEED_ITERATIONS, tol, tol, SURF_NONE, none, &s)) {
         warp_data[g] = vec4<f32>(s.exact, s.record.w, s.depth);
     } else {
         warp_data[g] = vec4<f32>(0.0);

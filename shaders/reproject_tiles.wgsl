@@ -5,7 +5,10 @@
 // motion around it, the nearest first. The record (tile_word):
 //   [0] xy, zw: the corners' motions (00, 10), or candidates 0 and 1
 //   [1] xy, zw: the corners' motions (01, 11), or candidates 2 and 3
-//   [2] x 1 for one motion (0: candidates), y the tolerance, z how many candidates
+//   [2] x 1 for one motion (0: candidates), y the tolerance, z how many candidates, w the one
+//       surface's id (as bits)
+//   [3] where that surface's object is now (object_now), so the tile's pixels need not look
+//       it up each
 
 // The seed at grid point g + (dx, dy), clamped to the grid.
 fn seed_near(g: vec2<u32>, dx: i32, dy: i32) -> vec4<f32> {
@@ -59,7 +62,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     if (one) {
         warp_data[w] = vec4<f32>(s00.xy, s10.xy);
         warp_data[w + 1u] = vec4<f32>(s01.xy, s11.xy);
-        warp_data[w + 2u] = vec4<f32>(1.0, tol, 0.0, 0.0);
+        warp_data[w + 2u] = vec4<f32>(1.0, tol, 0.0, s00.z);
+        warp_data[w + 3u] = object_now(id);
         return;
     }
     // Up to WARP_CANDIDATES distinct motions, nearest first: each round takes the nearest seed

@@ -14,23 +14,25 @@ fn try_motion(c: vec2<f32>, guess: vec2<f32>, found: ptr<function, bool>,
               best: ptr<function, Source>) {
     var s: Source;
     let tol = cover();
-    if (find_source(c, guess, WARP_PIXEL_ITERATIONS, tol, tol, &s)
+    let none = vec4<f32>(0.0);
+    if (find_source(c, guess, WARP_PIXEL_ITERATIONS, tol, tol, SURF_NONE, none, &s)
         && (!*found || s.depth < (*best).depth)) {
         *best = s;
         *found = true;
     }
 }
 
-// The source of the pixel centred at c in the tile whose record is a, b, m; false for a hole.
-// `u` is where c lies between the tile's first corner and its last (0 to 1 on each axis).
+// The source of the pixel centred at c in the tile whose record is a, b, m, o; false for a
+// hole. `u` is where c lies between the tile's first corner and its last (0 to 1 on each axis).
 fn warp_source(c: vec2<f32>, u: vec2<f32>, a: vec4<f32>, b: vec4<f32>, m: vec4<f32>,
-               out_s: ptr<function, Source>) -> bool {
+               o: vec4<f32>, out_s: ptr<function, Source>) -> bool {
     if (m.x != 0.0) {
         // One surface moving as one. The search stops at a source that covers the pixel; where
         // the surface spread out none may, and the nearest landing within the tile's
         // tolerance fills it.
         let guess = mix(mix(a.xy, a.zw, u.x), mix(b.xy, b.zw, u.x), u.y);
-        return find_source(c, guess, WARP_PIXEL_ITERATIONS, m.y, cover(), out_s);
+        let id = bitcast<u32>(m.w);
+        return find_source(c, guess, WARP_PIXEL_ITERATIONS, m.y, cover(), id, o, out_s);
     }
     // Something else may land here: each distinct motion around the tile is tried, and of the
     // sources that cover the pixel the nearest shows. A pixel none covers is traced: which
@@ -75,6 +77,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     let a = warp_data[w];
     let b = warp_data[w + 1u];
     let m = warp_data[w + 2u];
+    let o = warp_data[w + 3u];
     let origin = vec2<f32>(grid_pixel(t));
     let extent = max(vec2<f32>(grid_pixel(t + vec2<u32>(1u))) - origin, vec2<f32>(1.0));
     let first = pixel_index(vec2<u32>(x, t.y * WARP_TILE));
@@ -97,7 +100,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         let i = first + k * frame.size.x;
         let u = clamp((vec2<f32>(px) - origin) / extent, vec2<f32>(0.0), vec2<f32>(1.0));
         var s: Source;
-        if (!warp_source(vec2<f32>(px) + 0.5, u, a, b, m, &s)) {
+        if (!warp_source(vec2<f32>(px) + 0.5, u, a, b, m, o, &s)) {
             score(px, HOLE_SCORE, &acc);
             found |= 1u << k;
             continue;

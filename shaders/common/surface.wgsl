@@ -24,25 +24,34 @@ fn surface_record(o: vec3<f32>, d: vec3<f32>, hit: bool, t: f32, object: u32) ->
     return vec4<f32>(local, bitcast<f32>(object));
 }
 
-// Where a recorded surface is now, as seen from the current eye: w 1 for a point (xyz relative
-// to the eye), w 0 for a direction (the sky); false for no record.
+// Where the object of surface `id` is now: a sphere's centre and radius, a plane's origin
+// (w 1); the sky and static meshes do not move (0, 0, 0, 1).
+fn object_now(id: u32) -> vec4<f32> {
+    if (id >= SURF_PLANE) {
+        return vec4<f32>(scene.planes[id - SURF_PLANE].origin.xyz, 1.0);
+    }
+    if (id >= SURF_SPHERE) {
+        return scene.spheres[id - SURF_SPHERE].center_radius;
+    }
+    return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+}
+
+// Where a recorded surface is now, as seen from the current eye, its object being at `o`
+// (object_now): w 1 for a point (xyz relative to the eye), w 0 for a direction (the sky).
+fn surface_at(r: vec4<f32>, o: vec4<f32>) -> vec4<f32> {
+    if (bitcast<u32>(r.w) == SURF_SKY) {
+        return vec4<f32>(r.xyz, 0.0);
+    }
+    return vec4<f32>(o.xyz + o.w * r.xyz - frame.eye.xyz, 1.0);
+}
+
+// Where a recorded surface is now, as seen from the current eye; false for no record.
 fn surface_now(r: vec4<f32>, out_v: ptr<function, vec4<f32>>) -> bool {
     let id = bitcast<u32>(r.w);
     if (id == SURF_NONE) {
         return false;
     }
-    if (id == SURF_SKY) {
-        *out_v = vec4<f32>(r.xyz, 0.0);
-        return true;
-    }
-    var p = r.xyz;
-    if (id >= SURF_PLANE) {
-        p += scene.planes[id - SURF_PLANE].origin.xyz;
-    } else if (id >= SURF_SPHERE) {
-        let s = scene.spheres[id - SURF_SPHERE].center_radius;
-        p = s.xyz + s.w * r.xyz;
-    }
-    *out_v = vec4<f32>(p - frame.eye.xyz, 1.0);
+    *out_v = surface_at(r, object_now(id));
     return true;
 }
 

@@ -51,9 +51,10 @@ fn tile_word(t: vec2<u32>, k: u32) -> u32 {
 // The last frame's pixel whose surface now lands within `tol` pixels (on each axis) of the
 // point c, iterated from the guess c + guess until one lands within `stop` or `iters` times
 // (the nearest landing seen wins); false where none lands within `tol` (a disocclusion, the
-// screen edge, or a pixel that recorded no surface).
+// screen edge, or a pixel that recorded no surface). Where the caller knows where the object
+// of surface `known` is (`known_at`, object_now) its sources need not look it up.
 fn find_source(c: vec2<f32>, guess: vec2<f32>, iters: u32, tol: f32, stop: f32,
-               out_s: ptr<function, Source>) -> bool {
+               known: u32, known_at: vec4<f32>, out_s: ptr<function, Source>) -> bool {
     var d = guess;
     let size = vec2<f32>(frame.size);
     var found = false;
@@ -65,10 +66,15 @@ fn find_source(c: vec2<f32>, guess: vec2<f32>, iters: u32, tol: f32, stop: f32,
         let q = min(vec2<u32>(p), frame.size - vec2<u32>(1u));
         let s = pixel_index(q);
         let r = prev_surface[s];
-        var v: vec4<f32>;
-        if (!surface_now(r, &v)) {
+        let id = bitcast<u32>(r.w);
+        if (id == SURF_NONE) {
             break;
         }
+        var o = known_at;
+        if (id != known) {
+            o = object_now(id);
+        }
+        let v = surface_at(r, o);
         var f: vec3<f32>;
         if (!project_xy(v, &f)) {
             break;

@@ -47,7 +47,7 @@ pub const GAP_DEPTH_REL: f32 = 0.02;
 /// of a tile, so a SIMD group's lanes share a tile (shaders/reproject_warp.wgsl).
 pub const WARP_TILE: u32 = 8;
 /// A tile's record: vec4 words (shaders/reproject_tiles.wgsl).
-pub const WARP_TILE_WORDS: u32 = 3;
+pub const WARP_TILE_WORDS: u32 = 4;
 /// The distinct motions the pixels of a tile that may hold an edge try, the nearest first (the
 /// record holds four).
 pub const WARP_CANDIDATES: u32 = 4;
@@ -56,7 +56,7 @@ const _: () = assert!(WARP_CANDIDATES == 4);
 const _: () = assert!(WARP_TILE <= 32);
 /// Iterations of the search for a source: from no motion at a seed, from a guess at a pixel.
 pub const WARP_SEED_ITERATIONS: u32 = 8;
-pub const WARP_PIXEL_ITERATIONS: u32 = 3;
+pub const WARP_PIXEL_ITERATIONS: u32 = 2;
 /// How far from a seed's point its source may land (pixels per axis): a guess need only be near.
 pub const WARP_SEED_TOL: f32 = 1.0;
 /// A tile of a mesh whose four seeds' motions differ by more than this (pixels) may hold an
