@@ -352,3 +352,22 @@ def test_the_warp_is_as_accurate_as_the_scatter_on_the_moving_sequence():
                 bad.append((~neighbour_match(img, full)).mean())
         wrong[method] = float(np.mean(bad))
     assert wrong["warp"] <= 1.25 * wrong["scatter"] + 0.001, wrong
+
+
+def test_bench_reproject_runs_every_method_side_by_side():
+    # python -m rrm.bench_reproject, tiny: every configuration timed and scored on the same
+    # moving frames; reprojection of either kind is closer to the full render than plain RRM.
+    from rrm import bench_reproject
+
+    r = bench_reproject.run(W, H, 0, frames=6, every=3, device="auto")
+    for k in bench_reproject.CONFIGS:
+        assert r[k + "_ms"] > 0 and r[k + "_rays"] > 0, k
+    assert r["reproject_wrong"] < r["plain_wrong"], r
+    assert r["scatter_wrong"] < r["plain_wrong"], r
+    if r["pass_ms"]["reproject"]:  # the adapter has timestamps
+        assert set(r["pass_ms"]["reproject"]) == {
+            "reproject_seed",
+            "reproject_tiles",
+            "reproject_warp",
+        }
+        assert "reproject_gather" in r["pass_ms"]["scatter"]
