@@ -63,9 +63,10 @@ viewer-shot: build x11
 		--gaze synthetic:3 --overlays fovea,cursor,age --frames 40 --device cpu \
 		--screenshot docs/viewer.png
 
-# The window's cost over `rrm bench` at 1080p, and the gaze-sample age with a 250 Hz sender.
+# The live loop at 1080p: the window and step() for full, rrm, reproject and degraded in one run
+# (python/rrm/view_bench.py, the same as `rrm bench --live`).
 bench-view: build x11
-	xvfb-run -a -s "-screen 0 2400x1300x24" $(VPY) -m rrm.view_bench
+	xvfb-run -a -s "-screen 0 2400x1300x24" $(VPY) -m rrm bench --live
 
 # A GPU's own driver, or Mesa's lavapipe >= 24.1 (from bookworm-backports on Debian 12).
 vulkan:

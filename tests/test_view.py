@@ -37,9 +37,17 @@ BLOCK = 2
 # The fovea's outline colour (shaders/view.wgsl) as 8-bit sRGB: (1.0, 0.85, 0.0).
 OUTLINE = np.array([255, 217, 0])
 OUTLINE_PX = 2
-# Window pixels against render_full(): a unorm surface stores the buffer's bytes exactly; an
-# sRGB one decodes in the shader and encodes on write, one rounding each way, so at most 1.
+# The marks (outline, cursor) are drawn: exact on a UNORM surface, one rounding on an sRGB one.
 PIXEL_TOL = 1
+
+
+def image_tol(rec: dict) -> int:
+    """Window pixels against a readback of the frame. Copies ("copy") move the buffer's bytes
+    as they are, into a UNORM and an sRGB surface alike: equal. The fragment pass ("draw", for
+    a surface that takes no copies, or with the full-image overlays on) decodes in the shader
+    and an sRGB target encodes on write, one rounding each way: 1."""
+    return 0 if rec["blit"] == "copy" else 1
+
 
 
 @pytest.fixture(scope="module")
@@ -148,7 +156,7 @@ def test_screenshot_shows_the_fovea_outline_and_the_exact_frame_inside_it(xvfb, 
     r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
     ref = r.render_full()[..., :3].astype(int)
     inner = (slice(y0 + OUTLINE_PX, y1 - OUTLINE_PX), slice(x0 + OUTLINE_PX, x1 - OUTLINE_PX))
-    assert np.abs(view[inner] - ref[inner]).max() <= PIXEL_TOL
+    assert np.abs(view[inner] - ref[inner]).max() <= image_tol(last)
 
 
 @pytest.mark.parametrize("mode", ["reproject", "adaptive"])
@@ -168,7 +176,7 @@ def test_reprojecting_modes_show_the_newest_of_the_two_targets(xvfb, tmp_path, m
     x, y, w, h = recs[-1]["image"]
     view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
     r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
-    assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= PIXEL_TOL
+    assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= image_tol(recs[-1])
 
 
 def test_degraded_mode_shows_the_upsampled_frame(xvfb, tmp_path):
@@ -189,7 +197,33 @@ def test_degraded_mode_shows_the_upsampled_frame(xvfb, tmp_path):
     r.set_gaze(*recs[-1]["gaze"])
     want = r.step()[..., :3].astype(int)
     assert not np.array_equal(want, r.render_full()[..., :3].astype(int))  # a degraded image
-    assert np.abs(view - want).max() <= PIXEL_TOL
+    assert np.abs(view - want).max() <= image_tol(recs[-1])
+
+
+@pytest.mark.parametrize("size", [(320, 240), (200, 120)])
+def test_the_frame_reaches_the_screen_by_copy_with_its_bytes_unchanged(xvfb, tmp_path, size):
+    """Lavapipe's X11 surface is BGRA8 and takes copies: the renderer writes that order, and
+    the image's rows are copied into the window's frame, then the frame into the surface, at
+    any width (rows of 1280 bytes, a multiple of 256, and of 800, which is not). The
+    screenshot's image is the readback byte for byte, and the letterbox around it is black."""
+    shot = tmp_path / "copy.png"
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "synthetic:1", "--size", f"{size[0]}x{size[1]}", "--overlays", "none"),
+        *("--mode", "full", "--window", "700x400", "--frames", "2", "--screenshot", str(shot)),
+    )
+    recs = v.run_to_end()
+    assert recs[-1]["blit"] == "copy"
+    x, y, w, h = recs[-1]["image"]
+    img = read_png(shot)[..., :3].astype(int)
+    ref = rrm.Renderer(rrm.scenes.whitted(3), *size, device="cpu").render_full()[..., :3]
+    assert np.array_equal(img[y : y + h, x : x + w], ref)
+    # The letterbox: the window right of the side panel (PANEL_W, 300 pixels), less the image.
+    box = np.zeros(img.shape[:2], dtype=bool)
+    box[:, 300:] = True
+    box[y : y + h, x : x + w] = False
+    assert img.shape[:2] == (400, 700) and img[box].max() == 0, "the letterbox is not black"
 
 
 def test_pointer_and_keys_drive_the_view(xvfb, tmp_path):
@@ -304,7 +338,8 @@ def test_rrm_view_shows_a_scene_object(xvfb, tmp_path, monkeypatch):
     x, y, w, h = json.loads(log.read_text().splitlines()[-1])["image"]
     view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
     ref = rrm.Renderer(scene, W, H, device="cpu").render_full()[..., :3].astype(int)
-    assert np.abs(view - ref).max() <= PIXEL_TOL
+    rec = json.loads(log.read_text().splitlines()[-1])
+    assert np.abs(view - ref).max() <= image_tol(rec)
     with pytest.raises(TypeError, match="rrm.Scene"):
         rrm.view(42)
 
@@ -359,7 +394,7 @@ def test_physics_in_the_window_is_the_core_world_stepped_once_per_frame(xvfb, tm
     ref = r.render_full()[..., :3].astype(int)
     x, y, w, h = recs[-1]["image"]
     view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
-    assert np.abs(view - ref).max() <= PIXEL_TOL
+    assert np.abs(view - ref).max() <= image_tol(recs[-1])
     # Perceptual: the balls away from the gaze collide with the coarse cut.
     v = Viewer(xvfb, tmp_path, *common, "--physics", "perceptual", "--frames", "10")
     assert max(r["coarse_bodies"] for r in v.run_to_end()) > 0
@@ -425,3 +460,48 @@ def test_help_lists_the_flags_and_survives_a_closed_pipe():
     p = subprocess.run(viewer_cmd("--help"), stdout=w, stderr=subprocess.PIPE, timeout=60)
     os.close(w)
     assert "panicked" not in p.stderr.decode()
+
+
+def test_the_live_bench_runs_every_mode_in_the_window_and_in_step_at_one_gaze(xvfb, tmp_path):
+    """`--bench-live` (what `rrm bench --live` runs): one window cycles through the modes, in
+    blocks interleaved with step() alone on the same renderer; then the overlays, a still frame
+    and a bare one. The gaze is the image centre in every frame; the table has every mode."""
+    from rrm import view_bench
+
+    out, log = tmp_path / "bench.json", tmp_path / "bench.jsonl"
+    p = subprocess.run(
+        viewer_cmd(
+            *("--size", "64x48", "--depth", "1", "--device", "cpu", "--present", "immediate"),
+            *("--bench-live", str(out), "--stats-json", str(log)),
+        ),
+        env=xvfb.env(),
+        capture_output=True,
+        text=True,
+        timeout=FIRST_FRAME_S + 4 * CONDITION_S,
+    )
+    assert p.returncode == 0, p.stderr
+    report = json.loads(out.read_text())
+    modes = ["full", "rrm", "reproject", "degraded"]
+    want = [(k, m) for m in modes for k in ("window", "step")]
+    want += [("overlays", "rrm"), ("still", "rrm"), ("bare", "rrm")]
+    assert [(q["phase"], q["mode"]) for q in report["phases"]] == want
+    for q in report["phases"]:
+        s = q["samples"]
+        assert len(s) == report["frames"] > report["kept"]
+        stepped = q["phase"] not in ("still", "bare")
+        assert all((x["step_ms"] > 0) == stepped for x in s), q["phase"]
+        assert all((x["present_ms"] > 0) == (q["phase"] != "step") for x in s), q["phase"]
+        if stepped:
+            assert all("primary" in x["passes"] for x in s), q["phase"]
+        if q["mode"] == "reproject" and stepped:
+            assert all(any("reproject" in n for n in x["passes"]) for x in s)
+    compose = [x["compose_ms"] for x in report["phases"][6]["samples"]]
+    assert min(compose) > 0, "the degraded window composes its periphery every frame"
+    # Every shown frame had the gaze at the centre; the modes in the log follow the phases.
+    recs = [json.loads(ln) for ln in log.read_text().splitlines()]
+    assert {tuple(r["gaze"]) for r in recs} == {(32.0, 24.0)}
+    assert [r["mode"] for r in recs[:: report["frames"]]] == [*modes, "rrm"]
+    text = view_bench.table(report)
+    for m in modes:
+        assert f"| {m} |" in text
+    assert "present floor" in text

@@ -56,6 +56,12 @@ def main(argv: list[str] | None = None) -> int:
         default="rrm",
         help="against full refresh: RRM (default) or the spatial-degradation baseline",
     )
+    b.add_argument(
+        "--live",
+        action="store_true",
+        help="the live loop instead: the window and step() for full, rrm, reproject and "
+        "degraded in one run (under xvfb-run when there is no display; depth default 3)",
+    )
 
     bm = sub.add_parser("bench-mesh", help="BVH build and ray throughput on meshes vs Embree")
     bm.add_argument(
@@ -121,6 +127,10 @@ def main(argv: list[str] | None = None) -> int:
             from .demo import run_demo
 
             run_demo(a.out, a.size[0], a.size[1], a.frames, a.device, bench=not a.no_bench)
+        elif a.cmd == "bench" and a.live:
+            from .view_bench import run_live
+
+            run_live("out", a.size, int(a.depth or 3), a.group, a.device)
         elif a.cmd == "bench":
             from .bench import run_bench
 

@@ -1,98 +1,157 @@
-"""The live view's cost (`make bench-view`, under a display): at 1920x1080, depth 3, N = 12, the
-viewer's frame time against `rrm bench`'s RRM frame time in the same run, where the rest goes,
-and the age of the gaze sample at encode with a 250 Hz UDP sender. A benchmark, not a test."""
+"""The live loop in one command (`rrm bench --live`, `make bench-view`): the viewer's
+`--bench-live` run (crates/rrm-view/src/bench_live.rs) shows full, rrm, reproject and degraded
+in one window and times `step(readback=False)` for the same configurations on the same
+renderer, the gaze at the image centre for both; this prints, per mode, the window frame, the
+step, the window's own share and where it goes, each pass's GPU ms in the window and in the
+step, and the speedups against full refresh. Then the costs apart: the full-image overlays, a
+still frame (the window alone) and a bare one (nothing drawn: the present floor). A benchmark,
+not a test."""
 
 from __future__ import annotations
 
 import json
-import socket
+import os
+import shutil
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
 
-from ._core import gaze_native_datagram
-from .bench import bench_depth, gaze_grid
-
-W, H, DEPTH, GROUP, GRID = 1920, 1080, 3, (3, 4), (4, 3)
-SENDER_HZ = 250.0
-# Each foveal position of the grid is held this long by the sender, so the viewer's frames
-# cover the same positions as the bench's.
-HOLD_S = 1.5
-WARMUP_FRAMES = 10
+W, H, DEPTH, GROUP = 1920, 1080, 3, (3, 4)
+# The X server's screen when this runs one itself (xvfb-run): room for the 2220x1080 window.
+SCREEN = "2400x1300x24"
+MODES = ("full", "rrm", "reproject", "degraded")
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def command(out: Path, size: tuple[int, int], depth: int, group: tuple[int, int], device: str):
+    """The viewer's command line for the bench, under xvfb-run when there is no display."""
+    cmd = [sys.executable, "-m", "rrm", "view", "--size", f"{size[0]}x{size[1]}"]
+    cmd += ["--depth", str(depth), "--group", f"{group[0]}x{group[1]}", "--device", device]
+    cmd += ["--present", "immediate", "--bench-live", str(out)]
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return cmd
+    if shutil.which("xvfb-run") is None:
+        raise RuntimeError(
+            "rrm bench --live needs a display: set DISPLAY, or install Xvfb (make x11) so it "
+            "can run one (xvfb-run)"
+        )
+    return ["xvfb-run", "-a", "-s", f"-screen 0 {SCREEN}", *cmd]
 
 
-def _send(port: int, stop: threading.Event) -> None:
-    """Native datagrams at 250 Hz, hopping over the bench's grid of foveal positions."""
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    grid = gaze_grid(W, H, *GRID)
-    t0 = time.monotonic()
-    seq = 0
-    while not stop.is_set():
-        now = time.monotonic()
-        x, y = grid[int((now - t0) / HOLD_S) % len(grid)]
-        seq += 1
-        d = gaze_native_datagram(seq, time.monotonic_ns() // 1000, x, y, True, False)
-        sock.sendto(bytes(d), ("127.0.0.1", port))
-        # Pacing the sender at its rate (a benchmark): next tick, not a synchronisation.
-        time.sleep(max(0.0, t0 + seq / SENDER_HZ - time.monotonic()))
-    sock.close()
+def _median(samples: list[dict], key: str) -> float:
+    return float(np.median([s[key] for s in samples]))
 
 
-def main(out_dir: str = "out") -> int:
-    Path(out_dir).mkdir(parents=True, exist_ok=True)
-    row, adapter = bench_depth(DEPTH, W, H, GROUP, "serpentine", 5.0, GRID, "auto")
-    frames = int(HOLD_S * len(gaze_grid(W, H, *GRID)) * 2 / (row.rrm_ms * 1e-3)) + WARMUP_FRAMES
-    frames = max(60, min(frames, 600))
-    log = Path(out_dir) / "view-bench.jsonl"
-    port = _free_port()
-    stop = threading.Event()
-    tx = threading.Thread(target=_send, args=(port, stop), daemon=True)
-    tx.start()
-    cmd = [sys.executable, "-m", "rrm", "view", "--size", f"{W}x{H}", "--depth", str(DEPTH)]
-    cmd += ["--group", f"{GROUP[0]}x{GROUP[1]}", "--gaze", f"udp:{port}", "--present"]
-    cmd += ["immediate", "--frames", str(frames), "--stats-json", str(log)]
-    t = time.monotonic()
-    p = subprocess.run(cmd)
-    wall = time.monotonic() - t
-    stop.set()
-    tx.join()
-    if p.returncode != 0:
-        return p.returncode
-    recs = [json.loads(ln) for ln in log.read_text().splitlines()][WARMUP_FRAMES:]
-    col = {
-        k: np.array([r[k] for r in recs if r[k] is not None], float)
-        for k in recs[0]
-        if k in ("frame_ms", "cpu_ms", "gpu_ms", "present_ms", "gaze_age_ms")
+def _passes(samples: list[dict]) -> dict[str, float]:
+    names = [n for s in samples for n in s["passes"]]
+    keys = list(dict.fromkeys(names))
+    return {k: float(np.median([s["passes"].get(k, 0.0) for s in samples])) for k in keys}
+
+
+def summarise(report: dict) -> dict:
+    """Medians of the last `kept` frames of every phase, by phase kind and mode."""
+    kept = report["kept"]
+    out: dict = {}
+    for p in report["phases"]:
+        s = p["samples"][-kept:]
+        row = {k: _median(s, k) for k in s[0] if k not in ("passes", "ui_ran")}
+        row["ui_share"] = float(np.mean([x["ui_ran"] for x in s]))
+        row["passes"] = _passes(s)
+        out[(p["phase"], p["mode"])] = row
+    return out
+
+
+def _row(w: dict, s: dict) -> dict:
+    """Where a mode's window frame goes beyond its step alone, milliseconds (medians)."""
+    parts = {
+        "step slower": w["step_ms"] - s["step_ms"],
+        "window GPU": w["gpu_ms"],
+        "present": w["present_ms"] + w["acquire_ms"],
+        "UI": w["ui_ms"],
+        "compose": w["compose_ms"],
+        "X11 poll": w["poll_ms"],
     }
-    frame = col["frame_ms"].mean()
+    share = w["frame_ms"] - s["step_ms"]
+    parts["rest"] = share - sum(parts.values())
+    return {"share": share, **parts}
+
+
+def table(report: dict) -> str:
+    m = summarise(report)
+    names = list(_row(m[("window", "rrm")], m[("step", "rrm")]))[1:]
+    lines = [
+        "| mode | window frame ms | step ms | window's share ms (% of step) | of which: "
+        + ", ".join(names)
+        + " | window speedup | step speedup |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    full_w, full_s = m[("window", "full")]["frame_ms"], m[("step", "full")]["step_ms"]
+    for mode in MODES:
+        w, s = m[("window", mode)], m[("step", mode)]
+        r = _row(w, s)
+        lines.append(
+            f"| {mode} | {w['frame_ms']:.1f} | {s['step_ms']:.1f} | {r['share']:.1f} "
+            f"({100 * r['share'] / s['step_ms']:+.0f}%) | "
+            + ", ".join(f"{r[n]:.1f}" for n in names)
+            + f" | {full_w / w['frame_ms']:.2f}x | {full_s / s['step_ms']:.2f}x |"
+        )
+    lines += ["", "GPU ms per pass (median), window / step:", ""]
+    lines += ["| mode | pass | window | step |", "|---|---|---|---|"]
+    for mode in MODES:
+        pw, ps = m[("window", mode)]["passes"], m[("step", mode)]["passes"]
+        for name in dict.fromkeys([*ps, *pw]):
+            lines.append(
+                f"| {mode} | {name} | {pw.get(name, 0.0):.2f} | {ps.get(name, 0.0):.2f} |"
+            )
+        lines.append(f"| {mode} | sum | {sum(pw.values()):.2f} | {sum(ps.values()):.2f} |")
+    rrm, ov = m[("window", "rrm")], m[("overlays", "rrm")]
+    still, bare = m[("still", "rrm")], m[("bare", "rrm")]
+    lines += [
+        "",
+        f"UI pass (side panel) in {100 * rrm['ui_share']:.0f}% of the rrm window's frames",
+        f"full-image overlays (age, phase) on, rrm: window frame {ov['frame_ms']:.1f} ms "
+        f"({ov['frame_ms'] - rrm['frame_ms']:+.1f} ms against the plain rrm window)",
+        f"still frame (renderer paused: the window alone): {still['frame_ms']:.1f} ms, of which "
+        f"the window's GPU work {still['gpu_ms']:.1f}, present {still['present_ms']:.2f}, "
+        f"acquire {still['acquire_ms']:.2f}, X11 poll {still['poll_ms']:.2f}",
+        f"bare frame (nothing drawn, the surface presented as it is): {bare['frame_ms']:.1f} ms: "
+        "the present floor",
+    ]
+    return "\n".join(lines)
+
+
+def run_live(
+    out_dir: str = "out",
+    size: tuple[int, int] = (W, H),
+    depth: int = DEPTH,
+    group: tuple[int, int] = GROUP,
+    device: str = "auto",
+) -> dict:
+    """Runs the viewer's live bench, prints the table, returns the raw report."""
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    out = Path(out_dir) / "view-bench.json"
+    out.unlink(missing_ok=True)
+    p = subprocess.run(command(out, size, depth, group, device), stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0 or not out.exists():
+        msg = p.stderr.strip().splitlines()
+        raise RuntimeError(msg[-1] if msg else f"the viewer exited with status {p.returncode}")
+    report = json.loads(out.read_text())
+    n = group[0] * group[1]
+    (la0, la1) = report["loadavg"]
     print(
-        f"rrm bench-view: whitted, {W}x{H}, depth {DEPTH}, N={GROUP[0] * GROUP[1]}, "
-        f"{len(recs)} frames after {WARMUP_FRAMES} warm-up, {wall:.0f} s\nadapter: {adapter}"
+        f"rrm bench --live: whitted {size[0]}x{size[1]}, depth {depth}, N={n}, window "
+        f"{report['window'][0]}x{report['window'][1]}, {report['surface']}, frame by "
+        f"{report['blit']}; median of the last {report['kept']} of {report['frames']} frames "
+        f"per mode; gaze at the image centre\nadapter: {report['adapter']} "
+        f"({report['driver']}); load average {la0} at the start, {la1} at the end\n"
     )
-    print(f"rrm bench RRM frame (step, same run): {row.rrm_ms:.1f} ms")
-    print(f"viewer frame: {frame:.1f} ms ({100 * (frame / row.rrm_ms - 1):+.1f}% on top)")
-    step = frame - col["present_ms"].mean()
-    print(
-        f"  of which: renderer step + stats + UI {step:.1f} ms "
-        f"(renderer cpu {col['cpu_ms'].mean():.2f} ms, gpu passes {col['gpu_ms'].mean():.1f} ms), "
-        f"egui paint + present {col['present_ms'].mean():.1f} ms"
-    )
-    age = col["gaze_age_ms"]
-    print(
-        f"gaze sample age at encode ({SENDER_HZ:.0f} Hz sender): "
-        f"p50 {np.percentile(age, 50):.2f} ms, p99 {np.percentile(age, 99):.2f} ms, "
-        f"max {age.max():.2f} ms"
-    )
+    print(table(report))
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    run_live()
     return 0
 
 

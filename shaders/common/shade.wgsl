@@ -112,7 +112,7 @@ fn trace(o: vec3<f32>, d: vec3<f32>, w: vec3<f32>, level: u32, pixel: u32) -> ve
     return w * c;
 }
 
-// sRGB encoding to the persistent buffer's RGBA8.
+// sRGB encoding to the persistent buffer's RGBA8 (or BGRA8).
 fn encode_channel(c: f32) -> f32 {
     let x = clamp(c, 0.0, 1.0);
     if (x <= 0.0031308) {
@@ -122,5 +122,7 @@ fn encode_channel(c: f32) -> f32 {
 }
 
 fn encode(c: vec3<f32>) -> u32 {
-    return pack4x8unorm(vec4<f32>(encode_channel(c.r), encode_channel(c.g), encode_channel(c.b), 1.0));
+    let e = vec3<f32>(encode_channel(c.r), encode_channel(c.g), encode_channel(c.b));
+    // BGRA (a window's surface order): a plain copy of the buffer is then the image on screen.
+    return pack4x8unorm(vec4<f32>(select(e, e.bgr, BGRA), 1.0));
 }

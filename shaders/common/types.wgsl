@@ -9,6 +9,9 @@ override NUM_PLANES: u32 = 0u;
 override HAS_REFLECTION: bool = false;
 override HAS_REFRACTION: bool = false;
 override SHADOWS: bool = true;
+// The persistent buffer's byte order: B, G, R, A where a window's surface wants it
+// (Renderer::with_gpu_order), R, G, B, A otherwise; not a scene feature.
+override BGRA: bool = false;
 
 // The constants (WG, MAX_SPHERES, FIXED_SCALE, RESOLVED, ...) come from the Rust prelude
 // (crates/rrm-core/src/gpu/prelude.rs), where each is documented.

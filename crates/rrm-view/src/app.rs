@@ -1,21 +1,25 @@
-//! The window: a core `Renderer` on the device egui-wgpu draws with, stepped once per shown
-//! frame with the newest gaze sample (the core follows the gaze), drawn 1:1 by `display.rs`,
-//! with the side panel's controls applied between frames.
+//! The viewer's state: a core `Renderer` on the window's device, stepped once per shown frame
+//! with the newest gaze sample (the core follows the gaze); the side panel's controls, applied
+//! between frames; what each frame shows (painter.rs draws it). `ui` runs when the panel is
+//! due (panel.rs), `tick` every frame.
 
 use crate::args::{Options, Overlays, ViewMode};
-use crate::display::{self, DisplayResources, FrameCallback, ViewGpu};
+use crate::blit::Blit;
+use crate::display::{self, ViewGpu};
 use crate::gaze_input::{GazeInput, GazeSpec};
+use crate::marks;
+use crate::painter::Shown;
 use crate::physics::{self, Rain};
+use crate::scenes;
 use crate::stats_log::{Record, StatsLog};
-use crate::{scenes, screenshot};
-use eframe::egui;
 use rrm_core::gpu::Gpu;
+use rrm_core::render::PixelOrder;
 use rrm_core::scene::MAX_DEPTH;
 use rrm_core::schedule::{Mode, RefreshOrder, ScheduleConfig};
 use rrm_core::{FrameStats, Renderer};
 use std::collections::VecDeque;
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// Width of the side panel, points.
 pub const PANEL_W: f32 = 300.0;
@@ -23,12 +27,7 @@ pub const PANEL_W: f32 = 300.0;
 const HISTORY: usize = 240;
 /// Smallest render the window follows down to; below it the image letterboxes.
 const MIN_RENDER: u32 = 16;
-/// While minimised, how often to look again (nothing is rendered).
-const MINIMISED_POLL: Duration = Duration::from_millis(100);
 const ORDERS: [&str; 3] = ["horizontal", "serpentine", "scattered"];
-
-/// Shared with `run`: the first error that ended the session.
-pub type Outcome = Arc<Mutex<Option<String>>>;
 
 struct Panel {
     scene: String,
@@ -42,13 +41,37 @@ struct Panel {
     mode: ViewMode,
 }
 
+/// Where the image goes in the window, from the last UI pass (physical pixels).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Placement {
+    /// The part of the window right of the side panel: [x0, y0, x1, y1).
+    pub area: [i64; 4],
+    /// The image's top-left corner, the image centred in `area` when smaller (letterbox).
+    pub origin: (u32, u32),
+}
+
+/// What the last frame's step cost, milliseconds (wall time).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimes {
+    /// `Renderer::step(readback=false)`, which returns when the GPU is done.
+    pub step_ms: f64,
+    /// The degraded baseline's `Renderer::compose` (0 otherwise), and the stats readback.
+    pub compose_ms: f64,
+    pub stats_ms: f64,
+    /// Whether this frame stepped at all (paused, minimised and finishing frames do not).
+    pub stepped: bool,
+}
+
 pub struct ViewerApp {
     opts: Options,
     gpu: Gpu,
     renderer: Renderer,
+    /// The byte order the window's surface takes copies in (the renderer writes it).
+    order: PixelOrder,
+    /// How the image reaches the screen (the surface's way, and the last frame's).
+    pub blit: Blit,
     /// The falling balls, when `--physics` is on for the scene.
     rain: Option<Rain>,
-    generation: u64,
     gaze: GazeInput,
     /// The settings the renderer runs with, and the panel's (applied between frames).
     applied: Panel,
@@ -69,11 +92,18 @@ pub struct ViewerApp {
     history: VecDeque<(f64, f64, f64)>,
     /// Frame limit reached: no more steps, waiting for the screenshot.
     finishing: bool,
-    shot_done: Arc<Mutex<Option<Result<(), String>>>>,
+    /// A screenshot to take of the next painted frame.
+    shot: Option<PathBuf>,
     shots: u32,
     fullscreen: bool,
-    image_px: [u32; 4],
-    outcome: Outcome,
+    placement: Placement,
+    pointer_at: Option<(f64, f64)>,
+    /// The last frame's step.
+    pub times: StepTimes,
+    /// Something changed that the panel shows: run the UI next frame.
+    pub ui_wanted: bool,
+    /// The window should close (Esc, the frame limit, an error).
+    pub quit: bool,
 }
 
 fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
@@ -110,7 +140,8 @@ impl ViewerApp {
         gpu: Gpu,
         gaze: GazeInput,
         size: (u32, u32),
-        outcome: Outcome,
+        order: PixelOrder,
+        blit: Blit,
     ) -> Result<Self, String> {
         let panel = Panel {
             scene: opts.scene.clone(),
@@ -124,8 +155,8 @@ impl ViewerApp {
             mode: opts.mode,
         };
         let cfg = schedule_config(&panel)?;
-        let mut renderer =
-            Renderer::with_gpu(scene, size.0, size.1, gpu.clone()).map_err(|e| e.to_string())?;
+        let mut renderer = Renderer::with_gpu_order(scene, size.0, size.1, gpu.clone(), order)
+            .map_err(|e| e.to_string())?;
         renderer.configure(cfg).map_err(|e| e.to_string())?;
         renderer
             .attach_gaze(Some(gaze.feed.clone()))
@@ -147,8 +178,9 @@ impl ViewerApp {
             overlays: opts.overlays,
             gpu,
             renderer,
+            order,
+            blit,
             rain,
-            generation: 0,
             gaze,
             applied: Panel {
                 ..panel_copy(&panel)
@@ -166,21 +198,16 @@ impl ViewerApp {
             stats: FrameStats::default(),
             history: VecDeque::with_capacity(HISTORY),
             finishing: false,
-            shot_done: Arc::new(Mutex::new(None)),
+            shot: None,
             shots: 0,
             fullscreen: false,
-            image_px: [0; 4],
-            outcome,
+            placement: Placement::default(),
+            pointer_at: None,
+            times: StepTimes::default(),
+            ui_wanted: true,
+            quit: false,
             opts,
         })
-    }
-
-    fn fail(&self, ctx: &egui::Context, msg: String) {
-        let mut o = self.outcome.lock().unwrap_or_else(|e| e.into_inner());
-        if o.is_none() {
-            *o = Some(msg);
-        }
-        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
     }
 
     /// Re-creates the renderer (new size or scene) with the applied settings and gaze.
@@ -202,7 +229,7 @@ impl ViewerApp {
         } else {
             None
         };
-        let mut r = Renderer::with_gpu(scene, size.0, size.1, self.gpu.clone())
+        let mut r = Renderer::with_gpu_order(scene, size.0, size.1, self.gpu.clone(), self.order)
             .map_err(|e| e.to_string())?;
         r.configure(cfg).map_err(|e| e.to_string())?;
         if self.gaze.is_mouse() && r.size() != self.renderer.size() {
@@ -219,7 +246,7 @@ impl ViewerApp {
         if let Some(rain) = &mut self.rain {
             rain.set_view(size, display)?;
         }
-        self.generation += 1;
+        self.ui_wanted = true;
         Ok(())
     }
 
@@ -251,6 +278,7 @@ impl ViewerApp {
                 }
             })
         };
+        self.ui_wanted = true;
         match result {
             Ok(()) => {
                 self.applied = panel_copy(&self.panel);
@@ -270,7 +298,7 @@ impl ViewerApp {
         let pressed = |k| ctx.input(|i| i.key_pressed(k));
         use egui::Key;
         if pressed(Key::Escape) {
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            self.quit = true;
         }
         if pressed(Key::Space) {
             self.paused = !self.paused;
@@ -305,7 +333,7 @@ impl ViewerApp {
                 .screenshot
                 .clone()
                 .unwrap_or_else(|| format!("rrm-screenshot-{}.png", self.shots).into());
-            self.request_shot(ctx, path);
+            self.request_shot(path);
         }
         if pressed(Key::F11) {
             self.fullscreen = !self.fullscreen;
@@ -313,25 +341,36 @@ impl ViewerApp {
         }
     }
 
-    fn request_shot(&self, ctx: &egui::Context, path: std::path::PathBuf) {
-        let done = self.shot_done.clone();
-        let c = ctx.clone();
-        ctx.request_screenshot(move |img| {
-            let r = screenshot::save_png(&path, &img);
-            *done.lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
-            c.request_repaint();
-        });
+    /// The next painted frame is saved to `path`, panel and all.
+    fn request_shot(&mut self, path: PathBuf) {
+        self.shot = Some(path);
+        self.ui_wanted = true;
     }
 
-    fn flags(&self) -> u32 {
-        let o = &self.overlays;
-        if !o.shown {
-            return 0;
+    /// The screenshot to take of this frame, if one was asked for.
+    pub fn take_shot(&mut self) -> Option<PathBuf> {
+        self.shot.take()
+    }
+
+    /// The frame to screenshot was skipped (no surface texture to draw into): take the next.
+    pub fn retry_shot(&mut self, path: PathBuf) {
+        self.request_shot(path);
+    }
+
+    /// The screenshot was written (or failed); after the frame limit, that ends the session.
+    pub fn shot_taken(&mut self, r: Result<(), String>) -> Result<(), String> {
+        r?;
+        if self.finishing {
+            self.quit = true;
         }
-        (if o.fovea { display::FLAG_FOVEA } else { 0 })
-            | (if o.cursor { display::FLAG_CURSOR } else { 0 })
-            | (if o.age { display::FLAG_AGE } else { 0 })
-            | (if o.phase { display::FLAG_PHASE } else { 0 })
+        Ok(())
+    }
+
+    /// The full-image overlays' flags (display.rs); the small ones are marks.
+    fn image_flags(&self) -> u32 {
+        let o = &self.overlays;
+        let on = |b: bool, f: u32| if o.shown && b { f } else { 0 };
+        on(o.age, display::FLAG_AGE) | on(o.phase, display::FLAG_PHASE)
     }
 
     fn side_panel(&mut self, ui: &mut egui::Ui) {
@@ -470,10 +509,19 @@ impl ViewerApp {
         if let Some(rain) = &mut self.rain {
             rain.step(&mut self.renderer)?;
         }
+        let t0 = Instant::now();
         self.renderer.step(false).map_err(|e| e.to_string())?;
+        let t1 = Instant::now();
         // The degraded baseline's periphery is filled in where it is shown (nothing for RRM).
         self.renderer.compose().map_err(|e| e.to_string())?;
+        let t2 = Instant::now();
         self.stats = self.renderer.stats().map_err(|e| e.to_string())?;
+        self.times = StepTimes {
+            step_ms: ms(t1 - t0),
+            compose_ms: ms(t2 - t1),
+            stats_ms: ms(t2.elapsed()),
+            stepped: true,
+        };
         self.shown += 1;
         let s = &self.stats;
         let gpu: f64 = if s.gpu_ms.is_empty() {
@@ -481,6 +529,8 @@ impl ViewerApp {
         } else {
             s.gpu_ms.iter().map(|p| p.1).sum()
         };
+        let [ox, oy] = [self.placement.origin.0, self.placement.origin.1];
+        let (w, h) = self.renderer.size();
         self.pending = Some(Record {
             frame: s.frame,
             gaze: s.gaze,
@@ -493,10 +543,11 @@ impl ViewerApp {
             mode: self.applied.mode.name(),
             overlays: self.overlays.names(),
             paused: self.paused,
-            image: self.image_px,
+            image: [ox, oy, w, h],
             rays: s.primary_rays + s.secondary_rays.iter().sum::<u64>(),
             physics_ms: self.rain.as_ref().map(|r| r.step_ms),
             coarse_bodies: self.rain.as_ref().map(|r| r.coarse_bodies),
+            blit: self.blit.name(),
             ..Record::default()
         });
         Ok(())
@@ -521,21 +572,10 @@ impl ViewerApp {
         }
     }
 
-    fn frame(&mut self, ui: &mut egui::Ui) -> Result<(), String> {
+    /// The side panel and the layout: keys, controls, the image's place in the window, a render
+    /// that follows the window's size. Runs when the panel is due, not every frame.
+    pub fn ui(&mut self, ui: &mut egui::Ui) -> Result<(), String> {
         let ctx = ui.ctx().clone();
-        let now = Instant::now();
-        self.flush_record(now)?;
-        if let Some(r) = self
-            .shot_done
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .take()
-        {
-            r?;
-            if self.finishing {
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            }
-        }
         self.keys(&ctx);
         egui::Panel::left("controls")
             .resizable(false)
@@ -543,83 +583,165 @@ impl ViewerApp {
             .show(ui, |ui| self.side_panel(ui));
         let ppp = ctx.pixels_per_point();
         let minimised = ctx.input(|i| i.viewport().minimized) == Some(true);
-        egui::CentralPanel::no_frame()
-            .show(ui, |ui| -> Result<(), String> {
+        let rect = egui::CentralPanel::no_frame()
+            .show(ui, |ui| {
                 let rect = ui.available_rect_before_wrap();
-                let avail = (
-                    (rect.width() * ppp).floor().max(0.0) as u32,
-                    (rect.height() * ppp).floor().max(0.0) as u32,
-                );
-                if self.opts.size.is_none()
-                    && self.gaze.is_mouse()
-                    && !minimised
-                    && avail.0 >= MIN_RENDER
-                    && avail.1 >= MIN_RENDER
-                    && avail != self.renderer.size()
-                {
-                    self.rebuild(avail, false)?;
-                }
-                let (w, h) = self.renderer.size();
-                // 1:1 at whole physical pixels, centred when the image is smaller (letterbox).
-                let ox = (rect.min.x * ppp).round() + (avail.0.saturating_sub(w) / 2) as f32;
-                let oy = (rect.min.y * ppp).round() + (avail.1.saturating_sub(h) / 2) as f32;
-                self.image_px = [ox as u32, oy as u32, w, h];
-                if let Some(p) = ctx.input(|i| i.pointer.latest_pos()) {
-                    if rect.contains(p) {
-                        self.gaze
-                            .push_pointer(f64::from(p.x * ppp - ox), f64::from(p.y * ppp - oy));
-                    }
-                }
                 ui.allocate_rect(rect, egui::Sense::hover());
-                self.apply_panel();
-                let limit = self.opts.frames.is_some_and(|n| self.shown >= n);
-                if !minimised && !self.finishing && !limit && (!self.paused || self.step_once) {
-                    self.step()?;
-                    self.step_once = false;
-                }
-                if !self.finishing && self.opts.frames.is_some_and(|n| self.shown >= n) {
-                    self.finishing = true;
-                    match self.opts.screenshot.clone() {
-                        Some(p) => self.request_shot(&ctx, p),
-                        None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
-                    }
-                }
-                let s = &self.stats;
-                let f = s.fovea.map_or([0; 4], |f| f.map(|v| v as i32));
-                let (pixels, last) = self.renderer.display_buffers();
-                let view = ViewGpu {
-                    origin: [ox, oy],
-                    size: [w, h],
-                    fovea: f,
-                    gaze: [s.gaze.0, s.gaze.1],
-                    frame: self.renderer.frame().saturating_sub(1) as u32,
-                    n: self.renderer.schedule().n(),
-                    flags: self.flags(),
-                    outline: display::OUTLINE_PX,
-                    _pad: [0; 2],
-                };
-                ui.painter()
-                    .add(eframe::egui_wgpu::Callback::new_paint_callback(
-                        rect,
-                        FrameCallback {
-                            view,
-                            generation: self.generation,
-                            pixels: pixels.clone(),
-                            last: last.clone(),
-                        },
-                    ));
-                Ok(())
+                rect
             })
-            .inner?;
-        if minimised {
-            ctx.request_repaint_after(MINIMISED_POLL);
-        } else {
-            ctx.request_repaint();
+            .inner;
+        let px = |v: f32| (v * ppp).round() as i64;
+        let area = [
+            px(rect.min.x),
+            px(rect.min.y),
+            px(rect.max.x),
+            px(rect.max.y),
+        ];
+        let avail = (
+            (rect.width() * ppp).floor().max(0.0) as u32,
+            (rect.height() * ppp).floor().max(0.0) as u32,
+        );
+        if self.opts.size.is_none()
+            && self.gaze.is_mouse()
+            && !minimised
+            && avail.0 >= MIN_RENDER
+            && avail.1 >= MIN_RENDER
+            && avail != self.renderer.size()
+        {
+            self.rebuild(avail, false)?;
         }
+        let (w, h) = self.renderer.size();
+        // 1:1 at whole physical pixels, centred when the image is smaller (letterbox).
+        let ox = area[0].max(0) as u32 + avail.0.saturating_sub(w) / 2;
+        let oy = area[1].max(0) as u32 + avail.1.saturating_sub(h) / 2;
+        self.placement = Placement {
+            area,
+            origin: (ox, oy),
+        };
+        self.apply_panel();
+        self.ui_wanted = false;
+        Ok(())
+    }
+
+    /// The pointer is at `pos` (physical pixels in the window; None: it left the window).
+    pub fn pointer(&mut self, pos: Option<(f64, f64)>) {
+        self.pointer_at = pos;
+    }
+
+    /// With the mouse as the gaze source, the fovea follows the pointer while it is over the
+    /// image's part of the window: one sample a frame, so the source never goes stale there.
+    fn follow_pointer(&mut self) {
+        let Some(p) = self.pointer_at else { return };
+        let a = self.placement.area;
+        let inside =
+            p.0 >= a[0] as f64 && p.0 < a[2] as f64 && p.1 >= a[1] as f64 && p.1 < a[3] as f64;
+        if inside {
+            let (ox, oy) = self.placement.origin;
+            self.gaze
+                .push_pointer(p.0 - f64::from(ox), p.1 - f64::from(oy));
+        }
+    }
+
+    /// The part of the window right of the side panel, physical pixels.
+    pub fn area(&self) -> [i64; 4] {
+        self.placement.area
+    }
+
+    /// The start of a frame: the last frame's record is written with its whole time.
+    pub fn begin(&mut self, now: Instant) -> Result<(), String> {
+        self.flush_record(now)?;
         self.last_start = Some(now);
+        Ok(())
+    }
+
+    /// The frame's step (unless paused, minimised or past the frame limit); the frame limit
+    /// asks for the final screenshot or ends the session.
+    pub fn tick(&mut self, minimised: bool) -> Result<(), String> {
+        self.times = StepTimes::default();
+        let limit = self.opts.frames.is_some_and(|n| self.shown >= n);
+        if !minimised && !self.finishing && !limit && (!self.paused || self.step_once) {
+            self.follow_pointer();
+            self.step()?;
+            self.step_once = false;
+        }
+        if !self.finishing && self.opts.frames.is_some_and(|n| self.shown >= n) {
+            self.finishing = true;
+            match self.opts.screenshot.clone() {
+                Some(p) => self.request_shot(p),
+                None => self.quit = true,
+            }
+        }
         self.last_end = Some(Instant::now());
         Ok(())
     }
+
+    /// What this frame shows: the renderer's newest buffers (asked after every step, as
+    /// reprojection alternates two targets), where, and with which overlays.
+    pub fn shown(&self) -> Shown<'_> {
+        let s = &self.stats;
+        let o = &self.overlays;
+        let (w, h) = self.renderer.size();
+        let (pixels, last) = self.renderer.display_buffers();
+        let (ox, oy) = self.placement.origin;
+        Shown {
+            pixels,
+            last,
+            view: ViewGpu {
+                origin: [ox as f32, oy as f32],
+                size: [w, h],
+                frame: self.renderer.frame().saturating_sub(1) as u32,
+                n: self.renderer.schedule().n(),
+                flags: self.image_flags(),
+                _pad: 0,
+            },
+            marks: marks::Layout {
+                area: self.placement.area,
+                origin: (i64::from(ox), i64::from(oy)),
+                size: (w, h),
+                fovea: s.fovea.filter(|_| o.shown && o.fovea),
+                cursor: (o.shown && o.cursor).then_some(s.gaze),
+            },
+        }
+    }
+
+    /// How the frame just painted reached the screen (for its record).
+    pub fn shown_by(&mut self, blit: Blit) {
+        if let Some(r) = &mut self.pending {
+            r.blit = blit.name();
+        }
+    }
+
+    /// The last stepped frame's statistics.
+    pub fn stats(&self) -> &FrameStats {
+        &self.stats
+    }
+
+    pub fn renderer(&mut self) -> &mut Renderer {
+        &mut self.renderer
+    }
+
+    /// The panel's mode, applied at once (the live bench switches modes between phases).
+    pub fn set_mode(&mut self, mode: ViewMode) -> Result<(), String> {
+        self.panel.mode = mode;
+        self.apply_panel();
+        match self.panel_error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    pub fn set_overlays(&mut self, o: Overlays) {
+        self.overlays = o;
+        self.ui_wanted = true;
+    }
+
+    pub fn set_paused(&mut self, paused: bool) {
+        self.paused = paused;
+    }
+}
+
+fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
 }
 
 fn panel_copy(p: &Panel) -> Panel {
@@ -667,23 +789,10 @@ fn frame_graph(ui: &mut egui::Ui, history: &VecDeque<(f64, f64, f64)>) {
     );
 }
 
-impl eframe::App for ViewerApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        if let Err(e) = self.frame(ui) {
-            let ctx = ui.ctx().clone();
-            self.fail(&ctx, e);
-        }
-    }
-}
-
 /// The spec is checked and the source started before the window opens, so a bad spec or a
 /// port in use fails at once with a clear message.
 pub fn start_gaze(opts: &Options, render: (u32, u32)) -> Result<GazeInput, String> {
     let spec = GazeSpec::parse(&opts.gaze)?;
     let tracker = opts.tracker_size.unwrap_or(render);
     GazeInput::start(&spec, tracker, render, opts.display)
-}
-
-pub fn resources(rs: &eframe::egui_wgpu::RenderState) -> DisplayResources {
-    DisplayResources::new(&rs.device, rs.target_format)
 }

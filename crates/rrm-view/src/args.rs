@@ -33,6 +33,9 @@ usage: rrm-view [options]
   --frames N              exit after N presented frames
   --screenshot PATH       write the last presented window contents as PNG (with --frames, at the end)
   --stats-json PATH       one JSON record per frame (JSON lines)
+  --bench-live PATH       measure the live loop, then exit: the window and step() alone for
+                          full, rrm, reproject and degraded, the gaze at the image centre; JSON
+                          to PATH (rrm bench --live prints the table)
   --help                  this text
 keys: Space pause, N single step, F full refresh, O overlays, 1-4 each overlay, S screenshot,
       F11 fullscreen, Esc quit";
@@ -154,6 +157,7 @@ pub struct Options {
     pub frames: Option<u64>,
     pub screenshot: Option<PathBuf>,
     pub stats_json: Option<PathBuf>,
+    pub bench_live: Option<PathBuf>,
 }
 
 impl Default for Options {
@@ -178,6 +182,7 @@ impl Default for Options {
             frames: None,
             screenshot: None,
             stats_json: None,
+            bench_live: None,
         }
     }
 }
@@ -260,6 +265,7 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             }
             "--screenshot" => o.screenshot = Some(value()?.into()),
             "--stats-json" => o.stats_json = Some(value()?.into()),
+            "--bench-live" => o.bench_live = Some(value()?.into()),
             _ => return Err(format!("unknown option '{flag}' (see --help)")),
         }
     }

@@ -1,21 +1,27 @@
-//! rrm-view: the live view. An egui window on the renderer's own wgpu device, driven by the
-//! mouse or an eye tracker; scriptable (`--frames`, `--screenshot`, `--stats-json`) for tests
-//! and experiments. `run` is the whole program; the binary and `rrm view` call it.
+//! rrm-view: the live view. A window on the renderer's own wgpu device, the frame copied onto
+//! the screen, egui's side panel beside it; driven by the mouse or an eye tracker; scriptable
+//! (`--frames`, `--screenshot`, `--stats-json`, `--bench-live`) for tests and experiments.
+//! `run` is the whole program; the binary and `rrm view` call it.
 
 pub mod app;
 pub mod args;
+mod bench_live;
+pub mod blit;
 pub mod display;
 pub mod gaze_input;
 mod hidraw;
+pub mod marks;
+mod painter;
+pub mod panel;
 pub mod physics;
 pub mod scenes;
 mod screenshot;
 pub mod stats_log;
+mod surface;
+mod window;
 
 use args::{Options, DEFAULT_WINDOW, TRACKER_RENDER_SIZE, USAGE};
-use eframe::egui_wgpu::{self, WgpuSetup, WgpuSetupCreateNew};
 use std::io::Write;
-use std::sync::{Arc, Mutex};
 
 /// The render size before the window has laid out: the window less the side panel, or the
 /// fixed size, or the tracker's default.
@@ -43,30 +49,6 @@ fn window_size(o: &Options, render: (u32, u32)) -> (u32, u32) {
     }
 }
 
-fn wgpu_options(o: &Options) -> egui_wgpu::WgpuConfiguration {
-    let device = o.device.clone();
-    let setup = WgpuSetupCreateNew {
-        instance_descriptor: rrm_core::gpu::instance_descriptor(),
-        native_adapter_selector: Some(Arc::new(move |adapters, _surface| {
-            rrm_core::gpu::pick(adapters.to_vec(), &device).map_err(|e| e.to_string())
-        })),
-        device_descriptor: Arc::new(rrm_core::gpu::device_descriptor),
-        ..WgpuSetupCreateNew::without_display_handle()
-    };
-    egui_wgpu::WgpuConfiguration {
-        surface: egui_wgpu::SurfaceConfig {
-            present_mode: if o.immediate {
-                wgpu::PresentMode::Immediate
-            } else {
-                wgpu::PresentMode::AutoVsync
-            },
-            desired_maximum_frame_latency: Some(1),
-        },
-        wgpu_setup: WgpuSetup::CreateNew(setup),
-        ..Default::default()
-    }
-}
-
 /// The viewer, from its command-line arguments (without the program name). Returns when the
 /// window closes; every failure is an `Err` with a message for the user.
 pub fn run(args: &[String]) -> Result<(), String> {
@@ -79,41 +61,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let mouse = gaze_input::GazeSpec::parse(&opts.gaze)?.is_mouse();
     let render = first_render_size(&opts, mouse);
     let gaze = app::start_gaze(&opts, render)?;
-    let (ww, wh) = window_size(&opts, render);
-    let native = eframe::NativeOptions {
-        viewport: eframe::egui::ViewportBuilder::default()
-            .with_title("rrm")
-            .with_inner_size([ww as f32, wh as f32]),
-        wgpu_options: wgpu_options(&opts),
-        ..Default::default()
-    };
-    let outcome: app::Outcome = Arc::new(Mutex::new(None));
-    let out = outcome.clone();
-    let result = eframe::run_native(
-        "rrm",
-        native,
-        Box::new(move |cc| {
-            let rs = cc
-                .wgpu_render_state
-                .as_ref()
-                .ok_or("eframe started without its wgpu renderer")?;
-            rs.renderer
-                .write()
-                .callback_resources
-                .insert(app::resources(rs));
-            let gpu =
-                rrm_core::gpu::Gpu::from_device(&rs.adapter, rs.device.clone(), rs.queue.clone());
-            let a = app::ViewerApp::new(opts, scene, gpu, gaze, render, out)?;
-            Ok(Box::new(a))
-        }),
-    );
-    if let Some(e) = outcome.lock().unwrap_or_else(|e| e.into_inner()).take() {
-        return Err(e);
-    }
-    result.map_err(|e| {
-        format!(
-            "cannot open the window: {e} (a display is needed: DISPLAY or WAYLAND_DISPLAY, \
-             and a Vulkan driver that can present to it)"
-        )
+    let window = window_size(&opts, render);
+    window::run(window::Start {
+        opts,
+        scene,
+        gaze,
+        render,
+        window,
     })
 }

@@ -16,7 +16,8 @@ pub struct Record {
     pub cpu_ms: f64,
     /// Sum of the renderer's GPU pass times (timestamps), or its submit-to-done wall time.
     pub gpu_ms: f64,
-    /// From the end of the frame's UI to the start of the next: egui paint and present.
+    /// From the end of the frame's step to the start of the next: the window's paint (the
+    /// image's copy, the marks, the panel) and present.
     pub present_ms: f64,
     /// Start of this frame's UI to the start of the next.
     pub frame_ms: f64,
@@ -33,6 +34,9 @@ pub struct Record {
     /// without `--physics`.
     pub physics_ms: Option<f64>,
     pub coarse_bodies: Option<u32>,
+    /// How the image reaches the screen: "copy" (copies into the frame buffer and the
+    /// surface) or "draw" (a fragment pass: the surface takes no copies).
+    pub blit: &'static str,
 }
 
 fn num(v: f64) -> String {
@@ -55,7 +59,7 @@ impl Record {
              \"gpu_ms\": {}, \"present_ms\": {}, \"frame_ms\": {}, \"gaze_age_ms\": {}, \
              \"gaze_stale\": {}, \"gaze_drops\": {}, \"mode\": \"{}\", \"overlays\": [{}], \
              \"paused\": {}, \"image\": [{}, {}, {}, {}], \"rays\": {}, \"physics_ms\": {}, \
-             \"coarse_bodies\": {}}}",
+             \"coarse_bodies\": {}, \"blit\": \"{}\"}}",
             self.frame,
             num(f64::from(self.gaze.0)),
             num(f64::from(self.gaze.1)),
@@ -76,6 +80,7 @@ impl Record {
             self.rays,
             self.physics_ms.map_or("null".into(), num),
             self.coarse_bodies.map_or("null".into(), |n| n.to_string()),
+            self.blit,
         )
     }
 }

@@ -63,6 +63,15 @@ pub struct FrameStats {
     pub followed: Option<Followed>,
 }
 
+/// The byte order of the persistent buffer. `Bgra` is for a window whose surface is BGRA8, so
+/// that a plain copy puts the buffer on screen; readbacks return RGBA8 either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PixelOrder {
+    #[default]
+    Rgba,
+    Bgra,
+}
+
 /// Knobs for tests of the failure paths; the defaults are what every user gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DebugOptions {
@@ -138,6 +147,7 @@ pub struct Renderer {
     /// frame's.
     adaptive: Option<Adaptive>,
     scores_ready: bool,
+    order: PixelOrder,
 }
 
 /// What `stats()` needs of the last frame to read its counters and name its passes.
@@ -210,12 +220,30 @@ impl Renderer {
             )));
         }
         Schedule::new(width, height, ScheduleConfig::default())?;
-        Self::build(scene, width, height, Gpu::open(device)?, debug)
+        Self::build(
+            scene,
+            width,
+            height,
+            Gpu::open(device)?,
+            debug,
+            PixelOrder::Rgba,
+        )
     }
 
     /// A renderer on a device that is already open (shared with a window, or another renderer).
     pub fn with_gpu(scene: Scene, width: u32, height: u32, gpu: Gpu) -> Result<Renderer> {
-        Self::build(scene, width, height, gpu, DebugOptions::default())
+        Self::with_gpu_order(scene, width, height, gpu, PixelOrder::Rgba)
+    }
+
+    /// `with_gpu`, with the persistent buffer in `order` (a window's surface order).
+    pub fn with_gpu_order(
+        scene: Scene,
+        width: u32,
+        height: u32,
+        gpu: Gpu,
+        order: PixelOrder,
+    ) -> Result<Renderer> {
+        Self::build(scene, width, height, gpu, DebugOptions::default(), order)
     }
 
     fn build(
@@ -224,6 +252,7 @@ impl Renderer {
         height: u32,
         gpu: Gpu,
         debug: DebugOptions,
+        order: PixelOrder,
     ) -> Result<Renderer> {
         scene.validate()?;
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
@@ -251,7 +280,7 @@ impl Renderer {
             true => Checks::Unchecked,
             false => Checks::Checked,
         };
-        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks, checks)?;
+        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks, checks, order)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
             Some((bvh, wide, materials, outcome, ms, chunks)) => {
@@ -337,6 +366,7 @@ impl Renderer {
             flipped: false,
             adaptive: None,
             scores_ready: false,
+            order,
         })
     }
 
@@ -477,7 +507,7 @@ impl Renderer {
         self.follower.as_ref().map(Follower::feed)
     }
 
-    /// The persistent RGBA8 pixels and last-refresh frames of `step()`, one u32 per pixel in
+    /// The persistent RGBA8 (or BGRA8: `with_gpu_order`) pixels and last-refresh frames of `step()`, one u32 per pixel in
     /// rows, for a window that draws them where they are (storage, read-only).
     /// With reprojection frames alternate between two targets: ask again after each frame.
     pub fn display_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
@@ -751,7 +781,11 @@ impl Renderer {
         });
         if readback {
             let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-            Ok(Some(self.gpu.read_buffer(&self.staging, bytes)?))
+            let mut rgba = self.gpu.read_buffer(&self.staging, bytes)?;
+            if self.order == PixelOrder::Bgra {
+                rgba.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
+            }
+            Ok(Some(rgba))
         } else {
             Ok(None)
         }

@@ -7,6 +7,7 @@ use crate::gpu::pipelines::{
     b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, storage_rw, uniform, Checks,
 };
 use crate::gpu::shaders::Pass;
+use crate::render::PixelOrder;
 use crate::scene::Features;
 use std::collections::HashMap;
 
@@ -57,6 +58,7 @@ impl Pipelines {
         features: &Features,
         chunks: MeshChunks,
         checks: Checks,
+        order: PixelOrder,
     ) -> Result<Self> {
         let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -119,7 +121,8 @@ impl Pipelines {
             ],
             immediate_size: 0,
         });
-        let consts = constants(features, chunks);
+        let bgra = ("BGRA", b(order == PixelOrder::Bgra));
+        let consts = [constants(features, chunks), vec![bgra]].concat();
         let make = |pass| compute_pipeline(device, pass, &pl, &consts, hardware, checks);
         let deep = features.max_depth > 0;
         Ok(Pipelines {
@@ -135,7 +138,7 @@ impl Pipelines {
             layout: pl,
             reproject_layout,
             consts,
-            scene_consts: scene_constants(features),
+            scene_consts: [scene_constants(features), vec![bgra]].concat(),
             hardware,
             checks,
         })
