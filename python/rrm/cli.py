@@ -93,10 +93,21 @@ def _add_bench(sub) -> argparse.ArgumentParser:
         help="against full refresh: RRM (default), with reprojection or adaptive refresh, or "
         "the spatial-degradation baseline",
     )
+    b.add_argument(
+        "--live",
+        action="store_true",
+        help="the live loop instead: the window and step() for full, rrm, reproject and "
+        "degraded in one run (under xvfb-run when there is no display; depth default 3)",
+    )
     return b
 
 
 def _run_bench(a: argparse.Namespace) -> None:
+    if a.live:
+        from .view_bench import run_live
+
+        run_live("out", a.size, int(a.depth or 3), a.group, a.device)
+        return
     from .bench import run_bench
 
     run_bench(

@@ -194,6 +194,13 @@ impl fmt::Display for Usage {
             "--stats-json PATH",
             "one JSON record per frame (JSON lines)",
         )?;
+        option(
+            f,
+            "--bench-live PATH",
+            "measure the live loop, then exit: the window and step() alone for full, rrm, \
+             reproject and degraded, the gaze at the image centre; JSON to PATH (rrm bench \
+             --live prints the table)",
+        )?;
         option(f, "--help", "this text")?;
         writeln!(
             f,
@@ -291,6 +298,7 @@ pub struct Options {
     pub frames: Option<u64>,
     pub screenshot: Option<PathBuf>,
     pub stats_json: Option<PathBuf>,
+    pub bench_live: Option<PathBuf>,
 }
 
 impl Default for Options {
@@ -318,6 +326,7 @@ impl Default for Options {
             frames: None,
             screenshot: None,
             stats_json: None,
+            bench_live: None,
         }
     }
 }
@@ -400,6 +409,7 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             }
             "--screenshot" => o.screenshot = Some(value()?.into()),
             "--stats-json" => o.stats_json = Some(value()?.into()),
+            "--bench-live" => o.bench_live = Some(value()?.into()),
             _ => return Err(format!("unknown option '{flag}' (see --help)")),
         }
     }

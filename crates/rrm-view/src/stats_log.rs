@@ -17,7 +17,8 @@ pub struct Record {
     pub cpu_ms: f64,
     /// Sum of the renderer's GPU pass times (timestamps), or its submit-to-done wall time.
     pub gpu_ms: f64,
-    /// From the end of the frame's UI to the start of the next: egui paint and present.
+    /// From the end of the frame's step to the start of the next: the window's paint (the
+    /// image's copy, the marks, the panel) and present.
     pub present_ms: f64,
     /// Start of this frame's UI to the start of the next.
     pub frame_ms: f64,
@@ -34,6 +35,9 @@ pub struct Record {
     /// without `--physics`.
     pub physics_ms: Option<f64>,
     pub coarse_bodies: Option<u32>,
+    /// How the image reaches the screen: "copy" (copies into the frame buffer and the
+    /// surface) or "draw" (a fragment pass: the surface takes no copies).
+    pub blit: &'static str,
 }
 
 /// The log's JSON style, which its readers (tests/view_helpers.py, rrm.view_bench) and the
@@ -143,6 +147,7 @@ mod tests {
             rays: 123_456,
             physics_ms: None,
             coarse_bodies: Some(3),
+            blit: "copy",
         };
         assert_eq!(
             r.json(),
@@ -150,7 +155,7 @@ mod tests {
              \"gpu_ms\": 3.0000, \"present_ms\": null, \"frame_ms\": 16.6667, \"gaze_age_ms\": \
              1.5000, \"gaze_stale\": true, \"gaze_drops\": 7, \"mode\": \"reproject\", \"overlays\": \
              [\"fovea\", \"cursor\"], \"paused\": false, \"image\": [300, 0, 960, 540], \"rays\": \
-             123456, \"physics_ms\": null, \"coarse_bodies\": 3}"
+             123456, \"physics_ms\": null, \"coarse_bodies\": 3, \"blit\": \"copy\"}"
         );
         let empty = Record {
             overlays: vec![],

@@ -44,7 +44,7 @@ pub struct Gpu {
     lost: Arc<Mutex<Option<String>>>,
 }
 
-/// The instance settings every rrm device is made with (the viewer passes them to eframe).
+/// The instance settings every rrm device is made with (the viewer opens its window with them).
 pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     desc.backends = wgpu::Backends::VULKAN;

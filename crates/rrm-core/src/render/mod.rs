@@ -44,6 +44,15 @@ pub use scene_mesh::BvhInfo;
 pub use shaders::Pass;
 pub use stats::FrameStats;
 
+/// The byte order of the persistent buffer. `Bgra` is for a window whose surface is BGRA8, so
+/// that a plain copy puts the buffer on screen; readbacks return RGBA8 either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PixelOrder {
+    #[default]
+    Rgba,
+    Bgra,
+}
+
 /// Knobs for tests of the failure paths; the defaults are what every user gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DebugOptions {
@@ -99,6 +108,8 @@ pub struct Renderer {
     scatter: Scatter,
     /// Reprojection, adaptive refresh and the degraded baseline.
     extras: Extras,
+    /// The persistent buffer's byte order (a window's surface order, or RGBA).
+    order: PixelOrder,
 }
 
 /// A frame whose uniforms are written: what encoding and the stats need of it.
@@ -131,12 +142,30 @@ impl Renderer {
             )));
         }
         Schedule::new(width, height, ScheduleConfig::default())?;
-        Self::build(scene, width, height, Gpu::open(device)?, debug)
+        Self::build(
+            scene,
+            width,
+            height,
+            Gpu::open(device)?,
+            debug,
+            PixelOrder::Rgba,
+        )
     }
 
     /// A renderer on a device that is already open (shared with a window, or another renderer).
     pub fn with_gpu(scene: Scene, width: u32, height: u32, gpu: Gpu) -> Result<Renderer> {
-        Self::build(scene, width, height, gpu, DebugOptions::default())
+        Self::with_gpu_order(scene, width, height, gpu, PixelOrder::Rgba)
+    }
+
+    /// `with_gpu`, with the persistent buffer in `order` (a window's surface order).
+    pub fn with_gpu_order(
+        scene: Scene,
+        width: u32,
+        height: u32,
+        gpu: Gpu,
+        order: PixelOrder,
+    ) -> Result<Renderer> {
+        Self::build(scene, width, height, gpu, DebugOptions::default(), order)
     }
 
     fn build(
@@ -145,6 +174,7 @@ impl Renderer {
         height: u32,
         gpu: Gpu,
         debug: DebugOptions,
+        order: PixelOrder,
     ) -> Result<Renderer> {
         scene.validate()?;
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
@@ -159,7 +189,7 @@ impl Renderer {
             true => Checks::Unchecked,
             false => Checks::Checked,
         };
-        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks, checks)?;
+        let pipelines = pipelines::Pipelines::new(&gpu.device, &features, chunks, checks, order)?;
         let (mesh, bvh_info) = match bvh {
             None => (GpuBvh::empty(&gpu, &pipelines.mesh), None),
             Some(b) => {
@@ -236,6 +266,7 @@ impl Renderer {
             stats_pending: None,
             follower: None,
             extras: Extras::default(),
+            order,
         })
     }
 
@@ -330,7 +361,7 @@ impl Renderer {
         self.follower.as_ref().map(Follower::feed)
     }
 
-    /// The persistent RGBA8 pixels and last-refresh frames of `step()`, one u32 per pixel in
+    /// The persistent RGBA8 (or BGRA8: `with_gpu_order`) pixels and last-refresh frames of `step()`, one u32 per pixel in
     /// rows, for a window that draws them where they are (storage, read-only).
     /// With reprojection frames alternate between two targets: ask again after each frame.
     pub fn display_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
@@ -565,7 +596,11 @@ impl Renderer {
         });
         if readback {
             let bytes = u64::from(self.width) * u64::from(self.height) * 4;
-            Ok(Some(self.gpu.read_buffer(&self.staging, bytes)?))
+            let mut rgba = self.gpu.read_buffer(&self.staging, bytes)?;
+            if self.order == PixelOrder::Bgra {
+                rgba.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
+            }
+            Ok(Some(rgba))
         } else {
             Ok(None)
         }

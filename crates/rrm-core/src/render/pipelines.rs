@@ -7,6 +7,7 @@ use crate::gpu::mesh::MeshChunks;
 use crate::gpu::pipelines::{
     b, compute_pipeline, entry, mesh_constants, mesh_layout, storage, storage_rw, uniform, Checks,
 };
+use crate::render::PixelOrder;
 use crate::scene::Features;
 use std::collections::HashMap;
 
@@ -58,6 +59,7 @@ impl Pipelines {
         features: &Features,
         chunks: MeshChunks,
         checks: Checks,
+        order: PixelOrder,
     ) -> Result<Self> {
         let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -121,7 +123,8 @@ impl Pipelines {
             ],
             immediate_size: 0,
         });
-        let consts = constants(features, chunks);
+        let bgra = ("BGRA", b(order == PixelOrder::Bgra));
+        let consts = [constants(features, chunks), vec![bgra]].concat();
         let make = |pass: Pass| {
             let src = shaders::source(pass, hardware);
             compute_pipeline(device, pass.name(), src, &pl, &consts, checks)
@@ -140,7 +143,7 @@ impl Pipelines {
             layout: pl,
             reproject_layout,
             consts,
-            scene_consts: scene_constants(features),
+            scene_consts: [scene_constants(features), vec![bgra]].concat(),
             hardware,
             checks,
         })
