@@ -41,3 +41,16 @@ def test_a_fixed_frame_count_replaces_the_cycle():
     (s,) = measure_speed(r, [{"preset": "rrm", "group": (3, 4)}], (1, 1), frames=3)
     assert r.frame - start == 2 + (2 + 3)
     assert not math.isnan(s.cpu_ms)
+
+
+def test_a_reprojecting_configuration_is_timed_with_its_reprojection_running():
+    """A still scene's frames skip reprojection (nothing moved), which would time it as free:
+    the method nudges the eye by NUDGE on each of its timed frames, and puts it back after."""
+    r = make(0)
+    cam = r.camera
+    measure_speed(r, [{"preset": "reproject", "group": (3, 4)}], (1, 1), frames=3)
+    assert r.stats()["reprojected"] and r.stats()["reprojection"] == "warp"
+    assert r.camera == cam
+    r.step(readback=False)  # the eye moved back: this frame reprojects too
+    r.step(readback=False)
+    assert not r.stats()["reprojected"], "the same still scene, not nudged, skips it"

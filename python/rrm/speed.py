@@ -19,6 +19,11 @@ from ._core import Renderer
 FULL: dict[str, Any] = {"preset": "full"}
 # Frames of full refresh timed at each foveal position, by default.
 FULL_FRAMES = 2
+# Reprojection skips a frame where nothing moved, which a still scene's every frame is; so that
+# the method prices it, each timed frame of a reprojecting configuration moves the eye by this
+# much (scene units, a few thousandths of a pixel in the built-in scenes): the warp runs
+# on every frame, as under motion, while the image stays what the still scene's would be.
+NUDGE = 1e-5
 
 
 @dataclass
@@ -73,13 +78,20 @@ class _Samples:
         return cls([], [], [], [])
 
     def time(self, r: Renderer, frames: int) -> None:
-        for _ in range(frames):
+        nudge = r.config["reproject"]
+        cam = r.camera
+        for i in range(frames):
+            if nudge:
+                (x, y, z) = cam["eye"]
+                r.set_camera(**{**cam, "eye": (x + NUDGE * (i % 2 * 2 - 1), y, z)})
             t = time.perf_counter()
             r.step(readback=False)  # returns once the GPU has finished the frame
             self.times.append(time.perf_counter() - t)
             s = r.stats()
             self.rays.append(rays_traced(s))
             self.cpu.append(s["cpu_ms"])
+        if nudge:
+            r.set_camera(**cam)
 
 
 def measure_speed(
@@ -129,4 +141,4 @@ def measure_speed(
     ]
 
 
-__all__ = ["FULL", "FULL_FRAMES", "Speed", "gaze_grid", "measure_speed", "rays_traced"]
+__all__ = ["FULL", "FULL_FRAMES", "NUDGE", "Speed", "gaze_grid", "measure_speed", "rays_traced"]

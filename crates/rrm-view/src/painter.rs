@@ -174,34 +174,22 @@ impl Painter {
         let blit = self.blit();
         t.blit = Some(blit);
         self.prepare(gpu, shown, size, blit);
-        let capture = if blit == Blit::Draw {
+        if blit == Blit::Draw {
             if std::mem::take(&mut self.ui.upload) {
                 self.upload_ui(gpu, &mut enc, size);
             }
-            self.draw(&mut enc, target, shown);
-            match (shot, self.surface.copy_out) {
-                (false, _) => None,
-                (true, true) => Some(Capture::texture(&gpu.device, &mut enc, target)),
-                (true, false) => {
-                    let tex = self.offscreen(&gpu.device, size);
-                    self.draw(&mut enc, &tex, shown);
-                    Some(Capture::texture(&gpu.device, &mut enc, &tex))
-                }
-            }
-        } else {
-            if std::mem::take(&mut self.ui.upload) || self.panel.is_none() {
-                self.draw_panel(gpu, &mut enc, size);
-            }
-            self.copy(&mut enc, target, shown);
-            // A surface that takes copies in but not out: the same copies into a texture.
-            match (shot, self.surface.copy_out) {
-                (false, _) => None,
-                (true, true) => Some(Capture::texture(&gpu.device, &mut enc, target)),
-                (true, false) => {
-                    let tex = self.offscreen(&gpu.device, size);
-                    self.copy(&mut enc, &tex, shown);
-                    Some(Capture::texture(&gpu.device, &mut enc, &tex))
-                }
+        } else if std::mem::take(&mut self.ui.upload) || self.panel.is_none() {
+            self.draw_panel(gpu, &mut enc, size);
+        }
+        self.show(&mut enc, target, shown, blit);
+        let capture = match (shot, self.surface.copy_out) {
+            (false, _) => None,
+            (true, true) => Some(Capture::texture(&gpu.device, &mut enc, target)),
+            // A surface that takes no copies out: the same frame again into a texture.
+            (true, false) => {
+                let tex = self.offscreen(&gpu.device, size);
+                self.show(&mut enc, &tex, shown, blit);
+                Some(Capture::texture(&gpu.device, &mut enc, &tex))
             }
         };
         gpu.queue.submit([enc.finish()]);
@@ -277,6 +265,20 @@ impl Painter {
 
     /// The copy path: the image and the panel copied into `target`, then one pass for the
     /// marks (and the overlays, and egui outside the panel, when there are).
+    /// The frame into `target`, by copies or by the fragment pass.
+    fn show(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        shown: &Shown,
+        blit: Blit,
+    ) {
+        match blit {
+            Blit::Copy => self.copy(enc, target, shown),
+            Blit::Draw => self.draw(enc, target, shown),
+        }
+    }
+
     fn copy(&self, enc: &mut wgpu::CommandEncoder, target: &wgpu::Texture, shown: &Shown) {
         let size = (target.width(), target.height());
         let origin = (shown.view.origin[0] as u32, shown.view.origin[1] as u32);
