@@ -495,6 +495,6 @@ mod tests {
                 "{flag}: {err:?}"
             );
         }
-        assert_eq!(flags.len(), 21, "{flags:?}");
+        assert_eq!(flags.len(), 22, "{flags:?}");
     }
 }
