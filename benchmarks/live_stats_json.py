@@ -68,8 +68,8 @@ def main() -> None:
         trace = Path(d) / "centre.csv"
         rows = [f"{i * 4},{size[0] / 2},{size[1] / 2},1" for i in range(100_000)]
         trace.write_text("t_ms,x,y,valid\n" + "\n".join(rows) + "\n")
-        rows = {mode: (window_ms(a.parent, mode, size, a.depth, trace), 0.0) for mode in MODES}
-    rows = {mode: (w, step_ms(m, mode, size, a.depth)) for mode, (w, _) in rows.items()}
+        windows = {mode: window_ms(a.parent, mode, size, a.depth, trace) for mode in MODES}
+    rows = {mode: (w, step_ms(m, mode, size, a.depth)) for mode, w in windows.items()}
     fw, fs = rows["full"]
     print(f"{m.__file__}: whitted {size[0]}x{size[1]} depth {a.depth}, gaze at the centre")
     print("| mode | window frame ms | step ms | window's share | window speedup | step speedup |")

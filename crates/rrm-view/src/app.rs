@@ -527,7 +527,7 @@ impl ViewerApp {
             overlays: self.overlays.names(),
             paused: self.paused,
             image: [ox, oy, w, h],
-            rays: s.primary_rays + s.secondary_rays.iter().sum::<u64>(),
+            rays: s.rays(),
             physics_ms: self.rain.as_ref().map(|r| r.step_ms),
             coarse_bodies: self.rain.as_ref().map(|r| r.coarse_bodies),
             blit: self.blit.name(),

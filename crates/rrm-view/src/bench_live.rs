@@ -276,7 +276,7 @@ impl BenchLive {
                 stepped: true,
                 ..StepTimes::default()
             },
-            rays: rays(&stats),
+            rays: stats.rays(),
             reprojected: stats.reprojected,
             passes: stats.gpu_ms,
             ..Sample::default()
@@ -307,7 +307,7 @@ impl BenchLive {
             poll_ms,
             work_ms: start.elapsed().as_secs_f64() * 1e3,
             passes,
-            rays: rays(stats),
+            rays: stats.rays(),
             reprojected: app.times.stepped && stats.reprojected,
             ..Sample::default()
         };
@@ -373,8 +373,4 @@ struct PhaseRecord<'a> {
 /// Pass names to GPU ms as a JSON object, in the frame's pass order.
 fn ordered<S: serde::Serializer>(passes: &[(String, f64)], s: S) -> Result<S::Ok, S::Error> {
     s.collect_map(passes.iter().map(|(n, ms)| (n, ms)))
-}
-
-fn rays(s: &rrm_core::render::FrameStats) -> u64 {
-    s.primary_rays + s.secondary_rays.iter().sum::<u64>()
 }

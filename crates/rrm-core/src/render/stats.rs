@@ -42,6 +42,13 @@ pub struct FrameStats {
     pub followed: Option<Followed>,
 }
 
+impl FrameStats {
+    /// Rays the frame traced at every level, primary and secondary.
+    pub fn rays(&self) -> u64 {
+        self.primary_rays + self.secondary_rays.iter().sum::<u64>()
+    }
+}
+
 /// What `stats()` needs of the last frame to read its counters and name its passes.
 pub struct Pending {
     pub schedule: Schedule,
