@@ -37,7 +37,7 @@ fn warp_source(c: vec2<f32>, u: vec2<f32>, a: vec4<f32>, b: vec4<f32>, m: vec4<f
     // Something else may land here: each distinct motion around the tile is tried, and of the
     // sources that cover the pixel the nearest shows. A pixel none covers is traced: which
     // surface shows there would be a guess (an edge, a disocclusion).
-    let n = u32(m.z);
+    let n = trunc_u(m.z);
     var found = false;
     if (n > 0u) {
         try_motion(c, a.xy, &found, out_s);
@@ -114,7 +114,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             filled += 1u;
             score(px, GAP_SCORE, &acc);
         } else {
-            score(px, min(u32(max(abs(s.d.x), abs(s.d.y))), MOTION_SCORE_CAP), &acc);
+            score(px, min(trunc_u(max(abs(s.d.x), abs(s.d.y))), MOTION_SCORE_CAP), &acc);
         }
     }
     flush_score(&acc);

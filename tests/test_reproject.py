@@ -354,6 +354,30 @@ def test_the_warp_is_as_accurate_as_the_scatter_on_the_moving_sequence():
     assert wrong["warp"] <= 1.25 * wrong["scatter"] + 0.001, wrong
 
 
+def test_the_copy_floor_moves_every_stale_pixel_and_changes_nothing():
+    # debug reproject_copy, the floor bench_reproject measures reprojection against: with the
+    # camera moving its frames, refresh ages and rays equal plain RRM's byte for byte (it moves
+    # each stale pixel's state through the other target, where it was), and it runs its one
+    # pass on every moving frame.
+    rs = {
+        k: make(3, debug=d, reproject=k == "copy")
+        for k, d in (("plain", {}), ("copy", {"reproject_copy": 1}))
+    }
+    assert rs["copy"].stats()["reprojection"] == "copy"
+    seq = whitted_sequence(3, moving_frames=10_000)
+    for i in range(rs["plain"].config["n"] + 4):
+        got = {}
+        for k, r in rs.items():
+            seq.apply(r, i)
+            got[k] = (r.step(), r.last_refresh(), r.stats())
+        assert np.array_equal(got["copy"][0], got["plain"][0]), i
+        assert np.array_equal(got["copy"][1], got["plain"][1]), i
+        assert got["copy"][2]["rays"] == got["plain"][2]["rays"], i
+        assert got["copy"][2]["reprojected"], i
+        if got["copy"][2]["gpu_ms"]:  # the adapter has timestamps
+            assert "reproject_copy" in got["copy"][2]["gpu_ms"], i
+
+
 def test_bench_reproject_runs_every_method_side_by_side():
     # python -m rrm.bench_reproject, tiny: every configuration timed and scored on the same
     # moving frames; reprojection of either kind is closer to the full render than plain RRM.
@@ -371,3 +395,6 @@ def test_bench_reproject_runs_every_method_side_by_side():
             "reproject_warp",
         }
         assert "reproject_gather" in r["pass_ms"]["scatter"]
+        assert set(r["pass_ms"]["copy"]) == {"reproject_copy"}
+    # The floor reprojects nothing: plain RRM's rays and error.
+    assert r["copy_rays"] == r["plain_rays"] and r["copy_wrong"] == r["plain_wrong"], r

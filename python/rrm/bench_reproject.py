@@ -1,10 +1,12 @@
 """What reprojection costs and what it buys: plain RRM; RRM with reprojection by backward warping
 (the default) and with adaptive refresh on top; and the reference reprojection, the scatter and
 gather, in one pass where the device has 64-bit atomics and through the two-pass scatter of
-devices without. Five renderers step the same moving sequence (the eval's Whitted swing), frame
-by frame interleaved, timed side by side; with the reprojection passes' GPU times, the holes
-traced and the gaps filled, and each one's error against the full render of the same frame
-(wrong pixels, and FLIP where flip-evaluator is installed: pip install 'rrm[eval]').
+devices without; and the floor of any reprojection, every stale pixel's state moved where it
+was with nothing searched (frames as plain RRM's). Six renderers step the same moving sequence
+(the eval's Whitted swing), frame by frame interleaved, timed side by side; with the
+reprojection passes' GPU times, the holes traced and the gaps filled, and each one's error
+against the full render of the same frame (wrong pixels, and FLIP where flip-evaluator is
+installed: pip install 'rrm[eval]').
 
     python -m rrm.bench_reproject [--size 1920x1080] [--depth 3] [--frames 48]
 """
@@ -37,9 +39,12 @@ CONFIGS = {
     "adaptive": ("adaptive", {}),
     "scatter": ("reproject", SCATTER),
     "two-pass": ("reproject", {"two_pass_scatter": 1, **SCATTER}),
+    # No reprojection: each stale pixel's colour, age and surface moved where it was, the least
+    # any method that moves them pays (its frames are plain RRM's).
+    "copy": ("reproject", {"reproject_copy": 1}),
 }
 # The configurations whose reprojection passes are timed.
-TIMED = ("reproject", "scatter", "two-pass")
+TIMED = ("reproject", "scatter", "two-pass", "copy")
 
 
 def run(width: int, height: int, depth: int, frames: int, every: int, device: str) -> dict:

@@ -3,7 +3,7 @@
 // (FIXED_SCALE, FIXED_MAX and RESOLVED come from the Rust prelude).
 
 fn to_fixed(c: f32) -> u32 {
-    return u32(clamp(c, 0.0, FIXED_MAX) * FIXED_SCALE + 0.5);
+    return trunc_u(clamp(c, 0.0, FIXED_MAX) * FIXED_SCALE + 0.5);
 }
 
 // A colour as the accumulator holds it: what the resolve pass would encode.

@@ -2,10 +2,22 @@
 // are implicit in the index (foveal blocks first, then one block per cycle group), so nothing is
 // rebuilt when the gaze moves or the phase advances: only the Frame uniform changes.
 
+// x truncated to u32, for 0 <= x < 2^31 (a pixel, an index, a count): through i32, since x86
+// before AVX-512 converts f32 to i32 in a vector instruction but f32 to u32 not at all, and
+// LLVM (lavapipe) scalarises that per lane with two compares to saturate.
+fn trunc_u(x: f32) -> u32 {
+    return u32(i32(x));
+}
+
+fn trunc_u2(v: vec2<f32>) -> vec2<u32> {
+    return vec2<u32>(vec2<i32>(v));
+}
+
 // a / b and a % b for a < 2^24. CPU backends (lavapipe) have no vector integer divide and
-// scalarise it per lane; the f32 quotient is within one of the true one and is corrected.
+// scalarise it per lane; the f32 quotient is within one of the true one and is corrected. Its
+// conversions go through i32, for the reason of trunc_u.
 fn div_u(a: u32, b: u32) -> u32 {
-    var q = u32(f32(a) / f32(b));
+    var q = trunc_u(f32(i32(a)) / f32(i32(b)));
     if (q * b > a) {
         q -= 1u;
     } else if ((q + 1u) * b <= a) {

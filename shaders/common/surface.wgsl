@@ -83,7 +83,7 @@ fn project(v: vec4<f32>, out_px: ptr<function, vec2<u32>>, out_depth: ptr<functi
     if (!(f.x >= 0.0 && f.y >= 0.0 && f.x < f32(frame.size.x) && f.y < f32(frame.size.y))) {
         return false;
     }
-    *out_px = min(vec2<u32>(u32(f.x), u32(f.y)), frame.size - vec2<u32>(1u));
+    *out_px = min(trunc_u2(f.xy), frame.size - vec2<u32>(1u));
     *out_depth = f.z;
     return true;
 }

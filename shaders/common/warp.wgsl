@@ -63,7 +63,7 @@ fn find_source(c: vec2<f32>, guess: vec2<f32>, iters: u32, tol: f32, stop: f32,
         if (!(p.x >= 0.0 && p.y >= 0.0 && p.x < size.x && p.y < size.y)) {
             break;
         }
-        let q = min(vec2<u32>(p), frame.size - vec2<u32>(1u));
+        let q = min(trunc_u2(p), frame.size - vec2<u32>(1u));
         let s = pixel_index(q);
         let r = prev_surface[s];
         let id = bitcast<u32>(r.w);

@@ -61,10 +61,12 @@ fn debug_options(d: &Bound<'_, PyDict>) -> PyResult<DebugOptions> {
             "unchecked_shaders" => o.unchecked_shaders = n != 0,
             "two_pass_scatter" => o.two_pass_scatter = n != 0,
             "scatter_reprojection" => o.scatter_reprojection = n != 0,
+            "reproject_copy" => o.reproject_copy = n != 0,
             _ => {
                 return Err(PyValueError::new_err(format!(
                     "unknown debug option '{key}'; use queue_capacity, max_binding_bytes, \
-                     unchecked_shaders, two_pass_scatter or scatter_reprojection"
+                     unchecked_shaders, two_pass_scatter, scatter_reprojection or \
+                     reproject_copy"
                 )))
             }
         }
@@ -97,7 +99,9 @@ impl PyRenderer {
     /// and for a measurement: `{"unchecked_shaders": 1}` builds the passes without naga's
     /// runtime checks (benchmarks/bounds_checks.py), `{"two_pass_scatter": 1}` reprojects
     /// through the two-pass scatter of devices without 64-bit atomics, `{"scatter_reprojection":
-    /// 1}` through the reference scatter and gather instead of the backward warp.
+    /// 1}` through the reference scatter and gather instead of the backward warp, and
+    /// `{"reproject_copy": 1}` moves the stale pixels' state in place, the floor of any
+    /// reprojection's cost (frames as plain RRM's).
     #[new]
     #[pyo3(signature = (scene, width = 1920, height = 1080, device = "auto", debug = None))]
     fn new(

@@ -71,6 +71,10 @@ pub struct DebugOptions {
     /// Reprojects through the reference scatter and gather instead of the backward warp, to
     /// compare the two (`python -m rrm.bench_reproject`).
     pub scatter_reprojection: bool,
+    /// Reprojects nothing but moves every stale pixel's state as reprojection would (frames
+    /// equal plain RRM's): the floor of reprojection's cost, measured beside it
+    /// (`python -m rrm.bench_reproject`).
+    pub reproject_copy: bool,
 }
 
 pub struct Renderer {
@@ -235,9 +239,10 @@ impl Renderer {
             true => Scatter::Atomic64,
             false => Scatter::TwoPass,
         };
-        let method = match debug.scatter_reprojection {
-            true => Method::Scatter(scatter),
-            false => Method::Warp,
+        let method = match (debug.reproject_copy, debug.scatter_reprojection) {
+            (true, _) => Method::Copy,
+            (false, true) => Method::Scatter(scatter),
+            (false, false) => Method::Warp,
         };
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),

@@ -121,6 +121,10 @@ pub enum Method {
     Warp,
     /// The reference: every source scatters to where it lands, then a gather with gap tests.
     Scatter(Scatter),
+    /// No reprojection, at what moving the stale pixels costs: each keeps its place (so frames
+    /// equal plain RRM's) through one copy of its colour, age and surface, the least any method
+    /// that moves them does. A floor to measure against, not a method to use.
+    Copy,
 }
 
 impl Method {
@@ -128,6 +132,7 @@ impl Method {
         match self {
             Method::Warp => "warp",
             Method::Scatter(_) => "scatter",
+            Method::Copy => "copy",
         }
     }
 
@@ -145,6 +150,7 @@ impl Method {
                 Pass::ReprojectClaim,
                 Pass::ReprojectGather,
             ],
+            Method::Copy => &[Pass::ReprojectCopy],
         }
     }
 }
@@ -345,7 +351,7 @@ impl FrameFeature for Reprojection {
 
     fn before(&self, enc: &mut wgpu::CommandEncoder) {
         // The warp writes every seed; the scatter's landing starts empty.
-        if self.moving && self.method != Method::Warp {
+        if self.moving && matches!(self.method, Method::Scatter(_)) {
             enc.clear_buffer(&self.landing, 0, None);
         }
     }

@@ -10,6 +10,8 @@ use crate::gpu::shaders::{self, shader, File};
 pub const FIXED_SCALE: f32 = 65536.0;
 /// Colour channels are clamped to this before the fixed-point conversion.
 pub const FIXED_MAX: f32 = 1024.0;
+// to_fixed (common/accum.wgsl) truncates through i32 (trunc_u).
+const _: () = assert!(FIXED_MAX * FIXED_SCALE < 2147483647.0);
 /// In a pixel's first accumulator channel: the primary pass finished the pixel itself (it
 /// queued no secondary ray), so the resolve pass skips it. Sums stay below 2^26 per ray.
 pub const RESOLVED: u32 = u32::MAX;
@@ -71,10 +73,13 @@ pub enum Pass {
     ReprojectDepth,
     ReprojectClaim,
     ReprojectGather,
+    /// The floor of any reprojection: the stale pixels' state moved where it was (a debug
+    /// method, DebugOptions::reproject_copy).
+    ReprojectCopy,
 }
 
 impl Pass {
-    pub const ALL: [Pass; 11] = [
+    pub const ALL: [Pass; 12] = [
         Pass::Primary,
         Pass::Secondary,
         Pass::Resolve,
@@ -86,6 +91,7 @@ impl Pass {
         Pass::ReprojectDepth,
         Pass::ReprojectClaim,
         Pass::ReprojectGather,
+        Pass::ReprojectCopy,
     ];
 
     fn file(self) -> File {
@@ -101,6 +107,7 @@ impl Pass {
             Pass::ReprojectDepth => shader!("reproject_depth.wgsl"),
             Pass::ReprojectClaim => shader!("reproject_claim.wgsl"),
             Pass::ReprojectGather => shader!("reproject_gather.wgsl"),
+            Pass::ReprojectCopy => shader!("reproject_copy.wgsl"),
         }
     }
 
@@ -117,6 +124,7 @@ impl Pass {
             Pass::ReprojectDepth => "reproject_depth",
             Pass::ReprojectClaim => "reproject_claim",
             Pass::ReprojectGather => "reproject_gather",
+            Pass::ReprojectCopy => "reproject_copy",
         }
     }
 
@@ -137,6 +145,7 @@ impl Pass {
                 | Pass::ReprojectDepth
                 | Pass::ReprojectClaim
                 | Pass::ReprojectGather
+                | Pass::ReprojectCopy
         )
     }
 
