@@ -9,13 +9,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let first = span_start(wid, nwg, lid);
     let n = pixel_count();
+    if (first >= n) {
+        return;
+    }
+    var p = pixel_at(first);
     for (var k = 0u; k < REPROJECT_SPAN; k++) {
         let i = first + k;
         if (i >= n) {
             return;
         }
-        let y = div_u(i, frame.size.x);
-        if (traced_now(vec2<u32>(i - y * frame.size.x, y))) {
+        let px = p;
+        next_in_row(&p);
+        if (traced_now(px)) {
             continue;
         }
         pixels[i] = prev_pixels[i];

@@ -58,12 +58,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
     if (first >= n) {
         return;
     }
-    var y = div_u(first, frame.size.x);
-    var x = first - y * frame.size.x;
+    var p = pixel_at(first);
     // What landed on the pixel before this one in its row (NOTHING at a row's start), and on
     // this one.
     var before = NOTHING;
-    if (x > 0u) {
+    if (p.x > 0u) {
         before = landed(first - 1u);
     }
     var here = landed(first);
@@ -77,7 +76,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         if (i >= n) {
             break;
         }
-        let px = vec2<u32>(x, y);
+        let px = p;
         let left = before;
         let src = here.src;
         // The next pixel in memory: this one's right neighbour, or the next row's first.
@@ -86,14 +85,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             next = landed(i + 1u);
         }
         var right = NOTHING;
-        x += 1u;
-        if (x == frame.size.x) {
-            x = 0u;
-            y += 1u;
-            before = NOTHING;
-        } else {
+        if (next_in_row(&p)) {
             right = next;
             before = here;
+        } else {
+            before = NOTHING;
         }
         here = next;
         if (traced_now(px)) {
@@ -104,8 +100,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             last_refresh[i] = prev_last[src - 1u];
             surface[i] = prev_surface[src - 1u];
             if (frame.adaptive != 0u) {
-                let sy = div_u(src - 1u, frame.size.x);
-                let origin = vec2<i32>(vec2<u32>(src - 1u - sy * frame.size.x, sy));
+                let origin = vec2<i32>(pixel_at(src - 1u));
                 let d = abs(vec2<i32>(px) - origin);
                 score(px, min(u32(max(d.x, d.y)), MOTION_SCORE_CAP), &acc);
             }

@@ -31,6 +31,17 @@ fn pixel_count() -> u32 {
     return frame.size.x * frame.size.y;
 }
 
+// Moves p to the next pixel in memory, walking a span without a division per pixel; false
+// where that starts a new row.
+fn next_in_row(p: ptr<function, vec2<u32>>) -> bool {
+    (*p).x += 1u;
+    if ((*p).x == frame.size.x) {
+        *p = vec2<u32>(0u, (*p).y + 1u);
+        return false;
+    }
+    return true;
+}
+
 // Where the last frame's pixel s lands now, and its depth as orderable bits: positive f32 bits
 // order as u32, inverted so the nearest is the largest. False where it shows nothing recorded,
 // leaves the image or goes behind the eye. One that lands on a pixel this frame traces still
@@ -99,9 +110,8 @@ fn end_span(first: u32, stride: u32, holes_found: u32, filled: u32) {
     for (var h = 0u; h < found_n; h++) {
         let k = firstTrailingBit(found);
         found &= found - 1u;
-        let i = first + k * stride;
-        let hy = div_u(i, frame.size.x);
-        holes[j + h] = (i - hy * frame.size.x) | (hy << 16u);
+        let hp = pixel_at(first + k * stride);
+        holes[j + h] = hp.x | (hp.y << 16u);
     }
     // SPREAD more workgroups of hole units for every multiple of per_spread in [j, j + found_n).
     let grown = (j + found_n + per_spread - 1u) / per_spread - (j + per_spread - 1u) / per_spread;

@@ -174,6 +174,12 @@ fn pixel_index(p: vec2<u32>) -> u32 {
     return p.y * frame.size.x + p.x;
 }
 
+// The pixel at index i: pixel_index's inverse.
+fn pixel_at(i: u32) -> vec2<u32> {
+    let y = div_u(i, frame.size.x);
+    return vec2<u32>(i - y * frame.size.x, y);
+}
+
 fn camera_ray(px: vec2<u32>) -> vec3<f32> {
     let fx = f32(px.x) + 0.5;
     let fy = f32(px.y) + 0.5;
