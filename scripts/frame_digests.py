@@ -34,7 +34,9 @@ def scenes() -> dict[str, rrm.Scene]:
     out["lumpy"] = rrm.scenes.lumpy(48, 16)
     out["lumpy-mirror"] = rrm.scenes.lumpy_mirror(48, 16)
     mesh_scene = rrm.scenes.lumpy_mirror(48, 16)
-    for traversal in ("stackless",):
+    # "auto" walks the primary rays in packets on lavapipe: the explicit stack, and the
+    # subgroups' packets, beside it.
+    for traversal in ("stackless", "stack", "subgroup"):
         out[f"lumpy-mirror-{traversal}"] = mesh_scene.with_mesh_options(traversal=traversal)
     out["lumpy-spheres"] = rrm.scenes.lumpy(48, 16).with_mesh_options(bounds="sphere")
     return out
@@ -82,14 +84,20 @@ def run_moving(depth: int, debug: dict[str, int] | None = None, **config: object
     return {"frames": h.hexdigest()[:16], "scatter": str(s.get("scatter"))}
 
 
-def run_trace(hardware: bool) -> dict[str, str]:
+def run_trace(hardware: bool, packets: bool = False) -> dict[str, str]:
+    """Hits of random rays through each traversal; with `packets`, through the packet walks
+    and `coherent=True` instead, each of which must equal the stack's (`--compare` checks)."""
     mesh = rrm.Mesh.lumpy_torus(64, 24)
     rng = np.random.default_rng(7)
     o = rng.normal(size=(20000, 3)).astype(np.float32) * 3
     d = (-o + rng.normal(size=o.shape).astype(np.float32) * 0.3).astype(np.float32)
     out = {}
-    for traversal in ("stack", "stackless") + (("hardware",) if hardware else ()):
-        h = rrm.trace(mesh, o, d, traversal=traversal)
+    walks = ("packet", "subgroup", "coherent") if packets else ("stack", "stackless")
+    for traversal in walks + (("hardware",) if hardware and not packets else ()):
+        if traversal == "coherent":
+            h = rrm.trace(mesh, o, d, coherent=True)
+        else:
+            h = rrm.trace(mesh, o, d, traversal=traversal)
         out[traversal] = digest(np.stack([h["t"], h["u"], h["v"]]).astype(np.float32)) + digest(
             h["prim"]
         )
@@ -128,6 +136,7 @@ def collect() -> dict[str, dict[str, str]]:
             rrm.scenes.lumpy_mirror(48, 16).with_mesh_options(traversal="hardware")
         )
     res["trace"] = run_trace(hardware)
+    res["trace-packets"] = run_trace(hardware, packets=True)
     return res
 
 
@@ -145,6 +154,12 @@ def main() -> int:
     res = collect()
     with open(a.out, "w") as f:
         json.dump(res, f, indent=1, sort_keys=True)
+    # The packet walks' hits are the stack's, in this build.
+    unequal = [k for k, v in res["trace-packets"].items() if v != res["trace"]["stack"]]
+    if unequal:
+        names = ", ".join(f"trace-packets.{k}" for k in unequal)
+        print(f"DIFFERENT from the stack's hits: {names}")
+        return 1
     if not a.compare:
         return 0
     with open(a.compare) as f:

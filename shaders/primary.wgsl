@@ -14,12 +14,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         return;
     }
     for (var k = 0u; k < block_pixels(); k++) {
+        if (MESH_PACKET && HAS_MESH && k % PACKET_RAYS == 0u) {
+            packet_pixels(u, k);
+        }
         var px: vec2<u32>;
         if (!unit_pixel(u, k, &px)) {
             continue;
         }
         let i = pixel_index(px);
         queued_ray = false;
+        if (MESH_PACKET && HAS_MESH) {
+            packet_slot = k % PACKET_RAYS;
+        }
         let c = trace(frame.eye.xyz, camera_ray(px), vec3<f32>(1.0), 0u, i);
         if (MAX_DEPTH == 0u) {
             store_colour(u, k, i, encode(c));
@@ -36,4 +42,20 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             surface[i] = primary_surface;
         }
     }
+}
+
+// With packets (Traversal::Packet): the camera rays of the unit's pixels k0 .. k0 + 3 walk the
+// mesh together (neighbours in a block's row, or in the hole list); closest_hit takes each
+// pixel's hit from packet_hits.
+fn packet_pixels(u: WorkUnit, k0: u32) {
+    var rays: array<MeshRay, 4>;
+    var used = vec4<bool>(false);
+    for (var j = 0u; j < PACKET_RAYS; j++) {
+        var px: vec2<u32>;
+        if (k0 + j < block_pixels() && unit_pixel(u, k0 + j, &px)) {
+            rays[j] = mesh_ray(frame.eye.xyz, camera_ray(px));
+            used[j] = true;
+        }
+    }
+    packet_hits = mesh_intersect_packet(&rays, vec4<f32>(BIG), used);
 }

@@ -35,6 +35,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     mesh_lane = lid;
     let i = linear_id(wid, nwg, lid);
+    if (MESH_PACKET) {
+        trace_packet(i * PACKET_RAYS);
+        return;
+    }
     if (i >= query.count) {
         return;
     }
@@ -45,5 +49,39 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
         q_hits[i] = QueryHit(-1.0, NO_PRIM, 0.0, 0.0);
     } else {
         q_hits[i] = QueryHit(h.t / len, h.prim, h.u, h.v);
+    }
+}
+
+// With packets (Traversal::Packet), invocation k traces rays PACKET_RAYS k .. PACKET_RAYS k + 3
+// together: the caller's neighbouring rays (`rrm.trace(coherent=True)`).
+fn trace_packet(first: u32) {
+    if (first >= query.count) {
+        return;
+    }
+    var rays: array<MeshRay, 4>;
+    var tmax = vec4<f32>(0.0);
+    var len = vec4<f32>(1.0);
+    var used = vec4<bool>(false);
+    for (var k = 0u; k < PACKET_RAYS; k++) {
+        let i = first + k;
+        if (i < query.count) {
+            let r = q_rays[i];
+            len[k] = length(r.d);
+            rays[k] = mesh_ray(r.o, r.d / len[k]);
+            tmax[k] = r.tmax * len[k];
+            used[k] = true;
+        }
+    }
+    var hits = mesh_intersect_packet(&rays, tmax, used);
+    for (var k = 0u; k < PACKET_RAYS; k++) {
+        let i = first + k;
+        if (i < query.count) {
+            let h = hits[k];
+            if (h.tri == NO_PRIM) {
+                q_hits[i] = QueryHit(-1.0, NO_PRIM, 0.0, 0.0);
+            } else {
+                q_hits[i] = QueryHit(h.t / len[k], h.prim, h.u, h.v);
+            }
+        }
     }
 }

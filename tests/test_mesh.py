@@ -13,11 +13,12 @@ def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
     return rrm.Mesh(s.vertices, s.faces)
 
 
-# Every traversal of the WGSL BVH with both bounds (the wide BVH quantises boxes, so boxes only),
-# and the device's own acceleration structure (ray queries; the BVH's bounds do not apply to it).
-WGSL_TRAVERSALS = [(t, b) for t in ("stack", "stackless") for b in ("aabb", "sphere")] + [
-    ("wide", "aabb")
-]
+# Every traversal of the WGSL BVH with both bounds (the wide BVH quantises boxes, so boxes only;
+# the packet walks are correct for any rays, so incoherent ones test them too), and the device's
+# own acceleration structure (ray queries; the BVH's bounds do not apply to it).
+WGSL_TRAVERSALS = [
+    (t, b) for t in ("stack", "stackless", "packet", "subgroup") for b in ("aabb", "sphere")
+] + [("wide", "aabb")]
 TRAVERSALS = [*WGSL_TRAVERSALS, ("hardware", "aabb")]
 
 
@@ -283,7 +284,7 @@ def test_bunny_scene_defaults_and_errors(tmp_path):
     r.render_full()
     b = r.stats()["bvh"]
     assert b["triangles"] == 5000 and b["nodes"] == 2 * b["leaves"] - 1
-    assert (b["traversal"], b["bounds"]) == ("stack", "aabb")  # the defaults on lavapipe
+    assert (b["traversal"], b["bounds"]) == ("packet", "aabb")  # the defaults on lavapipe
     assert b["gpu_bytes"] >= 5000 * 48
 
 
@@ -298,23 +299,47 @@ def test_generated_mesh_scene_defaults_and_errors():
     r.render_full()
     b = r.stats()["bvh"]
     assert b["triangles"] == 2 * 64 * 16 and b["nodes"] == 2 * b["leaves"] - 1
-    assert (b["traversal"], b["bounds"], b["bindings"]) == ("stack", "aabb", 2)
+    assert (b["traversal"], b["bounds"], b["bindings"]) == ("packet", "aabb", 2)
 
 
 def test_auto_traversal_is_the_device_kinds_measured_choice():
-    # "auto" is the default spelled out: on lavapipe the ordered stack (BENCHMARKS.md, "Meshes").
+    # "auto" is the default spelled out. On lavapipe (BENCHMARKS.md, "Packets of coherent rays"):
+    # packets of four rays in one invocation for the renderer's primary pass and for
+    # rrm.trace(coherent=True), the ordered stack for secondary rays and rays in no order.
     r = rrm.Renderer(rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="auto"), 32, 24)
     r.render_full()
-    assert r.stats()["bvh"]["traversal"] == "stack"
+    b = r.stats()["bvh"]
+    assert b["traversal"] == "packet"
+    assert b["traversal_by_pass"] == {"primary": "packet", "secondary": "stack"}
     m = rrm.Mesh.lumpy_torus(32, 8)
     o = np.tile(np.float32([[0.0, 0.0, 3.0]]), (64, 1))
     d = np.float32([[np.sin(a) * 0.4, np.cos(a) * 0.4, -1.0] for a in np.linspace(0, 6.2, 64)])
-    auto, stack = rrm.trace(m, o, d, traversal="auto"), rrm.trace(m, o, d, traversal="stack")
-    assert np.isfinite(auto["t"]).any()  # some rays hit, so the comparison means something
-    for k in ("t", "prim", "u", "v"):
-        np.testing.assert_array_equal(auto[k], stack[k])
+    stack = rrm.trace(m, o, d, traversal="stack")
+    assert np.isfinite(stack["t"]).any()  # some rays hit, so the comparison means something
+    for hits in (rrm.trace(m, o, d, traversal="auto"), rrm.trace(m, o, d, coherent=True)):
+        for k in ("t", "prim", "u", "v"):
+            np.testing.assert_array_equal(hits[k], stack[k])
     with pytest.raises(ValueError, match="'auto', 'stack'"):
         rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="fastest")
+
+
+def test_packets_of_image_rays_hit_what_the_stack_hits():
+    # rrm.trace(coherent=True) on a camera's rays in row order (the case it is for), with
+    # packets that straddle the silhouette and a width that leaves the last packet partial:
+    # hits equal the stack walk's bit for bit, and the packet walks named explicitly too.
+    m = lumpy()
+    w, h = 157, 61
+    ys, xs = np.mgrid[0:h, 0:w]
+    d = np.stack([(xs + 0.5) / w - 0.5, 0.25 - (ys + 0.5) / h * 0.5, -np.ones(xs.shape)], -1)
+    d = d.reshape(-1, 3).astype(np.float32)
+    o = np.tile(np.float32([[0.2, 0.4, 3.0]]), (len(d), 1))
+    stack = rrm.trace(m, o, d, traversal="stack")
+    hit = np.isfinite(stack["t"]).mean()
+    assert 0.2 < hit < 0.8, hit
+    for kw in ({"coherent": True}, {"traversal": "packet"}, {"traversal": "subgroup"}):
+        got = rrm.trace(m, o, d, **kw)
+        for k in ("t", "prim", "u", "v"):
+            np.testing.assert_array_equal(got[k], stack[k], err_msg=f"{kw} {k}")
 
 
 def test_the_wide_bvh_refuses_sphere_bounds():
@@ -368,3 +393,23 @@ def test_every_traversal_renders_the_same_frame(traversal, bounds, name):
     img = rrm.Renderer(s, 96, 64).render_full()
     # Same closest hits whatever the traversal: identical images.
     np.testing.assert_array_equal(img, base)
+
+
+def test_bench_mesh_times_the_packet_walks_and_the_primary_pass(capsys):
+    # A small run of `rrm bench-mesh` without Embree: every traversal has its throughput row on
+    # each camera (the packet walks among them), each row the same hit fraction, and the
+    # renderer's primary pass a row per traversal whose walks stats() reports.
+    from rrm.bench_mesh import run_bench_mesh
+
+    rows = run_bench_mesh(64, 48, sizes=(69451,), repeats=1, embree=False)
+    trace_rows = [r for r in rows if r["kind"] == "trace"]
+    for cam in ("frame", "tight"):
+        got = {(r["traversal"], r["bounds"]) for r in trace_rows if r["camera"] == cam}
+        assert {("packet", "aabb"), ("subgroup", "sphere"), ("stack", "aabb")} <= got
+        fractions = {r["hit_fraction"] for r in trace_rows if r["camera"] == cam}
+        assert len(fractions) == 1, fractions  # the same hits whatever the walk
+    passes = {r["traversal"]: r for r in rows if r["kind"] == "primary_pass"}
+    assert set(passes) == {"stack", "packet", "subgroup", "auto"}
+    assert passes["auto"]["walks"] == {"primary": "packet", "secondary": "stack"}
+    assert all(r["pass_ms"] > 0 and r["mrays"] > 0 for r in passes.values())
+    assert "Renderer primary pass" in capsys.readouterr().out

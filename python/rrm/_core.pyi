@@ -123,6 +123,7 @@ def trace(
     *,
     device: str = "auto",
     traversal: str | None = None,
+    coherent: bool = False,
 ) -> dict[str, np.ndarray]: ...
 def trace_reference(
     mesh: Mesh,

@@ -7,8 +7,15 @@ runs `rrm.trace` on the GPU (the adapter printed); Embree runs through the `embr
 benchmark-only dependency) on the very same rays, in one thread per core over chunks of them:
 embreex releases the GIL while it traces, so threads share one scene and scale (Embree's
 strongest configuration here, stronger than the worker processes used before). Both sides take
-numpy rays and return numpy hits; each row prints the fraction of rays that hit. Build times are
-single-threaded (rrm's builder is).
+numpy rays and return numpy hits; each row prints the fraction of rays that hit. The rays are an
+image's in row order, so the packet walks ("packet": four rays to an invocation, "subgroup": a
+subgroup's lanes together) trace them with `coherent=True`, as a caller with such rays would.
+Build times are single-threaded (rrm's builder is).
+
+`rrm.trace` pays for converting, uploading and reading back its rays; the renderer's primary
+pass pays for none of that, so the last table gives its throughput too: the camera rays of a
+full refresh of `rrm.scenes.mesh(mesh)` at the same size over the pass's GPU time (the pass also
+shades and traces a shadow ray per surface hit), for each traversal and "auto".
 """
 
 from __future__ import annotations
@@ -22,11 +29,14 @@ from functools import partial
 import numpy as np
 
 from . import scenes
-from ._core import Mesh, trace
+from ._core import Mesh, Renderer, trace
 from ._extras import require
 
 # Camera name -> the fraction of the view's height the mesh fills.
 CAMERAS = {"frame": 0.8, "tight": 2.6}
+# The traversals of the throughput rows; the packet walks get the rays as coherent.
+TRAVERSALS = ("stack", "stackless", "wide", "hardware", "packet", "subgroup")
+PACKETS = ("packet", "subgroup")
 
 
 def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0, fill: float = 0.8):
@@ -154,15 +164,16 @@ def run_bench_mesh(
                 emb = (len(o) / et / 1e6, eprim)
             for bounds in ("aabb", "sphere"):
                 m.build(bounds=bounds)
-                for trav in ("stack", "stackless", "wide", "hardware"):
+                for trav in TRAVERSALS:
                     if trav in ("wide", "hardware") and bounds != "aabb":
                         # The wide BVH quantises boxes; the device's own tree has its own.
                         continue
+                    go = partial(
+                        trace, m, o, d, device=device, traversal=trav, coherent=trav in PACKETS
+                    )
                     try:
                         trace(m, o[:4096], d[:4096], device=device, traversal=trav)
-                        t, h = _best(
-                            partial(trace, m, o, d, device=device, traversal=trav), repeats
-                        )
+                        t, h = _best(go, repeats)
                     except (ValueError, RuntimeError) as err:
                         print(
                             f"{m.triangle_count:>10} {cam:>6} {trav:>10} {bounds:>7}  failed: {err}"
@@ -196,4 +207,44 @@ def run_bench_mesh(
                     rows.append(row)
         if e is not None:
             e.close()
+    rows += _primary_pass(meshes, width, height, device, repeats)
+    return rows
+
+
+def _primary_pass(meshes: dict, width: int, height: int, device: str, repeats: int) -> list[dict]:
+    """The renderer's primary pass on each mesh: camera rays over its GPU time."""
+    print(
+        f"\nRenderer primary pass, full refresh of rrm.scenes.mesh at {width}x{height}, best of "
+        f"{repeats}:\ncamera rays over the pass's GPU time (which includes shading and shadow rays)"
+    )
+    print(f"{'triangles':>10} {'traversal':>10} {'walks':>17} {'pass ms':>8} {'Mrays/s':>8}")
+    rows = []
+    for m in meshes.values():
+        for trav in ("stack", "packet", "subgroup", "auto"):
+            try:
+                r = Renderer(
+                    scenes.mesh(m).with_mesh_options(traversal=trav), width, height, device=device
+                )
+            except (ValueError, RuntimeError) as err:
+                print(f"{m.triangle_count:>10} {trav:>10}  failed: {err}")
+                continue
+            r.render_full()
+            ms = []
+            for _ in range(repeats):
+                r.render_full()
+                ms.append(r.stats()["gpu_ms"]["primary"])
+            walks = r.stats()["bvh"]["traversal_by_pass"]
+            walk = f"{walks['primary']}/{walks['secondary']}"
+            mr = width * height / min(ms) / 1e3
+            print(f"{m.triangle_count:>10} {trav:>10} {walk:>17} {min(ms):>8.1f} {mr:>8.2f}")
+            rows.append(
+                {
+                    "kind": "primary_pass",
+                    "triangles": m.triangle_count,
+                    "traversal": trav,
+                    "walks": walks,
+                    "pass_ms": min(ms),
+                    "mrays": mr,
+                }
+            )
     return rows

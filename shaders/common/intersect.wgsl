@@ -80,7 +80,19 @@ fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {
         }
     }
     if (HAS_MESH) {
-        let mh = mesh_intersect(o, d, select(BIG, h.t, h.hit), false);
+        let lim = select(BIG, h.t, h.hit);
+        var mh: MeshHit;
+        if (MESH_PACKET && packet_slot != NO_PRIM) {
+            // This ray's hit from its packet, traced to BIG: the closest hit nearer than lim,
+            // if any, is the same one (ties go to the lower face either way).
+            mh = packet_hits[packet_slot];
+            packet_slot = NO_PRIM;
+            if (!(mh.t < lim)) {
+                mh.tri = NO_PRIM;
+            }
+        } else {
+            mh = mesh_intersect(o, d, lim, false);
+        }
         if (mh.tri != NO_PRIM) {
             let tr = bvh_tri(mh.tri);
             h.hit = true;

@@ -4,7 +4,7 @@
 
 override HAS_MESH: bool = false;
 // Stackless traversal through escape indices (the paper's) instead of the ordered stack; the
-// wide BVH's walk is mesh_wide.wgsl (MESH_WIDE).
+// wide BVH's walk is mesh_wide.wgsl (MESH_WIDE), the subgroup's packet walk mesh_subgroup.wgsl.
 override MESH_STACKLESS: bool = false;
 // Bounding spheres (the paper's) instead of boxes.
 override MESH_SPHERES: bool = false;
@@ -248,6 +248,9 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
         return mesh_intersect_hardware(o, d, tmax, any_hit);
     }
     let r = mesh_ray(o, d);
+    if (MESH_SUBGROUP) {
+        return mesh_intersect_subgroup(r, tmax, any_hit);
+    }
     if (MESH_WIDE) {
         return mesh_intersect_wide(r, tmax, any_hit);
     }

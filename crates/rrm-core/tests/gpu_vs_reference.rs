@@ -85,12 +85,19 @@ fn check_mesh(s: scene::Scene, what: &str) {
     let (w, h) = (192, 108);
     let cpu = reference::render(&s, w, h);
     use rrm_core::bvh::{Bounds, Traversal};
+    // The packet walks trace the primary pass (and the stack the secondary rays); lavapipe,
+    // which CI runs, has the subgroups the subgroup walk needs.
+    let gpu = rrm_core::gpu::Gpu::open("auto").expect("adapter");
+    let mut walks = vec![Traversal::Stack, Traversal::Stackless, Traversal::Packet];
+    if gpu.subgroups {
+        walks.push(Traversal::Subgroup);
+    } else {
+        eprintln!("SKIPPED: the subgroup traversal (no subgroup operations on this adapter)");
+    }
     // The device's own acceleration structure too, where it has ray queries (bounds do not
     // apply to it; its ties between faces may go either way, within the same tolerance).
-    let hw = rrm_core::gpu::Gpu::open("auto")
-        .expect("adapter")
-        .ray_queries;
-    let mut combos: Vec<(Traversal, Bounds)> = [Traversal::Stack, Traversal::Stackless]
+    let hw = gpu.ray_queries;
+    let mut combos: Vec<(Traversal, Bounds)> = walks
         .into_iter()
         .flat_map(|t| [(t, Bounds::Aabb), (t, Bounds::Sphere)])
         .collect();

@@ -32,8 +32,19 @@ fn hardware() -> bool {
     has
 }
 
-/// Every traversal and bounds of the WGSL BVH (the wide BVH has quantised boxes only), then
-/// the device's own acceleration structure where it has one (bounds do not apply to it).
+/// Whether the adapter has subgroup operations (the subgroups' packet walk); lavapipe, which
+/// CI runs, has them.
+fn subgroups() -> bool {
+    let has = tracer().gpu.subgroups;
+    if !has {
+        eprintln!("SKIPPED: the subgroup traversal (no subgroup operations on this adapter)");
+    }
+    has
+}
+
+/// Every traversal and bounds of the WGSL BVH (the wide BVH has quantised boxes only), the
+/// packet walks (correct for any rays, so these incoherent ones test them too), then the
+/// device's own acceleration structure where it has one (bounds do not apply to it).
 fn combos() -> Vec<(Traversal, Bounds)> {
     let mut c = vec![
         (Traversal::Stack, Bounds::Aabb),
@@ -41,7 +52,13 @@ fn combos() -> Vec<(Traversal, Bounds)> {
         (Traversal::Wide, Bounds::Aabb),
         (Traversal::Stack, Bounds::Sphere),
         (Traversal::Stackless, Bounds::Sphere),
+        (Traversal::Packet, Bounds::Aabb),
+        (Traversal::Packet, Bounds::Sphere),
     ];
+    if subgroups() {
+        c.push((Traversal::Subgroup, Bounds::Aabb));
+        c.push((Traversal::Subgroup, Bounds::Sphere));
+    }
     if hardware() {
         c.push((Traversal::Hardware, Bounds::Aabb));
     }
@@ -235,8 +252,14 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
     // offset points to: none may hit the face it left, at scales 2^-8 .. 2^8.
     let base = perturbed_icosphere(3, 9);
     let mut rng = Rng::new(23);
-    let traversals = [Traversal::Stack, Traversal::Wide, Traversal::Hardware];
-    for (traversal, e) in traversals[..2 + usize::from(hardware())]
+    let mut traversals = vec![Traversal::Stack, Traversal::Wide, Traversal::Packet];
+    if subgroups() {
+        traversals.push(Traversal::Subgroup);
+    }
+    if hardware() {
+        traversals.push(Traversal::Hardware);
+    }
+    for (traversal, e) in traversals
         .iter()
         .flat_map(|&t| (-8..=8).step_by(2).map(move |e| (t, e)))
     {
@@ -311,6 +334,49 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
             "{traversal:?} scale 2^{e}: {rehit} of {} rays re-hit their face",
             src.len()
         );
+    }
+}
+
+#[test]
+fn packets_of_coherent_rays_hit_what_the_stack_hits() {
+    // An image's camera rays in row order, the packet walks' case: packets straddle the
+    // silhouette (some rays hit, some miss), rays graze edges, and a tmax per ray cuts some
+    // short. The hits, faces and barycentrics must equal the stack walk's bit for bit: each
+    // ray of a packet makes the single-ray walk's decisions, and ties go to the lower face.
+    let m = lumpy_torus(96, 32);
+    let (w, h) = (203, 97); // not a multiple of the packet: the last packet is partial
+    let eye = Vec3::new(0.3, 0.9, 3.2);
+    let (mut o, mut d, mut tmax) = (vec![], vec![], vec![]);
+    for y in 0..h {
+        for x in 0..w {
+            let dir = Vec3::new(
+                (x as f32 + 0.5) / w as f32 * 1.0 - 0.5,
+                0.25 - (y as f32 + 0.5) / h as f32 * 0.5,
+                -1.0,
+            ) * (1.0 + (x % 3) as f32);
+            o.push(eye.to_array());
+            d.push(dir.to_array());
+            // Every 7th ray stops 3.0 from the eye, inside the torus's depth (2.85 .. 3.55).
+            let cut = 3.0 / dir.length();
+            tmax.push(if (x + y) % 7 == 0 { cut } else { f32::INFINITY });
+        }
+    }
+    let rays = Rays {
+        origins: &o,
+        directions: &d,
+        tmax: Some(&tmax),
+    };
+    let mut walks = vec![Traversal::Packet];
+    if subgroups() {
+        walks.push(Traversal::Subgroup);
+    }
+    for bounds in [Bounds::Aabb, Bounds::Sphere] {
+        let stack = gpu_trace(&m, Traversal::Stack, bounds, &rays);
+        let hit = stack.prim.iter().filter(|&&p| p != NO_PRIM).count();
+        assert!(hit > o.len() / 5 && hit < o.len() * 4 / 5, "{hit} hits");
+        for &t in &walks {
+            assert_eq!(gpu_trace(&m, t, bounds, &rays), stack, "{t:?}/{bounds:?}");
+        }
     }
 }
 

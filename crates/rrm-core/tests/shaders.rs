@@ -43,14 +43,14 @@ fn programs() -> Vec<Program> {
         .iter()
         .map(|&pass| Program {
             name: pass.name(),
-            source: Box::new(move |hw| shaders::source(pass, hw)),
+            source: Box::new(move |hw| shaders::source(pass, hw, false)),
             int64_atomics: pass.needs_int64_atomics(),
             consts: shaders::constants(),
         })
         .collect();
     v.push(Program {
         name: "trace",
-        source: Box::new(trace_source),
+        source: Box::new(|hw| trace_source(hw, false)),
         int64_atomics: false,
         consts: Vec::new(),
     });
@@ -119,6 +119,74 @@ fn every_pass_parses_and_validates() {
             [WG, 1, 1],
             "{name}: workgroup size differs from rrm_core::gpu::types::WG"
         );
+    }
+}
+
+/// `src` validated with `caps`, its overrides set to `consts`, written as SPIR-V as wgpu does
+/// at pipeline creation (naga's SPIR-V writer has panicked on WGSL that validates).
+fn to_spirv(name: &str, src: &str, caps: Capabilities, consts: &[(&str, f64)]) {
+    let module = parse(name, src);
+    let mut v = Validator::new(ValidationFlags::all(), caps);
+    v.subgroup_stages(naga::valid::ShaderStages::COMPUTE)
+        .subgroup_operations(naga::valid::SubgroupOperationSet::all());
+    let info = v
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: naga validation error:\n{}", e.emit_to_string(src)));
+    let mut pc = naga::back::PipelineConstants::default();
+    for &(k, x) in consts {
+        pc.insert(k.to_string(), x);
+    }
+    let (m, i) = naga::back::pipeline_constants::process_overrides(
+        &module,
+        &info,
+        Some((naga::ShaderStage::Compute, "main")),
+        &pc,
+    )
+    .unwrap_or_else(|e| panic!("{name}: overrides: {e}"));
+    naga::back::spv::write_vec(&m, &i, &naga::back::spv::Options::default(), None)
+        .unwrap_or_else(|e| panic!("{name}: SPIR-V: {e}"));
+}
+
+#[test]
+fn every_traversal_compiles_to_spirv_in_every_tracing_program() {
+    // The renderer's tracing passes and the ray queries, specialised to each WGSL traversal
+    // and bounds: the packet walks take other code paths (the subgroups' needs SUBGROUP).
+    use rrm_core::bvh::{Bounds, MeshFeatures, Traversal};
+    use rrm_core::gpu::mesh::MeshChunks;
+    use rrm_core::gpu::pipelines::mesh_constants;
+    let walks = [
+        Traversal::Stack,
+        Traversal::Stackless,
+        Traversal::Wide,
+        Traversal::Packet,
+        Traversal::Subgroup,
+    ];
+    for t in walks {
+        for bounds in [Bounds::Aabb, Bounds::Sphere] {
+            let consts = mesh_constants(
+                Some(MeshFeatures {
+                    traversal: t,
+                    bounds,
+                }),
+                MeshChunks::default(),
+            );
+            let subgroup = t == Traversal::Subgroup;
+            let caps = match subgroup {
+                true => device_capabilities() | Capabilities::SUBGROUP,
+                false => device_capabilities(),
+            };
+            let name = format!("trace {t:?}/{bounds:?}");
+            to_spirv(&name, &trace_source(false, subgroup), caps, &consts);
+            for pass in [Pass::Primary, Pass::Secondary] {
+                let name = format!("{} {t:?}/{bounds:?}", pass.name());
+                to_spirv(
+                    &name,
+                    &shaders::source(pass, false, subgroup),
+                    caps,
+                    &consts,
+                );
+            }
+        }
     }
 }
 
@@ -338,18 +406,20 @@ fn mirrors() -> Vec<Mirror> {
 fn gpu_struct_layouts_match_rust_mirrors() {
     // The renderer's declarations (its primary pass holds every struct of types.wgsl), and the
     // ray-query program (mesh.wgsl + trace.wgsl).
-    let modules: Vec<(naga::Module, naga::proc::Layouter)> =
-        [shaders::source(Pass::Primary, false), trace_source(false)]
-            .iter()
-            .map(|src| {
-                let module = parse("common", src);
-                let mut layouter = naga::proc::Layouter::default();
-                layouter
-                    .update(module.to_ctx())
-                    .unwrap_or_else(|e| panic!("naga layout error: {e:?}"));
-                (module, layouter)
-            })
-            .collect();
+    let modules: Vec<(naga::Module, naga::proc::Layouter)> = [
+        shaders::source(Pass::Primary, false, false),
+        trace_source(false, false),
+    ]
+    .iter()
+    .map(|src| {
+        let module = parse("common", src);
+        let mut layouter = naga::proc::Layouter::default();
+        layouter
+            .update(module.to_ctx())
+            .unwrap_or_else(|e| panic!("naga layout error: {e:?}"));
+        (module, layouter)
+    })
+    .collect();
 
     for m in mirrors() {
         let (module, layouter) = modules
@@ -438,7 +508,7 @@ fn mesh_wgsl_declares_every_chunk_binding_the_host_binds() {
     // gpu/mesh.rs binds MAX_MESH_CHUNKS chunks of nodes and of triangles, interleaved, in group
     // 3; mesh.wgsl must declare exactly those, of the node and triangle types.
     use rrm_core::gpu::mesh::MAX_MESH_CHUNKS;
-    let module = parse("trace", &trace_source(false));
+    let module = parse("trace", &trace_source(false, false));
     let mut found: Vec<(u32, String)> = module
         .global_variables
         .iter()

@@ -148,6 +148,11 @@ impl Stats {
             bd.set_item("bindings", b.bindings)?;
             if let Some(m) = self.mesh {
                 bd.set_item("traversal", m.traversal.name())?;
+                // The walk of each pass: the packet walk keeps the stack for secondary rays.
+                let passes = PyDict::new(py);
+                passes.set_item("primary", m.traversal.name())?;
+                passes.set_item("secondary", m.traversal.incoherent().name())?;
+                bd.set_item("traversal_by_pass", passes)?;
                 bd.set_item("bounds", m.bounds.name())?;
             }
             d.set_item("bvh", bd)?;

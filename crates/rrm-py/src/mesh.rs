@@ -35,6 +35,14 @@ fn kind(obj: &Bound<'_, PyAny>) -> String {
 
 /// An (n, 3) float32 or float64 array as rows of f32.
 pub fn points(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; 3]>> {
+    let mut v = Vec::new();
+    points_into(what, obj, &mut v)?;
+    Ok(v)
+}
+
+/// `points` into `out` (cleared first), reusing its memory.
+pub fn points_into(what: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<[f32; 3]>) -> PyResult<()> {
+    out.clear();
     let rows = |shape: &[usize]| -> PyResult<()> {
         if shape.len() != 2 || shape[1] != 3 {
             return Err(PyValueError::new_err(format!(
@@ -47,23 +55,21 @@ pub fn points(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; 3]>> {
         rows(a.shape())?;
         if let Ok(flat) = a.as_slice() {
             // C-contiguous: one copy, no per-row work.
-            return Ok(bytemuck::cast_slice::<f32, [f32; 3]>(flat).to_vec());
+            out.extend_from_slice(bytemuck::cast_slice::<f32, [f32; 3]>(flat));
+            return Ok(());
         }
-        return Ok(a
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|r| [r[0], r[1], r[2]])
-            .collect());
+        out.extend(a.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]));
+        return Ok(());
     }
     if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
         rows(a.shape())?;
-        return Ok(a
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|r| [r[0] as f32, r[1] as f32, r[2] as f32])
-            .collect());
+        let rows = a.as_array();
+        out.extend(
+            rows.rows()
+                .into_iter()
+                .map(|r| [r[0] as f32, r[1] as f32, r[2] as f32]),
+        );
+        return Ok(());
     }
     if obj.hasattr("shape")? {
         let shape: Vec<usize> = obj.getattr("shape")?.extract().unwrap_or_default();
@@ -298,12 +304,24 @@ fn tmax_values(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f32>>> {
     )))
 }
 
+/// A call's ray origins and directions.
+type RayRows = (Vec<[f32; 3]>, Vec<[f32; 3]>);
+
+thread_local! {
+    /// The last `trace` call's rays on this thread, their memory kept for the next: copying 2M
+    /// rays into fresh memory cost about 40 ms, most of it page faults.
+    static QUERY_RAYS: std::cell::RefCell<RayRows> = std::cell::RefCell::default();
+}
+
 /// Closest hits of rays against `mesh` on the GPU: a dict of numpy arrays `t` (inf for a
 /// miss), `prim` (face index, -1 for a miss), `u`, `v` (barycentrics of the face's 2nd and 3rd
 /// vertex). Directions need not be unit length; t is measured along them. `traversal` as
-/// `Scene.with_mesh_options` takes it ("stack", "stackless", "wide", "hardware", "auto").
+/// `Scene.with_mesh_options` takes it ("stack", "stackless", "wide", "hardware", "packet",
+/// "auto"); `coherent=True` says neighbouring rays come next to each other (an image's rays in
+/// row order), so that "auto" may walk them in packets. The hits are the same either way.
 #[pyfunction]
-#[pyo3(signature = (mesh, origins, directions, tmax = None, *, device = "auto", traversal = None))]
+#[pyo3(signature = (mesh, origins, directions, tmax = None, *, device = "auto", traversal = None, coherent = false))]
+#[allow(clippy::too_many_arguments)]
 pub fn trace<'py>(
     py: Python<'py>,
     mesh: &PyMesh,
@@ -312,19 +330,22 @@ pub fn trace<'py>(
     tmax: Option<&Bound<'py, PyAny>>,
     device: &str,
     traversal: Option<&str>,
+    coherent: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let o = points("origins", origins)?;
-    let d = points("directions", directions)?;
     let t = tmax_values(tmax)?;
     let trav = self::traversal(traversal)?;
-    let rays = Rays {
-        origins: &o,
-        directions: &d,
-        tmax: t.as_deref(),
-    };
-    let hits = py
-        .detach(|| mesh.inner.trace(device, trav, &rays))
-        .map_err(to_py)?;
+    let hits = QUERY_RAYS.with(|cell| {
+        let (o, d) = &mut *cell.borrow_mut();
+        points_into("origins", origins, o)?;
+        points_into("directions", directions, d)?;
+        let rays = Rays {
+            origins: o,
+            directions: d,
+            tmax: t.as_deref(),
+        };
+        py.detach(|| mesh.inner.trace(device, trav, coherent, &rays))
+            .map_err(to_py)
+    })?;
     convert::hits(py, hits)
 }
 

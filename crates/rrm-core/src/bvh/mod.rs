@@ -18,6 +18,23 @@ pub const MAX_LEAF_SIZE: u32 = (1 << LEAF_COUNT_BITS) - 1;
 pub const MAX_BINS: usize = 32;
 /// Entries of the GPU's traversal stack: the build bounds every tree's depth below it.
 pub const STACK_SIZE: u32 = 64;
+/// Rays in a packet of `Traversal::Packet`, one invocation's (shaders/common/mesh_packet.wgsl
+/// holds them in the components of a vec4, so it is 4); a stack entry is node << PACKET_RAYS |
+/// the packet's mask, which bounds the nodes of a packet-walked BVH.
+pub const PACKET_RAYS: u32 = 4;
+const MAX_PACKET_NODES: usize = 1 << (32 - PACKET_RAYS);
+
+/// Fails, naming the limit, when `traversal` is the packet walk and its stack entries cannot
+/// address a tree of `nodes` nodes (over 268M: beyond what four bindings hold on most devices).
+pub fn check_packet_nodes(traversal: Traversal, nodes: usize) -> Result<()> {
+    if traversal == Traversal::Packet && nodes > MAX_PACKET_NODES {
+        return Err(invalid(format!(
+            "traversal 'packet' addresses at most {MAX_PACKET_NODES} BVH nodes, this mesh has \
+             {nodes}: use 'stack'"
+        )));
+    }
+    Ok(())
+}
 
 /// What bounds each node: boxes, or the bounding spheres the paper's framework used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -28,14 +45,19 @@ pub enum Bounds {
 
 /// How the GPU walks the tree: an ordered stack (nearer child first), stackless through the
 /// escape indices (the paper's layout), the tree collapsed to four wide with quantised child
-/// boxes (`wide`, ordered like the stack), or the device's own acceleration structure through
-/// ray queries (the RT cores of a GPU that has them; `Gpu::ray_queries` says whether it can).
+/// boxes (`wide`, ordered like the stack), the device's own acceleration structure through
+/// ray queries (the RT cores of a GPU that has them; `Gpu::ray_queries` says whether it can), or
+/// packets of coherent rays (`rrm.trace(coherent=True)`, the renderer's primary pass; the stack
+/// walk for the others): `subgroup`, the lanes of a subgroup walking the tree together
+/// (`Gpu::subgroups`), or `packet`, PACKET_RAYS rays in each invocation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Traversal {
     Stack,
     Stackless,
     Wide,
     Hardware,
+    Subgroup,
+    Packet,
 }
 
 impl Bounds {
@@ -63,21 +85,33 @@ impl Traversal {
             "stackless" | "escape" => Ok(Traversal::Stackless),
             "wide" => Ok(Traversal::Wide),
             "hardware" => Ok(Traversal::Hardware),
+            "subgroup" => Ok(Traversal::Subgroup),
+            "packet" => Ok(Traversal::Packet),
             _ => Err(invalid(format!(
-                "traversal must be 'stack', 'stackless', 'wide' or 'hardware', got '{s}'"
+                "traversal must be 'stack', 'stackless', 'wide', 'hardware', 'subgroup' or \
+                 'packet', got '{s}'"
             ))),
         }
     }
-    /// A traversal or "auto" (None: the device kind's faster one, `Gpu::default_traversal`).
+    /// A traversal or "auto" (None: the device kind's faster one, `Gpu::default_traversal`, or
+    /// for coherent rays `Gpu::coherent_traversal`).
     pub fn parse_choice(s: &str) -> Result<Option<Traversal>> {
         match s {
             "auto" => Ok(None),
             _ => Traversal::parse(s).map(Some).map_err(|_| {
                 invalid(format!(
-                    "traversal must be 'auto', 'stack', 'stackless', 'wide' or 'hardware', got \
-                     '{s}'"
+                    "traversal must be 'auto', 'stack', 'stackless', 'wide', 'hardware', \
+                     'subgroup' or 'packet', got '{s}'"
                 ))
             }),
+        }
+    }
+    /// The walk of rays that are not coherent (the renderer's secondary rays): the packet
+    /// walks' is the stack, every other traversal's is itself.
+    pub fn incoherent(self) -> Traversal {
+        match self {
+            Traversal::Subgroup | Traversal::Packet => Traversal::Stack,
+            t => t,
         }
     }
     pub fn name(self) -> &'static str {
@@ -86,6 +120,8 @@ impl Traversal {
             Traversal::Stackless => "stackless",
             Traversal::Wide => "wide",
             Traversal::Hardware => "hardware",
+            Traversal::Subgroup => "subgroup",
+            Traversal::Packet => "packet",
         }
     }
 }

@@ -36,6 +36,9 @@ pub struct Gpu {
     /// 64-bit integers and their atomic max on storage buffers: reprojection scatters in one
     /// pass instead of two (shaders/reproject_scatter.wgsl).
     pub int64_atomics: bool,
+    /// Subgroup operations in compute shaders: the subgroups' packet walk
+    /// (shaders/common/mesh_subgroup.wgsl).
+    pub subgroups: bool,
     /// Validation errors wgpu reported outside an error scope; checked after every frame so a
     /// failure becomes an `Error`, never a panic.
     errors: Arc<Mutex<Vec<String>>>,
@@ -65,12 +68,14 @@ fn instance() -> wgpu::Instance {
 const INT64_ATOMICS: wgpu::Features =
     wgpu::Features::SHADER_INT64.union(wgpu::Features::SHADER_INT64_ATOMIC_MIN_MAX);
 
-/// The features and limits the renderer needs from `adapter`: timestamps, ray queries and
-/// 64-bit atomic max where it has them, and the adapter's own limits (the defaults cap storage
-/// bindings at 128 MiB everywhere).
+/// The features and limits the renderer needs from `adapter`: timestamps, ray queries, 64-bit
+/// atomic max and subgroup operations where it has them, and the adapter's own limits (the
+/// defaults cap storage bindings at 128 MiB everywhere).
 pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
-    let wanted =
-        wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::EXPERIMENTAL_RAY_QUERY | INT64_ATOMICS;
+    let wanted = wgpu::Features::TIMESTAMP_QUERY
+        | wgpu::Features::EXPERIMENTAL_RAY_QUERY
+        | INT64_ATOMICS
+        | wgpu::Features::SUBGROUP;
     let mut features = adapter.features() & wanted;
     if !features.contains(INT64_ATOMICS) {
         features.remove(INT64_ATOMICS);
@@ -194,6 +199,7 @@ impl Gpu {
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
             ray_queries: features.contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY),
             int64_atomics: features.contains(INT64_ATOMICS),
+            subgroups: features.contains(wgpu::Features::SUBGROUP),
             device,
             queue,
             errors,
@@ -211,6 +217,28 @@ impl Gpu {
              'stackless' or 'wide'",
             self.info.name
         )))
+    }
+
+    /// Fails, naming the adapter, unless it has subgroup operations (`Traversal::Subgroup`).
+    pub fn require_subgroups(&self) -> Result<()> {
+        if self.subgroups {
+            return Ok(());
+        }
+        Err(Error::InvalidArgument(format!(
+            "traversal 'subgroup' needs subgroup operations, which '{}' does not offer: use \
+             'packet', 'stack', 'stackless' or 'wide'",
+            self.info.name
+        )))
+    }
+
+    /// Whether `traversal` can run on this device (the hardware walk needs ray queries, the
+    /// subgroup walk subgroup operations): a clear error where it cannot.
+    pub fn require_traversal(&self, traversal: crate::bvh::Traversal) -> Result<()> {
+        match traversal {
+            crate::bvh::Traversal::Hardware => self.require_ray_queries(),
+            crate::bvh::Traversal::Subgroup => self.require_subgroups(),
+            _ => Ok(()),
+        }
     }
 
     /// Fails once the device has been lost.
@@ -250,27 +278,58 @@ impl Gpu {
 
     /// Copies `size` bytes of `src` back to the host through `staging` (MAP_READ).
     pub fn read_buffer(&self, staging: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        self.map_read(staging, size, |b| b.to_vec())
+    }
+
+    /// Maps the first `size` bytes of `staging` (MAP_READ) once the GPU is done with it and
+    /// hands them to `f`, without copying them first.
+    pub fn map_read<R>(
+        &self,
+        staging: &wgpu::Buffer,
+        size: u64,
+        f: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R> {
+        self.map(staging, wgpu::MapMode::Read, size)?;
+        let r = staging
+            .get_mapped_range(0..size)
+            .map_err(|e| Error::Device(format!("readback: {e}")))
+            .map(|b| f(&b));
+        staging.unmap();
+        r
+    }
+
+    /// Maps the first `size` bytes of `upload` (MAP_WRITE) for `f` to fill, then unmaps it
+    /// for a copy on the GPU: data goes to the device in one write, with no staging copy.
+    pub fn map_write<R>(
+        &self,
+        upload: &wgpu::Buffer,
+        size: u64,
+        f: impl FnOnce(wgpu::WriteOnly<'_, [u8]>) -> R,
+    ) -> Result<R> {
+        self.map(upload, wgpu::MapMode::Write, size)?;
+        let r = upload
+            .get_mapped_range_mut(0..size)
+            .map_err(|e| Error::Device(format!("upload: {e}")))
+            .map(|mut b| f(b.slice(..)));
+        upload.unmap();
+        r
+    }
+
+    fn map(&self, buffer: &wgpu::Buffer, mode: wgpu::MapMode, size: u64) -> Result<()> {
         self.alive()?;
         let slot: Arc<Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>> =
             Arc::new(Mutex::new(None));
         let s = slot.clone();
-        staging.map_async(wgpu::MapMode::Read, 0..size, move |r| {
+        buffer.map_async(mode, 0..size, move |r| {
             *s.lock().expect("map slot") = Some(r);
         });
         self.wait()?;
-        match slot.lock().expect("map slot").take() {
-            Some(Ok(())) => {}
-            other => {
-                return Err(Error::Device(format!(
-                    "mapping a readback buffer failed: {other:?}"
-                )))
-            }
+        let mapped = slot.lock().expect("map slot").take();
+        match mapped {
+            Some(Ok(())) => Ok(()),
+            other => Err(Error::Device(format!(
+                "mapping a buffer for {mode:?} failed: {other:?}"
+            ))),
         }
-        let data = staging
-            .get_mapped_range(0..size)
-            .map_err(|e| Error::Device(format!("readback: {e}")))?
-            .to_vec();
-        staging.unmap();
-        Ok(data)
     }
 }

@@ -85,12 +85,25 @@ fn node_slots<'a>(bvh: &'a Bvh, wide: Option<&WideBvh>) -> Cow<'a, [NodeGpu]> {
 }
 
 impl Gpu {
-    /// The faster traversal on this kind of device, what "auto" picks. On lavapipe the ordered
-    /// stack beats the stackless walk and the ray queries in every measured row (BENCHMARKS.md,
-    /// "Meshes") and ties with the wide BVH (0.99-1.01x, "A wide BVH"), which also takes no
-    /// sphere bounds; no other kind has been measured yet, so it stays the stack everywhere.
+    /// The faster traversal on this kind of device for rays in no particular order, what
+    /// "auto" picks for them. On lavapipe the ordered stack beats the stackless walk and the
+    /// ray queries in every measured row (BENCHMARKS.md, "Meshes") and ties with the wide BVH
+    /// (0.99-1.01x, "A wide BVH"), which also takes no sphere bounds; no other kind has been
+    /// measured yet, so it stays the stack everywhere.
     pub fn default_traversal(&self) -> Traversal {
         Traversal::Stack
+    }
+
+    /// What "auto" picks where neighbouring rays come together (the renderer's primary pass,
+    /// `rrm.trace(coherent=True)`): on lavapipe packets of rays in one invocation, which beat
+    /// the stack there while the subgroups' packets did not (BENCHMARKS.md, "Packets of
+    /// coherent rays"); elsewhere, unmeasured, `default_traversal`. The renderer's secondary
+    /// rays keep the stack walk (`Traversal::incoherent`).
+    pub fn coherent_traversal(&self) -> Traversal {
+        match self.info.device_type {
+            wgpu::DeviceType::Cpu => Traversal::Packet,
+            _ => self.default_traversal(),
+        }
     }
 
     /// How `bvh` (or its `wide` BVH's nodes, for `Traversal::Wide`) is split over this device's
@@ -248,7 +261,9 @@ impl GpuBvh {
         match traversal {
             Traversal::Wide => self.wide,
             Traversal::Hardware => self.has_accel(),
-            Traversal::Stack | Traversal::Stackless => !self.wide,
+            Traversal::Stack | Traversal::Stackless | Traversal::Subgroup | Traversal::Packet => {
+                !self.wide
+            }
         }
     }
 }

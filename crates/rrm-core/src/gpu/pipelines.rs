@@ -71,6 +71,7 @@ pub fn mesh_constants(mesh: Option<MeshFeatures>, chunks: MeshChunks) -> Vec<(&'
         ("HAS_MESH", b(mesh.is_some())),
         ("MESH_STACKLESS", b(walk(Traversal::Stackless))),
         ("MESH_WIDE", b(walk(Traversal::Wide))),
+        ("MESH_PACKET", b(walk(Traversal::Packet))),
         (
             "MESH_SPHERES",
             b(mesh.is_some_and(|m| m.bounds == Bounds::Sphere)),

@@ -4,7 +4,7 @@
 
 use crate::bvh::traverse::{BIG, EDGE_REL, MIN_DIR, SLAB_SCALE, SPHERE_WIDEN, TMAX_SLACK};
 use crate::bvh::wide::WIDE_MASK_BITS;
-use crate::bvh::{LEAF_COUNT_BITS, MAX_LEAF_SIZE, NO_PRIM, STACK_SIZE};
+use crate::bvh::{LEAF_COUNT_BITS, MAX_LEAF_SIZE, NO_PRIM, PACKET_RAYS, STACK_SIZE};
 use crate::gpu::types::{MAX_LEVELS, SPREAD, WG};
 use crate::scene::{MAX_MATERIALS, MAX_PLANES, MAX_SPHERES};
 use std::fmt::Write;
@@ -70,6 +70,9 @@ pub const CORE: &[Const] = &[
     u("STACK_LANES", WG),
     // A wide walk's stack entry: node << WIDE_MASK_BITS | children still to visit.
     u("WIDE_MASK_BITS", WIDE_MASK_BITS),
+    // A packet walk's: node << PACKET_MASK_BITS | the packet's rays in it.
+    u("PACKET_RAYS", PACKET_RAYS),
+    u("PACKET_MASK_BITS", PACKET_RAYS),
     f("SLAB_SCALE", SLAB_SCALE),
     f("MIN_DIR", MIN_DIR),
     f("BIG", BIG),

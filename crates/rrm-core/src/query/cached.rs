@@ -100,9 +100,9 @@ impl CachedMesh {
         bvh: &Bvh,
         traversal: Traversal,
     ) -> Result<Arc<GpuBvh>> {
-        // The stack and the stackless walk read the same upload.
+        // The stack, stackless and both packet walks read the same upload.
         let kind = match traversal {
-            Traversal::Stackless => Traversal::Stack,
+            Traversal::Stackless | Traversal::Subgroup | Traversal::Packet => Traversal::Stack,
             t => t,
         };
         let key = (device.to_string(), bvh.params, kind);
@@ -115,12 +115,23 @@ impl CachedMesh {
         Ok(g)
     }
 
-    /// Closest hits of `rays` on the device `device` (a selector of `Gpu::open`).
-    pub fn trace(&self, device: &str, traversal: Option<Traversal>, rays: &Rays) -> Result<Hits> {
+    /// Closest hits of `rays` on the device `device` (a selector of `Gpu::open`). With
+    /// `coherent` (neighbouring rays next to each other, as an image's rays in row order),
+    /// "auto" (None) picks the device's walk for coherent rays; the hits are the same either way.
+    pub fn trace(
+        &self,
+        device: &str,
+        traversal: Option<Traversal>,
+        coherent: bool,
+        rays: &Rays,
+    ) -> Result<Hits> {
         rays.validate()?;
         let tracer = shared_tracer(device)?;
         let bvh = self.bvh(true)?.bvh;
-        let traversal = traversal.unwrap_or_else(|| tracer.gpu.default_traversal());
+        let traversal = traversal.unwrap_or_else(|| match coherent {
+            true => tracer.gpu.coherent_traversal(),
+            false => tracer.gpu.default_traversal(),
+        });
         let g = self.uploaded(&tracer, device, &bvh, traversal)?;
         tracer.trace(&bvh, &g, Some(traversal), rays)
     }

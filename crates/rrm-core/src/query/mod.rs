@@ -6,7 +6,9 @@ mod cached;
 
 pub use cached::{shared_tracer, Built, CachedMesh};
 
-use crate::bvh::{traverse, Bvh, MeshFeatures, Traversal, WideBvh};
+use crate::bvh::{
+    check_packet_nodes, traverse, Bvh, MeshFeatures, Traversal, WideBvh, PACKET_RAYS,
+};
 use crate::error::{invalid, Error, Result};
 use crate::gpu::dispatch;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
@@ -25,14 +27,18 @@ use std::sync::Mutex;
 const FAR: f32 = 1e30;
 
 /// The ray-query program's WGSL: the mesh traversal alone, without the renderer's state;
-/// `hardware` walks the device's acceleration structure through ray queries.
-pub fn trace_source(hardware: bool) -> String {
-    let m = shaders::mesh_files(hardware);
-    let files = [shaders::DISPATCH, m[0], m[1], m[2]];
+/// `hardware` walks the device's acceleration structure through ray queries, `subgroup` the
+/// subgroups' packet walk.
+pub fn trace_source(hardware: bool, subgroup: bool) -> String {
+    let m = shaders::mesh_files(hardware, subgroup);
+    let files = [shaders::DISPATCH, m[0], m[1], m[2], m[3], m[4]];
     shaders::assemble(&[], &files, shader!("trace.wgsl"), hardware)
 }
-/// Rays per GPU batch at most (48 bytes each in flight).
+/// Rays per GPU batch at most (96 bytes each in flight: upload, rays, hits, readback).
 const MAX_BATCH: u64 = 1 << 22;
+/// Rays converted at a time on their way into the mapped upload buffer: a block that stays in
+/// the cache between the conversion and the copy.
+const UPLOAD_CHUNK: usize = 4096;
 
 /// One answer per ray; misses have `t` = inf and `prim` = `NO_PRIM`.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -51,6 +57,17 @@ impl Hits {
             u: Vec::with_capacity(n),
             v: Vec::with_capacity(n),
         }
+    }
+    /// The GPU's answers, a field at a time (misses: t = -1 there, inf here).
+    fn extend_gpu(&mut self, raw: &[QueryHitGpu]) {
+        let hit = |h: &QueryHitGpu| h.prim != NO_PRIM;
+        let t = |h: &QueryHitGpu| if hit(h) { h.t } else { f32::INFINITY };
+        self.t.extend(raw.iter().map(t));
+        self.prim.extend(raw.iter().map(|h| h.prim));
+        self.u
+            .extend(raw.iter().map(|h| if hit(h) { h.u } else { 0.0 }));
+        self.v
+            .extend(raw.iter().map(|h| if hit(h) { h.v } else { 0.0 }));
     }
     fn push(&mut self, h: Option<(f32, u32, f32, f32)>) {
         let (t, p, u, v) = h.unwrap_or((f32::INFINITY, NO_PRIM, 0.0, 0.0));
@@ -166,6 +183,9 @@ pub struct Tracer {
 
 struct QueryBuffers {
     capacity: usize,
+    /// Mapped and filled by the host, then copied into `rays` on the device: one write of each
+    /// ray, into memory that stays allocated between calls.
+    upload: wgpu::Buffer,
     rays: wgpu::Buffer,
     hits: wgpu::Buffer,
     staging: wgpu::Buffer,
@@ -223,6 +243,7 @@ impl Tracer {
         let ray_size = std::mem::size_of::<QueryRayGpu>() as u64;
         let hit_size = std::mem::size_of::<QueryHitGpu>() as u64;
         let cap = capacity as u64;
+        let upload = buffer("query upload", cap * ray_size, U::MAP_WRITE | U::COPY_SRC);
         let rays = buffer("query rays", cap * ray_size, U::STORAGE | U::COPY_DST);
         let hits = buffer("query hits", cap * hit_size, U::STORAGE | U::COPY_SRC);
         let staging = buffer("query readback", cap * hit_size, U::MAP_READ | U::COPY_DST);
@@ -251,6 +272,7 @@ impl Tracer {
         });
         QueryBuffers {
             capacity,
+            upload,
             rays,
             hits,
             staging,
@@ -306,11 +328,13 @@ impl Tracer {
         if let Some(p) = cache.get(&(mesh, chunks)) {
             return Ok(p.clone());
         }
+        self.gpu.require_traversal(mesh.traversal)?;
         let hardware = mesh.traversal == Traversal::Hardware;
+        let subgroup = mesh.traversal == Traversal::Subgroup;
         let p = compute_pipeline(
             &self.gpu.device,
             "trace",
-            trace_source(hardware),
+            trace_source(hardware, subgroup),
             &self.layouts(hardware)?.1,
             &mesh_constants(Some(mesh), chunks),
             Checks::Checked,
@@ -336,6 +360,7 @@ impl Tracer {
                 traversal.name()
             )));
         }
+        check_packet_nodes(traversal, bvh.nodes.len())?;
         let mesh = MeshFeatures {
             traversal,
             bounds: bvh.params.bounds,
@@ -358,19 +383,29 @@ impl Tracer {
         let bufs = cached.as_ref().expect("made above");
         let max_dim = self.gpu.limits.max_compute_workgroups_per_dimension;
         let mut start = 0;
-        let mut staged: Vec<QueryRayGpu> = Vec::with_capacity(batch);
+        let mut chunk: Vec<QueryRayGpu> = Vec::with_capacity(UPLOAD_CHUNK.min(batch));
         while start < n {
             let m = batch.min(n - start);
-            staged.clear();
-            staged.extend((start..start + m).map(|i| rays.gpu(i)));
-            let (wx, wy) = dispatch::for_invocations(m as u64, max_dim)?;
+            self.gpu
+                .map_write(&bufs.upload, m as u64 * ray_size, |mut w| {
+                    for c in (start..start + m).step_by(UPLOAD_CHUNK) {
+                        chunk.clear();
+                        chunk.extend((c..(c + UPLOAD_CHUNK).min(start + m)).map(|i| rays.gpu(i)));
+                        let at = (c - start) * ray_size as usize;
+                        let bytes: &[u8] = bytemuck::cast_slice(&chunk);
+                        w.slice(at..at + bytes.len()).copy_from_slice(bytes);
+                    }
+                })?;
+            // A packet walk traces PACKET_RAYS rays in each invocation.
+            let lanes = match traversal {
+                Traversal::Packet => m.div_ceil(PACKET_RAYS as usize),
+                _ => m,
+            };
+            let (wx, wy) = dispatch::for_invocations(lanes as u64, max_dim)?;
             let q = QueryGpu {
                 count: m as u32,
                 _pad: [0; 3],
             };
-            self.gpu
-                .queue
-                .write_buffer(&bufs.rays, 0, bytemuck::cast_slice(&staged));
             self.gpu
                 .queue
                 .write_buffer(&bufs.uniform, 0, bytemuck::bytes_of(&q));
@@ -380,6 +415,7 @@ impl Tracer {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("trace"),
                 });
+            enc.copy_buffer_to_buffer(&bufs.upload, 0, &bufs.rays, 0, m as u64 * ray_size);
             {
                 let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("trace"),
@@ -393,11 +429,13 @@ impl Tracer {
             let bytes = m as u64 * hit_size;
             enc.copy_buffer_to_buffer(&bufs.hits, 0, &bufs.staging, 0, bytes);
             self.gpu.queue.submit([enc.finish()]);
-            let raw: Vec<QueryHitGpu> =
-                bytemuck::pod_collect_to_vec(&self.gpu.read_buffer(&bufs.staging, bytes)?);
-            for h in raw {
-                out.push((h.prim != NO_PRIM).then_some((h.t, h.prim, h.u, h.v)));
-            }
+            self.gpu.map_read(&bufs.staging, bytes, |b| {
+                match bytemuck::try_cast_slice(b) {
+                    Ok(raw) => out.extend_gpu(raw),
+                    // A mapping is aligned far beyond 4 bytes on every driver seen; if not, copy.
+                    Err(_) => out.extend_gpu(&bytemuck::pod_collect_to_vec::<u8, QueryHitGpu>(b)),
+                }
+            })?;
             start += m;
         }
         if out

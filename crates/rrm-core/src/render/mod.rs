@@ -182,9 +182,9 @@ impl Renderer {
     ) -> Result<Renderer> {
         scene.validate()?;
         let schedule = Schedule::new(width, height, ScheduleConfig::default())?;
-        let features = scene.features_for(gpu.default_traversal());
-        if features.mesh_hardware() {
-            gpu.require_ray_queries()?;
+        let features = scene.features_for(gpu.coherent_traversal());
+        if let Some(m) = features.mesh {
+            gpu.require_traversal(m.traversal)?;
         }
         // The BVH first: its size decides how the pipelines address it.
         let bvh = scene_mesh::SceneBvh::load(&scene, &features, &gpu, debug.max_binding_bytes)?;

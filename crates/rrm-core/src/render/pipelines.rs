@@ -43,6 +43,7 @@ pub struct Pipelines {
     consts: Vec<(&'static str, f64)>,
     scene_consts: Vec<(&'static str, f64)>,
     hardware: bool,
+    subgroup: bool,
     checks: Checks,
     primary: wgpu::ComputePipeline,
     /// None when the scene has depth 0: no secondary code is even compiled.
@@ -94,6 +95,7 @@ impl Pipelines {
             ],
         );
         let hardware = features.mesh_hardware();
+        let subgroup = features.mesh_subgroup();
         let mesh = mesh_layout(device, hardware);
         // One layout for every pass: a pass that uses fewer groups ignores the others.
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -126,7 +128,7 @@ impl Pipelines {
         let bgra = ("BGRA", b(order == PixelOrder::Bgra));
         let consts = [constants(features, chunks), vec![bgra]].concat();
         let make = |pass: Pass| {
-            let src = shaders::source(pass, hardware);
+            let src = shaders::source(pass, hardware, subgroup);
             compute_pipeline(device, pass.name(), src, &pl, &consts, checks)
         };
         let deep = features.max_depth > 0;
@@ -145,6 +147,7 @@ impl Pipelines {
             consts,
             scene_consts: [scene_constants(features), vec![bgra]].concat(),
             hardware,
+            subgroup,
             checks,
         })
     }
@@ -159,7 +162,7 @@ impl Pipelines {
             true => (&self.reproject_layout, &self.scene_consts),
             false => (&self.layout, &self.consts),
         };
-        let src = shaders::source(pass, self.hardware);
+        let src = shaders::source(pass, self.hardware, self.subgroup);
         let p = compute_pipeline(device, pass.name(), src, l, c, self.checks)?;
         self.on_demand.insert(pass, p);
         Ok(())

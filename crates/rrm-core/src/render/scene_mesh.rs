@@ -2,7 +2,7 @@
 //! collapsed for the wide walk), sized for the device's bindings, then uploaded.
 
 use crate::bvh::cache::{self, CacheOutcome};
-use crate::bvh::{BuildStats, Bvh, Traversal, WideBvh};
+use crate::bvh::{check_packet_nodes, BuildStats, Bvh, Traversal, WideBvh};
 use crate::error::Result;
 use crate::gpu::mesh::{GpuBvh, MeshChunks};
 use crate::gpu::Gpu;
@@ -46,6 +46,9 @@ impl SceneBvh {
         };
         let (bvh, outcome, ms) =
             cache::load_or_build(&m, scene.bvh, cache::default_dir().as_deref())?;
+        if let Some(f) = features.mesh {
+            check_packet_nodes(f.traversal, bvh.nodes.len())?;
+        }
         let wide = features
             .mesh
             .is_some_and(|f| f.traversal == Traversal::Wide)

@@ -161,12 +161,15 @@ impl Pass {
 }
 
 /// The full WGSL source of one pass; `hardware` traces meshes through ray queries (the device
-/// must have `EXPERIMENTAL_RAY_QUERY`; passes that trace nothing ignore it).
-pub fn source(pass: Pass, hardware: bool) -> String {
+/// must have `EXPERIMENTAL_RAY_QUERY`; passes that trace nothing ignore it), `subgroup` through
+/// the subgroups' packet walk in the primary pass, whose rays are coherent (the device must have
+/// `SUBGROUP`; the secondary rays keep the stack walk).
+pub fn source(pass: Pass, hardware: bool, subgroup: bool) -> String {
     let hardware = hardware && pass.traces();
+    let subgroup = subgroup && pass == Pass::Primary;
     let files: Vec<File> = match pass.reprojects() {
         true => REPROJECTION.to_vec(),
-        false => [&TRACING[..], &shaders::mesh_files(hardware)].concat(),
+        false => [&TRACING[..], &shaders::mesh_files(hardware, subgroup)].concat(),
     };
     shaders::assemble(&constants(), &files, pass.file(), hardware)
 }

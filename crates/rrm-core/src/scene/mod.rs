@@ -230,6 +230,11 @@ impl Features {
         self.mesh
             .is_some_and(|m| m.traversal == Traversal::Hardware)
     }
+    /// Meshes traced by the subgroups' packet walk where rays are coherent (the primary pass).
+    pub fn mesh_subgroup(&self) -> bool {
+        self.mesh
+            .is_some_and(|m| m.traversal == Traversal::Subgroup)
+    }
 }
 
 /// Enough for the paper's physics scene (50 bodies); mirrored in shaders/common/types.wgsl.

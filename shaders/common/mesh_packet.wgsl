@@ -1,0 +1,152 @@
+// Packets in one invocation (Traversal::Packet): PACKET_RAYS = 4 coherent rays walk the BVH2
+// as one, an invocation's rays side by side in the four components of a vec4 (Wald et al. 2001;
+// the packet of a work unit). A node is entered when any ray of the packet enters it, with one
+// stack for the packet: each node and triangle is loaded once for four rays, and the walk's
+// bookkeeping is paid once for them. On lavapipe, where every load at a per-invocation address
+// is a scalar loop over the SIMD lanes and every branch is masked, those were most of a ray's
+// cost. Each ray keeps the single-ray walk's decisions for itself (it is in a subtree only if it
+// entered it, culled beyond its own closest hit, ties kept), so the hits are the stack walk's.
+
+override MESH_PACKET: bool = false;
+
+// The renderer's primary pass traces a packet of its unit's next pixels first; closest_hit then
+// takes each pixel's mesh hit from here (slot packet_slot, NO_PRIM when none waits).
+var<private> packet_hits: array<MeshHit, 4>;
+var<private> packet_slot: u32 = NO_PRIM;
+
+// The packet's entry distances into a node's bounds (hit_node for each ray), -1 for rays that
+// are not `live`.
+fn packet_node(p: ptr<function, array<MeshRay, 4>>, n: BvhNode, lim: vec4<f32>, live: vec4<bool>) -> vec4<f32> {
+    let t = vec4<f32>(
+        hit_node((*p)[0], n, lim.x),
+        hit_node((*p)[1], n, lim.y),
+        hit_node((*p)[2], n, lim.z),
+        hit_node((*p)[3], n, lim.w),
+    );
+    return select(vec4<f32>(-1.0), t, live);
+}
+
+// One ray of the packet against triangle `i` (test_leaf's step).
+fn packet_tri(r: MeshRay, tr: Tri, i: u32, tmax: f32, best: ptr<function, MeshHit>) {
+    let lim = select(tmax, (*best).t, (*best).tri != NO_PRIM);
+    let h = hit_triangle(r, tr.v0, tr.v1, tr.v2, lim);
+    if (better(h.x, tr.prim, tmax, *best)) {
+        *best = MeshHit(h.x, h.y, h.z, i, tr.prim);
+    }
+}
+
+fn packet_mask(live: vec4<bool>) -> u32 {
+    let bits = select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), live);
+    return bits.x | bits.y | bits.z | bits.w;
+}
+
+fn packet_count(b: vec4<bool>) -> u32 {
+    return dot(select(vec4<u32>(0u), vec4<u32>(1u), b), vec4<u32>(1u));
+}
+
+// Closest hits of the `used` rays of a packet, each with 0 < t < tmax (closest hits only: the
+// renderer's shadow rays, which take any hit, start from surfaces too scattered for packets).
+fn mesh_intersect_packet(rays: ptr<function, array<MeshRay, 4>>, tmax: vec4<f32>, used: vec4<bool>) -> array<MeshHit, 4> {
+    // Each ray's closest hit so far (four variables: naga 30 cannot pass a pointer to an
+    // element of a local array through nested blocks).
+    var b0 = MeshHit(tmax.x, 0.0, 0.0, NO_PRIM, NO_PRIM);
+    var b1 = MeshHit(tmax.y, 0.0, 0.0, NO_PRIM, NO_PRIM);
+    var b2 = MeshHit(tmax.z, 0.0, 0.0, NO_PRIM, NO_PRIM);
+    var b3 = MeshHit(tmax.w, 0.0, 0.0, NO_PRIM, NO_PRIM);
+    var n = bvh_node(0u);
+    // Which rays are in the node being visited.
+    var live = used & (packet_node(rays, n, tmax, used) >= vec4<f32>(0.0));
+    if (!any(live)) {
+        return array<MeshHit, 4>(b0, b1, b2, b3);
+    }
+    // Stack entries are node << PACKET_MASK_BITS | the mask of the packet's rays in it.
+    let base = (mesh_lane % STACK_LANES) * STACK_SIZE;
+    var sp = 0u;
+    var i = 0u;
+    loop {
+        var next = NO_PRIM;
+        if ((n.packed & LEAF_COUNT_MASK) != 0u) {
+            let first = n.packed >> LEAF_COUNT_BITS;
+            let end = first + (n.packed & LEAF_COUNT_MASK);
+            for (var j = first; j < end; j++) {
+                let tr = bvh_tri(j);
+                if (live.x) {
+                    packet_tri((*rays)[0], tr, j, tmax.x, &b0);
+                }
+                if (live.y) {
+                    packet_tri((*rays)[1], tr, j, tmax.y, &b1);
+                }
+                if (live.z) {
+                    packet_tri((*rays)[2], tr, j, tmax.z, &b2);
+                }
+                if (live.w) {
+                    packet_tri((*rays)[3], tr, j, tmax.w, &b3);
+                }
+            }
+        } else {
+            let lim = packet_limits(b0, b1, b2, b3, tmax);
+            let l = i + 1u;
+            let rr = n.packed >> LEAF_COUNT_BITS;
+            let nl = bvh_node(l);
+            let nr = bvh_node(rr);
+            let tl = packet_node(rays, nl, lim, live);
+            let tr = packet_node(rays, nr, lim, live);
+            let hl = tl >= vec4<f32>(0.0);
+            let hr = tr >= vec4<f32>(0.0);
+            if (any(hl) && any(hr)) {
+                // The nearer child first for most of the rays that enter both.
+                let both = hl & hr;
+                let right_first = packet_count(both & (tr < tl)) * 2u > packet_count(both);
+                if (right_first) {
+                    next = rr;
+                    n = nr;
+                    live = hr;
+                    mesh_stack[base + sp] = (l << PACKET_MASK_BITS) | packet_mask(hl);
+                } else {
+                    next = l;
+                    n = nl;
+                    live = hl;
+                    mesh_stack[base + sp] = (rr << PACKET_MASK_BITS) | packet_mask(hr);
+                }
+                sp++;
+            } else if (any(hl)) {
+                next = l;
+                n = nl;
+                live = hl;
+            } else if (any(hr)) {
+                next = rr;
+                n = nr;
+                live = hr;
+            }
+        }
+        if (next == NO_PRIM) {
+            // Pop until a node some ray still enters: a ray is in it if it was when the node
+            // was pushed and the node does not start beyond its closest hit (ties kept).
+            loop {
+                if (sp == 0u) {
+                    return array<MeshHit, 4>(b0, b1, b2, b3);
+                }
+                sp--;
+                let e = mesh_stack[base + sp];
+                let k = e >> PACKET_MASK_BITS;
+                n = bvh_node(k);
+                let pushed = (vec4<u32>(e) & vec4<u32>(1u, 2u, 4u, 8u)) != vec4<u32>(0u);
+                let lim = packet_limits(b0, b1, b2, b3, tmax);
+                live = pushed & (packet_node(rays, n, lim, pushed) >= vec4<f32>(0.0));
+                if (any(live)) {
+                    next = k;
+                    break;
+                }
+            }
+        }
+        i = next;
+    }
+    return array<MeshHit, 4>(b0, b1, b2, b3);
+}
+
+// Each ray's limit: its closest hit so far, else its tmax.
+fn packet_limits(b0: MeshHit, b1: MeshHit, b2: MeshHit, b3: MeshHit, tmax: vec4<f32>) -> vec4<f32> {
+    let t = vec4<f32>(b0.t, b1.t, b2.t, b3.t);
+    let tri = vec4<u32>(b0.tri, b1.tri, b2.tri, b3.tri);
+    return select(tmax, t, tri != vec4<u32>(NO_PRIM));
+}
