@@ -5,6 +5,8 @@
 override HAS_MESH: bool = false;
 // Stackless traversal through escape indices (the paper's) instead of the ordered stack; the
 // wide BVH's walk is mesh_wide.wgsl (MESH_WIDE), the subgroup's packet walk mesh_subgroup.wgsl.
+// Packets of rays in one invocation (mesh_packet.wgsl) take several rays at once, so the passes
+// call them directly.
 override MESH_STACKLESS: bool = false;
 // Bounding spheres (the paper's) instead of boxes.
 override MESH_SPHERES: bool = false;
