@@ -14,6 +14,13 @@ const _: () = assert!(
     "a tree may outgrow the GPU's traversal stack"
 );
 
+/// An inner node with at least TASK_MIN triangles, above a depth set by the thread count, builds
+/// its two subtrees as tasks on threads of their own (each with its own node list, appended in
+/// depth-first order). The tree does not depend on the split of the work, nor do the SAH sums,
+/// which add up bottom-up per subtree. Never deeper than MAX_SPAWN_DEPTH (2^4 threads).
+const TASK_MIN: usize = 8192;
+const MAX_SPAWN_DEPTH: u32 = 4;
+
 #[derive(Clone, Copy)]
 struct Aabb {
     lo: Vec3A,
@@ -32,6 +39,9 @@ impl Aabb {
     fn grow_point(&mut self, p: Vec3A) {
         self.lo = self.lo.min(p);
         self.hi = self.hi.max(p);
+    }
+    fn centroid(&self) -> Vec3A {
+        (self.lo + self.hi) * 0.5
     }
     /// Half the surface area (the SAH only uses ratios).
     fn half_area(&self) -> f32 {
@@ -52,15 +62,33 @@ struct Builder<'a> {
     mesh: &'a Mesh,
     /// Reused bins of `best_split`.
     scratch: Vec<Bin>,
-    boxes: Vec<Aabb>,
-    centroids: Vec<Vec3A>,
-    idx: Vec<u32>,
+    /// The triangles' boxes in build order, permuted with `idx` (their faces): every pass over a
+    /// node's range reads them in sequence, where looking them up through `idx` missed the cache
+    /// on every triangle once the order was shuffled. The centroid is the box's centre. A task
+    /// holds its subtree's part, which starts at `base` in the whole order.
+    boxes: &'a mut [Aabb],
+    idx: &'a mut [u32],
+    base: usize,
+    /// The task's nodes, indexed from its root (`append` moves them into the parent's list).
     nodes: Vec<NodeGpu>,
     params: BuildParams,
+    /// Below this depth a task's second subtree gets a thread of its own.
+    spawn_depth: u32,
     leaves: u32,
     max_depth: u32,
-    inner_area: f64,
-    leaf_area: f64,
+}
+
+struct Subtree {
+    nodes: Vec<NodeGpu>,
+    leaves: u32,
+    max_depth: u32,
+}
+
+/// A subtree's SAH sums: its inner nodes' half areas, and its leaves' half area x triangles.
+#[derive(Clone, Copy)]
+struct Areas {
+    inner: f64,
+    leaf: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -69,13 +97,90 @@ struct Bin {
     n: u32,
 }
 
-impl Builder<'_> {
+impl<'a> Builder<'a> {
+    fn new(
+        mesh: &'a Mesh,
+        boxes: &'a mut [Aabb],
+        idx: &'a mut [u32],
+        base: usize,
+        params: BuildParams,
+        spawn_depth: u32,
+    ) -> Self {
+        // A leaf holds one triangle at least: 2n - 1 nodes at most (SAH leaves average under
+        // two triangles, so a bound from the leaf size fell short and the list was reallocated).
+        let nodes = Vec::with_capacity(2 * boxes.len());
+        Builder {
+            mesh,
+            scratch: Vec::with_capacity(3 * MAX_BINS),
+            boxes,
+            idx,
+            base,
+            nodes,
+            params,
+            spawn_depth,
+            leaves: 0,
+            max_depth: 0,
+        }
+    }
+
+    /// What a finished task leaves behind, its part of the order released.
+    fn finish(self) -> Subtree {
+        Subtree {
+            nodes: self.nodes,
+            leaves: self.leaves,
+            max_depth: self.max_depth,
+        }
+    }
+
+    /// Moves a finished task's nodes to the end of this list, their indices shifted to match.
+    fn append(&mut self, task: Subtree) {
+        let o = self.nodes.len() as u32;
+        self.nodes.extend(task.nodes.into_iter().map(|mut nd| {
+            nd.escape += o;
+            if nd.packed & super::MAX_LEAF_SIZE == 0 {
+                nd.packed += o << LEAF_COUNT_BITS;
+            }
+            nd
+        }));
+        self.leaves += task.leaves;
+        self.max_depth = self.max_depth.max(task.max_depth);
+    }
+
+    /// Builds the subtrees over [start, m) and [m, end) as two tasks, the second on a thread of
+    /// its own, and appends them; returns the second's root and both subtrees' sums.
+    fn build_tasks(
+        &mut self,
+        start: usize,
+        m: usize,
+        end: usize,
+        depth: u32,
+        c: [Aabb; 4],
+    ) -> (usize, Areas, Areas) {
+        let (boxes, idx) = (&mut self.boxes[start..end], &mut self.idx[start..end]);
+        let (bl, br) = boxes.split_at_mut(m - start);
+        let (il, ir) = idx.split_at_mut(m - start);
+        let (mesh, params, sd) = (self.mesh, self.params, self.spawn_depth);
+        let mut left = Builder::new(mesh, bl, il, self.base + start, params, sd);
+        let mut right = Builder::new(mesh, br, ir, self.base + m, params, sd);
+        let (nl, nr) = (m - start, end - m);
+        let (la, ra) = std::thread::scope(|s| {
+            let h = s.spawn(|| right.build(0, nr, depth + 1, c[2], c[3]).1);
+            let la = left.build(0, nl, depth + 1, c[0], c[1]).1;
+            (la, h.join().expect("a BVH build task panicked"))
+        });
+        let (left, right) = (left.finish(), right.finish());
+        self.append(left);
+        let r = self.nodes.len();
+        self.append(right);
+        (r, la, ra)
+    }
+
     fn range_bounds(&self, start: usize, end: usize) -> (Aabb, Aabb) {
         let mut b = Aabb::EMPTY;
         let mut c = Aabb::EMPTY;
-        for &i in &self.idx[start..end] {
-            b.grow(&self.boxes[i as usize]);
-            c.grow_point(self.centroids[i as usize]);
+        for t in &self.boxes[start..end] {
+            b.grow(t);
+            c.grow_point(t.centroid());
         }
         (b, c)
     }
@@ -94,16 +199,17 @@ impl Builder<'_> {
         let mut s = [Aabb::EMPTY; 4];
         let mut m = start;
         for i in start..end {
-            let t = self.idx[i] as usize;
-            let c = self.centroids[t];
+            let t = self.boxes[i];
+            let c = t.centroid();
             let side = if (((c[axis] - lo) * k) as usize) < split {
+                self.boxes.swap(i, m);
                 self.idx.swap(i, m);
                 m += 1;
                 0
             } else {
                 2
             };
-            s[side].grow(&self.boxes[t]);
+            s[side].grow(&t);
             s[side + 1].grow_point(c);
         }
         (m - start, s)
@@ -130,9 +236,8 @@ impl Builder<'_> {
         flat.clear();
         flat.resize(3 * nb, empty);
         let last = (nb - 1) as f32;
-        for &i in &self.idx[start..end] {
-            let (c, b) = (self.centroids[i as usize], &self.boxes[i as usize]);
-            let j = ((c - cb.lo) * k).min(Vec3A::splat(last));
+        for b in &self.boxes[start..end] {
+            let j = ((b.centroid() - cb.lo) * k).min(Vec3A::splat(last));
             for axis in 0..3 {
                 let bin = &mut flat[axis * nb + j[axis] as usize];
                 bin.b.grow(b);
@@ -185,8 +290,8 @@ impl Builder<'_> {
     }
 
     /// Emits the subtree over idx[start..end], whose box and centroid bounds are `b` and `cb`;
-    /// returns its root's index.
-    fn build(&mut self, start: usize, end: usize, depth: u32, b: Aabb, cb: Aabb) -> usize {
+    /// returns its root's index and its SAH sums.
+    fn build(&mut self, start: usize, end: usize, depth: u32, b: Aabb, cb: Aabb) -> (usize, Areas) {
         let n = end - start;
         let me = self.nodes.len();
         self.nodes.push(NodeGpu::default());
@@ -223,40 +328,57 @@ impl Builder<'_> {
             } else {
                 2
             };
-            let c = &self.centroids;
-            self.idx[start..end].select_nth_unstable_by(n / 2, |&a, &bb| {
-                c[a as usize][axis].total_cmp(&c[bb as usize][axis])
+            let mut pairs: Vec<(Aabb, u32)> =
+                (start..end).map(|i| (self.boxes[i], self.idx[i])).collect();
+            pairs.select_nth_unstable_by(n / 2, |a, b| {
+                a.0.centroid()[axis].total_cmp(&b.0.centroid()[axis])
             });
+            for (i, (b, t)) in (start..end).zip(pairs) {
+                self.boxes[i] = b;
+                self.idx[i] = t;
+            }
             let m = start + n / 2;
             let (l, r) = (self.range_bounds(start, m), self.range_bounds(m, end));
             mid = Some((m, [l.0, l.1, r.0, r.1]));
         }
         let (lo, hi) = self.node_bounds(&b, start, end);
-        match mid {
+        let area = f64::from(b.half_area());
+        let sums = match mid {
             None => {
                 self.leaves += 1;
-                self.leaf_area += f64::from(b.half_area()) * n as f64;
                 self.nodes[me] = NodeGpu {
                     lo,
                     escape: 0,
                     hi,
-                    packed: ((start as u32) << LEAF_COUNT_BITS) | n as u32,
+                    packed: (((self.base + start) as u32) << LEAF_COUNT_BITS) | n as u32,
                 };
+                Areas {
+                    inner: 0.0,
+                    leaf: area * n as f64,
+                }
             }
-            Some((m, [lb, lcb, rb, rcb])) => {
-                self.inner_area += f64::from(b.half_area());
-                self.build(start, m, depth + 1, lb, lcb);
-                let right = self.build(m, end, depth + 1, rb, rcb);
+            Some((m, c)) => {
+                let (right, l, r) = if depth < self.spawn_depth && n >= TASK_MIN {
+                    self.build_tasks(start, m, end, depth, c)
+                } else {
+                    let l = self.build(start, m, depth + 1, c[0], c[1]).1;
+                    let (right, r) = self.build(m, end, depth + 1, c[2], c[3]);
+                    (right, l, r)
+                };
                 self.nodes[me] = NodeGpu {
                     lo,
                     escape: 0,
                     hi,
                     packed: (right as u32) << LEAF_COUNT_BITS,
                 };
+                Areas {
+                    inner: area + l.inner + r.inner,
+                    leaf: l.leaf + r.leaf,
+                }
             }
-        }
+        };
         self.nodes[me].escape = self.nodes.len() as u32;
-        me
+        (me, sums)
     }
 
     /// The node's bounds as the GPU stores them: the box, or a bounding sphere about its centre.
@@ -281,58 +403,73 @@ impl Builder<'_> {
     }
 }
 
-pub fn build(mesh: &Mesh, params: BuildParams) -> (Vec<NodeGpu>, Vec<TriGpu>, BuildStats) {
+/// Builds on `threads` threads at most (the tree is the same for any count).
+pub fn build(
+    mesh: &Mesh,
+    params: BuildParams,
+    threads: usize,
+) -> (Vec<NodeGpu>, Vec<TriGpu>, BuildStats) {
     let t0 = Instant::now();
     let n = mesh.triangle_count();
-    let mut boxes = Vec::with_capacity(n);
-    let mut centroids = Vec::with_capacity(n);
-    for i in 0..n {
-        let [a, b, c] = mesh.triangle(i).map(Vec3A::from);
-        let bb = Aabb {
-            lo: a.min(b).min(c),
-            hi: a.max(b).max(c),
-        };
-        centroids.push((bb.lo + bb.hi) * 0.5);
-        boxes.push(bb);
-    }
-    let mut bld = Builder {
-        mesh,
-        scratch: Vec::with_capacity(3 * MAX_BINS),
-        boxes,
-        centroids,
-        idx: (0..n as u32).collect(),
-        nodes: Vec::with_capacity(2 * n / params.leaf_size.max(1) as usize + 1),
-        params,
-        leaves: 0,
-        max_depth: 0,
-        inner_area: 0.0,
-        leaf_area: 0.0,
+    let mut boxes = vec![Aabb::EMPTY; n];
+    in_chunks(threads, &mut boxes, |first, out| {
+        for (i, bb) in (first..).zip(out) {
+            let [a, b, c] = mesh.triangle(i).map(Vec3A::from);
+            *bb = Aabb {
+                lo: a.min(b).min(c),
+                hi: a.max(b).max(c),
+            };
+        }
+    });
+    let mut idx: Vec<u32> = (0..n as u32).collect();
+    // Each level of tasks doubles the threads; one level more than the cores need, so that a
+    // core whose subtree finishes first takes up the rest of a lopsided split.
+    let spawn_depth = match threads {
+        0 | 1 => 0,
+        t => (t.next_power_of_two().ilog2() + 1).min(MAX_SPAWN_DEPTH),
     };
+    let mut bld = Builder::new(mesh, &mut boxes, &mut idx, 0, params, spawn_depth);
     let (rb, rcb) = bld.range_bounds(0, n);
-    bld.build(0, n, 0, rb, rcb);
+    let sums = bld.build(0, n, 0, rb, rcb).1;
     let root_area = f64::from(rb.half_area()).max(f64::MIN_POSITIVE);
-    let tris = bld
-        .idx
-        .iter()
-        .map(|&i| {
+    let mut tris = vec![TriGpu::default(); n];
+    let order = &bld.idx;
+    in_chunks(threads, &mut tris, |first, out| {
+        for (&i, t) in order[first..].iter().zip(out) {
             let [a, b, c] = mesh.triangle(i as usize);
-            TriGpu {
+            *t = TriGpu {
                 v0: a.to_array(),
                 prim: i,
                 v1: b.to_array(),
                 material: 0,
                 v2: c.to_array(),
                 _pad: 0,
-            }
-        })
-        .collect();
+            };
+        }
+    });
+    let mut nodes = bld.nodes;
+    nodes.shrink_to_fit();
     let stats = BuildStats {
         build_ms: t0.elapsed().as_secs_f64() * 1e3,
-        sah_cost: (bld.inner_area + bld.leaf_area) / root_area,
-        nodes: bld.nodes.len() as u32,
+        sah_cost: (sums.inner + sums.leaf) / root_area,
+        nodes: nodes.len() as u32,
         leaves: bld.leaves,
         max_depth: bld.max_depth,
         triangles: n as u32,
     };
-    (bld.nodes, tris, stats)
+    (nodes, tris, stats)
+}
+
+/// Runs `f(first, chunk)` over `out` cut into one chunk per thread (`first`: the chunk's offset).
+fn in_chunks<T: Send>(threads: usize, out: &mut [T], f: impl Fn(usize, &mut [T]) + Sync) {
+    let len = out.len().div_ceil(threads.max(1)).max(1);
+    if threads <= 1 || out.len() < TASK_MIN {
+        return f(0, out);
+    }
+    std::thread::scope(|s| {
+        for (k, chunk) in out.chunks_mut(len).enumerate() {
+            let f = &f;
+            s.spawn(move || f(k * len, chunk));
+        }
+    });
 }

@@ -192,9 +192,16 @@ pub struct Bvh {
 }
 
 impl Bvh {
+    /// Builds on every core the process may use (the tree does not depend on how many).
     pub fn build(mesh: &Mesh, params: BuildParams) -> Result<Bvh> {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Self::build_on(mesh, params, threads)
+    }
+
+    /// Builds on `threads` threads at most.
+    pub fn build_on(mesh: &Mesh, params: BuildParams, threads: usize) -> Result<Bvh> {
         params.validate()?;
-        let (nodes, tris, stats) = build::build(mesh, params);
+        let (nodes, tris, stats) = build::build(mesh, params, threads);
         Ok(Bvh {
             nodes,
             tris,
@@ -267,6 +274,28 @@ mod tests {
         let b = Bvh::build(&m, BuildParams::default()).unwrap();
         check_structure(&b);
         assert!(b.stats.max_depth < 64);
+    }
+
+    #[test]
+    fn the_tree_does_not_depend_on_the_threads() {
+        // Large enough for subtree tasks at every task depth (build::TASK_MIN triangles), and a
+        // pile of coincident triangles whose tasks split at the object median.
+        let pile = Mesh::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]; 20_000],
+        )
+        .unwrap();
+        for m in [crate::mesh::procedural::lumpy_torus(320, 160), pile] {
+            let one = Bvh::build_on(&m, BuildParams::default(), 1).unwrap();
+            check_structure(&one);
+            for threads in [2, 3, 8] {
+                let b = Bvh::build_on(&m, BuildParams::default(), threads).unwrap();
+                assert_eq!(b.nodes, one.nodes, "{threads} threads");
+                assert_eq!(b.tris, one.tris, "{threads} threads");
+                let strip = |s: BuildStats| BuildStats { build_ms: 0.0, ..s };
+                assert_eq!(strip(b.stats), strip(one.stats), "{threads} threads");
+            }
+        }
     }
 
     #[test]
