@@ -72,7 +72,7 @@ fn trace_packet(first: u32) {
             used[k] = true;
         }
     }
-    var hits = mesh_intersect_packet(&rays, tmax, used);
+    var hits = mesh_intersect_packet(&rays, tmax, used, false);
     for (var k = 0u; k < PACKET_RAYS; k++) {
         let i = first + k;
         if (i < query.count) {

@@ -304,13 +304,18 @@ def test_generated_mesh_scene_defaults_and_errors():
 
 def test_auto_traversal_is_the_device_kinds_measured_choice():
     # "auto" is the default spelled out. On lavapipe (BENCHMARKS.md, "Packets of coherent rays"):
-    # packets of four rays in one invocation for the renderer's primary pass and for
-    # rrm.trace(coherent=True), the ordered stack for secondary rays and rays in no order.
+    # packets of four rays in one invocation for the renderer's primary pass (camera rays and
+    # their shadow rays) and for rrm.trace(coherent=True), the ordered stack for secondary rays
+    # and rays in no order.
     r = rrm.Renderer(rrm.scenes.lumpy(32, 8).with_mesh_options(traversal="auto"), 32, 24)
     r.render_full()
     b = r.stats()["bvh"]
     assert b["traversal"] == "packet"
-    assert b["traversal_by_pass"] == {"primary": "packet", "secondary": "stack"}
+    assert b["traversal_by_pass"] == {
+        "primary": "packet",
+        "primary_shadows": "packet",
+        "secondary": "stack",
+    }
     m = rrm.Mesh.lumpy_torus(32, 8)
     o = np.tile(np.float32([[0.0, 0.0, 3.0]]), (64, 1))
     d = np.float32([[np.sin(a) * 0.4, np.cos(a) * 0.4, -1.0] for a in np.linspace(0, 6.2, 64)])
@@ -410,6 +415,10 @@ def test_bench_mesh_times_the_packet_walks_and_the_primary_pass(capsys):
         assert len(fractions) == 1, fractions  # the same hits whatever the walk
     passes = {r["traversal"]: r for r in rows if r["kind"] == "primary_pass"}
     assert set(passes) == {"stack", "packet", "subgroup", "auto"}
-    assert passes["auto"]["walks"] == {"primary": "packet", "secondary": "stack"}
+    assert passes["auto"]["walks"] == {
+        "primary": "packet",
+        "primary_shadows": "packet",
+        "secondary": "stack",
+    }
     assert all(r["pass_ms"] > 0 and r["mrays"] > 0 for r in passes.values())
     assert "Renderer primary pass" in capsys.readouterr().out

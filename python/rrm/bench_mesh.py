@@ -217,7 +217,8 @@ def _primary_pass(meshes: dict, width: int, height: int, device: str, repeats: i
         f"\nRenderer primary pass, full refresh of rrm.scenes.mesh at {width}x{height}, best of "
         f"{repeats}:\ncamera rays over the pass's GPU time (which includes shading and shadow rays)"
     )
-    print(f"{'triangles':>10} {'traversal':>10} {'walks':>17} {'pass ms':>8} {'Mrays/s':>8}")
+    print("walks: camera rays / their shadow rays / secondary rays")
+    print(f"{'triangles':>10} {'traversal':>10} {'walks':>24} {'pass ms':>8} {'Mrays/s':>8}")
     rows = []
     for m in meshes.values():
         for trav in ("stack", "packet", "subgroup", "auto"):
@@ -234,9 +235,9 @@ def _primary_pass(meshes: dict, width: int, height: int, device: str, repeats: i
                 r.render_full()
                 ms.append(r.stats()["gpu_ms"]["primary"])
             walks = r.stats()["bvh"]["traversal_by_pass"]
-            walk = f"{walks['primary']}/{walks['secondary']}"
+            walk = f"{walks['primary']}/{walks['primary_shadows']}/{walks['secondary']}"
             mr = width * height / min(ms) / 1e3
-            print(f"{m.triangle_count:>10} {trav:>10} {walk:>17} {min(ms):>8.1f} {mr:>8.2f}")
+            print(f"{m.triangle_count:>10} {trav:>10} {walk:>24} {min(ms):>8.1f} {mr:>8.2f}")
             rows.append(
                 {
                     "kind": "primary_pass",

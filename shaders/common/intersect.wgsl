@@ -123,9 +123,15 @@ fn shadow_transmittance(o: vec3<f32>, d: vec3<f32>, dist: f32) -> f32 {
     }
     // A mesh shadows as one surface: any hit passes its material's transparency once.
     if (HAS_MESH && vis > 0.0) {
-        let mh = mesh_intersect(o, d, dist, true);
-        if (mh.tri != NO_PRIM) {
-            vis *= scene.materials[bvh_tri(mh.tri).material].optics.y;
+        var tri: u32;
+        if (MESH_SHADOW_PACKET && shadow_slot != NO_PRIM) {
+            // This ray's answer from its pixel's shadow packet (primary.wgsl).
+            tri = shadow_hits[shadow_slot];
+        } else {
+            tri = mesh_intersect(o, d, dist, true).tri;
+        }
+        if (tri != NO_PRIM) {
+            vis *= scene.materials[bvh_tri(tri).material].optics.y;
         }
     }
     return vis;

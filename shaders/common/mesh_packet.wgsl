@@ -8,11 +8,18 @@
 // entered it, culled beyond its own closest hit, ties kept), so the hits are the stack walk's.
 
 override MESH_PACKET: bool = false;
+// The primary pass traces its pixels' shadow rays to the light in packets too (only where any
+// triangle a shadow ray finds gives the same answer: Features::shadow_packets).
+override MESH_SHADOW_PACKET: bool = false;
 
 // The renderer's primary pass traces a packet of its unit's next pixels first; closest_hit then
 // takes each pixel's mesh hit from here (slot packet_slot, NO_PRIM when none waits).
 var<private> packet_hits: array<MeshHit, 4>;
 var<private> packet_slot: u32 = NO_PRIM;
+// And the triangle each pixel's shadow ray found (NO_PRIM for none), which shadow_transmittance
+// takes for slot shadow_slot.
+var<private> shadow_hits: vec4<u32>;
+var<private> shadow_slot: u32 = NO_PRIM;
 
 // The packet's entry distances into a node's bounds (hit_node for each ray), -1 for rays that
 // are not `live`.
@@ -44,9 +51,16 @@ fn packet_count(b: vec4<bool>) -> u32 {
     return dot(select(vec4<u32>(0u), vec4<u32>(1u), b), vec4<u32>(1u));
 }
 
-// Closest hits of the `used` rays of a packet, each with 0 < t < tmax (closest hits only: the
-// renderer's shadow rays, which take any hit, start from surfaces too scattered for packets).
-fn mesh_intersect_packet(rays: ptr<function, array<MeshRay, 4>>, tmax: vec4<f32>, used: vec4<bool>) -> array<MeshHit, 4> {
+// The rays still looking: all of them for closest hits; with any_hit, those without a hit yet.
+fn packet_open(b0: MeshHit, b1: MeshHit, b2: MeshHit, b3: MeshHit, any_hit: bool) -> vec4<bool> {
+    let tri = vec4<u32>(b0.tri, b1.tri, b2.tri, b3.tri);
+    return !vec4<bool>(any_hit) | (tri == vec4<u32>(NO_PRIM));
+}
+
+// Closest (or with any_hit, any) hits of the `used` rays of a packet, each with 0 < t < tmax. A
+// ray with any_hit stops at its first hit, as mesh_intersect's does; which hit that is may
+// differ from the single-ray walk's (the packet's order of visits is not the ray's own).
+fn mesh_intersect_packet(rays: ptr<function, array<MeshRay, 4>>, tmax: vec4<f32>, used: vec4<bool>, any_hit: bool) -> array<MeshHit, 4> {
     // Each ray's closest hit so far (four variables: naga 30 cannot pass a pointer to an
     // element of a local array through nested blocks).
     var b0 = MeshHit(tmax.x, 0.0, 0.0, NO_PRIM, NO_PRIM);
@@ -70,20 +84,25 @@ fn mesh_intersect_packet(rays: ptr<function, array<MeshRay, 4>>, tmax: vec4<f32>
             let end = first + (n.packed & LEAF_COUNT_MASK);
             for (var j = first; j < end; j++) {
                 let tr = bvh_tri(j);
-                if (live.x) {
+                let on = live & packet_open(b0, b1, b2, b3, any_hit);
+                if (on.x) {
                     packet_tri((*rays)[0], tr, j, tmax.x, &b0);
                 }
-                if (live.y) {
+                if (on.y) {
                     packet_tri((*rays)[1], tr, j, tmax.y, &b1);
                 }
-                if (live.z) {
+                if (on.z) {
                     packet_tri((*rays)[2], tr, j, tmax.z, &b2);
                 }
-                if (live.w) {
+                if (on.w) {
                     packet_tri((*rays)[3], tr, j, tmax.w, &b3);
                 }
             }
+            if (any_hit && !any(used & packet_open(b0, b1, b2, b3, true))) {
+                return array<MeshHit, 4>(b0, b1, b2, b3);
+            }
         } else {
+            live &= packet_open(b0, b1, b2, b3, any_hit);
             let lim = packet_limits(b0, b1, b2, b3, tmax);
             let l = i + 1u;
             let rr = n.packed >> LEAF_COUNT_BITS;
@@ -130,7 +149,8 @@ fn mesh_intersect_packet(rays: ptr<function, array<MeshRay, 4>>, tmax: vec4<f32>
                 let e = mesh_stack[base + sp];
                 let k = e >> PACKET_MASK_BITS;
                 n = bvh_node(k);
-                let pushed = (vec4<u32>(e) & vec4<u32>(1u, 2u, 4u, 8u)) != vec4<u32>(0u);
+                let pushed = ((vec4<u32>(e) & vec4<u32>(1u, 2u, 4u, 8u)) != vec4<u32>(0u))
+                    & packet_open(b0, b1, b2, b3, any_hit);
                 let lim = packet_limits(b0, b1, b2, b3, tmax);
                 live = pushed & (packet_node(rays, n, lim, pushed) >= vec4<f32>(0.0));
                 if (any(live)) {

@@ -23,24 +23,47 @@ fn safe_pow(x: f32, e: f32) -> f32 {
     return pow(x, e);
 }
 
+// The shadow ray from hit point p with unit normal n (facing the incoming ray) to the light:
+// origin o, unit direction l, the light's distance, and n . l (lit where positive). One place
+// for it: the primary pass's shadow packets must trace exactly the rays shade_local would.
+struct LightRay {
+    o: vec3<f32>,
+    l: vec3<f32>,
+    dist: f32,
+    ndl: f32,
+}
+
+fn light_ray(p: vec3<f32>, n: vec3<f32>) -> LightRay {
+    let to_light = scene.light_pos.xyz - p;
+    let dist = length(to_light);
+    let l = to_light / dist;
+    return LightRay(offset_ray(p, n), l, dist, dot(n, l));
+}
+
 // p: hit point, n: unit normal facing the incoming ray, d: unit ray direction.
 fn shade_local(p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, m: Material) -> vec3<f32> {
     let a = albedo_at(m, p);
     var c = m.coef.x * a;
-    let to_light = scene.light_pos.xyz - p;
-    let dist = length(to_light);
-    let l = to_light / dist;
-    let ndl = dot(n, l);
-    if (ndl > 0.0) {
+    let lr = light_ray(p, n);
+    if (lr.ndl > 0.0) {
         var vis = 1.0;
         if (SHADOWS) {
-            vis = shadow_transmittance(offset_ray(p, n), l, dist);
+            vis = shadow_transmittance(lr.o, lr.l, lr.dist);
         }
-        let r = 2.0 * ndl * n - l;
+        let r = 2.0 * lr.ndl * n - lr.l;
         let spec = m.coef.z * safe_pow(dot(r, -d), m.coef.w);
-        c += vis * scene.light_color.rgb * (m.coef.y * ndl * a + vec3<f32>(spec));
+        c += vis * scene.light_color.rgb * (m.coef.y * lr.ndl * a + vec3<f32>(spec));
     }
     return c;
+}
+
+// Where a ray from o along d meets its hit h, and the normal there facing the ray.
+fn hit_point(o: vec3<f32>, d: vec3<f32>, h: Hit) -> vec3<f32> {
+    return o + h.t * d;
+}
+
+fn facing_normal(d: vec3<f32>, h: Hit) -> vec3<f32> {
+    return select(h.normal, -h.normal, dot(h.normal, d) > 0.0);
 }
 
 // Whether this invocation queued a ray for its current pixel (primary.wgsl resets it).
@@ -71,16 +94,20 @@ fn max3(v: vec3<f32>) -> f32 {
 // Colour seen along one ray, already weighted by its throughput w; queues the ray's children
 // (level + 1) while the depth allows.
 fn trace(o: vec3<f32>, d: vec3<f32>, w: vec3<f32>, level: u32, pixel: u32) -> vec3<f32> {
-    let h = closest_hit(o, d);
+    return trace_hit(o, d, closest_hit(o, d), w, level, pixel);
+}
+
+// The same for a ray whose closest hit h is known.
+fn trace_hit(o: vec3<f32>, d: vec3<f32>, h: Hit, w: vec3<f32>, level: u32, pixel: u32) -> vec3<f32> {
     if (level == 0u && frame.reproject != 0u) {
         primary_surface = surface_record(o, d, h.hit, h.t, h.object);
     }
     if (!h.hit) {
         return w * sky(d);
     }
-    let p = o + h.t * d;
+    let p = hit_point(o, d, h);
     let inside = dot(h.normal, d) > 0.0;
-    let n = select(h.normal, -h.normal, inside);
+    let n = facing_normal(d, h);
     let m = scene.materials[h.material];
     let c = shade_local(p, n, d, m);
     if (MAX_DEPTH > 0u && level < MAX_DEPTH) {

@@ -177,13 +177,16 @@ fn every_traversal_compiles_to_spirv_in_every_tracing_program() {
             };
             let name = format!("trace {t:?}/{bounds:?}");
             to_spirv(&name, &trace_source(false, subgroup), caps, &consts);
+            // With the packet walk, the primary pass also traces its shadow rays in packets.
+            let mut with_shadows = consts.clone();
+            with_shadows.push(("MESH_SHADOW_PACKET", f64::from(t == Traversal::Packet)));
             for pass in [Pass::Primary, Pass::Secondary] {
                 let name = format!("{} {t:?}/{bounds:?}", pass.name());
                 to_spirv(
                     &name,
                     &shaders::source(pass, false, subgroup),
                     caps,
-                    &consts,
+                    &with_shadows,
                 );
             }
         }

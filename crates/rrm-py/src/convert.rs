@@ -97,6 +97,7 @@ pub struct Stats {
     queue_capacity: u32,
     bvh: Option<BvhInfo>,
     mesh: Option<MeshFeatures>,
+    shadow_packets: bool,
     ray_queries: bool,
     scatter: &'static str,
     reprojection: &'static str,
@@ -110,6 +111,7 @@ impl Stats {
             queue_capacity: r.queue_capacity(),
             bvh: r.bvh_info().cloned(),
             mesh: r.features().mesh,
+            shadow_packets: r.features().shadow_packets(),
             ray_queries: r.ray_queries(),
             scatter: r.scatter().name(),
             reprojection: r.reprojection_method().name(),
@@ -152,6 +154,11 @@ impl Stats {
                 let passes = PyDict::new(py);
                 passes.set_item("primary", m.traversal.name())?;
                 passes.set_item("secondary", m.traversal.incoherent().name())?;
+                let shadows = match self.shadow_packets {
+                    true => m.traversal,
+                    false => m.traversal.incoherent(),
+                };
+                passes.set_item("primary_shadows", shadows.name())?;
                 bd.set_item("traversal_by_pass", passes)?;
                 bd.set_item("bounds", m.bounds.name())?;
             }

@@ -111,10 +111,11 @@ impl PyScene {
     /// A copy with other mesh settings: `traversal` "stack" | "stackless" | "wide" (the BVH
     /// collapsed to four wide with quantised boxes; bounds "aabb" only) | "hardware" (ray
     /// queries through the device's acceleration structure) | "packet" (the primary pass's
-    /// rays four to an invocation, the stack for secondary rays) | "subgroup" (the primary
-    /// pass's rays a subgroup at a time) | "auto" (or None: the faster one on the device's
-    /// kind, measured in BENCHMARKS.md; `stats()["bvh"]["traversal_by_pass"]` says what each
-    /// pass walks with), and the BVH's `bounds` "aabb" | "sphere", `leaf_size` and `bins`.
+    /// camera and shadow rays four to an invocation, the stack for secondary rays) |
+    /// "subgroup" (the primary pass's rays a subgroup at a time) | "auto" (or None: the faster
+    /// one on the device's kind, measured in BENCHMARKS.md; `stats()["bvh"]["traversal_by_pass"]`
+    /// says what each pass walks with), and the BVH's `bounds` "aabb" | "sphere", `leaf_size`
+    /// and `bins`.
     #[pyo3(signature = (*, traversal = None, bounds = None, leaf_size = None, bins = None))]
     fn with_mesh_options(
         &self,

@@ -15,6 +15,7 @@ use std::collections::HashMap;
 pub fn constants(f: &Features, chunks: MeshChunks) -> Vec<(&'static str, f64)> {
     let mut c = scene_constants(f);
     c.extend(mesh_constants(f.mesh, chunks));
+    c.push(("MESH_SHADOW_PACKET", b(f.shadow_packets())));
     c
 }
 

@@ -222,6 +222,9 @@ pub struct Features {
     pub shadows: bool,
     /// How the meshes are traced; None without meshes.
     pub mesh: Option<MeshFeatures>,
+    /// Every mesh's material lets the same fraction of light through, so a shadow ray's answer
+    /// does not depend on which triangle it finds first (shadow rays take any hit).
+    pub mesh_one_transparency: bool,
 }
 
 impl Features {
@@ -234,6 +237,13 @@ impl Features {
     pub fn mesh_subgroup(&self) -> bool {
         self.mesh
             .is_some_and(|m| m.traversal == Traversal::Subgroup)
+    }
+    /// The primary pass traces its pixels' shadow rays in packets too: with the packet walk, and
+    /// where the packet's order of finding hits cannot change the answer.
+    pub fn shadow_packets(&self) -> bool {
+        self.shadows
+            && self.mesh_one_transparency
+            && self.mesh.is_some_and(|m| m.traversal == Traversal::Packet)
     }
 }
 
@@ -272,6 +282,10 @@ impl Scene {
             mesh: (!self.meshes.is_empty()).then_some(MeshFeatures {
                 traversal: self.traversal.unwrap_or(Traversal::Stack),
                 bounds: self.bvh.bounds,
+            }),
+            mesh_one_transparency: self.meshes.windows(2).all(|w| {
+                let t = |m: &MeshObject| self.materials[m.material].transparency;
+                t(&w[0]) == t(&w[1])
             }),
         }
     }
@@ -417,5 +431,38 @@ impl Scene {
             "no object named '{name}'; the scene has {:?}",
             self.object_names()
         )))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::icosphere;
+
+    #[test]
+    fn shadow_packets_only_where_any_hit_gives_one_answer() {
+        let mut s = builtin::mesh_floor(&icosphere(2));
+        s.traversal = Some(Traversal::Packet);
+        assert!(s.features().shadow_packets());
+        // A second mesh in another material that lets as much light through: still one answer.
+        let mut other = s.materials[s.meshes[0].material];
+        other.albedo = Vec3::ONE;
+        s.materials.push(other);
+        let second = MeshObject {
+            name: "second".into(),
+            material: s.materials.len() - 1,
+            ..s.meshes[0].clone()
+        };
+        s.meshes.push(second);
+        assert!(s.features().shadow_packets());
+        // One that lets more through: the shadow depends on which triangle a ray finds first.
+        s.materials.last_mut().unwrap().transparency = 0.5;
+        assert!(!s.features().shadow_packets());
+        s.materials.last_mut().unwrap().transparency = other.transparency;
+        s.shadows = false;
+        assert!(!s.features().shadow_packets(), "no shadow rays");
+        s.shadows = true;
+        s.traversal = Some(Traversal::Stack);
+        assert!(!s.features().shadow_packets(), "no packets");
     }
 }
