@@ -17,7 +17,9 @@ const _: () = assert!(
 /// An inner node with at least TASK_MIN triangles, above a depth set by the thread count, builds
 /// its two subtrees as tasks on threads of their own (each with its own node list, appended in
 /// depth-first order). The tree does not depend on the split of the work, nor do the SAH sums,
-/// which add up bottom-up per subtree. Never deeper than MAX_SPAWN_DEPTH (2^4 threads).
+/// which add up bottom-up per subtree. Never deeper than MAX_SPAWN_DEPTH (2^4 threads). Below
+/// TASK_MIN triangles the per-triangle passes (`in_chunks`) stay on one thread too: a thread
+/// costs more than it saves there.
 const TASK_MIN: usize = 8192;
 const MAX_SPAWN_DEPTH: u32 = 4;
 
@@ -462,10 +464,10 @@ pub fn build(
 
 /// Runs `f(first, chunk)` over `out` cut into one chunk per thread (`first`: the chunk's offset).
 fn in_chunks<T: Send>(threads: usize, out: &mut [T], f: impl Fn(usize, &mut [T]) + Sync) {
-    let len = out.len().div_ceil(threads.max(1)).max(1);
     if threads <= 1 || out.len() < TASK_MIN {
         return f(0, out);
     }
+    let len = out.len().div_ceil(threads);
     std::thread::scope(|s| {
         for (k, chunk) in out.chunks_mut(len).enumerate() {
             let f = &f;
