@@ -92,7 +92,7 @@ def run_trace(hardware: bool, packets: bool = False) -> dict[str, str]:
     o = rng.normal(size=(20000, 3)).astype(np.float32) * 3
     d = (-o + rng.normal(size=o.shape).astype(np.float32) * 0.3).astype(np.float32)
     out = {}
-    walks = ("packet", "subgroup", "coherent") if packets else ("stack", "stackless")
+    walks = ("packet", "interval", "subgroup", "coherent") if packets else ("stack", "stackless")
     for traversal in walks + (("hardware",) if hardware and not packets else ()):
         if traversal == "coherent":
             h = rrm.trace(mesh, o, d, coherent=True)
@@ -168,11 +168,13 @@ def main() -> int:
     bad = [
         f"{k}.{field}"
         for k in both
-        for field in sorted(set(old[k]) | set(res[k]))
-        if old[k].get(field) != res[k].get(field)
+        for field in sorted(set(old[k]) & set(res[k]))
+        if old[k][field] != res[k][field]
     ]
-    # A configuration only one build has (one added since) is listed, not compared.
-    only = sorted(set(old) ^ set(res))
+    # A configuration or field only one build has (one added since) is listed, not compared.
+    only = sorted(set(old) ^ set(res)) + [
+        f"{k}.{field}" for k in both for field in sorted(set(old[k]) ^ set(res[k]))
+    ]
     print(("identical" if not bad else "DIFFERENT: " + ", ".join(bad)) + f" ({len(both)} compared)")
     if only:
         print("in one file only: " + ", ".join(only))

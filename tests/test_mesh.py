@@ -17,7 +17,9 @@ def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
 # the packet walks are correct for any rays, so incoherent ones test them too), and the device's
 # own acceleration structure (ray queries; the BVH's bounds do not apply to it).
 WGSL_TRAVERSALS = [
-    (t, b) for t in ("stack", "stackless", "packet", "subgroup") for b in ("aabb", "sphere")
+    (t, b)
+    for t in ("stack", "stackless", "packet", "interval", "subgroup")
+    for b in ("aabb", "sphere")
 ] + [("wide", "aabb")]
 TRAVERSALS = [*WGSL_TRAVERSALS, ("hardware", "aabb")]
 
@@ -341,7 +343,8 @@ def test_packets_of_image_rays_hit_what_the_stack_hits():
     stack = rrm.trace(m, o, d, traversal="stack")
     hit = np.isfinite(stack["t"]).mean()
     assert 0.2 < hit < 0.8, hit
-    for kw in ({"coherent": True}, {"traversal": "packet"}, {"traversal": "subgroup"}):
+    walks = ("packet", "interval", "subgroup")
+    for kw in ({"coherent": True}, *({"traversal": t} for t in walks)):
         got = rrm.trace(m, o, d, **kw)
         for k in ("t", "prim", "u", "v"):
             np.testing.assert_array_equal(got[k], stack[k], err_msg=f"{kw} {k}")
@@ -410,11 +413,11 @@ def test_bench_mesh_times_the_packet_walks_and_the_primary_pass(capsys):
     trace_rows = [r for r in rows if r["kind"] == "trace"]
     for cam in ("frame", "tight"):
         got = {(r["traversal"], r["bounds"]) for r in trace_rows if r["camera"] == cam}
-        assert {("packet", "aabb"), ("subgroup", "sphere"), ("stack", "aabb")} <= got
+        assert {("packet", "aabb"), ("interval", "aabb"), ("subgroup", "sphere")} <= got
         fractions = {r["hit_fraction"] for r in trace_rows if r["camera"] == cam}
         assert len(fractions) == 1, fractions  # the same hits whatever the walk
     passes = {r["traversal"]: r for r in rows if r["kind"] == "primary_pass"}
-    assert set(passes) == {"stack", "packet", "subgroup", "auto"}
+    assert set(passes) == {"stack", "packet", "interval", "subgroup", "auto"}
     assert passes["auto"]["walks"] == {
         "primary": "packet",
         "primary_shadows": "packet",

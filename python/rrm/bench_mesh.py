@@ -8,8 +8,9 @@ benchmark-only dependency) on the very same rays, in one thread per core over ch
 embreex releases the GIL while it traces, so threads share one scene and scale (Embree's
 strongest configuration here, stronger than the worker processes used before). Both sides take
 numpy rays and return numpy hits; each row prints the fraction of rays that hit. The rays are an
-image's in row order, so the packet walks ("packet": four rays to an invocation, "subgroup": a
-subgroup's lanes together) trace them with `coherent=True`, as a caller with such rays would.
+image's in row order, so the packet walks ("packet": four rays to an invocation, "interval":
+the same entering inner nodes by one interval test of the four, "subgroup": a subgroup's lanes
+together) trace them with `coherent=True`, as a caller with such rays would.
 Build times are single-threaded (rrm's builder is).
 
 `rrm.trace` pays for converting, uploading and reading back its rays; the renderer's primary
@@ -35,8 +36,8 @@ from ._extras import require
 # Camera name -> the fraction of the view's height the mesh fills.
 CAMERAS = {"frame": 0.8, "tight": 2.6}
 # The traversals of the throughput rows; the packet walks get the rays as coherent.
-TRAVERSALS = ("stack", "stackless", "wide", "hardware", "packet", "subgroup")
-PACKETS = ("packet", "subgroup")
+TRAVERSALS = ("stack", "stackless", "wide", "hardware", "packet", "interval", "subgroup")
+PACKETS = ("packet", "interval", "subgroup")
 
 
 def primary_rays(mesh: Mesh, width: int, height: int, fov_deg: float = 40.0, fill: float = 0.8):
@@ -221,7 +222,7 @@ def _primary_pass(meshes: dict, width: int, height: int, device: str, repeats: i
     print(f"{'triangles':>10} {'traversal':>10} {'walks':>24} {'pass ms':>8} {'Mrays/s':>8}")
     rows = []
     for m in meshes.values():
-        for trav in ("stack", "packet", "subgroup", "auto"):
+        for trav in ("stack", *PACKETS, "auto"):
             try:
                 r = Renderer(
                     scenes.mesh(m).with_mesh_options(traversal=trav), width, height, device=device

@@ -82,8 +82,8 @@ fn bvh_tri(i: u32) -> Tri {
 var<workgroup> mesh_stack: array<u32, STACK_LANES * STACK_SIZE>;
 var<private> mesh_lane: u32;
 // NO_PRIM, the leaf encoding and the traversal's epsilons (SLAB_SCALE: Ize 2013's robust slab
-// test; EDGE_REL; TMAX_SLACK; MIN_DIR; SPHERE_WIDEN) come from the Rust prelude, documented in
-// crates/rrm-core/src/bvh.
+// test; EDGE_REL; TMAX_SLACK; NODE_SLACK; MIN_DIR; SPHERE_WIDEN) come from the Rust prelude,
+// documented in crates/rrm-core/src/bvh.
 
 struct MeshRay {
     o: vec3<f32>,
@@ -217,6 +217,12 @@ fn hit_node(r: MeshRay, n: BvhNode, tmax: f32) -> f32 {
     return select(-1.0, tn, tn <= tf);
 }
 
+// The distance a walk enters nodes up to: the closest hit so far, else tmax, NODE_SLACK past it
+// (hit_node's entry into a node can lie an ulp or two beyond a hit inside it).
+fn node_limit(tmax: f32, best: MeshHit) -> f32 {
+    return select(tmax, best.t, best.tri != NO_PRIM) * NODE_SLACK;
+}
+
 // Ties at equal distance go to the lower face index: the answer never depends on traversal order.
 fn better(t: f32, prim: u32, tmax: f32, best: MeshHit) -> bool {
     return t > 0.0 && t < tmax && (best.tri == NO_PRIM || t < best.t || (t == best.t && prim < best.prim));
@@ -261,7 +267,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
         var i = 0u;
         while (i < end) {
             let n = bvh_node(i);
-            if (hit_node(r, n, select(tmax, best.t, best.tri != NO_PRIM)) < 0.0) {
+            if (hit_node(r, n, node_limit(tmax, best)) < 0.0) {
                 i = n.escape;
             } else if ((n.packed & LEAF_COUNT_MASK) != 0u) {
                 if (test_leaf(r, n, tmax, any_hit, &best)) {
@@ -274,7 +280,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
         }
         return best;
     }
-    if (hit_node(r, bvh_node(0), tmax) < 0.0) {
+    if (hit_node(r, bvh_node(0), tmax * NODE_SLACK) < 0.0) {
         return best;
     }
     // Far children still to visit, in this invocation's slice of the workgroup stack.
@@ -290,7 +296,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
                 return best;
             }
         } else {
-            let lim = select(tmax, best.t, best.tri != NO_PRIM);
+            let lim = node_limit(tmax, best);
             let l = i + 1u;
             let rr = n.packed >> LEAF_COUNT_BITS;
             let nl = bvh_node(l);
@@ -326,7 +332,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
                 sp--;
                 let k = mesh_stack[base + sp];
                 n = bvh_node(k);
-                if (best.tri == NO_PRIM || hit_node(r, n, best.t) >= 0.0) {
+                if (best.tri == NO_PRIM || hit_node(r, n, best.t * NODE_SLACK) >= 0.0) {
                     next = k;
                     break;
                 }

@@ -26,7 +26,7 @@ fn mesh_intersect_subgroup(r: MeshRay, tmax: f32, any_hit: bool) -> MeshHit {
     var best = MeshHit(tmax, 0.0, 0.0, NO_PRIM, NO_PRIM);
     var n = bvh_node(0u);
     // Whether this lane's ray is in the node being visited.
-    var live = hit_node(r, n, tmax) >= 0.0;
+    var live = hit_node(r, n, tmax * NODE_SLACK) >= 0.0;
     if (!subgroupAny(live)) {
         return best;
     }
@@ -47,7 +47,7 @@ fn mesh_intersect_subgroup(r: MeshRay, tmax: f32, any_hit: bool) -> MeshHit {
                 return best;
             }
         } else {
-            let lim = select(tmax, best.t, best.tri != NO_PRIM);
+            let lim = node_limit(tmax, best);
             let l = i + 1u;
             let rr = n.packed >> LEAF_COUNT_BITS;
             let nl = bvh_node(l);
@@ -100,7 +100,7 @@ fn mesh_intersect_subgroup(r: MeshRay, tmax: f32, any_hit: bool) -> MeshHit {
                 n = bvh_node(k);
                 let done = any_hit && best.tri != NO_PRIM;
                 live = subgroup_bit(in_entry, sp) && !done
-                    && (best.tri == NO_PRIM || hit_node(r, n, best.t) >= 0.0);
+                    && (best.tri == NO_PRIM || hit_node(r, n, best.t * NODE_SLACK) >= 0.0);
                 if (subgroupAny(live)) {
                     next = k;
                     break;

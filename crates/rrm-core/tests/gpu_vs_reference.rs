@@ -88,7 +88,12 @@ fn check_mesh(s: scene::Scene, what: &str) {
     // The packet walks trace the primary pass (and the stack the secondary rays); lavapipe,
     // which CI runs, has the subgroups the subgroup walk needs.
     let gpu = rrm_core::gpu::Gpu::open("auto").expect("adapter");
-    let mut walks = vec![Traversal::Stack, Traversal::Stackless, Traversal::Packet];
+    let mut walks = vec![
+        Traversal::Stack,
+        Traversal::Stackless,
+        Traversal::Packet,
+        Traversal::Interval,
+    ];
     if gpu.subgroups {
         walks.push(Traversal::Subgroup);
     } else {

@@ -54,6 +54,7 @@ fn combos() -> Vec<(Traversal, Bounds)> {
         (Traversal::Stackless, Bounds::Sphere),
         (Traversal::Packet, Bounds::Aabb),
         (Traversal::Packet, Bounds::Sphere),
+        (Traversal::Interval, Bounds::Aabb),
     ];
     if subgroups() {
         c.push((Traversal::Subgroup, Bounds::Aabb));
@@ -252,7 +253,12 @@ fn spawned_rays_never_rehit_their_surface_at_any_scale() {
     // offset points to: none may hit the face it left, at scales 2^-8 .. 2^8.
     let base = perturbed_icosphere(3, 9);
     let mut rng = Rng::new(23);
-    let mut traversals = vec![Traversal::Stack, Traversal::Wide, Traversal::Packet];
+    let mut traversals = vec![
+        Traversal::Stack,
+        Traversal::Wide,
+        Traversal::Packet,
+        Traversal::Interval,
+    ];
     if subgroups() {
         traversals.push(Traversal::Subgroup);
     }
@@ -366,7 +372,7 @@ fn packets_of_coherent_rays_hit_what_the_stack_hits() {
         directions: &d,
         tmax: Some(&tmax),
     };
-    let mut walks = vec![Traversal::Packet];
+    let mut walks = vec![Traversal::Packet, Traversal::Interval];
     if subgroups() {
         walks.push(Traversal::Subgroup);
     }
@@ -377,6 +383,97 @@ fn packets_of_coherent_rays_hit_what_the_stack_hits() {
         for &t in &walks {
             assert_eq!(gpu_trace(&m, t, bounds, &rays), stack, "{t:?}/{bounds:?}");
         }
+    }
+}
+
+#[test]
+fn packets_through_box_corners_hit_what_the_stack_hits() {
+    // The interval walk tests a node against the packet's interval, which may reject it for all
+    // four rays at once: it must never reject a node that one ray's own slab test enters. And a
+    // walk must not prune a node whose computed entry lies an ulp beyond a hit inside it (which
+    // NODE_SLACK allows for: without it, 1 ray in 138k here lost its tie to the lower face in the
+    // packet walk, 32 the closest hit or the tie in the interval walk). The closest calls of both
+    // are rays through the corners of the nodes' boxes, so each packet aims at one corner of one
+    // node, one ray exactly and three a hair (1e-7 .. 1e-3 of the box) outside it: from one eye
+    // (primary rays), from four origins to the corner (shadow rays), and with a direction
+    // component of 0 and +-1e-9 in one packet (a parallel axis and mixed signs, where the
+    // interval must stand aside).
+    let m = perturbed_icosphere(3, 11);
+    let bvh = build(&m, Bounds::Aabb);
+    let eye = Vec3::new(0.4, 0.7, 3.0);
+    let (mut o, mut d) = (vec![], vec![]);
+    for (k, n) in bvh.nodes.iter().enumerate() {
+        let (lo, hi) = (Vec3::from(n.lo), Vec3::from(n.hi));
+        let eps = (hi - lo).length() * [1e-7, 1e-5, 1e-3][k % 3];
+        for c in 0..8 {
+            let pick = |bit: usize, a: f32, b: f32| if c & bit != 0 { b } else { a };
+            let corner = Vec3::new(
+                pick(1, lo.x, hi.x),
+                pick(2, lo.y, hi.y),
+                pick(4, lo.z, hi.z),
+            );
+            let out = (corner - (lo + hi) * 0.5).normalize_or_zero() * eps;
+            let to = corner - eye;
+            for off in [Vec3::ZERO, out, out * Vec3::X, out * Vec3::Y] {
+                o.push(eye.to_array());
+                d.push((to + off).to_array());
+            }
+            for off in [Vec3::ZERO, out, out * Vec3::Z, -out] {
+                let from = eye + off * 1e3;
+                o.push(from.to_array());
+                d.push((corner - from).to_array());
+            }
+            let side = Vec3::new(corner.x, eye.y, eye.z);
+            let to = corner - side;
+            for x in [0.0, 1e-9, -1e-9, eps] {
+                o.push(side.to_array());
+                d.push([x, to.y, to.z]);
+            }
+        }
+    }
+    let rays = Rays {
+        origins: &o,
+        directions: &d,
+        tmax: None,
+    };
+    let stack = gpu_trace(&m, Traversal::Stack, Bounds::Aabb, &rays);
+    // Rays past the silhouette miss: both answers are there to get wrong.
+    let miss = stack.prim.iter().filter(|&&p| p == NO_PRIM).count();
+    assert!(
+        miss > o.len() / 10 && miss < o.len() * 9 / 10,
+        "{miss} misses of {}",
+        o.len()
+    );
+    let mut walks = vec![
+        Traversal::Stackless,
+        Traversal::Wide,
+        Traversal::Packet,
+        Traversal::Interval,
+    ];
+    if subgroups() {
+        walks.push(Traversal::Subgroup);
+    }
+    for walk in walks {
+        let got = gpu_trace(&m, walk, Bounds::Aabb, &rays);
+        let bits = |h: &rrm_core::query::Hits, i: usize| {
+            (
+                h.t[i].to_bits(),
+                h.prim[i],
+                h.u[i].to_bits(),
+                h.v[i].to_bits(),
+            )
+        };
+        let wrong: Vec<_> = (0..o.len())
+            .filter(|&i| bits(&got, i) != bits(&stack, i))
+            .map(|i| (i, got.prim[i], stack.prim[i], got.t[i], stack.t[i]))
+            .collect();
+        assert!(
+            wrong.is_empty(),
+            "{walk:?}: {} of {} rays differ (ray, prims, ts): {:?}",
+            wrong.len(),
+            o.len(),
+            &wrong[..wrong.len().min(4)]
+        );
     }
 }
 

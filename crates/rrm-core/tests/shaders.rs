@@ -159,6 +159,7 @@ fn every_traversal_compiles_to_spirv_in_every_tracing_program() {
         Traversal::Stackless,
         Traversal::Wide,
         Traversal::Packet,
+        Traversal::Interval,
         Traversal::Subgroup,
     ];
     for t in walks {
@@ -179,7 +180,7 @@ fn every_traversal_compiles_to_spirv_in_every_tracing_program() {
             to_spirv(&name, &trace_source(false, subgroup), caps, &consts);
             // With the packet walk, the primary pass also traces its shadow rays in packets.
             let mut with_shadows = consts.clone();
-            with_shadows.push(("MESH_SHADOW_PACKET", f64::from(t == Traversal::Packet)));
+            with_shadows.push(("MESH_SHADOW_PACKET", f64::from(t.in_packets())));
             for pass in [Pass::Primary, Pass::Secondary] {
                 let name = format!("{} {t:?}/{bounds:?}", pass.name());
                 to_spirv(

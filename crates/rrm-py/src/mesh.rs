@@ -317,8 +317,9 @@ thread_local! {
 /// miss), `prim` (face index, -1 for a miss), `u`, `v` (barycentrics of the face's 2nd and 3rd
 /// vertex). Directions need not be unit length; t is measured along them. `traversal` as
 /// `Scene.with_mesh_options` takes it ("stack", "stackless", "wide", "hardware", "packet",
-/// "auto"); `coherent=True` says neighbouring rays come next to each other (an image's rays in
-/// row order), so that "auto" may walk them in packets. The hits are the same either way.
+/// "interval", "subgroup", "auto"); `coherent=True` says neighbouring rays come next to each
+/// other (an image's rays in row order), so that "auto" may walk them in packets (on lavapipe
+/// "interval"). The hits are the same either way.
 #[pyfunction]
 #[pyo3(signature = (mesh, origins, directions, tmax = None, *, device = "auto", traversal = None, coherent = false))]
 #[allow(clippy::too_many_arguments)]

@@ -112,6 +112,7 @@ impl PyScene {
     /// collapsed to four wide with quantised boxes; bounds "aabb" only) | "hardware" (ray
     /// queries through the device's acceleration structure) | "packet" (the primary pass's
     /// camera and shadow rays four to an invocation, the stack for secondary rays) |
+    /// "interval" (the same, entering inner nodes by one interval test of the four rays) |
     /// "subgroup" (the primary pass's rays a subgroup at a time) | "auto" (or None: the faster
     /// one on the device's kind, measured in BENCHMARKS.md; `stats()["bvh"]["traversal_by_pass"]`
     /// says what each pass walks with), and the BVH's `bounds` "aabb" | "sphere", `leaf_size`

@@ -18,19 +18,21 @@ pub const MAX_LEAF_SIZE: u32 = (1 << LEAF_COUNT_BITS) - 1;
 pub const MAX_BINS: usize = 32;
 /// Entries of the GPU's traversal stack: the build bounds every tree's depth below it.
 pub const STACK_SIZE: u32 = 64;
-/// Rays in a packet of `Traversal::Packet`, one invocation's (shaders/common/mesh_packet.wgsl
-/// holds them in the components of a vec4, so it is 4); a stack entry is node << PACKET_RAYS |
-/// the packet's mask, which bounds the nodes of a packet-walked BVH.
+/// Rays in a packet of `Traversal::Packet` and `Interval`, one invocation's
+/// (shaders/common/mesh_packet.wgsl holds them in the components of a vec4, so it is 4); a stack
+/// entry is node << PACKET_RAYS | the packet's mask, which bounds the nodes of a packet-walked
+/// BVH.
 pub const PACKET_RAYS: u32 = 4;
 const MAX_PACKET_NODES: usize = 1 << (32 - PACKET_RAYS);
 
 /// Fails, naming the limit, when `traversal` is the packet walk and its stack entries cannot
 /// address a tree of `nodes` nodes (over 268M: beyond what four bindings hold on most devices).
 pub fn check_packet_nodes(traversal: Traversal, nodes: usize) -> Result<()> {
-    if traversal == Traversal::Packet && nodes > MAX_PACKET_NODES {
+    if traversal.in_packets() && nodes > MAX_PACKET_NODES {
         return Err(invalid(format!(
-            "traversal 'packet' addresses at most {MAX_PACKET_NODES} BVH nodes, this mesh has \
-             {nodes}: use 'stack'"
+            "traversal '{}' addresses at most {MAX_PACKET_NODES} BVH nodes, this mesh has \
+             {nodes}: use 'stack'",
+            traversal.name()
         )));
     }
     Ok(())
@@ -58,6 +60,8 @@ pub enum Traversal {
     Hardware,
     Subgroup,
     Packet,
+    /// The packet walk entering inner nodes by one interval test of its four rays.
+    Interval,
 }
 
 impl Bounds {
@@ -87,9 +91,10 @@ impl Traversal {
             "hardware" => Ok(Traversal::Hardware),
             "subgroup" => Ok(Traversal::Subgroup),
             "packet" => Ok(Traversal::Packet),
+            "interval" => Ok(Traversal::Interval),
             _ => Err(invalid(format!(
-                "traversal must be 'stack', 'stackless', 'wide', 'hardware', 'subgroup' or \
-                 'packet', got '{s}'"
+                "traversal must be 'stack', 'stackless', 'wide', 'hardware', 'subgroup', \
+                 'packet' or 'interval', got '{s}'"
             ))),
         }
     }
@@ -101,7 +106,7 @@ impl Traversal {
             _ => Traversal::parse(s).map(Some).map_err(|_| {
                 invalid(format!(
                     "traversal must be 'auto', 'stack', 'stackless', 'wide', 'hardware', \
-                     'subgroup' or 'packet', got '{s}'"
+                     'subgroup', 'packet' or 'interval', got '{s}'"
                 ))
             }),
         }
@@ -110,9 +115,13 @@ impl Traversal {
     /// walks' is the stack, every other traversal's is itself.
     pub fn incoherent(self) -> Traversal {
         match self {
-            Traversal::Subgroup | Traversal::Packet => Traversal::Stack,
+            Traversal::Subgroup | Traversal::Packet | Traversal::Interval => Traversal::Stack,
             t => t,
         }
+    }
+    /// The walks of four rays in one invocation (shaders/common/mesh_packet.wgsl).
+    pub fn in_packets(self) -> bool {
+        matches!(self, Traversal::Packet | Traversal::Interval)
     }
     pub fn name(self) -> &'static str {
         match self {
@@ -122,6 +131,7 @@ impl Traversal {
             Traversal::Hardware => "hardware",
             Traversal::Subgroup => "subgroup",
             Traversal::Packet => "packet",
+            Traversal::Interval => "interval",
         }
     }
 }

@@ -19,6 +19,11 @@ pub const BIG: f32 = 1e30;
 pub const EDGE_REL: f32 = 1.0 / 4_194_304.0; // 2^-22
 /// The triangle test's early distance cut-off is this much past the limit.
 pub const TMAX_SLACK: f32 = 1.000_001;
+/// A node is entered up to this much past the limit (the closest hit so far). Its computed
+/// entry distance can exceed the computed distance of a triangle inside it by a few ulps (a ray
+/// through a box's corner, found by mesh_gpu's box-corner test): pruned on that, a walk would
+/// miss a closest hit or a tie's lower face depending on the order it visits nodes in.
+pub const NODE_SLACK: f32 = 1.000_001;
 /// A bounding sphere's radius is widened by this fraction of the closest-approach distance (and
 /// the radius), the rounding of Haines et al.'s form.
 pub const SPHERE_WIDEN: f32 = 4e-7;
@@ -203,9 +208,11 @@ impl Bvh {
         let bounds = self.params.bounds;
         let mut best: Option<MeshHit> = None;
         let limit = |b: &Option<MeshHit>| b.map_or(tmax, |h| h.t);
+        // Nodes are entered up to NODE_SLACK past the limit, as on the GPU (node_limit).
+        let node_limit = |b: &Option<MeshHit>| limit(b) * NODE_SLACK;
         let node_t = |i: usize, b: &Option<MeshHit>| {
             let n = &self.nodes[i];
-            ray.node(bounds, n.lo.into(), n.hi.into(), limit(b))
+            ray.node(bounds, n.lo.into(), n.hi.into(), node_limit(b))
         };
         node_t(0, &best)?;
         let mut stack: Vec<(usize, f32)> = Vec::with_capacity(64);
@@ -251,7 +258,7 @@ impl Bvh {
                         return best;
                     };
                     // Ties can hit at the same distance: only strictly farther nodes are skipped.
-                    if tk <= limit(&best) {
+                    if tk <= node_limit(&best) {
                         i = k;
                         break;
                     }

@@ -106,6 +106,17 @@ impl Gpu {
         }
     }
 
+    /// What "auto" picks for `rrm.trace(coherent=True)`: on lavapipe the packet walk entering
+    /// inner nodes by the packet's interval, faster there for a caller's image rays, while the
+    /// renderer's primary pass measured faster with each ray's own box tests (BENCHMARKS.md,
+    /// "An interval test for the packet"); elsewhere `coherent_traversal`.
+    pub fn coherent_query_traversal(&self) -> Traversal {
+        match self.coherent_traversal() {
+            Traversal::Packet => Traversal::Interval,
+            t => t,
+        }
+    }
+
     /// How `bvh` (or its `wide` BVH's nodes, for `Traversal::Wide`) is split over this device's
     /// storage bindings (`limit` overrides the device's binding size, for tests of the split on
     /// small meshes).
@@ -261,9 +272,11 @@ impl GpuBvh {
         match traversal {
             Traversal::Wide => self.wide,
             Traversal::Hardware => self.has_accel(),
-            Traversal::Stack | Traversal::Stackless | Traversal::Subgroup | Traversal::Packet => {
-                !self.wide
-            }
+            Traversal::Stack
+            | Traversal::Stackless
+            | Traversal::Subgroup
+            | Traversal::Packet
+            | Traversal::Interval => !self.wide,
         }
     }
 }

@@ -71,7 +71,11 @@ pub fn mesh_constants(mesh: Option<MeshFeatures>, chunks: MeshChunks) -> Vec<(&'
         ("HAS_MESH", b(mesh.is_some())),
         ("MESH_STACKLESS", b(walk(Traversal::Stackless))),
         ("MESH_WIDE", b(walk(Traversal::Wide))),
-        ("MESH_PACKET", b(walk(Traversal::Packet))),
+        (
+            "MESH_PACKET",
+            b(mesh.is_some_and(|m| m.traversal.in_packets())),
+        ),
+        ("MESH_PACKET_INTERVAL", b(walk(Traversal::Interval))),
         (
             "MESH_SPHERES",
             b(mesh.is_some_and(|m| m.bounds == Bounds::Sphere)),

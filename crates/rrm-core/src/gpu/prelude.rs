@@ -2,7 +2,9 @@
 //! shader starts with its generated `const` declarations. No WGSL file declares one by hand;
 //! `tests/shaders.rs` checks that, and that naga reads back the very values Rust holds.
 
-use crate::bvh::traverse::{BIG, EDGE_REL, MIN_DIR, SLAB_SCALE, SPHERE_WIDEN, TMAX_SLACK};
+use crate::bvh::traverse::{
+    BIG, EDGE_REL, MIN_DIR, NODE_SLACK, SLAB_SCALE, SPHERE_WIDEN, TMAX_SLACK,
+};
 use crate::bvh::wide::WIDE_MASK_BITS;
 use crate::bvh::{LEAF_COUNT_BITS, MAX_LEAF_SIZE, NO_PRIM, PACKET_RAYS, STACK_SIZE};
 use crate::gpu::types::{MAX_LEVELS, SPREAD, WG};
@@ -78,6 +80,7 @@ pub const CORE: &[Const] = &[
     f("BIG", BIG),
     f("EDGE_REL", EDGE_REL),
     f("TMAX_SLACK", TMAX_SLACK),
+    f("NODE_SLACK", NODE_SLACK),
     f("SPHERE_WIDEN", SPHERE_WIDEN),
 ];
 

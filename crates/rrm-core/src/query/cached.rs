@@ -102,7 +102,10 @@ impl CachedMesh {
     ) -> Result<Arc<GpuBvh>> {
         // The stack, stackless and both packet walks read the same upload.
         let kind = match traversal {
-            Traversal::Stackless | Traversal::Subgroup | Traversal::Packet => Traversal::Stack,
+            Traversal::Stackless
+            | Traversal::Subgroup
+            | Traversal::Packet
+            | Traversal::Interval => Traversal::Stack,
             t => t,
         };
         let key = (device.to_string(), bvh.params, kind);
@@ -129,7 +132,7 @@ impl CachedMesh {
         let tracer = shared_tracer(device)?;
         let bvh = self.bvh(true)?.bvh;
         let traversal = traversal.unwrap_or_else(|| match coherent {
-            true => tracer.gpu.coherent_traversal(),
+            true => tracer.gpu.coherent_query_traversal(),
             false => tracer.gpu.default_traversal(),
         });
         let g = self.uploaded(&tracer, device, &bvh, traversal)?;

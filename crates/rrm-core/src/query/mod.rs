@@ -398,7 +398,7 @@ impl Tracer {
                 })?;
             // A packet walk traces PACKET_RAYS rays in each invocation.
             let lanes = match traversal {
-                Traversal::Packet => m.div_ceil(PACKET_RAYS as usize),
+                Traversal::Packet | Traversal::Interval => m.div_ceil(PACKET_RAYS as usize),
                 _ => m,
             };
             let (wx, wy) = dispatch::for_invocations(lanes as u64, max_dim)?;

@@ -243,7 +243,7 @@ impl Features {
     pub fn shadow_packets(&self) -> bool {
         self.shadows
             && self.mesh_one_transparency
-            && self.mesh.is_some_and(|m| m.traversal == Traversal::Packet)
+            && self.mesh.is_some_and(|m| m.traversal.in_packets())
     }
 }
 
