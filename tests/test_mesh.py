@@ -413,7 +413,8 @@ def test_bench_mesh_times_the_packet_walks_and_the_primary_pass(capsys):
     trace_rows = [r for r in rows if r["kind"] == "trace"]
     for cam in ("frame", "tight"):
         got = {(r["traversal"], r["bounds"]) for r in trace_rows if r["camera"] == cam}
-        assert {("packet", "aabb"), ("interval", "aabb"), ("subgroup", "sphere")} <= got
+        want = {("packet", "aabb"), ("interval", "aabb"), ("subgroup", "sphere"), ("stack", "aabb")}
+        assert want <= got
         fractions = {r["hit_fraction"] for r in trace_rows if r["camera"] == cam}
         assert len(fractions) == 1, fractions  # the same hits whatever the walk
     passes = {r["traversal"]: r for r in rows if r["kind"] == "primary_pass"}

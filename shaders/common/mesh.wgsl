@@ -280,7 +280,7 @@ fn mesh_intersect(o: vec3<f32>, d: vec3<f32>, tmax: f32, any_hit: bool) -> MeshH
         }
         return best;
     }
-    if (hit_node(r, bvh_node(0), tmax * NODE_SLACK) < 0.0) {
+    if (hit_node(r, bvh_node(0), node_limit(tmax, best)) < 0.0) {
         return best;
     }
     // Far children still to visit, in this invocation's slice of the workgroup stack.

@@ -1,6 +1,6 @@
 // Packets in one invocation (Traversal::Packet and Interval): PACKET_RAYS = 4 coherent rays
-// walk the BVH2 as one, an invocation's rays side by side in the four components of a vec4 (Wald et al. 2001;
-// the packet of a work unit). A node is entered when any ray of the packet enters it, with one
+// walk the BVH2 as one, an invocation's rays side by side in the four components of a vec4
+// (Wald et al. 2001; the packet of a work unit). A node is entered when any ray of the packet enters it, with one
 // stack for the packet: each node and triangle is loaded once for four rays, and the walk's
 // bookkeeping is paid once for them. On lavapipe, where every load at a per-invocation address
 // is a scalar loop over the SIMD lanes and every branch is masked, those were most of a ray's
@@ -85,8 +85,7 @@ fn packet_span(p: ptr<function, array<MeshRay, 4>>, used: vec4<bool>) -> PacketS
 // lim_hi, or -1 when none of them enters it (then hit_node misses for each). For each ray
 // hit_node computes near = (lo - o) * inv and far = (hi - o) * inv on a mirrored axis's positive
 // inv; the lowest near of the span is (lo - ohi) times ilo or ihi by its sign, the highest far
-// likewise. Only a comparison that holds rejects, so a NaN anywhere
-// rejects nothing.
+// likewise. Only a comparison that holds rejects, so a NaN anywhere rejects nothing.
 fn span_entry(s: PacketSpan, n: BvhNode, lim_hi: f32) -> f32 {
     // hit_node's min and max take the slabs in either order, so an inverted box is entered too.
     let l = min(n.lo, n.hi);
@@ -158,7 +157,7 @@ fn mesh_intersect_packet(rays: ptr<function, array<MeshRay, 4>>, tmax: vec4<f32>
     var b3 = MeshHit(tmax.w, 0.0, 0.0, NO_PRIM, NO_PRIM);
     var n = bvh_node(0u);
     // Each ray's node_limit, updated where it can change: after a leaf.
-    var lim = tmax * NODE_SLACK;
+    var lim = packet_limits(b0, b1, b2, b3, tmax);
     // Which rays are in the node being visited.
     var live = used & (packet_node(rays, n, lim, used) >= vec4<f32>(0.0));
     if (!any(live)) {

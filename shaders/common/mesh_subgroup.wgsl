@@ -26,7 +26,7 @@ fn mesh_intersect_subgroup(r: MeshRay, tmax: f32, any_hit: bool) -> MeshHit {
     var best = MeshHit(tmax, 0.0, 0.0, NO_PRIM, NO_PRIM);
     var n = bvh_node(0u);
     // Whether this lane's ray is in the node being visited.
-    var live = hit_node(r, n, tmax * NODE_SLACK) >= 0.0;
+    var live = hit_node(r, n, node_limit(tmax, best)) >= 0.0;
     if (!subgroupAny(live)) {
         return best;
     }

@@ -82,7 +82,7 @@ fn wide_mask(live: vec4<bool>) -> u32 {
 fn mesh_intersect_wide(r: MeshRay, tmax: f32, any_hit: bool) -> MeshHit {
     var best = MeshHit(tmax, 0.0, 0.0, NO_PRIM, NO_PRIM);
     // A ray that misses the mesh costs one exact box, as in the stack walk.
-    if (hit_node(r, bvh_node(0u), tmax * NODE_SLACK) < 0.0) {
+    if (hit_node(r, bvh_node(0u), node_limit(tmax, best)) < 0.0) {
         return best;
     }
     // Each stack entry is a node whose other children wait, with the mask of those children
@@ -94,7 +94,7 @@ fn mesh_intersect_wide(r: MeshRay, tmax: f32, any_hit: bool) -> MeshHit {
     var k = 0u;
     var w = wide_node(0u);
     // The children's entry distances, -1 once visited or missed.
-    var t = wide_children(r, w, (1u << w.count) - 1u, tmax * NODE_SLACK);
+    var t = wide_children(r, w, (1u << w.count) - 1u, node_limit(tmax, best));
     loop {
         let lim = node_limit(tmax, best);
         // A child entered beyond the closest hit is culled (ties kept), as a fresh test would.

@@ -397,9 +397,9 @@ impl Tracer {
                     }
                 })?;
             // A packet walk traces PACKET_RAYS rays in each invocation.
-            let lanes = match traversal {
-                Traversal::Packet | Traversal::Interval => m.div_ceil(PACKET_RAYS as usize),
-                _ => m,
+            let lanes = match traversal.in_packets() {
+                true => m.div_ceil(PACKET_RAYS as usize),
+                false => m,
             };
             let (wx, wy) = dispatch::for_invocations(lanes as u64, max_dim)?;
             let q = QueryGpu {
