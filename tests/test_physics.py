@@ -3,6 +3,8 @@ models are absent) and on a bumpy closed surface made here: real Rapier steps, n
 
 import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -106,27 +108,36 @@ def test_no_body_penetrates_the_true_surface(mesh, kw):
     assert worst <= 1e-4, f"{kw}: a ball sank {worst * 1e3:.3f} mm into the surface"
 
 
-def test_auto_keeps_every_resting_gap_below_the_acuity_limit(mesh):
-    # The bunny-rain scene with the gaze in the image's corner (the mesh 15-35 degrees out) and
-    # off the image (70-90 degrees: shallow cuts; balls roll off the bumpy sphere otherwise).
-    ratios, depths = [], []
+def test_auto_coarsens_far_from_a_corner_gaze_with_every_gap_below_the_acuity_limit(mesh):
+    # Balls dropped onto the mesh with the gaze in the image's corner (the mesh 15-35 degrees
+    # out) and off the image (every ball peripheral).
     for gaze in [(0.0, 0.0), AWAY]:
-        w = rrm.physics.World(rrm.Scene.mesh_rain(mesh, 50, 0), depth="auto")
-        for k in range(300):
+        w = world_with_drops(mesh, depth="auto")
+        c = w.config
+        band = c["fovea_deg"] + c["margin_deg"] + c["hysteresis_deg"]
+        ratios, depths, far_exact = [], set(), 0
+        for _ in range(150):
             w.step(gaze)
-            if k < 100:
-                continue
             s = w.states(gaze)
-            v = np.linalg.norm(s["velocity"], axis=1)
-            rest = (s["depth"] >= 0) & s["on_mesh"] & (v < 0.05)
-            assert (s["surface_m"][rest] >= 0).all(), "resting above the true surface"
-            ratios.extend((s["surface_deg"][rest] / s["limit_deg"][rest]).tolist())
-            depths.extend(s["depth"][rest].tolist())
-    assert len(ratios) >= 100, "balls rest on coarse cuts (body-steps)"
-    # The gap bound the choice uses is sound (a sampled 1-Lipschitz bound plus its cell
-    # radius); 2% covers the body having rolled since the choice was made.
-    assert max(ratios) <= 1.02, f"gaps up to {max(ratios):.2f}x the acuity limit"
-    assert min(depths) < w.tree_depth, "not trivially the deepest cut"
+            # On the mesh (or its proxy), not on the floor.
+            on = s["on_mesh"] & (s["center"][:, 1] > 1.5 * RADIUS)
+            coarse = on & (s["depth"] >= 0)
+            assert (s["surface_m"][coarse] >= 0).all(), "above the true surface"
+            ratios.extend((s["surface_deg"][coarse] / s["limit_deg"][coarse]).tolist())
+            depths |= set(s["depth"][coarse].tolist())
+            far_exact += int((on & (s["depth"] < 0) & (s["eccentricity_deg"] > band)).sum())
+        assert len(ratios) >= 100, f"{gaze}: balls on coarse proxies ({len(ratios)} body-steps)"
+        # Far from the gaze, balls on the mesh are coarse: the hulls' gaps are below the limit
+        # over most of the surface (measured: 95-100% of body-steps; 80% leaves room for the
+        # concave spots where no cut passes and a ball stays exact).
+        share = len(ratios) / (len(ratios) + far_exact)
+        assert share >= 0.8, f"{gaze}: only {share:.0%} of the far balls on the mesh are coarse"
+        # Every touching coarse ball, resting or rolling, floats above the true surface by less
+        # than the acuity limit at its eccentricity: the gap bound is sound (the branch and bound
+        # of physics/hausdorff.rs), and 2% covers the ball having rolled since the choice.
+        assert max(ratios) <= 1.02, f"{gaze}: gaps up to {max(ratios):.2f}x the acuity limit"
+        if gaze != AWAY:  # (off the image, the root's hull passes everywhere)
+            assert max(depths) > 0, "not trivially the root's hull"
 
 
 def pixel_of_body0(w: rrm.physics.World) -> tuple[float, float]:
@@ -184,7 +195,9 @@ def test_a_body_on_the_fovea_boundary_does_not_flicker(hysteresis):
 
 def test_a_body_entering_the_fovea_settles_without_gaining_energy(mesh):
     scene = rrm.Scene.mesh_rain(mesh, 1, 0)
-    w = rrm.physics.World(scene, depth="top")
+    # Boxes: a ball rests on the root's box far above the surface (a hull's top is the mesh's
+    # own), the hardest switch there is.
+    w = rrm.physics.World(scene, depth="top", proxy="box")
     # At rest on the top face of the root's box (the mesh stands 1 tall, so the face is at
     # y = 1), over a point of the surface well below it.
     low = next(p for p in drop_targets(scene) if 0.5 < p[1] < 0.75)
@@ -232,6 +245,45 @@ def test_exact_mode_is_bitwise_deterministic(mesh):
     assert np.linalg.norm(a - start, axis=1).max() > 0.3, "the balls moved"
 
 
+def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRM_CACHE_DIR", str(tmp_path))
+    m = bumpy_mesh()
+    exact = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0), mode="exact")
+    assert exact.proxy_stats["kind"] is None and exact.proxy_stats["proxies"] == 0
+    # A mesh no other test uses (scaled), so that its first world builds.
+    verts = m.vertices * 1.01
+    scene = rrm.Scene.mesh_rain(rrm.Mesh(verts, m.faces), 2, 0)
+    first = rrm.physics.World(scene).proxy_stats
+    again = rrm.physics.World(scene).proxy_stats
+    boxes = rrm.physics.World(scene, proxy="box").proxy_stats
+    assert first["kind"] == "hull" and first["origin"] == "built" and first["build_ms"] > 0
+    assert again["origin"] == "memory" and again["proxies"] == first["proxies"] > 1
+    assert first["hulls"] == first["proxies"], "a closed smooth surface: no flat node"
+    assert boxes["kind"] == "box" and boxes["hulls"] == 0 and boxes["origin"] == "built"
+    # Quickhull keeps every vertex in (refused past 1e-5 m, physics/proxy.rs).
+    assert first["outside_m"] <= 1e-5
+    files = sorted(tmp_path.glob("proxies-*-hull.bin"))
+    assert len(files) == 1, "written beside the BVH cache"
+
+    # A new process loads them; a damaged file is rebuilt, and says why.
+    np.save(tmp_path / "v.npy", verts)
+    np.save(tmp_path / "f.npy", m.faces)
+    code = (
+        "import numpy as np, rrm, sys; d = sys.argv[1];"
+        "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
+        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0)); print(w.proxy_stats['origin'])"
+    )
+    run = lambda: subprocess.run(  # noqa: E731
+        [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert run() == "disk"
+    data = bytearray(files[0].read_bytes())
+    data[-3] ^= 0x40
+    files[0].write_bytes(bytes(data))
+    assert run().startswith("rebuilt (corrupt")
+    assert run() == "disk", "the rebuilt file is good again"
+
+
 def test_bad_input_raises_and_changes_nothing():
     scene = rrm.Scene.mesh_rain(bumpy_mesh(), 2, 0)
     w = rrm.physics.World(scene)
@@ -271,6 +323,8 @@ def test_bad_input_raises_and_changes_nothing():
         rrm.physics.World(scene, depth=1.5)
     with pytest.raises(ValueError, match="mode"):
         rrm.physics.World(scene, mode="fast")
+    with pytest.raises(ValueError, match="proxy"):
+        rrm.physics.World(scene, proxy="sphere")
     with pytest.raises(ValueError, match="fovea_deg"):
         rrm.physics.World(scene, fovea_deg=math.nan)
     m = bumpy_mesh()
@@ -326,12 +380,15 @@ def test_bench_physics_writes_every_key(tmp_path):
 
     out = tmp_path / "physics.json"
     # A few steps: the command's plumbing, not its figures (those are in BENCHMARKS.md).
+    # 70 balls: more than a scene holds, so the bench adds the rest to the worlds.
     run_bench_physics(
-        bodies=5, triangles=(5000,), depth="top", steps=5, json_path=str(out), pybullet=False
+        bodies=70, triangles=(5000,), depth=("top", 3), steps=5, json_path=str(out),
+        pybullet=False,
     )
-    (rec,) = json.loads(out.read_text())
+    rec, rec3 = json.loads(out.read_text())
     assert set(KEYS) <= set(rec)
-    assert rec["bodies"] == 5 and rec["triangles"] == 5000 and rec["pybullet_ms"] is None
+    assert rec["bodies"] == 70 and rec["triangles"] == 5000 and rec["pybullet_ms"] is None
+    assert (rec["depth"], rec3["depth"], rec["proxy"]) == ("top", 3, "hull")
     assert rec["exact_ms"] > 0 and rec["perceptual_ms"] > 0
     assert 0.0 <= rec["coarse_fraction"] <= 1.0
 

@@ -1,7 +1,7 @@
 import os
 import pathlib
 from collections.abc import Callable, Sequence
-from typing import final
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
@@ -433,6 +433,7 @@ class World:
         *,
         mode: str = "perceptual",
         depth: str | int | None = None,
+        proxy: str = "hull",
         fovea_deg: float | None = None,
         margin_deg: float | None = None,
         hysteresis_deg: float | None = None,
@@ -455,6 +456,8 @@ class World:
     @property
     def tree_depth(self) -> int: ...
     def cut_gap(self, depth: int) -> float: ...
+    @property
+    def proxy_stats(self) -> dict[str, Any]: ...
     def states(self, gaze: Sequence[float]) -> dict[str, np.ndarray]: ...
     def timing(self) -> dict[str, float]: ...
     def sync(self, renderer: Renderer) -> None: ...

@@ -21,12 +21,17 @@ from . import gaze, physics, scenes
 from ._extras import require
 
 DT = 1.0 / 60.0
+# Most balls a scene holds (the renderer's limit); the bench adds the rest to the worlds.
+SCENE_BALLS = 64
 # A body slower than this (m/s) counts as resting: a ball rolling at 5 cm/s moves under a
 # millimetre per step.
 REST_SPEED = 0.05
 KEYS = (
     "bodies",
     "triangles",
+    "depth",
+    "proxy",
+    "proxy_build_ms",
     "exact_ms",
     "perceptual_ms",
     "speedup",
@@ -46,7 +51,7 @@ class PyBulletScene:
     floor as a static box, the balls with Rapier's mass (density 1), friction, damping and dt.
     Solvers keep their defaults (Rapier 4 iterations, pybullet's own)."""
 
-    def __init__(self, scene, angular_damping: float, dt: float = DT):
+    def __init__(self, scene, extra, angular_damping: float, dt: float = DT):
         pb = require("pybullet", "the pybullet comparison (rrm bench-physics)")
         self.pb = pb
         self.client = pb.connect(pb.DIRECT)
@@ -67,7 +72,7 @@ class PyBulletScene:
         )
         pb.createMultiBody(0, floor, basePosition=[0, -0.05, 0], physicsClientId=c)
         self.bodies = []
-        for _, center, radius in scene.spheres:
+        for _, center, radius in [*scene.spheres, *extra]:
             s = pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius, physicsClientId=c)
             mass = 4.0 / 3.0 * math.pi * radius**3
             b = pb.createMultiBody(mass, s, basePosition=list(center), physicsClientId=c)
@@ -91,6 +96,24 @@ class PyBulletScene:
         self.pb.disconnect(physicsClientId=self.client)
 
 
+def extra_balls(scene, bodies: int, seed: int) -> list[tuple[str, tuple, float]]:
+    """Balls beyond the scene's (a scene holds at most SCENE_BALLS): drawn like its own, over
+    the mesh's footprint, in a column as much taller as there are more of them, 2.5 radii
+    apart from each other and from the scene's."""
+    have = [np.asarray(c, float) for _, c, _ in scene.spheres]
+    r = scene.spheres[0][2]
+    lo, hi = (np.asarray(v, float) for v in scene.mesh.bounds)
+    top = 1.2 + 1.2 * bodies / len(have)
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(have) < bodies:
+        c = np.array([rng.uniform(lo[0], hi[0]), rng.uniform(1.2, top), rng.uniform(lo[2], hi[2])])
+        if all(np.linalg.norm(c - o) > 2.5 * r for o in have[-400:]):
+            have.append(c)
+            out.append((f"extra{len(out)}", tuple(float(x) for x in c), r))
+    return out
+
+
 def measure(
     bodies: int = 50,
     triangles: int = 5000,
@@ -98,19 +121,24 @@ def measure(
     steps: int = 1000,
     seed: int = 0,
     pybullet: bool = True,
+    proxy: str = "hull",
 ) -> dict:
     """One record of the benchmark for one mesh size (see KEYS)."""
-    scene = scenes.bunny_rain(bodies=bodies, triangles=triangles, seed=seed)
+    scene = scenes.bunny_rain(bodies=min(bodies, SCENE_BALLS), triangles=triangles, seed=seed)
+    extra = extra_balls(scene, bodies, seed)
     exact = physics.World(scene, mode="exact")
-    perc = physics.World(scene, mode="perceptual", depth=depth)
-    pb = PyBulletScene(scene, perc.config["angular_damping"]) if pybullet else None
+    perc = physics.World(scene, mode="perceptual", depth=depth, proxy=proxy)
+    for w in (exact, perc):
+        for name, c, r in extra:
+            w.add_ball(name, c, r)
+    pb = PyBulletScene(scene, extra, perc.config["angular_damping"]) if pybullet else None
     w, h = perc.config["width"], perc.config["height"]
     tr = gaze.synthetic_trace(steps * DT + 1.0, 1.0 / DT, width=w, height=h, seed=seed)
     gx = np.clip(tr["x"][:steps], 0, w - 1)
     gy = np.clip(tr["y"][:steps], 0, h - 1)
     t_exact, t_perc, t_pb = [], [], []
     cd_exact, cd_perc, t_choose = [], [], []
-    coarse = 0
+    coarse = probes = 0
     max_pen = 0.0
     gaps_m, gaps_deg, below = [], [], []
     sq_div = 0.0
@@ -128,6 +156,7 @@ def measure(
         cd_perc.append(tp["collision_ms"] + tp["choose_ms"])
         t_choose.append(tp["choose_ms"])
         coarse += tp["coarse_bodies"]
+        probes += tp["probes"]
         se, sp = exact.states(g), perc.states(g)
         max_pen = max(max_pen, float(-se["surface_m"].min()), float(-sp["surface_m"].min()))
         rest = (
@@ -147,6 +176,10 @@ def measure(
         "bodies": bodies,
         "triangles": triangles,
         "depth": depth,
+        "proxy": proxy,
+        "proxy_build_ms": perc.proxy_stats["build_ms"],
+        "proxy_origin": perc.proxy_stats["origin"],
+        "proxy_faces": perc.proxy_stats["faces"],
         "steps": steps,
         "exact_ms": e_ms,
         "perceptual_ms": p_ms,
@@ -163,6 +196,7 @@ def measure(
         "mesh_share": share,
         "mesh_speedup": float(np.mean(cd_exact)) / float(np.mean(cd_perc)),
         "choose_ms": float(np.mean(t_choose)),
+        "probes_per_step": probes / steps,
         "tree_depth": perc.tree_depth,
     }
 
@@ -170,7 +204,9 @@ def measure(
 def _row(r: dict) -> str:
     pb = f"{r['pybullet_ms']:8.3f}" if r["pybullet_ms"] is not None else "       -"
     return (
-        f"{r['triangles']:>9,} {r['exact_ms']:8.3f} {r['perceptual_ms']:8.3f} {r['speedup']:6.2f}x"
+        f"{r['bodies']:>6} {str(r['depth']):>5} {r['proxy']:>4} {r['proxy_build_ms'] / 1e3:6.2f}"
+        f"{r['proxy_origin'][0]}"
+        f" {r['triangles']:>9,} {r['exact_ms']:8.3f} {r['perceptual_ms']:8.3f} {r['speedup']:6.2f}x"
         f" {pb} {r['coarse_fraction']:7.1%} {r['max_penetration_m'] * 1e3:8.3f}"
         f" {r['mean_gap_m'] * 1e3:7.2f} {r['max_gap_m'] * 1e3:7.2f} {r['max_gap_deg']:7.3f}"
         f" {r['gap_below_acuity_fraction']:6.1%} {r['rms_divergence_m'] * 1e3:7.1f}"
@@ -179,31 +215,41 @@ def _row(r: dict) -> str:
 
 
 def run_bench_physics(
-    bodies: int = 50,
+    bodies: int | tuple[int, ...] = 50,
     triangles: tuple[int, ...] = (5000, 69451),
-    depth: str | int = "auto",
+    depth: str | int | tuple[str | int, ...] = "auto",
     steps: int = 1000,
     json_path: str | None = None,
     pybullet: bool = True,
     seed: int = 0,
+    proxy: str | tuple[str, ...] = "hull",
 ) -> list[dict]:
+    """Every combination of `bodies` x `triangles` x `depth` x `proxy`, a row each."""
+    as_tuple = lambda v: v if isinstance(v, tuple) else (v,)  # noqa: E731
+    bodies_, depths, proxies = as_tuple(bodies), as_tuple(depth), as_tuple(proxy)
     if pybullet:  # fail before minutes of stepping, not at the first comparison
         require("pybullet", "the pybullet comparison (rrm bench-physics; --no-pybullet skips it)")
     print(
-        f"rrm bench-physics: {bodies} balls on the bunny, {steps} steps at dt = 1/60, "
-        f"depth={depth}, synthetic gaze; times are means per step (ms)",
+        f"rrm bench-physics: balls on the bunny, {steps} steps at dt = 1/60, synthetic gaze; "
+        "times are means per step (ms)",
         flush=True,
     )
     print(
-        "triangles    exact   percep speedup pybullet  coarse  pen(mm) gap(mm) max(mm)"
+        "bodies depth kind  build(s) triangles    exact   percep speedup pybullet  coarse  pen(mm)"
+        " gap(mm) max(mm)"
         "  max(deg) <acuity div(mm)  cd%   cd-speedup"
     )
     out = []
-    for n in triangles:
-        r = measure(bodies, n, depth, steps, seed, pybullet)
-        out.append(r)
-        print(_row(r), flush=True)
+    for b in bodies_:
+        for n in triangles:
+            for d in depths:
+                for k in proxies:
+                    r = measure(b, n, d, steps, seed, pybullet, k)
+                    out.append(r)
+                    print(_row(r), flush=True)
     print(
+        "build: the perceptual world's proxies (s; b built now, d loaded from the disk cache, "
+        "m kept in memory, r rebuilt); "
         "exact/percep: Rapier step with exact / perceptual collisions (the choice included); "
         "gap: resting peripheral bodies above the true surface; <acuity: share of those below "
         "the acuity limit; div: RMS distance between the two runs' bodies; cd%: collision "

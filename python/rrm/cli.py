@@ -152,9 +152,14 @@ def _run_bench_mesh(a: argparse.Namespace) -> None:
 
 def _add_bench_physics(sub) -> argparse.ArgumentParser:
     bp = sub.add_parser("bench-physics", help="exact vs perceptual collisions vs pybullet")
-    bp.add_argument("--bodies", type=int, default=50)
+    bp.add_argument("--bodies", default="50", help="comma-separated ball counts (default 50)")
     bp.add_argument("--triangles", default="5000,69451", help="comma-separated bunny sizes")
-    bp.add_argument("--depth", default="auto", help="auto, top or a BVH depth (default auto)")
+    bp.add_argument(
+        "--depth", default="auto", help="comma-separated: auto, top or a BVH depth (default auto)"
+    )
+    bp.add_argument(
+        "--proxy", default="hull", help="comma-separated coarse proxies: hull, box (default hull)"
+    )
     bp.add_argument("--steps", type=int, default=1000)
     bp.add_argument("--json", default=None, help="also write the records to this file")
     bp.add_argument("--no-pybullet", action="store_true", help="skip the pybullet comparison")
@@ -164,9 +169,15 @@ def _add_bench_physics(sub) -> argparse.ArgumentParser:
 def _run_bench_physics(a: argparse.Namespace) -> None:
     from .bench_physics import run_bench_physics
 
-    depth = int(a.depth) if a.depth.isdigit() else a.depth
+    depths = tuple(int(d) if d.isdigit() else d for d in a.depth.split(","))
     run_bench_physics(
-        a.bodies, _ints(a.triangles), depth, a.steps, a.json, pybullet=not a.no_pybullet
+        _ints(a.bodies),
+        _ints(a.triangles),
+        depths,
+        a.steps,
+        a.json,
+        pybullet=not a.no_pybullet,
+        proxy=tuple(a.proxy.split(",")),
     )
 
 

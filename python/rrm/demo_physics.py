@@ -37,6 +37,6 @@ def run_demo_physics(
         if f % every == every - 1:
             coarse = world.timing()["coarse_bodies"]
             write_png(out / f"frame_{f + 1:03d}.png", outline_fovea(img, r))
-            print(f"frame {f + 1}: {coarse}/{len(world)} balls on the coarse cut", flush=True)
+            print(f"frame {f + 1}: {coarse}/{len(world)} balls on coarse proxies", flush=True)
     print(f"wrote {frames // every} frames to {out}/")
     return out

@@ -2,9 +2,11 @@
 
 Each step every ball collides with exactly one representation of the mesh, chosen from its
 eccentricity on the display from the current gaze: the exact triangles inside the fovea plus a
-margin, a cut of rrm's BVH (its boxes, one compound collider) outside, with hysteresis.
-``depth="auto"`` picks per ball the shallowest cut whose gap under it is below the acuity limit
-at its eccentricity; ``"top"`` (the paper's choice, depth 0) or an integer fixes it.
+margin, a cut of rrm's BVH outside (each node's convex hull, ``proxy="hull"``, or its box,
+``proxy="box"``; one compound collider per cut), with hysteresis. ``depth="auto"`` picks per
+ball the coarsest cut whose gap bound within its reach is below the acuity limit at its
+eccentricity; ``"top"`` (the paper's choice, depth 0) or an integer fixes it. The proxies are
+built once per mesh and cached beside the BVH (``World.proxy_stats``).
 
     scene = rrm.scenes.bunny_rain(bodies=50)
     world = rrm.physics.World(scene, depth="auto")

@@ -10,7 +10,7 @@ use rrm_core::bvh::{BuildStats, MeshFeatures, NO_PRIM};
 use rrm_core::gaze::hid::TrackingData;
 use rrm_core::gaze::{FilterConfig, StatsSnapshot, Trace};
 use rrm_core::gpu::AdapterSummary;
-use rrm_core::physics::{self, BodyState, Depth, StepTiming};
+use rrm_core::physics::{self, BodyState, Depth, ProxyOrigin, ProxyStats, StepTiming};
 use rrm_core::query::{Built, Hits};
 use rrm_core::render::{BvhInfo, NEVER};
 use rrm_core::scene::registry::Builtin;
@@ -408,6 +408,19 @@ pub fn step_timing<'py>(py: Python<'py>, t: &StepTiming) -> Dict<'py> {
     d.set_item("choose_ms", t.choose_ms)?;
     d.set_item("collision_ms", t.collision_ms)?;
     d.set_item("coarse_bodies", t.coarse_bodies)?;
+    d.set_item("probes", t.probes)?;
+    Ok(d)
+}
+
+pub fn proxy_stats<'py>(py: Python<'py>, s: &ProxyStats, origin: &ProxyOrigin) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("kind", s.kind.map(|k| k.name()))?;
+    d.set_item("proxies", s.proxies)?;
+    d.set_item("hulls", s.hulls)?;
+    d.set_item("faces", s.faces)?;
+    d.set_item("outside_m", s.outside_m)?;
+    d.set_item("build_ms", s.build_ms)?;
+    d.set_item("origin", origin.describe())?;
     Ok(d)
 }
 
@@ -425,6 +438,7 @@ pub fn world_config<'py>(py: Python<'py>, c: &physics::Config) -> Dict<'py> {
         Depth::Auto => d.set_item("depth", "auto")?,
         Depth::Fixed(k) => d.set_item("depth", k)?,
     }
+    d.set_item("proxy", c.proxy.name())?;
     d.set_item("fovea_deg", c.fovea_deg)?;
     d.set_item("margin_deg", c.margin_deg)?;
     d.set_item("hysteresis_deg", c.hysteresis_deg)?;

@@ -8,7 +8,7 @@ use numpy::PyArray2;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rrm_core::physics::{BallSpec, Config, Depth, Mode, World};
+use rrm_core::physics::{BallSpec, Config, Depth, Mode, ProxyKind, World};
 use rrm_core::scene::registry::DEFAULT_SIZE;
 use rrm_core::scene::Camera;
 
@@ -47,7 +47,7 @@ pub struct PyWorld {
 #[pymethods]
 impl PyWorld {
     #[new]
-    #[pyo3(signature = (scene, *, mode = "perceptual", depth = None, fovea_deg = None,
+    #[pyo3(signature = (scene, *, mode = "perceptual", depth = None, proxy = "hull", fovea_deg = None,
                         margin_deg = None, hysteresis_deg = None, dt = None, skin_m = None,
                         soft_ccd_m = None, width = 1920, height = 1080, screen_size_m = None,
                         viewing_distance_m = None))]
@@ -57,6 +57,7 @@ impl PyWorld {
         scene: PyScene,
         mode: &str,
         depth: Option<Bound<'_, PyAny>>,
+        proxy: &str,
         fovea_deg: Option<f64>,
         margin_deg: Option<f64>,
         hysteresis_deg: Option<f64>,
@@ -70,6 +71,7 @@ impl PyWorld {
     ) -> PyResult<Self> {
         let mut c = Config {
             mode: Mode::parse(mode).map_err(to_py)?,
+            proxy: ProxyKind::parse(proxy).map_err(to_py)?,
             ..Config::default()
         };
         if let Some(d) = depth {
@@ -140,14 +142,14 @@ impl PyWorld {
         self.inner.tree_depth()
     }
 
-    /// An upper bound (m) on the gap between the boxes of the cut at `depth` and the true
-    /// surface (perceptual mode only).
+    /// An upper bound (m) on how far the proxies of the cut at `depth` lie from the true surface
+    /// (perceptual mode only; for a fixed depth, that depth and the ones above it).
     fn cut_gap(&self, depth: u32) -> PyResult<f32> {
         self.inner.cut_gap(depth).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "cut gaps exist in perceptual mode for depths 0..={}, got depth {depth}",
-                self.inner.tree_depth()
-            ))
+            PyValueError::new_err(match self.inner.proxy_depth() {
+                Some(d) => format!("this world has cut gaps for depths 0..={d}, got depth {depth}"),
+                None => "cut gaps exist in perceptual mode only".to_string(),
+            })
         })
     }
 
@@ -164,7 +166,19 @@ impl PyWorld {
         convert::body_states(py, &s)
     }
 
-    /// The last step's timings (ms) and how many bodies were coarse in it.
+    /// What building the coarse proxies took and gave: kind ("hull", "box"; None in exact
+    /// mode), proxies, hulls (the rest fell back to boxes), faces, outside_m (farthest a vertex
+    /// lies outside its proxy), build_ms (of the build that made them), origin ("built",
+    /// "rebuilt (why)": the cache file was unusable, "memory": kept from an earlier world on the
+    /// mesh, "disk": loaded from the proxy cache beside the BVH cache).
+    #[getter]
+    fn proxy_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (s, origin) = self.inner.proxy_stats();
+        convert::proxy_stats(py, &s, &origin)
+    }
+
+    /// The last step's timings (ms), how many bodies were coarse in it and how many probed
+    /// the cuts again.
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         convert::step_timing(py, &self.inner.timing())
     }

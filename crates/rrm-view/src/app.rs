@@ -478,10 +478,11 @@ impl ViewerApp {
         ));
         if let Some(r) = &self.rain {
             ui.label(format!(
-                "physics {:.2} ms  {}/{} balls on the coarse cut",
+                "physics {:.2} ms  {}/{} balls on coarse {}s",
                 r.step_ms,
                 r.coarse_bodies,
-                r.balls()
+                r.balls(),
+                r.proxy()
             ));
         }
         frame_graph(ui, &self.history);

@@ -39,7 +39,7 @@ pub fn default_mode(scene: &str) -> PhysicsMode {
 
 pub struct Rain {
     world: World,
-    /// Wall time of the last step (ms), and how many balls collided with a coarse cut.
+    /// Wall time of the last step (ms), and how many balls collided with a coarse proxy.
     pub step_ms: f64,
     pub coarse_bodies: u32,
 }
@@ -73,6 +73,11 @@ impl Rain {
             step_ms: 0.0,
             coarse_bodies: 0,
         }))
+    }
+
+    /// What stands for the mesh outside the fovea ("hull" or "box").
+    pub fn proxy(&self) -> &'static str {
+        self.world.config().proxy.name()
     }
 
     /// How many balls fall.

@@ -182,7 +182,7 @@ fn decode(
 /// Writes through a temporary file and a rename, so a crash never leaves a half-written file
 /// under the final name. The temporary name is unique per process and call, so concurrent
 /// writers of the same mesh (threads or processes) never share one.
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d)?;

@@ -93,6 +93,30 @@ impl Mesh {
         }
         Mesh::new(vertices, faces)
     }
+
+    /// Six times the signed volume enclosed (positive when the faces wind counter-clockwise seen
+    /// from outside); meaningful for a closed mesh.
+    pub fn signed_volume6(&self) -> f64 {
+        let v = self.vertices();
+        self.faces()
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|i| v[i as usize].as_dvec3());
+                a.dot(b.cross(c))
+            })
+            .sum()
+    }
+
+    /// The closed mesh wound outward (its faces reversed if they wind inward): physics tells
+    /// inside from outside by the faces' normals.
+    pub fn wound_outward(&self) -> Result<Mesh> {
+        let vertices: Vec<[f32; 3]> = self.vertices().iter().map(|p| p.to_array()).collect();
+        let mut faces = self.faces().to_vec();
+        if self.signed_volume6() < 0.0 {
+            faces.iter_mut().for_each(|f| f.swap(1, 2));
+        }
+        Mesh::new(vertices, faces)
+    }
 }
 
 #[cfg(test)]
@@ -116,6 +140,19 @@ mod tests {
         let capped = holed.capped().unwrap();
         capped.check_closed().unwrap();
         assert_eq!(capped.triangle_count(), holed.triangle_count() + 6);
+    }
+
+    #[test]
+    fn an_inward_wound_mesh_is_turned_outward() {
+        let s = icosphere(2);
+        assert!(s.signed_volume6() > 0.0, "the icosphere winds outward");
+        let v: Vec<[f32; 3]> = s.vertices().iter().map(|p| p.to_array()).collect();
+        let inward: Vec<[u32; 3]> = s.faces().iter().map(|f| [f[0], f[2], f[1]]).collect();
+        let m = Mesh::new(v, inward).unwrap();
+        assert!(m.signed_volume6() < 0.0);
+        let out = m.wound_outward().unwrap();
+        assert_eq!(out.faces(), s.faces(), "reversed back");
+        assert_eq!(s.wound_outward().unwrap().faces(), s.faces(), "kept");
     }
 
     #[test]

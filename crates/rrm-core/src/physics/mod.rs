@@ -1,15 +1,21 @@
 //! Perceptual collision detection (the paper's section 3, driven by the gaze as its conclusion
-//! asks): Rapier does the dynamics; rrm contributes the coarse stand-in for the static mesh (a
-//! cut of its own BVH, the cut's boxes as one compound collider) and the per-body choice between
-//! it and the exact triangles from the body's eccentricity on the display.
+//! asks): Rapier does the dynamics; rrm contributes the coarse stand-ins for the static mesh (cuts
+//! of its own BVH, each node's convex hull as a part of one compound collider per cut, with a
+//! sound bound on how far each lies from the true surface) and the per-body choice between them
+//! and the exact triangles from the body's eccentricity on the display.
 
 mod acuity;
 mod choice;
 mod coarse;
+mod hausdorff;
+mod proxy;
+mod proxy_cache;
 mod sync;
 mod world;
 
 pub use acuity::{mar_deg, OMEGA0_DEG, SLOPE};
+pub use coarse::{Origin as ProxyOrigin, ProxyStats};
+pub use proxy::Kind as ProxyKind;
 pub use sync::sync;
 pub use world::{
     BallSpec, BodyState, PlaneSpec, StepTiming, World, ANGULAR_DAMPING, DEFAULT_SKIN_M,
@@ -74,6 +80,8 @@ pub const DEFAULT_HYSTERESIS_DEG: f32 = 1.0;
 pub struct Config {
     pub mode: Mode,
     pub depth: Depth,
+    /// What stands for a node of a cut: its convex hull (the default) or its box.
+    pub proxy: ProxyKind,
     /// Foveal radius (degrees of visual angle), as the renderer's.
     pub fovea_deg: f32,
     /// Exact also this far outside the fovea (degrees).
@@ -97,6 +105,7 @@ impl Default for Config {
         Config {
             mode: Mode::Perceptual,
             depth: Depth::Auto,
+            proxy: ProxyKind::Hull,
             fovea_deg: crate::schedule::ScheduleConfig::default().fovea_deg,
             margin_deg: DEFAULT_MARGIN_DEG,
             hysteresis_deg: DEFAULT_HYSTERESIS_DEG,

@@ -9,7 +9,7 @@
 
 use super::acuity::mar_deg;
 use super::choice;
-use super::coarse::{Probe, Tree};
+use super::coarse::{Origin, ProxyStats, Tree};
 use super::{Config, Depth, Mode};
 use crate::bvh::BuildParams;
 use crate::error::{check_finite, invalid, Result};
@@ -19,6 +19,7 @@ use glam::{Mat3, Quat, Vec3};
 use rapier3d::parry::query::PointQuery;
 use rapier3d::parry::shape::{TriMesh, TriMeshFlags};
 use rapier3d::prelude::*;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Collision groups: balls, static planes, the exact mesh, then one per coarse cut.
@@ -44,15 +45,16 @@ pub const DEFAULT_SOFT_CCD_M: f32 = 0.15;
 pub const ANGULAR_DAMPING: f32 = 1.0;
 /// Half thickness of the box that stands for a static plane (m), below its surface.
 const PLANE_HALF_THICKNESS_M: f32 = 0.05;
-/// Smallest half extent of a coarse box (m): flat leaves (coplanar axis-aligned triangles)
-/// still make a solid box; growing a box keeps it containing the mesh.
-const MIN_HALF_EXTENT_M: f32 = 1e-4;
 /// Display degrees per metre are measured over this length at a body (m).
 const PROBE_LENGTH_M: f32 = 1e-3;
 /// A body this close to a representation (m, beyond the skin) touches it.
 const TOUCH_M: f32 = 0.001;
 /// Eccentricity of a body behind the eye (degrees): the far periphery.
 const BEHIND_DEG: f32 = 180.0;
+/// A body's probe of the cuts reaches this much farther than it needs (m), so it stays valid
+/// until the body has moved this far: a resting body never probes again, a falling one every
+/// few steps. A fraction of the balls' radius, so it adds little to the gaps seen.
+const PROBE_SLACK_M: f32 = 0.01;
 
 /// A dynamic ball to simulate.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +82,27 @@ struct Ball {
     /// Current representation: 0 the coarsest cut in `depths`, `depths.len()` the exact mesh.
     fine: u32,
     switches: u64,
+    /// The last probe of the cuts near it (depth "auto").
+    probe: Option<Probed>,
+    /// Where it last failed to coarsen (it overlapped the coarser proxies) and what it tried:
+    /// from the same place, the same try fails the same way, so it is not made again.
+    stuck: Option<(Vec3, u32, u32)>,
+    /// Where it was last seen on the image, and from where; kept while it does not move (a
+    /// resting ball) and the view does not change.
+    seen: Option<(Vec3, Place)>,
+}
+
+/// Where a point is on the image: its pixel (None behind the eye) and the display degrees per
+/// metre there.
+type Place = (Option<(f32, f32)>, f32);
+
+/// What a body's last probe found: valid wherever the body's reach stays inside `reach` of `at`.
+struct Probed {
+    at: Vec3,
+    reach: f32,
+    /// Per coarse representation, the largest gap plus the skin of its proxies in reach (m); 0:
+    /// none in reach.
+    gap: Vec<f32>,
 }
 
 /// One body's state, for measuring (nothing here is needed to step).
@@ -115,12 +138,15 @@ pub struct StepTiming {
     pub collision_ms: f64,
     /// Bodies that collided with a coarse cut this step.
     pub coarse_bodies: u32,
+    /// Bodies whose cuts were probed again this step (they moved past PROBE_SLACK_M).
+    pub probes: u32,
 }
 
 pub struct World {
     pw: PhysicsWorld,
     balls: Vec<Ball>,
-    tree: Tree,
+    tree: Arc<Tree>,
+    proxy_origin: Origin,
     /// Coarse depths in fineness order; representation `depths.len()` is the exact mesh.
     depths: Vec<u32>,
     /// The true surface, with pseudo-normals so that a point knows whether it is inside.
@@ -130,6 +156,7 @@ pub struct World {
     frontier: Vec<u32>,
     timing: StepTiming,
     steps: u64,
+    probes: u32,
 }
 
 fn mesh_group(fine: u32, exact: u32) -> Group {
@@ -218,20 +245,7 @@ impl World {
             }
         }
         mesh.check_closed()?;
-        let tree = Tree::build(mesh, bvh, config.mode == Mode::Perceptual)?;
-        let deepest = tree.depth.min(MAX_COARSE - 1);
-        let depths: Vec<u32> = match (config.mode, config.depth) {
-            (Mode::Exact, _) => vec![],
-            (Mode::Perceptual, Depth::Auto) => (0..=deepest).collect(),
-            (Mode::Perceptual, Depth::Fixed(k)) => {
-                if k > deepest {
-                    return Err(invalid(format!(
-                        "depth {k} is deeper than the mesh's BVH (its cuts go from 0 to {deepest})"
-                    )));
-                }
-                vec![k]
-            }
-        };
+        let mesh = &mesh.wound_outward()?;
         let verts: Vec<Vec3> = mesh.vertices().to_vec();
         let faces = mesh.faces().to_vec();
         let bad = |e| invalid(format!("Rapier rejects the mesh: {e:?}"));
@@ -241,6 +255,28 @@ impl World {
             TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES,
         )
         .map_err(bad)?;
+        // 'auto' uses the cuts down to the tree's useful depth; a fixed depth, that one.
+        let build_to = match config.depth {
+            Depth::Auto => None,
+            Depth::Fixed(k) => Some(k),
+        };
+        let (tree, proxy_origin) = match config.mode {
+            Mode::Perceptual => Tree::shared(mesh, bvh, &truth, config.proxy, build_to)?,
+            Mode::Exact => (Arc::new(Tree::build(mesh, bvh, None)?), Origin::Built),
+        };
+        let deepest = tree.depth.min(MAX_COARSE - 1);
+        let depths: Vec<u32> = match (config.mode, config.depth) {
+            (Mode::Exact, _) => vec![],
+            (Mode::Perceptual, Depth::Auto) => (0..=tree.proxy_depth.min(deepest)).collect(),
+            (Mode::Perceptual, Depth::Fixed(k)) => {
+                if k > deepest {
+                    return Err(invalid(format!(
+                        "depth {k} is deeper than the mesh's BVH (its cuts go from 0 to {deepest})"
+                    )));
+                }
+                vec![k]
+            }
+        };
         let exact = ColliderBuilder::trimesh_with_flags(
             verts,
             faces,
@@ -252,18 +288,7 @@ impl World {
         let ground = pw.insert_body(RigidBodyBuilder::fixed());
         let n_exact = depths.len() as u32;
         for (f, &d) in depths.iter().enumerate() {
-            let parts = tree
-                .boxes(d)
-                .into_iter()
-                .map(|(c, h)| {
-                    let h = h.max(Vec3::splat(MIN_HALF_EXTENT_M));
-                    (
-                        Pose::from_translation(c),
-                        SharedShape::cuboid(h.x, h.y, h.z),
-                    )
-                })
-                .collect();
-            let co = ColliderBuilder::compound(parts)
+            let co = ColliderBuilder::compound(tree.parts(d))
                 .collision_groups(static_groups(mesh_group(f as u32, n_exact)))
                 .contact_skin(config.skin_m);
             pw.insert_collider(co, Some(ground));
@@ -289,6 +314,7 @@ impl World {
             pw,
             balls: Vec::new(),
             tree,
+            proxy_origin,
             depths,
             truth,
             camera,
@@ -296,6 +322,7 @@ impl World {
             frontier: Vec::new(),
             timing: StepTiming::default(),
             steps: 0,
+            probes: 0,
         };
         for b in balls {
             w.insert_ball(b);
@@ -328,6 +355,9 @@ impl World {
             radius: b.radius,
             fine: exact,
             switches: 0,
+            probe: None,
+            stuck: None,
+            seen: None,
         });
     }
 
@@ -386,14 +416,29 @@ impl World {
         self.tree.depth
     }
 
-    /// The worst gap over the whole cut at depth `d` (m); None in exact mode (not computed).
+    /// The worst gap over the whole cut at depth `d` (m); None where no proxies were built
+    /// (exact mode, or deeper than a fixed depth).
     pub fn cut_gap(&self, d: u32) -> Option<f32> {
-        (self.config.mode == Mode::Perceptual && d <= self.tree.depth).then(|| self.tree.cut_gap(d))
+        let g = (self.config.mode == Mode::Perceptual && d <= self.tree.depth)
+            .then(|| self.tree.cut_gap(d))?;
+        g.is_finite().then_some(g)
+    }
+
+    /// The deepest cut with proxies; None in exact mode.
+    pub fn proxy_depth(&self) -> Option<u32> {
+        (self.config.mode == Mode::Perceptual).then_some(self.tree.proxy_depth)
+    }
+
+    /// What building the coarse proxies took and gave (all zero in exact mode), and where
+    /// this world's came from.
+    pub fn proxy_stats(&self) -> (ProxyStats, Origin) {
+        (self.tree.stats, self.proxy_origin.clone())
     }
 
     pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
         camera.validate()?;
         self.camera = camera;
+        self.forget_places();
         Ok(())
     }
 
@@ -413,6 +458,7 @@ impl World {
         };
         config.validate()?;
         self.config = config;
+        self.forget_places();
         Ok(())
     }
 
@@ -440,18 +486,52 @@ impl World {
 
     /// (eccentricity from `gaze`, display degrees per metre) of a point.
     fn view(&self, p: Vec3, gaze: (f32, f32)) -> (f32, f32) {
+        let (a, dpm) = self.place_of(p);
+        (self.eccentricity(a, gaze), dpm)
+    }
+
+    /// (the pixel of a point, None behind the eye; display degrees per metre there).
+    fn place_of(&self, p: Vec3) -> Place {
         let c = &self.config;
         let (Some(a), Some(b)) = (
             self.pixel(p),
             self.pixel(p + self.camera_right() * PROBE_LENGTH_M),
         ) else {
-            return (BEHIND_DEG, 0.0);
+            return (None, 0.0);
         };
         let d = &c.display;
         (
-            d.angle_deg(c.width, c.height, gaze, a),
+            Some(a),
             d.angle_deg(c.width, c.height, a, b) / PROBE_LENGTH_M,
         )
+    }
+
+    fn eccentricity(&self, pixel: Option<(f32, f32)>, gaze: (f32, f32)) -> f32 {
+        let c = &self.config;
+        pixel.map_or(BEHIND_DEG, |a| {
+            c.display.angle_deg(c.width, c.height, gaze, a)
+        })
+    }
+
+    /// Body `i`'s (pixel, display degrees per metre), from where it was last seen if it has
+    /// not moved.
+    fn seen(&mut self, i: usize) -> Place {
+        let p = self.pw.bodies[self.balls[i].body].translation();
+        match self.balls[i].seen {
+            Some((at, place)) if at == p => place,
+            _ => {
+                let place = self.place_of(p);
+                self.balls[i].seen = Some((p, place));
+                place
+            }
+        }
+    }
+
+    /// The view changed: every body's place on the image is measured again.
+    fn forget_places(&mut self) {
+        for b in &mut self.balls {
+            b.seen = None;
+        }
     }
 
     fn camera_right(&self) -> Vec3 {
@@ -469,6 +549,7 @@ impl World {
     pub fn step(&mut self, gaze: (f32, f32)) -> Result<()> {
         self.check_gaze(gaze)?;
         let t0 = Instant::now();
+        self.probes = 0;
         let coarse = if self.config.mode == Mode::Perceptual {
             self.choose(gaze)
         } else {
@@ -489,23 +570,21 @@ impl World {
                 .collision_detection_time
                 .time_ms(),
             coarse_bodies: coarse,
+            probes: self.probes,
         };
         self.steps += 1;
         Ok(())
     }
 
     /// Rapier's contacts are soft and linearised once per step: an impact, a fast roll over
-    /// concave curvature or a ball landing on a resting one can press an exact-mode ball up to
-    /// about a millimetre past the contact skin into the true surface for a step or two. After
-    /// each step, such a ball is put back on the surface and its inward velocity removed
-    /// (which takes energy out, never adds it). Balls on a coarse cut cannot be inside (the cut
-    /// contains the mesh) and sleeping ones have not moved, so neither is queried.
+    /// concave curvature or a ball landing on a resting one can press a ball up to about a
+    /// millimetre past the contact skin into what it collides with for a step or two: into the
+    /// true surface for an exact ball, and for a coarse one too where its hull's faces are the
+    /// mesh's own (wherever the surface is convex). After each step, such a ball is put back on
+    /// the surface and its inward velocity removed (which takes energy out, never adds it).
+    /// Sleeping balls have not moved, so they are not queried.
     fn keep_out(&mut self) {
-        let exact = self.exact();
         for b in &self.balls {
-            if b.fine != exact {
-                continue;
-            }
             let rb = &mut self.pw.bodies[b.body];
             if rb.is_sleeping() {
                 continue;
@@ -533,9 +612,8 @@ impl World {
     /// At creation: every body as coarse as it may be with no gaze on it.
     fn choose_all(&mut self) {
         if self.config.mode == Mode::Perceptual {
-            let far = (f32::MAX, f32::MAX);
             for i in 0..self.balls.len() {
-                let f = self.next_rep(i, BEHIND_DEG, far);
+                let f = self.next_rep(i, BEHIND_DEG, 0.0);
                 self.set_rep(i, f);
             }
         }
@@ -545,9 +623,9 @@ impl World {
     fn choose(&mut self, gaze: (f32, f32)) -> u32 {
         let mut coarse = 0;
         for i in 0..self.balls.len() {
-            let p = self.pw.bodies[self.balls[i].body].translation();
-            let (ecc, _) = self.view(p, gaze);
-            let f = self.next_rep(i, ecc, gaze);
+            let (pixel, dpm) = self.seen(i);
+            let ecc = self.eccentricity(pixel, gaze);
+            let f = self.next_rep(i, ecc, dpm);
             self.set_rep(i, f);
             coarse += u32::from(f != self.exact());
         }
@@ -570,70 +648,84 @@ impl World {
         }
     }
 
-    /// The representation body `i` should use next at eccentricity `ecc`.
-    fn next_rep(&mut self, i: usize, ecc: f32, gaze: (f32, f32)) -> u32 {
+    /// The representation body `i` should use next at eccentricity `ecc`, where the display
+    /// shows `dpm` degrees per metre.
+    fn next_rep(&mut self, i: usize, ecc: f32, dpm: f32) -> u32 {
         let exact = self.exact();
         let cur = self.balls[i].fine;
         let c = self.config;
         let inner = c.fovea_deg + c.margin_deg;
         let outer = inner + c.hysteresis_deg;
         // Inside the fovea (and its margin): exact; inside the band: no coarsening.
-        if ecc < inner {
+        if ecc < inner || (ecc < outer && cur == exact) {
             return exact;
         }
-        if ecc < outer && cur == exact {
-            return exact;
-        }
-        let rb = &self.pw.bodies[self.balls[i].body];
-        let center = rb.translation();
+        let center = self.pw.bodies[self.balls[i].body].translation();
         let radius = self.balls[i].radius;
-        // Boxes the ball can reach before the next choice.
-        // Rapier makes contacts up to its prediction distance (plus the skin) before touching.
-        let ahead = self.pw.integration_parameters.prediction_distance() + c.skin_m;
-        let reach = radius + rb.linvel().length() * c.dt + ahead;
-        let mut probes: Vec<Probe> = Vec::with_capacity(self.depths.len());
-        let mut frontier = std::mem::take(&mut self.frontier);
-        match c.depth {
-            Depth::Fixed(k) => {
-                self.tree
-                    .probe(center, radius, reach, &mut frontier, |d, p| {
-                        if d == k {
-                            probes.push(p);
-                        }
-                        d < k
-                    });
-                self.frontier = frontier;
-                let need = if ecc < inner { exact } else { 0 };
-                let allow = if ecc < outer { exact } else { 0 };
-                choice::next(cur, need, allow, |_| probes[0].overlaps)
-            }
+        let (need, allow) = match c.depth {
+            Depth::Fixed(_) => (0, if ecc < outer { exact } else { 0 }),
             Depth::Auto => {
-                let (_, dpm) = self.view(center, gaze);
-                // A body on a box rests up to its gap plus the skin above the true surface;
-                // no box in reach (gap 0) leaves nothing to misplace.
-                let ok = |p: &Probe, e: f32| p.gap == 0.0 || (p.gap + c.skin_m) * dpm <= mar_deg(e);
-                let (mut need, mut allow) = (None, None);
-                self.tree
-                    .probe(center, radius, reach, &mut frontier, |d, p| {
-                        if need.is_none() && ok(&p, ecc) {
-                            need = Some(d);
-                        }
-                        if allow.is_none() && ok(&p, ecc - c.hysteresis_deg) {
-                            allow = Some(d);
-                        }
-                        probes.push(p);
-                        (allow.is_none() || d < cur) && d + 1 < exact
-                    });
-                self.frontier = frontier;
-                let need = need.unwrap_or(exact);
+                let gaps = &self.probed(i).gap;
+                // A body on a proxy rests up to its gap plus the skin above the true surface; no
+                // proxy in reach (gap 0) leaves nothing to misplace.
+                let first_ok = |e: f32| {
+                    gaps.iter()
+                        .position(|&g| g == 0.0 || g * dpm <= mar_deg(e))
+                        .map_or(exact, |f| f as u32)
+                };
+                let need = first_ok(ecc);
                 let allow = if ecc < outer {
                     exact
                 } else {
-                    allow.unwrap_or(exact)
+                    first_ok(ecc - c.hysteresis_deg)
                 };
-                choice::next(cur, need, allow.max(need), |f| probes[f as usize].overlaps)
+                (need, allow.max(need))
             }
+        };
+        let tried = (center, cur, allow);
+        if cur > allow && self.balls[i].stuck == Some(tried) {
+            return cur;
         }
+        let tree = &self.tree;
+        let depths = &self.depths;
+        let f = choice::next(cur, need, allow, |f| {
+            tree.within(depths[f as usize], center, radius)
+        });
+        self.balls[i].stuck = (f == cur && cur > allow).then_some(tried);
+        f
+    }
+
+    /// Body `i`'s probe of the cuts, made again only when its reach has left the last one's.
+    fn probed(&mut self, i: usize) -> &Probed {
+        let c = self.config;
+        let rb = &self.pw.bodies[self.balls[i].body];
+        let center = rb.translation();
+        // Proxies the ball can reach before the next choice: Rapier makes contacts up to its
+        // prediction distance (plus the skin) before touching.
+        let ahead = self.pw.integration_parameters.prediction_distance() + c.skin_m;
+        let need = self.balls[i].radius + rb.linvel().length() * c.dt + ahead;
+        let valid = self.balls[i]
+            .probe
+            .as_ref()
+            .is_some_and(|p| center.distance(p.at) + need <= p.reach);
+        if !valid {
+            self.probes += 1;
+            let reach = need + PROBE_SLACK_M;
+            let n = self.depths.len();
+            let mut gap = Vec::with_capacity(n);
+            let mut frontier = std::mem::take(&mut self.frontier);
+            self.tree.probe(center, reach, &mut frontier, |_, p| {
+                gap.push(if p.gap == 0.0 { 0.0 } else { p.gap + c.skin_m });
+                gap.len() < n
+            });
+            self.frontier = frontier;
+            self.balls[i].probe = Some(Probed {
+                at: center,
+                reach,
+                gap,
+            });
+        }
+        self.balls[i].probe.as_ref().expect("probed above")
     }
 
     /// Every body's state, measured against the true surface and the gaze.
@@ -658,16 +750,7 @@ impl World {
                 let on_mesh = if b.fine == exact {
                     surface_m + b.radius <= touch
                 } else {
-                    let d = self.depths[b.fine as usize];
-                    let mut nearest = f32::INFINITY;
-                    let mut frontier = Vec::new();
-                    self.tree.probe(p, b.radius, touch, &mut frontier, |k, pr| {
-                        if k == d {
-                            nearest = pr.nearest;
-                        }
-                        k < d
-                    });
-                    nearest <= touch
+                    self.tree.within(self.depths[b.fine as usize], p, touch)
                 };
                 BodyState {
                     center: p,
