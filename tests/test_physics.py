@@ -230,11 +230,12 @@ def test_a_body_entering_the_fovea_settles_without_gaining_energy(mesh):
     assert min(surface) < 0.1 * gap0, "it came down from the box onto the true surface"
 
 
-def test_exact_mode_is_bitwise_deterministic(mesh):
+@pytest.mark.parametrize("mode", ["exact", "perceptual"])
+def test_worlds_are_bitwise_deterministic(mesh, mode):
     scene = rrm.Scene.mesh_rain(mesh, 20, 3)
 
     def run():
-        w = rrm.physics.World(scene, mode="exact")
+        w = rrm.physics.World(scene, mode=mode)
         for _ in range(150):
             w.step((W / 2, H / 2))
         return w.positions
@@ -268,20 +269,25 @@ def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
     # A new process loads them; a damaged file is rebuilt, and says why.
     np.save(tmp_path / "v.npy", verts)
     np.save(tmp_path / "f.npy", m.faces)
+    # ... and steps the same: the loaded hulls are the built ones.
+    w = rrm.physics.World(scene)
+    for _ in range(60):
+        w.step((0.0, 0.0))
     code = (
         "import numpy as np, rrm, sys; d = sys.argv[1];"
         "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
-        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0)); print(w.proxy_stats['origin'])"
+        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0)); o = w.proxy_stats['origin'];"
+        "[w.step((0.0, 0.0)) for _ in range(60)]; print(o, w.positions.tobytes().hex())"
     )
     run = lambda: subprocess.run(  # noqa: E731
         [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    assert run() == "disk"
+    ).stdout.split()
+    assert run() == ["disk", w.positions.tobytes().hex()]
     data = bytearray(files[0].read_bytes())
     data[-3] ^= 0x40
     files[0].write_bytes(bytes(data))
-    assert run().startswith("rebuilt (corrupt")
-    assert run() == "disk", "the rebuilt file is good again"
+    assert run()[:2] == ["rebuilt", "(corrupt:"]
+    assert run()[0] == "disk", "the rebuilt file is good again"
 
 
 def test_bad_input_raises_and_changes_nothing():

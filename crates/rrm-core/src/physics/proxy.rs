@@ -49,7 +49,8 @@ impl Kind {
 pub struct Proxy {
     pub pose: Pose,
     pub shape: SharedShape,
-    /// Upper bound on the distance from any point of its surface to the true mesh (m).
+    /// Upper bound on the distance from any point of its surface outside the true solid to the
+    /// true surface (m): how far above it a body resting on the proxy can be.
     pub gap: f32,
     /// What a parent's hull is built from: a hull's vertices, or the node's own points where it
     /// is flat (handed to the parent during the build, empty after it).
