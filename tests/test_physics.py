@@ -388,7 +388,11 @@ def test_bench_physics_writes_every_key(tmp_path):
     # A few steps: the command's plumbing, not its figures (those are in BENCHMARKS.md).
     # 70 balls: more than a scene holds, so the bench adds the rest to the worlds.
     run_bench_physics(
-        bodies=70, triangles=(5000,), depth=("top", 3), steps=5, json_path=str(out),
+        bodies=70,
+        triangles=(5000,),
+        depth=("top", 3),
+        steps=5,
+        json_path=str(out),
         pybullet=False,
     )
     rec, rec3 = json.loads(out.read_text())

@@ -4,7 +4,9 @@
 
 use glam::Vec3;
 use rrm_core::mesh::{icosphere, Mesh};
-use rrm_core::physics::{BallSpec, Config, Depth, Mode, World, DEFAULT_SKIN_M as SKIN_M};
+use rrm_core::physics::{
+    BallSpec, Config, Depth, Mode, ProxyKind, World, DEFAULT_SKIN_M as SKIN_M,
+};
 use rrm_core::scene::{mesh_floor, Scene, Sphere};
 
 const RADIUS: f32 = 0.04;
@@ -120,36 +122,50 @@ fn no_body_penetrates_the_true_surface_dropped_on_vertices_edges_and_faces() {
 }
 
 #[test]
-fn coarse_bodies_rest_above_the_surface_within_the_cut_gap() {
+fn coarse_bodies_stay_above_the_surface_within_the_cut_gap() {
     let base = scene_with(&[]);
     let drops: Vec<Vec3> = targets(&base)[..9]
         .iter()
         .map(|&p| p + Vec3::Y * 0.3)
         .collect();
-    let mut w = World::from_scene(
-        &scene_with(&drops),
-        config(Mode::Perceptual, Depth::Fixed(2)),
-    )
-    .unwrap();
+    // Every ball touching a coarse proxy, at rest or rolling. Boxes at depth 2 have flat tops
+    // that hold balls; hulls are convex, so balls roll off them as off the surface.
+    // (Measured: about 850 body-steps on the boxes, 145 on the hulls; the floors are a sixth.)
+    for (proxy, d, fewest) in [
+        (ProxyKind::Box, 2, 150),
+        (ProxyKind::Hull, 3, 25),
+        (ProxyKind::Hull, 7, 25),
+    ] {
+        let c = Config {
+            proxy,
+            ..config(Mode::Perceptual, Depth::Fixed(d))
+        };
+        coarse_rest_within_gap(&drops, c, d, fewest);
+    }
+}
+
+fn coarse_rest_within_gap(drops: &[Vec3], c: Config, d: u32, fewest: usize) {
+    let mut w = World::from_scene(&scene_with(drops), c).unwrap();
+    let gap = w.cut_gap(d).unwrap();
+    let mut touching = 0;
     for _ in 0..120 {
         w.step(AWAY).unwrap();
+        for s in w.states(AWAY).unwrap().into_iter().filter(|s| s.on_mesh) {
+            touching += 1;
+            assert_eq!(s.depth, Some(d));
+            // Above the surface, and no farther than the cut's worst gap (plus the skin).
+            assert!(
+                s.surface_m >= 0.0 && s.surface_m <= gap + 2.0 * SKIN_M,
+                "{:?}: {s:?}, gap {gap}",
+                c.proxy
+            );
+        }
     }
-    let gap = w.cut_gap(2).unwrap();
-    let resting: Vec<_> = w
-        .states(AWAY)
-        .unwrap()
-        .into_iter()
-        .filter(|s| s.on_mesh)
-        .collect();
-    assert!(resting.len() >= 3, "some balls rest on the coarse boxes");
-    for s in resting {
-        assert_eq!(s.depth, Some(2));
-        // Above the surface, and no farther than the cut's worst gap (plus the skin).
-        assert!(
-            s.surface_m >= 0.0 && s.surface_m <= gap + 2.0 * SKIN_M,
-            "{s:?}, gap {gap}"
-        );
-    }
+    assert!(
+        touching >= fewest,
+        "{:?}: {touching} body-steps on the coarse proxies",
+        c.proxy
+    );
 }
 
 #[test]
@@ -248,11 +264,12 @@ fn a_body_that_enters_the_fovea_settles_without_gaining_energy() {
         })
         .map(|t| t.iter().sum::<Vec3>() / 3.0)
         .expect("an upward-facing point half way up");
-    let mut w = World::from_scene(
-        &scene_with(&[Vec3::new(low.x, 1.2, low.z)]),
-        config(Mode::Perceptual, Depth::Fixed(0)),
-    )
-    .unwrap();
+    // Boxes: a hull's top is the mesh's own, so only a box holds a ball this far above it.
+    let c = Config {
+        proxy: ProxyKind::Box,
+        ..config(Mode::Perceptual, Depth::Fixed(0))
+    };
+    let mut w = World::from_scene(&scene_with(&[Vec3::new(low.x, 1.2, low.z)]), c).unwrap();
     for _ in 0..120 {
         w.step(AWAY).unwrap();
     }
