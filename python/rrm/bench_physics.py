@@ -100,16 +100,19 @@ def extra_balls(scene, bodies: int, seed: int) -> list[tuple[str, tuple, float]]
     """Balls beyond the scene's (a scene holds at most SCENE_BALLS): drawn like its own, over
     the mesh's footprint, in a column as much taller as there are more of them, 2.5 radii
     apart from each other and from the scene's."""
-    have = [np.asarray(c, float) for _, c, _ in scene.spheres]
     r = scene.spheres[0][2]
+    have = np.empty((bodies, 3))
+    n = len(scene.spheres)
+    have[:n] = [c for _, c, _ in scene.spheres]
     lo, hi = (np.asarray(v, float) for v in scene.mesh.bounds)
-    top = 1.2 + 1.2 * bodies / len(have)
+    top = 1.2 + 1.2 * bodies / n
     rng = np.random.default_rng(seed)
     out = []
-    while len(have) < bodies:
+    while n < bodies:
         c = np.array([rng.uniform(lo[0], hi[0]), rng.uniform(1.2, top), rng.uniform(lo[2], hi[2])])
-        if all(np.linalg.norm(c - o) > 2.5 * r for o in have[-400:]):
-            have.append(c)
+        if np.linalg.norm(have[:n] - c, axis=1).min() > 2.5 * r:
+            have[n] = c
+            n += 1
             out.append((f"extra{len(out)}", tuple(float(x) for x in c), r))
     return out
 
