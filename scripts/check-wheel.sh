@@ -25,6 +25,11 @@ extras = {r.split(";")[0].split(">")[0].strip() for r in md.requires("rrm") if "
 assert extras == {"numpy", "trimesh"}, extras
 PY
 "$bin/rrm" adapters
+# No shared data here: the paper's bunny scenes run on the copy the wheel carries.
+export RRM_SHARED="$work/no-shared"
+"$bin/rrm" bench --scene bunny --size 160x96 --grid 1x1 >"$work/bench-bunny.txt"
+grep -q "bunny" "$work/bench-bunny.txt" || { echo "wheel: rrm bench --scene bunny printed no row"; exit 1; }
+echo "wheel: rrm bench --scene bunny ran on the packaged bunny"
 "$bin/rrm" demo --size 160x96 --frames 12 --no-bench --out "$work/demo" >/dev/null
 for f in "$work"/demo/*.png; do
     head -c 8 "$f" | od -An -tx1 | grep -q "89 50 4e 47" || { echo "wheel: $f is not a PNG"; exit 1; }

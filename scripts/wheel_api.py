@@ -16,4 +16,11 @@ o, d = np.tile([0.0, 0.0, -3.0], (1000, 1)), np.c_[s, np.zeros(1000), np.ones(10
 hits = rrm.trace(rrm.Mesh(v, f), o, d)
 # The ray (s t, 0, t - 3) meets the near faces where |s| t + 3 - t = 1: t = 2 / (1 - |s|).
 np.testing.assert_allclose(hits["t"], 2 / (1 - np.abs(s)), rtol=1e-5)
-print(f"wheel API: 12 RRM frames equal render_full(); {len(o)} rays hit exactly ({r.adapter})")
+# The paper's scenes on the bunny the wheel carries (check-wheel.sh hides any shared data).
+bunny = rrm.scenes.bunny_rain(bodies=8)
+assert bunny.triangles >= 5000 and rrm.scenes.bunny().triangles == 5000, bunny.triangles
+assert rrm.Scene.builtin("bunny-mirror").triangles == rrm.scenes.bunny_mirror().triangles
+print(
+    f"wheel API: 12 RRM frames equal render_full(); {len(o)} rays hit exactly ({r.adapter}); "
+    "the bunny scenes load from the wheel"
+)

@@ -13,9 +13,9 @@ W, H = 160, 96
 
 # CI sets this: there a missing shared file is a failure, never a skip.
 REQUIRE_SHARED = os.environ.get("RRM_REQUIRE_SHARED") == "1"
-# Scenes whose mesh is a file of the shared data (the others need none).
+# The paper's bunny in the shared data. The package carries a copy (python/rrm/data), so scenes
+# on it need no shared data; tests that compare against the shared file itself ask for it.
 BUNNY_5K = "models/stanford-bunny-5k.obj"
-SHARED_SCENES = {"bunny": BUNNY_5K, "bunny-mirror": BUNNY_5K}
 
 
 def shared_file(rel: str) -> Path:
@@ -95,8 +95,6 @@ def make(
     at depth 0 on the floor) or "bunny-mirror" (a mesh seen in a mirror sphere, so secondary
     rays hit triangles), and "lumpy" / "lumpy-mirror", the same with a procedural mesh. `debug`
     goes to the constructor, the rest to configure()."""
-    if scene in SHARED_SCENES:
-        shared_file(SHARED_SCENES[scene])
     r = rrm.Renderer(rrm.scenes.build(scene, depth), w, h, device="auto", debug=debug)
     if cfg:
         r.configure(**cfg)

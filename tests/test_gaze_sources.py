@@ -89,7 +89,7 @@ def test_replay_bad_arguments(tmp_path):
         G.ReplaySource(tmp_path / "none.csv")
     p = tmp_path / "empty.csv"
     p.write_text("t_ms,x,y\n")
-    with pytest.raises(ValueError, match="no samples"):
+    with pytest.raises(ValueError, match="empty.csv: no gaze samples in this csv file"):
         G.ReplaySource(p)
 
 

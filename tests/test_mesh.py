@@ -1,6 +1,8 @@
 """Meshes: loading, validation, the BVH and its cache, GPU ray queries against the CPU oracle,
 and the mesh scenes under RRM."""
 
+import gzip
+
 import numpy as np
 import pytest
 import rrm
@@ -272,8 +274,24 @@ def test_millions_of_rays_in_one_call_are_batched():
 # ---- scenes ------------------------------------------------------------------------------
 
 
+def test_gzipped_meshes_load_and_bad_ones_are_named(tmp_path):
+    # NAME.obj.gz is gunzipped and read as its inner format; the packaged bunny is one.
+    plain = rrm.scenes.PACKAGE_DATA / "stanford-bunny-5k.obj.gz"
+    unpacked = tmp_path / "bunny.obj"
+    unpacked.write_bytes(gzip.decompress(plain.read_bytes()))
+    a, b = rrm.load_mesh(plain), rrm.load_mesh(unpacked)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
+    bad = tmp_path / "broken.obj.gz"
+    bad.write_bytes(b"not gzip at all")
+    with pytest.raises(ValueError, match="cannot read .*broken.obj.gz"):
+        rrm.load_mesh(bad)
+    odd = tmp_path / "mesh.gz"
+    odd.write_bytes(gzip.compress(b"v 0 0 0\n"))
+    with pytest.raises(ValueError, match="unsupported mesh format 'mesh.gz'"):
+        rrm.load_mesh(odd)
+
+
 def test_bunny_scene_defaults_and_errors(tmp_path):
-    shared_file("models/stanford-bunny-5k.obj")
     s = rrm.scenes.bunny()
     assert s.triangles == 5000 and s.depth == 0
     with pytest.raises(FileNotFoundError, match="no mesh file"):
@@ -370,10 +388,6 @@ MESH_SCENES = {
 
 
 def mesh_scene(name: str) -> rrm.Scene:
-    from conftest import SHARED_SCENES
-
-    if name in SHARED_SCENES:
-        shared_file(SHARED_SCENES[name])
     return MESH_SCENES[name]()
 
 

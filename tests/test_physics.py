@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import rrm
 import trimesh
-from conftest import BUNNY_5K, seeded_rng, shared_file
+from conftest import seeded_rng
 
 RADIUS = 0.04  # rrm's bunny-rain ball radius (m)
 AWAY = (-5000.0, -5000.0)  # a gaze far off the image: every body is peripheral
@@ -26,7 +26,7 @@ def bumpy_mesh() -> rrm.Mesh:
 
 
 def bunny_mesh() -> rrm.Mesh:
-    return rrm.load_mesh(shared_file(BUNNY_5K)).capped()
+    return rrm.scenes.bunny_mesh().capped()
 
 
 @pytest.fixture(params=["bumpy", "bunny"])
@@ -342,7 +342,7 @@ def test_bad_input_raises_and_changes_nothing():
 
 
 def test_the_bunny_needs_capping_and_bunny_rain_caps_it():
-    raw = rrm.load_mesh(shared_file(BUNNY_5K))
+    raw = rrm.scenes.bunny_mesh()
     assert not raw.is_closed, "the scanned bunny has holes in its base"
     with pytest.raises(ValueError, match="not closed"):
         rrm.physics.World(rrm.Scene.mesh_rain(raw, 1, 0))
@@ -381,7 +381,6 @@ def test_sync_with_a_renderer_of_another_scene_moves_nothing():
 
 
 def test_bench_physics_writes_every_key(tmp_path):
-    shared_file(BUNNY_5K)
     from rrm.bench_physics import KEYS, run_bench_physics
 
     out = tmp_path / "physics.json"
@@ -404,7 +403,6 @@ def test_bench_physics_writes_every_key(tmp_path):
 
 
 def test_demo_physics_writes_frames(tmp_path):
-    shared_file(BUNNY_5K)
     from rrm.demo_physics import run_demo_physics
 
     out = run_demo_physics(str(tmp_path), 96, 64, frames=4, every=2)

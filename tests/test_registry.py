@@ -2,6 +2,7 @@
 shared-data lookup, the presets, the schedule's defaults and the numbers the Python side reads
 from the core instead of keeping copies (max_period, the HID usage page)."""
 
+import gzip
 import inspect
 from pathlib import Path
 
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 import rrm
 import rrm.gaze
-from conftest import SHARED_SCENES, H, W, make, shared_file
+from conftest import BUNNY_5K, H, W, make, shared_file
 from rrm import _core
 
 
@@ -19,8 +20,6 @@ def test_every_registered_scene_builds_at_its_defaults():
     assert names[:4] == ["whitted", "bunny", "bunny-mirror", "bunny-rain"]
     for info in rrm.scenes.registry():
         name = info["name"]
-        if name in SHARED_SCENES or info["mesh"] == "bunny":
-            shared_file(SHARED_SCENES.get(name, "models/stanford-bunny-5k.obj"))
         s = rrm.scenes.build(name)
         assert s.depth == info["depth"], name
         assert s.camera == info["camera"], name
@@ -64,18 +63,27 @@ def test_bad_names_and_depths_are_errors():
 
 
 def test_the_core_reads_the_bunny_itself_where_no_mesh_is_given():
-    shared_file("models/stanford-bunny-5k.obj")
     own = rrm.Scene.builtin("bunny")
     assert own.triangles == rrm.scenes.bunny().triangles
     assert own.camera == rrm.scenes.bunny().camera
 
 
-def test_a_missing_model_names_the_file_and_how_to_provide_it(monkeypatch, tmp_path):
+def test_the_packaged_bunny_stands_in_for_a_missing_model_file(monkeypatch, tmp_path):
+    # An empty models folder: the 5k bunny comes from the package (as on a plain wheel install),
+    # read by trimesh in Python and by the core's own OBJ reader alike; the 69k one is not
+    # packaged, and its error names the file and what the wheel has.
     monkeypatch.setenv("RRM_MODELS", str(tmp_path))
-    with pytest.raises(FileNotFoundError, match="stanford-bunny-5k.obj; pass path= or set"):
-        rrm.scenes.bunny()
-    with pytest.raises(ValueError, match="stanford-bunny-5k.obj: no such file; put the"):
-        rrm.Scene.builtin("bunny")
+    assert rrm.scenes.bunny().triangles == 5000
+    own = rrm.Scene.builtin("bunny")
+    assert own.triangles == 5000 and own.camera == rrm.scenes.bunny().camera
+    with pytest.raises(FileNotFoundError, match="stanford-bunny.obj .the wheel carries only"):
+        rrm.scenes.bunny(triangles=69451)
+
+
+def test_the_packaged_bunny_is_the_shared_one():
+    # The package's copy is the shared model, gzip-compressed: the same bytes once unpacked.
+    packaged = rrm.scenes.PACKAGE_DATA / "stanford-bunny-5k.obj.gz"
+    assert gzip.decompress(packaged.read_bytes()) == shared_file(BUNNY_5K).read_bytes()
 
 
 def test_the_shared_folder_follows_the_environment(monkeypatch, tmp_path):

@@ -15,7 +15,6 @@ import time
 import numpy as np
 import pytest
 import rrm
-from conftest import BUNNY_5K, shared_file
 from gaze_helpers import Sender, pack, wait_until
 from rrm.png import read_png
 from view_helpers import (
@@ -400,7 +399,6 @@ def test_physics_in_the_window_is_the_core_world_stepped_once_per_frame(xvfb, tm
 
 
 def test_bunny_rain_drops_its_balls_with_perceptual_physics_by_default(xvfb, tmp_path):
-    shared_file(BUNNY_5K)
     v = Viewer(xvfb, tmp_path, "--scene", "bunny-rain", "--size", f"{W}x{H}", "--frames", "5")
     recs = v.run_to_end()
     assert len(recs) == 5 and all(r["coarse_bodies"] is not None for r in recs)

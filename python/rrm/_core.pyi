@@ -48,6 +48,7 @@ __all__ = [
     "max_period",
     "models_dir",
     "scene_registry",
+    "set_package_data",
     "shared_dir",
     "trace",
     "trace_reference",
@@ -58,6 +59,9 @@ __all__ = [
 # monitor viewed from 0.6 m.
 DEFAULT_SCREEN_SIZE_M: tuple[float, float]
 DEFAULT_VIEWING_DISTANCE_M: float
+# Recorded gaze files (rrm_core::gaze::recorded): the formats read, Pupil's confidence threshold.
+GAZE_MIN_CONFIDENCE: float
+GAZE_TRACE_FORMATS: list[str]
 
 # The core's registry (rrm_core::scene::registry, schedule::Preset): the image size every API
 # defaults to, the modes configure(preset=...) takes, ScheduleConfig's defaults (with
@@ -78,6 +82,7 @@ HID_USAGE_EYE_TRACKER: int
 def scene_registry() -> list[dict[str, object]]: ...
 def shared_dir(bases: Sequence[str | os.PathLike[str]]) -> pathlib.Path: ...
 def models_dir(bases: Sequence[str | os.PathLike[str]]) -> pathlib.Path: ...
+def set_package_data(dir: str | os.PathLike[str]) -> None: ...
 def max_period(n: int, adaptive: bool = False) -> int: ...
 def eccentricity_deg(
     width: int,
@@ -144,7 +149,9 @@ def gaze_synthetic_trace(
     seed: int,
     blinks_per_min: float,
 ) -> dict[str, npt.NDArray[np.generic]]: ...
-def gaze_load_trace(path: str) -> dict[str, npt.NDArray[np.generic]]: ...
+def gaze_load_trace(
+    path: str, format: str | None = None, min_confidence: float = ...
+) -> dict[str, Any]: ...
 def gaze_parse_hid_report(descriptor: bytes, report: bytes) -> dict[str, int | bool]: ...
 def gaze_hid_example(timestamp_us: int, gaze_x: int, gaze_y: int) -> tuple[bytes, bytes]: ...
 def gaze_native_datagram(
@@ -265,10 +272,12 @@ class UdpSource(Source):
 class ReplaySource(Source):
     def __new__(
         cls,
-        csv_path: str | os.PathLike[str],
+        path: str | os.PathLike[str],
         speed: float = 1.0,
         *,
         loop: bool = False,
+        format: str | None = None,
+        min_confidence: float = ...,  # GAZE_MIN_CONFIDENCE
         mapping: Mapping | None = None,
         filter: FilterConfig | None = None,
         stale_ms: float = 100.0,
@@ -277,6 +286,8 @@ class ReplaySource(Source):
     ) -> ReplaySource: ...
     @property
     def samples(self) -> int: ...
+    @property
+    def format(self) -> str: ...
     @property
     def done(self) -> bool: ...
 

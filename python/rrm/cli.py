@@ -185,7 +185,12 @@ def _add_eval(sub) -> argparse.ArgumentParser:
     e = sub.add_parser("eval", help="speed against error: RRM and the degraded baseline, report")
     e.add_argument("--out", default="out/eval", help="folder for the report (default: out/eval)")
     e.add_argument("--quick", action="store_true", help="the same pipeline, tiny (CI, < 2 min)")
-    e.add_argument("--gaze", default="synthetic", choices=("synthetic", "recorded"))
+    e.add_argument(
+        "--gaze",
+        default="synthetic",
+        help="synthetic (default), recorded (the shared recording) or a gaze FILE: rrm's CSV, an "
+        "EyeLink ASC or a Pupil Player export (gaze_positions.csv, gaze_positions_on_surface_*)",
+    )
     e.add_argument("--device", default="auto")
     e.add_argument(
         "--vdp",

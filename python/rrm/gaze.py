@@ -69,15 +69,18 @@ HID_USAGE_EYE_TRACKER: int = _core.HID_USAGE_EYE_TRACKER
 __all__ = [
     "FilterConfig",
     "HidSource",
+    "MIN_CONFIDENCE",
     "Mapping",
     "OneEuroFilter",
     "PushSource",
     "ReplaySource",
     "Sample",
     "Source",
+    "TRACE_FORMATS",
     "UdpSource",
     "clock_ns",
     "hid_devices",
+    "load_recording",
     "load_trace",
     "map_trace",
     "native_datagram",
@@ -129,11 +132,47 @@ def synthetic_trace(
     )
 
 
-def load_trace(csv_path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """A recorded trace from CSV, in the file's own units. The header names the columns: time as
-    ``t_ms``, ``t_us`` or ``t_s``, then ``x``, ``y`` and optionally ``valid``. A row with an empty
-    or non-finite x or y is invalid. A malformed file raises ValueError naming the line."""
-    return _core.gaze_load_trace(os.fspath(csv_path))
+# Recorded gaze files ReplaySource and load_trace read (rrm_core::gaze::recorded).
+TRACE_FORMATS: tuple[str, ...] = tuple(_core.GAZE_TRACE_FORMATS)
+# Pupil's samples below this confidence are invalid (Pupil's own default for its views).
+MIN_CONFIDENCE: float = _core.GAZE_MIN_CONFIDENCE
+
+
+def load_recording(
+    path: str | os.PathLike[str],
+    *,
+    format: str | None = None,
+    min_confidence: float = MIN_CONFIDENCE,
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """A recorded gaze file: its trace in the file's own units, and what the file says about
+    them. ``format`` (None: detected from the file):
+
+    - ``"csv"``: rrm's trace, a header naming time as ``t_ms``, ``t_us`` or ``t_s``, then ``x``,
+      ``y`` and optionally ``valid``; a row with an empty or non-finite x or y is invalid;
+    - ``"eyelink"``: an EyeLink ASC file (edf2asc): its samples in screen pixels (two eyes
+      averaged), lost samples and those inside ``SBLINK``/``EBLINK`` invalid, the screen from
+      ``DISPLAY_COORDS``;
+    - ``"pupil"`` / ``"pupil-surface"``: Pupil Player's ``gaze_positions.csv`` or
+      ``gaze_positions_on_surface_NAME.csv``: normalised positions turned to y down, samples
+      below ``min_confidence`` (or off the surface) invalid, rows sorted by time.
+
+    Returns the trace (``t_us``, ``x``, ``y``, ``valid``) and ``{"format", "normalised"`` (x
+    and y are fractions of the screen), ``"screen_px"}`` (the file's screen in pixels, or None).
+    A malformed file raises ValueError naming the line."""
+    d = _core.gaze_load_trace(os.fspath(path), format, float(min_confidence))
+    info = {k: d.pop(k) for k in ("format", "normalised", "screen_px")}
+    return d, info
+
+
+def load_trace(
+    path: str | os.PathLike[str],
+    *,
+    format: str | None = None,
+    min_confidence: float = MIN_CONFIDENCE,
+) -> dict[str, np.ndarray]:
+    """The trace of a recorded gaze file (``load_recording`` without what describes it): rrm's
+    CSV, an EyeLink ASC or a Pupil Player export, whose positions are fractions of the screen."""
+    return load_recording(path, format=format, min_confidence=min_confidence)[0]
 
 
 def map_trace(

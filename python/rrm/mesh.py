@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import os
 from pathlib import Path
 
@@ -15,20 +16,30 @@ FORMATS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 def load_mesh(path: str | os.PathLike) -> Mesh:
     """Reads a triangle mesh file into an :class:`rrm.Mesh`.
 
-    Scenes with several parts (GLB) are merged into one mesh in world coordinates. Faces with
-    repeated vertices or zero area are dropped and counted in ``mesh.dropped``.
+    A file ending in ``.gz`` is read through gzip. Scenes with several parts (GLB) are merged
+    into one mesh in world coordinates. Faces with repeated vertices or zero area are dropped
+    and counted in ``mesh.dropped``.
     """
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"no mesh file at {p}")
-    if p.suffix.lower() not in FORMATS:
-        raise ValueError(f"unsupported mesh format '{p.suffix}'; rrm reads {', '.join(FORMATS)}")
+    gz = p.suffix.lower() == ".gz"
+    suffix = Path(p.stem).suffix.lower() if gz else p.suffix.lower()
+    if suffix not in FORMATS:
+        raise ValueError(
+            f"unsupported mesh format '{suffix or p.name}'; rrm reads {', '.join(FORMATS)} "
+            "(each may be gzip-compressed, as NAME.obj.gz)"
+        )
     try:
         import trimesh
     except ImportError as e:  # pragma: no cover - trimesh is a dependency
         raise ImportError("rrm.load_mesh needs trimesh: pip install trimesh") from e
     try:
-        m = trimesh.load(str(p), force="mesh", process=False)
+        if gz:
+            with gzip.open(p, "rb") as f:
+                m = trimesh.load(f, file_type=suffix[1:], force="mesh", process=False)
+        else:
+            m = trimesh.load(str(p), force="mesh", process=False)
     except Exception as e:  # trimesh raises many types for malformed files
         raise ValueError(f"cannot read {p}: {e}") from e
     faces = np.asarray(getattr(m, "faces", np.empty((0, 3))), dtype=np.int64)

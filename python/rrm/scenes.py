@@ -18,6 +18,10 @@ _REGISTRY: dict[str, dict[str, Any]] = {s["name"]: s for s in _core.scene_regist
 # The test meshes and gaze recordings live beside the repository (../shared), never inside it.
 _MODELS_ENV = "RRM_MODELS"
 BUNNY_FILES: dict[int, str] = dict(_core.BUNNY_FILES)
+# What the wheel carries (data/README.md): the paper's 5k bunny, gzip-compressed. The core reads
+# it from here too (the viewer's bunny scenes), once this package has told it where it is.
+PACKAGE_DATA = Path(__file__).resolve().parent / "data"
+_core.set_package_data(PACKAGE_DATA)
 NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
@@ -69,7 +73,8 @@ def models_dir() -> Path:
 def bunny_mesh(
     path: str | os.PathLike | None = None, triangles: int = _core.BUNNY_TRIANGLES
 ) -> Mesh:
-    """The Stanford bunny as an :class:`rrm.Mesh`: 5,000 triangles (the paper's) or 69,451."""
+    """The Stanford bunny as an :class:`rrm.Mesh`: 5,000 triangles (the paper's) or 69,451, from
+    ``models_dir()``; the 5,000-triangle one falls back to the copy this package carries."""
     from .mesh import load_mesh
 
     if path is None:
@@ -79,9 +84,13 @@ def bunny_mesh(
                 f"got {triangles}; pass path= for another model"
             )
         path = models_dir() / BUNNY_FILES[triangles]
-        if not Path(path).is_file():
+        if not path.is_file():
+            packaged = PACKAGE_DATA / (BUNNY_FILES[triangles] + ".gz")
+            if packaged.is_file():
+                return load_mesh(packaged)
             raise FileNotFoundError(
-                f"the bunny model is not at {path}; pass path= or set ${_MODELS_ENV}"
+                f"the bunny model is not at {path} (the wheel carries only the "
+                f"{_core.BUNNY_TRIANGLES}-triangle one); pass path= or set ${_MODELS_ENV}"
             )
     return load_mesh(path)
 

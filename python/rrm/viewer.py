@@ -55,7 +55,8 @@ def view(
     """Opens the live view of ``scene`` (an ``rrm.Scene``, or what ``rrm view --scene`` takes)
     and blocks until its window closes.
 
-    ``gaze``: "mouse", "udp:PORT", "smi:PORT", "hid[:PATH]", "replay:CSV[@SPEED]",
+    ``gaze``: "mouse", "udp:PORT", "smi:PORT", "hid[:PATH]", "replay:FILE[@SPEED]" (a CSV,
+    EyeLink ASC or Pupil Player export),
     "synthetic[:SEED]". ``settings``: size=(w, h), group=(gw, gh), block=(bw, bh), order,
     fovea_deg, mode ("rrm", "reproject", "adaptive", "full", "degraded"), depth, physics ("off",
     "exact", "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),

@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 use rrm_core::bvh::cache::CacheOutcome;
 use rrm_core::bvh::{BuildStats, MeshFeatures, NO_PRIM};
 use rrm_core::gaze::hid::TrackingData;
-use rrm_core::gaze::{FilterConfig, StatsSnapshot, Trace};
+use rrm_core::gaze::{FilterConfig, Recording, StatsSnapshot, Trace};
 use rrm_core::gpu::AdapterSummary;
 use rrm_core::physics::{self, BodyState, Depth, ProxyOrigin, ProxyStats, StepTiming};
 use rrm_core::query::{Built, Hits};
@@ -305,6 +305,16 @@ pub fn trace<'py>(py: Python<'py>, t: Trace) -> Dict<'py> {
     d.set_item("x", PyArray1::from_vec(py, t.x))?;
     d.set_item("y", PyArray1::from_vec(py, t.y))?;
     d.set_item("valid", PyArray1::from_vec(py, t.valid))?;
+    Ok(d)
+}
+
+/// A recorded file: `trace`'s arrays, and `format`, `normalised` and `screen_px` (or None).
+pub fn recording<'py>(py: Python<'py>, r: Recording) -> Dict<'py> {
+    let normalised = r.trace.normalised;
+    let d = trace(py, r.trace)?;
+    d.set_item("format", r.format.name())?;
+    d.set_item("normalised", normalised)?;
+    d.set_item("screen_px", r.screen_px)?;
     Ok(d)
 }
 

@@ -21,10 +21,19 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DEFAULT_VIEWING_DISTANCE_M",
         gaze::DEFAULT_VIEWING_DISTANCE_M,
     )?;
+    m.add(
+        "GAZE_MIN_CONFIDENCE",
+        rrm_core::gaze::recorded::MIN_CONFIDENCE,
+    )?;
+    m.add(
+        "GAZE_TRACE_FORMATS",
+        rrm_core::gaze::recorded::FORMATS.map(|f| f.name()).to_vec(),
+    )?;
     registry::add_constants(m)?;
     m.add_function(wrap_pyfunction!(registry::scene_registry, m)?)?;
     m.add_function(wrap_pyfunction!(registry::shared_dir, m)?)?;
     m.add_function(wrap_pyfunction!(registry::models_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(registry::set_package_data, m)?)?;
     m.add_function(wrap_pyfunction!(registry::max_period, m)?)?;
     m.add_function(wrap_pyfunction!(registry::eccentricity_deg, m)?)?;
     m.add_class::<scene::PyScene>()?;

@@ -35,6 +35,13 @@ pub fn models_dir(bases: Vec<PathBuf>) -> PathBuf {
     registry::models_dir_near(&bases)
 }
 
+/// Tells the core where the package's data is (rrm.scenes does, at import), so that its own
+/// OBJ reader finds the packaged bunny (the viewer's bunny scenes on a wheel install).
+#[pyfunction]
+pub fn set_package_data(dir: PathBuf) {
+    registry::set_package_data(dir);
+}
+
 /// The most frames between two traces of a peripheral pixel for a cycle of `n` blocks: `n`,
 /// or adaptive refresh's longest period (`Renderer.config["max_period"]`).
 #[pyfunction]

@@ -102,7 +102,7 @@ impl fmt::Display for Usage {
             f,
             "--gaze SPEC",
             &format!(
-                "{}, udp:PORT, smi:PORT, hid[:PATH], replay:CSV[@SPEED], synthetic[:SEED]",
+                "{}, udp:PORT, smi:PORT, hid[:PATH], replay:FILE[@SPEED], synthetic[:SEED]",
                 choices(["mouse"], &o.gaze)
             ),
         )?;

@@ -3,8 +3,8 @@
 //! staleness and the drop counts are the same as in Python.
 
 use rrm_core::gaze::{
-    clock_ns, synthetic, Config, Feed, FilterConfig, Format, Mapping, PushSource, ReplaySource,
-    Screen, Source, Trace, UdpSource,
+    clock_ns, recorded, synthetic, Config, Feed, FilterConfig, Format, Mapping, PushSource,
+    ReplaySource, Screen, Source, UdpSource,
 };
 use rrm_core::schedule::Display;
 use std::net::{Ipv4Addr, SocketAddr};
@@ -44,7 +44,7 @@ impl GazeSpec {
             "replay" => {
                 let a = arg
                     .filter(|a| !a.is_empty())
-                    .ok_or_else(|| "--gaze replay:CSV[@SPEED] needs a CSV file".to_string())?;
+                    .ok_or_else(|| "--gaze replay:FILE[@SPEED] needs a gaze file (CSV, EyeLink ASC, Pupil export)".to_string())?;
                 let (path, speed) = match a.rsplit_once('@') {
                     Some((p, sp)) => (
                         p,
@@ -63,7 +63,7 @@ impl GazeSpec {
             })),
             _ => Err(format!(
                 "unknown gaze source '{s}'; use mouse, udp:PORT, smi:PORT, hid[:PATH], \
-                 replay:CSV[@SPEED] or synthetic[:SEED]"
+                 replay:FILE[@SPEED] or synthetic[:SEED]"
             )),
         }
     }
@@ -149,8 +149,13 @@ impl GazeInput {
                 Box::new(src)
             }
             GazeSpec::Replay(path, speed) => {
-                let trace = Trace::load_csv(path).map_err(|e| e.to_string())?;
-                Box::new(ReplaySource::start(trace, *speed, false, cfg).map_err(|e| e.to_string())?)
+                // Any recorded format (CSV, EyeLink ASC, Pupil Player's exports), detected.
+                let rec = recorded::load(path, None, recorded::MIN_CONFIDENCE)
+                    .map_err(|e| e.to_string())?;
+                Box::new(
+                    ReplaySource::start(rec.trace, *speed, false, cfg)
+                        .map_err(|e| e.to_string())?,
+                )
             }
             GazeSpec::Synthetic(seed) => {
                 let t = (f64::from(tracker.0), f64::from(tracker.1));

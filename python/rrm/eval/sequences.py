@@ -11,6 +11,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -141,8 +142,9 @@ def gaze_per_frame(
 ) -> np.ndarray:
     """(frames, 2) gaze in render pixels at frame i's instant i / fps: the newest valid sample of
     a 1000 Hz trace at or before it (a sample held through invalid stretches), as a renderer
-    reading the newest sample would see it. `kind`: "synthetic" (rrm.gaze.synthetic_trace, seeded)
-    or "recorded" (the shared 1000 Hz recording mapped onto the render by visual angle)."""
+    reading the newest sample would see it. `kind`: "synthetic" (rrm.gaze.synthetic_trace, seeded),
+    "recorded" (the shared 1000 Hz recording mapped onto the render by visual angle), or a gaze
+    file (`file_on_render`)."""
     from .. import gaze
 
     geom = {
@@ -158,12 +160,31 @@ def gaze_per_frame(
         if not RECORDED_TRACE.exists():
             raise ValueError(f"the recorded gaze trace is not at {RECORDED_TRACE}")
         tr = gaze.map_trace(gaze.load_trace(RECORDED_TRACE), **RECORDED_GEOMETRY, **geom)
-        t_end = (tr["t_us"][-1] - tr["t_us"][0]) / 1e6
-        if t_end < frames / fps:
-            raise ValueError(f"the recorded trace lasts {t_end:.1f} s, {frames} frames need more")
     else:
-        raise ValueError(f"gaze must be 'synthetic' or 'recorded', got {kind!r}")
+        tr = file_on_render(kind, display)
+    t_end = (tr["t_us"][-1] - tr["t_us"][0]) / 1e6
+    if t_end < frames / fps:
+        raise ValueError(f"the gaze trace lasts {t_end:.1f} s, {frames} frames need more")
     return sample_trace(tr, frames, fps)
+
+
+def file_on_render(path: str, display: Display) -> dict[str, np.ndarray]:
+    """A recorded gaze file (any format rrm.gaze.load_trace reads, detected) on the render:
+    normalised positions (Pupil's) as fractions of it; pixels scaled from the file's screen
+    (an EyeLink ASC's DISPLAY_COORDS) to the render, or, where the file names none (rrm's CSV),
+    taken as render pixels. The recording is assumed shown full screen on the eval's display."""
+    from .. import gaze
+
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(
+            f"gaze must be 'synthetic', 'recorded' or a gaze file; there is no file {path!r}"
+        )
+    tr, info = gaze.load_recording(p)
+    size = np.array([display.width_px, display.height_px], float)
+    scale = size if info["normalised"] else size / (info["screen_px"] or size)
+    tr["x"], tr["y"] = tr["x"] * scale[0], tr["y"] * scale[1]
+    return tr
 
 
 def sample_trace(tr: dict[str, np.ndarray], frames: int, fps: float = FPS) -> np.ndarray:

@@ -14,6 +14,7 @@ pub mod hid;
 pub mod map;
 pub mod native;
 pub mod push;
+pub mod recorded;
 pub mod replay;
 pub mod slot;
 pub mod smi;
@@ -28,6 +29,7 @@ pub use filter::{FilterConfig, OneEuro};
 pub use follow::{Followed, Follower};
 pub use map::{Mapping, Screen};
 pub use push::PushSource;
+pub use recorded::{RecordFormat, Recording};
 pub use replay::{ReplaySource, Trace};
 pub use udp::{socket_addr, Format, UdpSource};
 

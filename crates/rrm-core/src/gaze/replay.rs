@@ -1,4 +1,4 @@
-//! Recorded gaze traces: CSV loading, and a source that replays a trace in real time (or faster
+//! Recorded gaze traces: CSV loading (other trackers' files: `recorded.rs`), and a source that replays a trace in real time (or faster
 //! or slower by a speed factor) on a background thread.
 //!
 //! The CSV has a header naming its columns: the time as `t_ms`, `t_us` or `t_s`, then `x` and
@@ -20,6 +20,8 @@ pub struct Trace {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub valid: Vec<bool>,
+    /// x and y are fractions of the tracker screen (Pupil's exports) rather than tracker units.
+    pub normalised: bool,
 }
 
 /// Largest trace file accepted (bytes): 10 hours at 1000 Hz is about 1 GB of CSV.
@@ -32,6 +34,7 @@ impl Trace {
             x: Vec::with_capacity(n),
             y: Vec::with_capacity(n),
             valid: Vec::with_capacity(n),
+            normalised: false,
         }
     }
 
@@ -52,17 +55,7 @@ impl Trace {
 
     /// Reads a CSV trace; errors name the file, line and column.
     pub fn load_csv(path: &std::path::Path) -> Result<Trace> {
-        let meta = std::fs::metadata(path)
-            .map_err(|e| invalid(format!("cannot read gaze trace {}: {e}", path.display())))?;
-        if meta.len() > MAX_FILE {
-            return Err(invalid(format!(
-                "gaze trace {} is {} bytes; at most {MAX_FILE} are read",
-                path.display(),
-                meta.len()
-            )));
-        }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| invalid(format!("cannot read gaze trace {}: {e}", path.display())))?;
+        let text = read_text(path)?;
         Trace::parse_csv(&text).map_err(|e| invalid(format!("{}: {e}", path.display())))
     }
 
@@ -158,6 +151,21 @@ impl Trace {
         }
         Ok(tr)
     }
+}
+
+/// A gaze file's text, up to MAX_FILE bytes.
+pub(super) fn read_text(path: &std::path::Path) -> Result<String> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| invalid(format!("cannot read gaze trace {}: {e}", path.display())))?;
+    if meta.len() > MAX_FILE {
+        return Err(invalid(format!(
+            "gaze trace {} is {} bytes; at most {MAX_FILE} are read",
+            path.display(),
+            meta.len()
+        )));
+    }
+    std::fs::read_to_string(path)
+        .map_err(|e| invalid(format!("cannot read gaze trace {}: {e}", path.display())))
 }
 
 /// Replays a trace on a background thread at `speed` times real time, through a feed like any
@@ -272,7 +280,7 @@ fn play(tr: &Trace, speed: f64, looped: bool, feed: &Feed, stop: &(Mutex<bool>, 
                 x: tr.x[i],
                 y: tr.y[i],
                 valid: tr.valid[i],
-                normalised: false,
+                normalised: tr.normalised,
                 seq: None,
             };
             feed.ingest(Parsed::Sample(raw), clock_ns());

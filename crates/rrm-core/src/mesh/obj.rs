@@ -48,8 +48,20 @@ pub fn parse(text: &str) -> Result<Mesh> {
     Mesh::new(v, f)
 }
 
+/// Reads an OBJ file; one named `*.gz` is gunzipped first (the package's bunny is).
 pub fn load(path: &std::path::Path) -> Result<Mesh> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| invalid(format!("cannot read {}: {e}", path.display())))?;
+    let cannot = |e: std::io::Error| invalid(format!("cannot read {}: {e}", path.display()));
+    let gz = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let text = if gz {
+        let mut text = String::new();
+        let file = std::fs::File::open(path).map_err(cannot)?;
+        std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(file), &mut text)
+            .map_err(cannot)?;
+        text
+    } else {
+        std::fs::read_to_string(path).map_err(cannot)?
+    };
     parse(&text)
 }

@@ -9,6 +9,7 @@ use super::{builtin, Camera, Scene, MAX_DEPTH};
 use crate::error::{invalid, Result};
 use crate::mesh::{obj, procedural, Mesh};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// The image size every API defaults to: the paper's 1080p.
 pub const DEFAULT_SIZE: (u32, u32) = (1920, 1080);
@@ -260,10 +261,31 @@ pub fn model_hint() -> String {
     )
 }
 
-/// Reads the model `file` of the models folder with the OBJ reader.
+/// Where the Python package keeps its data (`python/rrm/data`: the 5k bunny), as the package
+/// tells it at import (`set_package_data`); without it, that folder in this source tree.
+static PACKAGE_DATA: OnceLock<PathBuf> = OnceLock::new();
+
+/// Sets where the package's data is (once per process; later calls are ignored).
+pub fn set_package_data(dir: PathBuf) {
+    let _ = PACKAGE_DATA.set(dir);
+}
+
+fn package_data() -> PathBuf {
+    PACKAGE_DATA
+        .get()
+        .cloned()
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../python/rrm/data"))
+}
+
+/// Reads the model `file` of the models folder with the OBJ reader, or, where the folder lacks
+/// it, the package's gzipped copy (`file.gz`, as a plain wheel install has only that).
 pub fn load_model(file: &str) -> Result<Mesh> {
     let path = models_dir().join(file);
     if !path.is_file() {
+        let packaged = package_data().join(format!("{file}.gz"));
+        if packaged.is_file() {
+            return obj::load(&packaged);
+        }
         return Err(invalid(format!(
             "cannot read the mesh file {}: no such file; {}",
             path.display(),

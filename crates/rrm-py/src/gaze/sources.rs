@@ -10,8 +10,10 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::gaze::{
-    clock_ns, socket_addr, Config, Feed, FilterConfig, Format, Mapping, PushSource, ReplaySource,
-    Sample, Source, Trace, UdpSource,
+    clock_ns,
+    recorded::{self, RecordFormat},
+    socket_addr, Config, Feed, FilterConfig, Format, Mapping, PushSource, ReplaySource, Sample,
+    Source, UdpSource,
 };
 use std::sync::{Arc, Mutex};
 
@@ -228,25 +230,31 @@ impl PyUdpSource {
     }
 }
 
-/// Replays a CSV trace in real time x `speed` (see rrm.gaze.ReplaySource).
+/// Replays a recorded gaze file in real time x `speed` (see rrm.gaze.ReplaySource).
 #[pyclass(name = "ReplaySource", module = "rrm._core", extends = PySource)]
 pub struct PyReplaySource {
     #[pyo3(get)]
     samples: usize,
+    /// The file's format, as named or detected ("csv", "eyelink", "pupil", "pupil-surface").
+    #[pyo3(get)]
+    format: &'static str,
 }
 
 #[pymethods]
 impl PyReplaySource {
     #[new]
-    #[pyo3(signature = (csv_path, speed = 1.0, *, r#loop = false, mapping = None, filter = None,
+    #[pyo3(signature = (path, speed = 1.0, *, r#loop = false, format = None,
+                        min_confidence = recorded::MIN_CONFIDENCE, mapping = None, filter = None,
                         stale_ms = 100.0, screen_size_m = DEFAULT_SCREEN_SIZE_M,
                         viewing_distance_m = DEFAULT_VIEWING_DISTANCE_M))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        csv_path: std::path::PathBuf,
+        path: std::path::PathBuf,
         speed: f64,
         r#loop: bool,
+        format: Option<&str>,
+        min_confidence: f64,
         mapping: Option<PyMapping>,
         filter: Option<PyFilterConfig>,
         stale_ms: f64,
@@ -254,11 +262,18 @@ impl PyReplaySource {
         viewing_distance_m: f64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let cfg = config(mapping, filter, stale_ms, screen_size_m, viewing_distance_m);
-        let trace = py.detach(|| Trace::load_csv(&csv_path)).map_err(to_py)?;
-        let n = trace.len();
-        let src = ReplaySource::start(trace, speed, r#loop, cfg).map_err(to_py)?;
-        Ok(PyClassInitializer::from(PySource::new(Box::new(src)))
-            .add_subclass(PyReplaySource { samples: n }))
+        let format = format.map(RecordFormat::parse).transpose().map_err(to_py)?;
+        let rec = py
+            .detach(|| recorded::load(&path, format, min_confidence))
+            .map_err(to_py)?;
+        let n = rec.trace.len();
+        let src = ReplaySource::start(rec.trace, speed, r#loop, cfg).map_err(to_py)?;
+        Ok(
+            PyClassInitializer::from(PySource::new(Box::new(src))).add_subclass(PyReplaySource {
+                samples: n,
+                format: rec.format.name(),
+            }),
+        )
     }
 
     /// The whole trace has been played (never, when looping).

@@ -1,4 +1,4 @@
-//! Gaze traces (synthetic, CSV) and the mapping of pixels between screens by visual angle.
+//! Gaze traces (synthetic, recorded files) and the mapping of pixels between screens by visual angle.
 
 use super::{screen, Arr};
 use crate::convert;
@@ -7,7 +7,8 @@ use numpy::PyReadonlyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rrm_core::gaze::{synthetic, Trace};
+use rrm_core::gaze::recorded::{self, RecordFormat};
+use rrm_core::gaze::synthetic;
 
 /// A synthetic fixation/saccade trace in render pixels (see rrm.gaze.synthetic_trace).
 #[pyfunction]
@@ -33,14 +34,21 @@ pub fn gaze_synthetic_trace<'py>(
     convert::synthetic_trace(py, t, sac)
 }
 
-/// A CSV trace in the file's own units.
+/// A recorded gaze file in its own units, of `format` (None: detected), with its format,
+/// whether it is normalised and its screen where the file gives one.
 #[pyfunction]
+#[pyo3(signature = (path, format = None, min_confidence = recorded::MIN_CONFIDENCE))]
 pub fn gaze_load_trace<'py>(
     py: Python<'py>,
     path: std::path::PathBuf,
+    format: Option<&str>,
+    min_confidence: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let t = py.detach(|| Trace::load_csv(&path)).map_err(to_py)?;
-    convert::trace(py, t)
+    let format = format.map(RecordFormat::parse).transpose().map_err(to_py)?;
+    let rec = py
+        .detach(|| recorded::load(&path, format, min_confidence))
+        .map_err(to_py)?;
+    convert::recording(py, rec)
 }
 
 /// Maps pixel arrays from one screen to another along the same lines of sight.
