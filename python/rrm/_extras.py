@@ -1,9 +1,9 @@
 """Optional dependencies: each is imported through `require`, which names the extra that brings it.
 
 Rendering needs only numpy (and trimesh to load mesh files); the evaluation, the Embree
-comparison, HID trackers and the physics comparison pull in packages of their own. A missing one
-raises `MissingExtra` (an ImportError) with a one-line message; the command line prints it and
-exits with status 2.
+comparison, HID, LSL and Pupil trackers and the physics comparison pull in packages of their own.
+A missing one raises `MissingExtra` (an ImportError) with a one-line message; the command line
+prints it and exits with status 2.
 """
 
 from __future__ import annotations
@@ -17,8 +17,11 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "matplotlib": ("matplotlib", "eval"),
     "embreex": ("embreex", "bench"),
     "hid": ("hidapi", "hid"),
+    "msgpack": ("msgpack", "pupil"),
     "pybullet": ("pybullet", "bench"),
+    "pylsl": ("pylsl", "lsl"),
     "pyfvvdp": ("pyfvvdp", "vdp"),
+    "zmq": ("pyzmq", "pupil"),
 }
 
 
