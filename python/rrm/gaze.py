@@ -1,4 +1,5 @@
-"""Gaze input: live sources (UDP, HID, replay), the filter stage, mapping, and traces.
+"""Gaze input: live sources (UDP, HID, LSL, Pupil Capture, replay), the filter stage, mapping,
+and traces.
 
 Sources run a receiver on a background thread; ``src.latest()`` returns the newest filtered
 sample (render pixels) without blocking, ``src.stats()`` counts what arrived and what was dropped
@@ -10,6 +11,11 @@ and why. ``Renderer.attach_gaze(src)`` makes every ``step()`` follow it.
     r = rrm.Renderer(rrm.scenes.whitted(3), 960, 540)
     r.attach_gaze(src)        # then: rrm gaze send --port <src.port> --synthetic
     r.step()
+
+An LSL stream or Pupil Capture in the same way (``pip install 'rrm[lsl]'`` / ``'rrm[pupil]'``):
+
+    src = rrm.gaze.LslSource("Tobii", coords="normalised")        # resolves by name
+    src = rrm.gaze.PupilSource("127.0.0.1", 50020, topic="surfaces.Screen")
 
 The native datagram is 32 bytes, little-endian:
 
@@ -38,6 +44,7 @@ from __future__ import annotations
 
 import os
 import threading
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
@@ -69,8 +76,10 @@ HID_USAGE_EYE_TRACKER: int = _core.HID_USAGE_EYE_TRACKER
 __all__ = [
     "FilterConfig",
     "HidSource",
+    "LslSource",
     "Mapping",
     "OneEuroFilter",
+    "PupilSource",
     "PushSource",
     "ReplaySource",
     "Sample",
@@ -282,3 +291,177 @@ class HidSource(PushSource):
     def __del__(self) -> None:
         if getattr(self, "_stop", None) is not None:
             self.close()
+
+
+def _source_clock_us() -> int:
+    """The clock samples are checked and stamped on (`clock_ns`: Rust's Instant, i.e.
+    CLOCK_MONOTONIC on Linux, counted from its first use in this process), microseconds."""
+    return _core.gaze_clock_ns() // 1000
+
+
+class _ReaderSource(PushSource):
+    """A PushSource fed by a reader thread of `rrm._reader` (the LSL and Pupil sources): the
+    reader's samples go through the core's checks and filter, its counters join `stats()`."""
+
+    _reader: Any = None
+
+    def _start(self, reader: Any) -> None:
+        self._reader = reader
+        # The thread holds the source weakly: a source nobody holds is closed by __del__.
+        ref = weakref.ref(self)
+
+        def emit(x: float, y: float, t_us: int, valid: bool, normalised: bool) -> None:
+            src = ref()
+            if src is not None:
+                src.push(x, y, t_us, valid, normalised=normalised)
+
+        reader.start(emit, _source_clock_us)
+
+    def stats(self) -> dict[str, Any]:
+        s = super().stats()
+        if self._reader is not None:
+            s.update(self._reader.stats())
+        return s
+
+    @property
+    def running(self) -> bool:
+        return super().running and self._reader is not None and self._reader.running
+
+    def close(self) -> None:
+        if self._reader is not None:
+            self._reader.close()
+        super().close()
+
+    def __del__(self) -> None:
+        if getattr(self, "_reader", None) is not None:
+            self.close()
+
+
+def _make(
+    cls: type,
+    reader: Any,
+    mapping: Mapping | None,
+    tracker_size: Sequence[float],
+    render_size: Sequence[float] | None,
+    **kw: Any,
+) -> Any:
+    try:
+        if mapping is None:
+            t = _pair("tracker_size", tracker_size)
+            rs = t if render_size is None else _pair("render_size", render_size)
+            mapping = Mapping(tracker_size=t, render_size=rs)
+        self = PushSource.__new__(cls, mapping=mapping, **kw)
+        self._start(reader)
+    except BaseException:
+        reader.close()
+        raise
+    return self
+
+
+class LslSource(_ReaderSource):
+    """Gaze from a Lab Streaming Layer stream, found by ``name`` (or, without one, by its
+    ``type``) within ``timeout`` seconds (TimeoutError if none). ``channels`` are the x and y
+    channels (indices or labels of the stream's ``desc/channels``); ``coords`` "pixels"
+    (tracker pixels on a ``tracker_size`` screen) or "normalised" (fractions of it), origin
+    top-left, or bottom-left with ``y_up=True`` (Pupil's LSL relay). NaN in x or y, or
+    ``confidence_channel`` NaN or below ``min_confidence``, makes a sample invalid (a blink).
+
+    Timestamps are the stream's own, moved onto this machine's LSL clock with the inlet's
+    ``time_correction()`` and then onto the source's clock (`clock_ns`); a stream that goes
+    away and comes back is picked up again. ``stats()`` adds ``lsl_lost``, ``lsl_reconnects``,
+    ``read_errors``, ``unmappable`` (stamped before the source's clock began),
+    ``time_correction_s``, ``clock_error_us`` and ``last_error``; ``stream`` describes the
+    stream found."""
+
+    def __new__(
+        cls,
+        name: str | None = None,
+        *,
+        type: str = "Gaze",
+        channels: Sequence[int | str] = (0, 1),
+        coords: str = "pixels",
+        y_up: bool = False,
+        confidence_channel: int | str | None = None,
+        min_confidence: float = 0.5,
+        timeout: float = 5.0,
+        mapping: Mapping | None = None,
+        tracker_size: Sequence[float] = (1920, 1080),
+        render_size: Sequence[float] | None = None,
+        filter: FilterConfig | None = None,
+        stale_ms: float = 100.0,
+        screen_size_m: Sequence[float] = DEFAULT_SCREEN_M,
+        viewing_distance_m: float = DEFAULT_DISTANCE_M,
+    ) -> LslSource:
+        from .lsl import LslReader
+
+        reader = LslReader(
+            name,
+            type=type,
+            channels=channels,
+            coords=coords,
+            y_up=y_up,
+            confidence_channel=confidence_channel,
+            min_confidence=min_confidence,
+            timeout=timeout,
+        )
+        self = _make(
+            cls,
+            reader,
+            mapping,
+            tracker_size,
+            render_size,
+            filter=filter,
+            stale_ms=stale_ms,
+            screen_size_m=_pair("screen_size_m", screen_size_m),
+            viewing_distance_m=viewing_distance_m,
+        )
+        self.stream = reader.stream
+        return self
+
+
+class PupilSource(_ReaderSource):
+    """Gaze from Pupil Capture (or Pupil Service): asks Pupil Remote at ``host:port`` for the
+    data port and subscribes to ``topic``: "gaze." (every gaze datum; "gaze.3d.01." binocular
+    only) or "surfaces.NAME" (gaze on a marker-tracked surface: make the screen a surface and
+    its ``norm_pos`` is a fraction of the screen). ``norm_pos`` has its origin bottom-left, so
+    the sample is ``(x, 1 - y)``, normalised, on a ``tracker_size`` screen.
+
+    Samples below ``min_confidence`` are not pushed (``stats()['low_confidence']``); malformed
+    messages are counted (``bad_messages``, ``last_error``), as are surface gaze off the
+    surface (``off_surface``, still pushed) and clock re-reads (``resyncs``). Pupil's clock is
+    read with Remote's ``t`` at start and after a jump; the offset's error bound, half the
+    request's round trip, is ``clock_error_us``. TimeoutError when Pupil Remote does not
+    answer within ``timeout`` seconds."""
+
+    def __new__(
+        cls,
+        host: str = "127.0.0.1",
+        port: int = 50020,
+        *,
+        topic: str = "gaze.",
+        min_confidence: float = 0.6,
+        timeout: float = 5.0,
+        mapping: Mapping | None = None,
+        tracker_size: Sequence[float] = (1920, 1080),
+        render_size: Sequence[float] | None = None,
+        filter: FilterConfig | None = None,
+        stale_ms: float = 100.0,
+        screen_size_m: Sequence[float] = DEFAULT_SCREEN_M,
+        viewing_distance_m: float = DEFAULT_DISTANCE_M,
+    ) -> PupilSource:
+        from .pupil import PupilReader
+
+        reader = PupilReader(
+            host, port, topic=topic, min_confidence=min_confidence, timeout=timeout
+        )
+        return _make(
+            cls,
+            reader,
+            mapping,
+            tracker_size,
+            render_size,
+            filter=filter,
+            stale_ms=stale_ms,
+            screen_size_m=_pair("screen_size_m", screen_size_m),
+            viewing_distance_m=viewing_distance_m,
+        )
