@@ -139,6 +139,9 @@ def hide(monkeypatch, *modules):
         ("matplotlib", ["eval", "--quick"], "eval"),
         ("embreex", ["bench-mesh", "--triangles", "1000", "--size", "32x24"], "bench"),
         ("pybullet", ["bench-physics", "--steps", "2", "--triangles", "5000"], "bench"),
+        ("pylsl", ["gaze", "relay", "lsl:x", "--to", "udp:9"], "lsl"),
+        ("zmq", ["gaze", "relay", "pupil:", "--to", "udp:9"], "pupil"),
+        ("msgpack", ["gaze", "relay", "pupil:", "--to", "udp:9"], "pupil"),
     ],
 )
 def test_a_missing_extra_is_one_line_and_status_2(

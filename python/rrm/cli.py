@@ -1,5 +1,6 @@
 """The `rrm` command line: `rrm demo [--physics]`, `rrm bench`, `rrm bench-mesh`,
-`rrm bench-physics`, `rrm eval`, `rrm adapters`, `rrm gaze send|bench`, `rrm view`.
+`rrm bench-physics`, `rrm eval`, `rrm adapters`, `rrm gaze send|bench|relay|bench-relay`,
+`rrm view`.
 
 Each subcommand is two small functions here: `_add_NAME` declares its flags (defaults from the
 core's registry where it has them), `_run_NAME` calls the module that does the work."""
@@ -225,7 +226,7 @@ def _add_view(sub) -> argparse.ArgumentParser:
 
 
 def _add_gaze(sub) -> argparse.ArgumentParser:
-    g = sub.add_parser("gaze", help="gaze tools: stream a trace over UDP, latency bench")
+    g = sub.add_parser("gaze", help="gaze tools: stream a trace over UDP, relay, latency benches")
     gsub = g.add_subparsers(dest="gaze_cmd", required=True)
     gs = gsub.add_parser("send", help="stream gaze over UDP (native datagrams or SMI ET_SPL lines)")
     gs.add_argument("--format", choices=("native", "smi"), default="native")
@@ -243,6 +244,19 @@ def _add_gaze(sub) -> argparse.ArgumentParser:
     gb.add_argument("--size", type=_pair, default=(320, 180), help="render WxH for frame latency")
     gb.add_argument("--jumps", type=int, default=100)
     gb.add_argument("--device", default="auto")
+    gr = gsub.add_parser(
+        "relay", help="gaze from LSL or Pupil Capture, sent on as native datagrams over UDP"
+    )
+    gr.add_argument(
+        "spec",
+        help="lsl:NAME[,OPTION=VALUE...] or pupil:[HOST[:PORT]][,OPTION=VALUE...] "
+        "(options: python -m pydoc rrm.gaze_relay)",
+    )
+    gr.add_argument("--to", required=True, help="udp:PORT or udp:HOST:PORT")
+    gr.add_argument("--duration", type=float, default=None, help="seconds (default: until killed)")
+    gbr = gsub.add_parser("bench-relay", help="latency of the relay: LSL push -> datagram")
+    gbr.add_argument("--n", type=int, default=5000, help="samples")
+    gbr.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz")
     return g
 
 
@@ -253,6 +267,16 @@ def _run_gaze(a: argparse.Namespace) -> None:
         run_send(
             a.format, a.port, a.host, a.trace, a.rate, a.duration, a.size[0], a.size[1], a.seed
         )
+    elif a.gaze_cmd == "relay":
+        from .gaze_relay import run_relay
+
+        s = run_relay(a.spec, a.to, duration_s=a.duration)
+        counts = ", ".join(f"{k} {v}" for k, v in s.items() if isinstance(v, int) and v)
+        print(f"relay: {counts or 'nothing'}", file=sys.stderr)
+    elif a.gaze_cmd == "bench-relay":
+        from .gaze_relay import bench_relay
+
+        bench_relay(a.n, a.rate)
     else:
         from .gaze_bench import run_gaze_bench
 

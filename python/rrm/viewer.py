@@ -8,6 +8,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import IO
 
 from . import scenes
 from ._core import Scene
@@ -56,12 +57,17 @@ def view(
     and blocks until its window closes.
 
     ``gaze``: "mouse", "udp:PORT", "smi:PORT", "hid[:PATH]", "replay:CSV[@SPEED]",
-    "synthetic[:SEED]". ``settings``: size=(w, h), group=(gw, gh), block=(bw, bh), order,
-    fovea_deg, mode ("rrm", "reproject", "adaptive", "full", "degraded"), depth, physics ("off",
-    "exact", "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
-    viewing_distance_m, overlays=("fovea", "cursor", "age", "phase"), present ("vsync",
-    "immediate"), device, frames, screenshot, stats_json. Raises ViewError with the viewer's
-    message when it fails (unknown scene, port in use, no display, ...).
+    "synthetic[:SEED]", or, through ``rrm gaze relay`` in a child process (which `rrm view`
+    starts on a free UDP port and stops with the window), "lsl:NAME[,OPTION=VALUE...]" (an LSL
+    stream; its pixels are mapped with ``tracker_size``) and "pupil:[HOST[:PORT]][,...]"
+    (Pupil Capture; options in `rrm.gaze_relay`).
+
+    ``settings``: size=(w, h), group=(gw, gh), block=(bw, bh), order, fovea_deg, mode ("rrm",
+    "reproject", "adaptive", "full", "degraded"), depth, physics ("off", "exact",
+    "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
+    tracker_size=(w, h), viewing_distance_m, overlays=("fovea", "cursor", "age", "phase"),
+    present ("vsync", "immediate"), device, frames, screenshot, stats_json. Raises ViewError
+    with the viewer's message when it fails (unknown scene, port in use, no display, ...).
     """
     with tempfile.TemporaryDirectory(prefix="rrm-view-") as tmp:
         if isinstance(scene, Scene):
@@ -76,13 +82,53 @@ def view(
         raise ViewError(msg[-1] if msg else f"the viewer exited with status {p.returncode}")
 
 
+def _start_relay(cmd: list[str], err: IO[str]) -> subprocess.Popen[str]:
+    """Starts the relay and waits for its line saying it is connected (it gives up by itself
+    after its source's timeout); ViewError with its message when it exits instead."""
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True)
+    assert p.stdout is not None
+    line = p.stdout.readline()
+    if line.startswith("relaying"):
+        return p
+    p.wait()
+    err.seek(0)
+    msg = [m for m in err.read().splitlines() if m.startswith("rrm ")]
+    raise ViewError(msg[-1] if msg else f"the gaze relay exited with status {p.returncode}")
+
+
+def _stop_relay(p: subprocess.Popen[str]) -> None:
+    p.terminate()
+    try:
+        p.wait(5)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+
+
 def run_view(argv: list[str]) -> int:
-    """`rrm view ARGS`: the viewer in this process."""
+    """`rrm view ARGS`: the viewer in this process. ``--gaze lsl:...`` and ``pupil:...`` start
+    ``rrm gaze relay`` in a child process on a free UDP port and give the viewer
+    ``udp:PORT``; the relay stops when the viewer ends."""
     from ._core import view_main
+    from .gaze_relay import relay_view_args
 
     try:
-        view_main(argv)
-    except RuntimeError as e:
+        argv, relay_cmd = relay_view_args(argv)
+    except ValueError as e:
         print(f"rrm view: {e}", file=sys.stderr)
         return 2
+    with tempfile.TemporaryFile("w+") as err:
+        try:
+            relay = _start_relay(relay_cmd, err) if relay_cmd else None
+        except ViewError as e:
+            print(f"rrm view: {e}", file=sys.stderr)
+            return 2
+        try:
+            view_main(argv)
+        except RuntimeError as e:
+            print(f"rrm view: {e}", file=sys.stderr)
+            return 2
+        finally:
+            if relay is not None:
+                _stop_relay(relay)
     return 0
