@@ -5,6 +5,7 @@ relay's start and stop around it)."""
 
 import io
 import math
+import os
 import socket
 import subprocess
 import sys
@@ -85,14 +86,14 @@ def test_the_viewer_gets_udp_on_a_free_port_for_lsl_and_pupil():
     assert relay == [
         sys.executable,
         *("-m", "rrm", "gaze", "relay", "lsl:Tobii,coords=normalised"),
-        *("--to", f"udp:127.0.0.1:{port}"),
+        *("--to", f"udp:127.0.0.1:{port}", "--parent", str(os.getpid())),
     ]
     # The port was free: the viewer binds it on every address.
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("0.0.0.0", port))
     out, relay = gaze_relay.relay_view_args(["--gaze=pupil:127.0.0.1:50020"])
     assert out[0].startswith("--gaze=udp:") and relay[5] == "pupil:127.0.0.1:50020"
-    assert relay[-1] == "udp:127.0.0.1:" + out[0].removeprefix("--gaze=udp:")
+    assert relay[7] == "udp:127.0.0.1:" + out[0].removeprefix("--gaze=udp:")
     for kept in (["--gaze", "mouse"], ["--gaze", "udp:5555"], ["--scene", "whitted"], []):
         assert gaze_relay.relay_view_args(kept) == (kept, None)
     with pytest.raises(ValueError, match="port number"):
@@ -134,7 +135,7 @@ def test_rrm_view_stops_the_relay_when_the_viewer_ends(monkeypatch, capsys):
     assert "rrm view: no display" in capsys.readouterr().err
     (argv,) = seen
     port = int(argv[3].removeprefix("udp:"))
-    assert started[0].args[-1] == f"udp:127.0.0.1:{port}"
+    assert started[0].args[7] == f"udp:127.0.0.1:{port}"
     assert started[0].poll() is not None, "the relay was stopped"
 
 
@@ -263,3 +264,31 @@ def test_relay_cli_errors_are_one_line(capsys):
     assert err == [f"rrm gaze: error: no LSL stream with name '{name}' found within 0.2 s"]
     assert main(["gaze", "relay", "lsl:x", "--to", "tcp:9"]) == 2
     assert "--to takes" in capsys.readouterr().err
+
+
+def _ended(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")  # a zombie has ended
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_relay_ends_with_the_process_that_started_it():
+    """`rrm view` passes --parent: killed or not, a viewer leaves no relay behind."""
+    pylsl = pytest.importorskip("pylsl", reason="needs pylsl: pip install 'rrm[lsl]'")
+    name = f"rrm-test-{uuid.uuid4().hex[:8]}"
+    _keep = pylsl.StreamOutlet(pylsl.StreamInfo(name, "Gaze", 2, 0, pylsl.cf_float32, name))
+    code = (
+        "import os, subprocess, sys\n"
+        f"cmd = {gaze_relay.relay_command(f'lsl:{name}', 9)[:-2]!r}\n"
+        "p = subprocess.Popen([*cmd, '--parent', str(os.getpid())], stdout=subprocess.PIPE,\n"
+        "                     stderr=subprocess.DEVNULL, text=True)\n"
+        "print(p.pid, p.stdout.readline().strip(), flush=True)\n"
+    )  # ... and exits, leaving the relay running
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    pid, ready = p.stdout.split(" ", 1)
+    assert ready.startswith("relaying"), p.stdout + p.stderr
+    # The relay looks for its parent every 0.1 s.
+    wait_until(lambda: _ended(int(pid)), "the relay to end with its parent")

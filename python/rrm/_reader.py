@@ -94,7 +94,10 @@ class Reader:
             self.counters["unmappable"] += 1
             return
         assert self._emit is not None
-        self._emit(x, y, t, valid, normalised)
+        try:
+            self._emit(x, y, t, valid, normalised)
+        except Exception as e:  # the consumer's trouble must not end the reader
+            self._error("passing a sample on", e)
 
     @property
     def running(self) -> bool:

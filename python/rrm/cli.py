@@ -254,6 +254,7 @@ def _add_gaze(sub) -> argparse.ArgumentParser:
     )
     gr.add_argument("--to", required=True, help="udp:PORT or udp:HOST:PORT")
     gr.add_argument("--duration", type=float, default=None, help="seconds (default: until killed)")
+    gr.add_argument("--parent", type=int, default=None, help="also stop when process PID ends")
     gbr = gsub.add_parser("bench-relay", help="latency of the relay: LSL push -> datagram")
     gbr.add_argument("--n", type=int, default=5000, help="samples")
     gbr.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz")
@@ -270,7 +271,7 @@ def _run_gaze(a: argparse.Namespace) -> None:
     elif a.gaze_cmd == "relay":
         from .gaze_relay import run_relay
 
-        s = run_relay(a.spec, a.to, duration_s=a.duration)
+        s = run_relay(a.spec, a.to, duration_s=a.duration, parent=a.parent)
         counts = ", ".join(f"{k} {v}" for k, v in s.items() if isinstance(v, int) and v)
         print(f"relay: {counts or 'nothing'}", file=sys.stderr)
     elif a.gaze_cmd == "bench-relay":

@@ -18,6 +18,7 @@ maps pixels with its ``--tracker-size``.
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import struct
@@ -167,10 +168,12 @@ def run_relay(
     duration_s: float | None = None,
     out: TextIO | None = None,
     stop: threading.Event | None = None,
+    parent: int | None = None,
 ) -> dict[str, Any]:
-    """Relays until SIGTERM or SIGINT (or ``duration_s``, or ``stop`` set). Prints one line,
-    ``relaying SPEC -> udp:HOST:PORT``, once the source is connected, and returns the reader's
-    counters with ``sent`` and ``send_errors``."""
+    """Relays until SIGTERM or SIGINT (or ``duration_s``, or ``stop`` set, or the process
+    ``parent`` ends: `rrm view` passes its own, so a relay never outlives its viewer). Prints
+    one line, ``relaying SPEC -> udp:HOST:PORT``, once the source is connected, and returns the
+    reader's counters with ``sent`` and ``send_errors``."""
     out = sys.stdout if out is None else out
     host, port = parse_target(to)
     reader = open_reader(spec)
@@ -189,6 +192,8 @@ def run_relay(
                 raise RuntimeError(f"the {spec} reader stopped: {reader.last_error}")
             if end is not None and time.monotonic() >= end:
                 break
+            if parent is not None and os.getppid() != parent:  # reparented: the parent ended
+                break
     finally:
         reader.close()
         sender.close()
@@ -200,8 +205,20 @@ def run_relay(
 
 
 def relay_command(spec: str, port: int) -> list[str]:
-    """The child process `rrm view` starts for a relayed --gaze."""
-    return [sys.executable, "-m", "rrm", "gaze", "relay", spec, "--to", f"udp:127.0.0.1:{port}"]
+    """The child process `rrm view` starts for a relayed --gaze (it ends with this process)."""
+    to = f"udp:127.0.0.1:{port}"
+    return [
+        sys.executable,
+        "-m",
+        "rrm",
+        "gaze",
+        "relay",
+        spec,
+        "--to",
+        to,
+        "--parent",
+        str(os.getpid()),
+    ]
 
 
 def free_udp_port() -> int:
