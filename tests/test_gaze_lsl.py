@@ -160,13 +160,15 @@ def test_no_stream_is_a_timeout_and_a_string_stream_a_value_error():
         G.LslSource(type=unique("Gaze"), timeout=0.2)
 
 
-def push_until_accepted(out, src, n, what, x=100.0):
-    """Pushes a sample per poll until `n` are accepted (a restarted outlet has no history for
-    a new inlet, so the test keeps sending until one gets through)."""
+def push_until_seen(out, src, x, what):
+    """Pushes a sample at x per poll until the source's latest sample is one of them (an
+    outlet has no history for an inlet that connects later, so the test keeps sending until
+    one gets through; samples of an earlier outlet still on their way are told apart by x)."""
 
     def pushed_and_seen():
         out.push_sample([x, 100.0], pylsl.local_clock())
-        return src.stats()["accepted"] >= n
+        s = src.latest()
+        return s is not None and s.raw_x == pytest.approx(x / 2)
 
     # 15 s: liblsl's recovery re-resolves the stream every few hundred ms (measured: 0.75 s).
     wait_until(pushed_and_seen, what, timeout_s=15.0)
@@ -176,30 +178,27 @@ def test_a_stream_that_goes_away_and_comes_back_is_recovered_by_liblsl():
     name = unique()
     out = outlet(name, source_id=name)
     with source(name) as src:
-        push_until_accepted(out, src, 1, "the first sample")
-        before = src.stats()["accepted"]
+        push_until_seen(out, src, 100.0, "the first outlet's samples")
         del out  # the tracker's program ends ...
         out = outlet(name, source_id=name)  # ... and starts again
-        push_until_accepted(out, src, before + 1, "a sample from the restarted outlet", x=300.0)
+        push_until_seen(out, src, 300.0, "the restarted outlet's samples")
         st = src.stats()
         # With a source_id the inlet itself reconnects: nothing lost, no reconnect of ours.
         assert st["lsl_lost"] == 0 and st["lsl_reconnects"] == 0, st
-        wait_until(lambda: src.latest().raw_x == pytest.approx(150.0), "the new outlet's x")
-        assert src.running
+        assert st["dropped_total"] == 0 and src.running, st
 
 
 def test_a_stream_without_source_id_is_resolved_again():
     name = unique()
     out = outlet(name)  # no source_id: liblsl cannot recover it
     with source(name) as src:
-        push_until_accepted(out, src, 1, "the first sample")
-        before = src.stats()["accepted"]
+        push_until_seen(out, src, 100.0, "the first outlet's samples")
         del out
         wait_until(lambda: src.stats()["lsl_lost"] >= 1, "the loss to be noticed")
         out = outlet(name)
-        push_until_accepted(out, src, before + 1, "a sample after resolving again", x=300.0)
+        push_until_seen(out, src, 300.0, "samples after resolving the stream again")
         st = src.stats()
-        assert st["lsl_lost"] >= 1 and st["lsl_reconnects"] >= 1, st
+        assert st["lsl_lost"] == 1 and st["lsl_reconnects"] == 1, st
         assert src.running
         # close() while the stream is away: the reconnect loop resolves 0.2 s at a time.
         del out
