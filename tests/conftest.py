@@ -8,6 +8,10 @@ import pytest
 import rrm
 import rrm.gaze
 
+# LSL (the LSL gaze and frame-stream tests, and the processes they start: the relay,
+# LabRecorder) stays on this machine: liblsl reads this file when it first starts.
+os.environ.setdefault("LSLAPICFG", str(Path(__file__).with_name("lsl_api.cfg")))
+
 # Small images keep the suite fast on lavapipe; the schedule logic is size-independent.
 W, H = 160, 96
 

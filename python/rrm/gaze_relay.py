@@ -264,11 +264,14 @@ def bench_relay(n: int = 5000, rate_hz: float = 1000.0, quiet: bool = False) -> 
     relay runs as `rrm view` starts it (a child process), and a UDP socket here receives its
     datagrams. Per sample: push -> datagram arrival (one clock, this process's), and the
     datagram's timestamp against the push time (the clock mapping: LSL timestamp ->
-    time_correction -> CLOCK_MONOTONIC in the relay). Returns both as p50/p99/max in ms."""
+    time_correction -> CLOCK_MONOTONIC in the relay). Returns both as p50/p99/max in ms.
+    LSL is kept on this machine (``LSLAPICFG``: `rrm.lsl.local_only_config`) unless the
+    variable is set already."""
     import subprocess
 
-    from .lsl import _pylsl
+    from .lsl import _pylsl, local_only_config
 
+    os.environ.setdefault("LSLAPICFG", local_only_config())  # the relay inherits it
     pylsl = _pylsl("the relay bench")
     name = f"rrm-relay-bench-{time.monotonic_ns()}"
     info = pylsl.StreamInfo(name, "Gaze", 2, rate_hz, pylsl.cf_double64, name)

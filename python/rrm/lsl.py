@@ -37,6 +37,7 @@ __all__ = [
     "LslReader",
     "Published",
     "local_clock",
+    "local_only_config",
     "mode_of",
     "publish",
 ]
@@ -60,6 +61,29 @@ MODES: tuple[str, ...] = tuple(PRESETS)
 
 def _pylsl(purpose: str) -> Any:
     return require("pylsl", purpose)
+
+
+# liblsl's configuration for streams on this machine only: resolved over the loopback, served
+# on 127.0.0.1 (the relay bench uses it; the tests have their own copy, tests/lsl_api.cfg).
+LOCAL_ONLY_CONFIG = """[ports]
+IPv6 = disable
+
+[multicast]
+ResolveScope = machine
+ListenAddress = 127.0.0.1
+"""
+
+
+def local_only_config() -> str:
+    """A file of `LOCAL_ONLY_CONFIG` (in the temporary folder), for ``LSLAPICFG``: liblsl reads
+    it when it first starts in a process, so set the variable before any stream is made."""
+    import tempfile
+    from pathlib import Path
+
+    path = Path(tempfile.gettempdir()) / "rrm-lsl-local-only.cfg"
+    if not path.is_file() or path.read_text() != LOCAL_ONLY_CONFIG:
+        path.write_text(LOCAL_ONLY_CONFIG)
+    return str(path)
 
 
 def local_clock() -> float:
