@@ -355,6 +355,29 @@ def test_publish_pushes_each_frame_as_the_renderer_reports_it(device):
         assert seen[1] == seen[0] + 1 and pub.outlet.pushed == 3
 
 
+def test_renderer_publish_lsl_pushes_every_step(device):
+    # The core's own hook: after publish_lsl, each step() is a sample (stamped as it returns),
+    # as the renderer reports the frame; None stops it and withdraws the stream.
+    name = unique("rrm-frames")
+    r = rrm.Renderer(rrm.scenes.whitted(0), 64, 36, device=device)
+    fo = r.publish_lsl(name)
+    inlet = connected(fo, inlet_for(name))
+    r.set_gaze(40.0, 12.0)
+    for _ in range(3):
+        t0 = pylsl.local_clock()
+        r.step(readback=False)
+        st = r.stats()
+        ((s, ts),) = pull(inlet, 1)
+        assert t0 <= ts <= pylsl.local_clock()
+        assert s[0] == st["frame"] and s[1:3] == pytest.approx(st["gaze"])
+        assert s[3:7] == [float(v) for v in st["fovea"]] and s[7] == r.config["n"]
+    assert r.publish_lsl(None) is None and fo.pushed == 3
+    r.step(readback=False)
+    assert fo.pushed == 3
+    with pytest.raises(RuntimeError, match="closed"):
+        fo.push_frame(0, None, 0, 0, 0, 0, 0, 0, 1, 0)
+
+
 def _labrecorder_cli():
     try:
         from importlib.resources import files

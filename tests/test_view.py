@@ -507,3 +507,36 @@ def test_the_live_bench_runs_every_mode_in_the_window_and_in_step_at_one_gaze(xv
     for m in modes:
         assert f"| {m} |" in text
     assert "present floor" in text and "reprojection beyond the rays" in text
+
+
+def test_lsl_markers_publish_each_presented_frame_stamped_at_its_present(xvfb, tmp_path):
+    # rrm view --lsl-markers: an inlet here reads the viewer's frames; each sample is the
+    # frame the log (the --stats-json the user asked for, teed) reports, stamped with its
+    # present time on CLOCK_MONOTONIC, which is LSL's local_clock on Linux.
+    pylsl = pytest.importorskip("pylsl", reason="needs pylsl: pip install 'rrm[lsl]'")
+    import rrm.lsl
+
+    name = f"rrm-view-frames-{os.getpid()}-{time.monotonic_ns()}"
+    t0 = pylsl.local_clock()
+    v = Viewer(xvfb, tmp_path, "--scene", "whitted", "--size", f"{W}x{H}", "--frames", "150",
+               "--gaze", "synthetic:2", "--lsl-markers", name)  # fmt: skip
+    found = pylsl.resolve_byprop("name", name, 1, CONDITION_S)
+    assert found, "the viewer's frame stream was not found"
+    inlet = pylsl.StreamInlet(found[0])
+    inlet.open_stream(CONDITION_S)
+    got = []
+    while v.proc.poll() is None or inlet.samples_available():
+        s, ts = inlet.pull_sample(timeout=0.2)
+        if s is not None:
+            got.append((s, ts))
+    recs = {r["frame"]: r for r in v.run_to_end()}
+    assert len(recs) == 150, "the log is teed whole"
+    assert len(got) >= 10, f"only {len(got)} frames arrived while the viewer ran"
+    for s, ts in got:
+        r = recs[int(s[0])]
+        assert ts == r["present_clock_us"] / 1e6 and t0 <= ts <= pylsl.local_clock()
+        assert s[1:3] == pytest.approx(r["gaze"], abs=1e-3)  # the log's 4 decimals
+        assert s[3:7] == [float(c) for c in r["fovea"]] and s[7] == r["n"]
+        assert rrm.lsl.MODES[int(s[8])] == r["mode"]
+    stamps = [ts for _, ts in got]
+    assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))

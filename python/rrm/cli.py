@@ -226,7 +226,9 @@ def _run_adapters(a: argparse.Namespace) -> None:
 def _add_view(sub) -> argparse.ArgumentParser:
     # Listed for --help only: `main` hands `rrm view ...` to the viewer before parsing.
     return sub.add_parser(
-        "view", help="the live view: a window driven by the mouse or an eye tracker"
+        "view",
+        help="the live view: a window driven by the mouse or an eye tracker (rrm view --help); "
+        "--lsl-markers NAME publishes its frames as an LSL stream",
     )
 
 

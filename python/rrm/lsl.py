@@ -21,7 +21,10 @@ Both lists are written into the stream's description (``desc/channels/channel/la
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,6 +39,7 @@ __all__ = [
     "FrameOutlet",
     "LslReader",
     "Published",
+    "ViewerFrames",
     "local_clock",
     "local_only_config",
     "mode_of",
@@ -209,6 +213,50 @@ class FrameOutlet:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class ViewerFrames:
+    """``rrm view --lsl-markers NAME``: the viewer's per-frame log (the ``--stats-json`` lines),
+    read from a pipe on a thread, becomes a `FrameOutlet`'s samples, each stamped with the
+    frame's present time (the log's ``present_clock_us``: CLOCK_MONOTONIC, LSL's clock on
+    Linux; elsewhere stamped as it arrives). ``path`` is what the viewer writes to; the lines go
+    on to ``tee`` where the user asked for a log file too. ``close()`` after the viewer ends."""
+
+    def __init__(self, name: str, tee: str | None = None) -> None:
+        self.outlet = FrameOutlet(name)
+        r, self._w = os.pipe()
+        self.path = f"/dev/fd/{self._w}"
+        self._lines = os.fdopen(r, "r")
+        self._tee = open(tee, "w") if tee else None  # noqa: SIM115 - closed in close()
+        self.bad_lines = 0
+        self._thread = threading.Thread(target=self._run, name="rrm-lsl-frames", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        for line in self._lines:
+            if self._tee is not None:
+                self._tee.write(line)
+                self._tee.flush()
+            try:
+                rec = json.loads(line)
+                x0, y0, x1, y1 = rec["fovea"] or (math.nan,) * 4
+                t_us = rec.get("present_clock_us")
+                gx, gy = rec["gaze"]
+                t_s = None if t_us is None else t_us / 1e6
+                self.outlet.push_frame(
+                    rec["frame"], t_s, gx, gy, x0, y0, x1, y1, rec["n"], rec["mode"]
+                )
+            except (ValueError, KeyError, TypeError):
+                self.bad_lines += 1  # a viewer of another version: counted, not fatal
+
+    def close(self) -> None:
+        # The viewer has closed its end; closing ours ends the reader at the pipe's end.
+        os.close(self._w)
+        self._thread.join()
+        self._lines.close()
+        if self._tee is not None:
+            self._tee.close()
+        self.outlet.close()
 
 
 class Published:

@@ -8,7 +8,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from . import scenes
 from ._core import Scene
@@ -67,7 +67,8 @@ def view(
     "reproject", "adaptive", "full", "degraded"), depth, physics ("off", "exact",
     "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
     tracker_size=(w, h), viewing_distance_m, overlays=("fovea", "cursor", "age", "phase"),
-    present ("vsync", "immediate"), device, frames, screenshot, stats_json. Raises ViewError
+    present ("vsync", "immediate"), device, frames, screenshot, stats_json, lsl_markers (an
+    LSL stream of the frames shown: `rrm.lsl`). Raises ViewError
     with the viewer's message when it fails (unknown scene, port in use, no display, ...).
     """
     with tempfile.TemporaryDirectory(prefix="rrm-view-") as tmp:
@@ -109,27 +110,53 @@ def _stop_relay(p: subprocess.Popen[str]) -> None:
 def run_view(argv: list[str]) -> int:
     """`rrm view ARGS`: the viewer in this process. ``--gaze lsl:...`` and ``pupil:...`` start
     ``rrm gaze relay`` in a child process on a free UDP port and give the viewer
-    ``udp:PORT``; the relay stops when the viewer ends."""
+    ``udp:PORT``; the relay stops when the viewer ends. ``--lsl-markers NAME`` publishes the
+    frames shown as an LSL stream (`rrm.lsl.ViewerFrames`)."""
     from ._core import view_main
     from .gaze_relay import relay_view_args
 
     try:
         argv, relay_cmd = relay_view_args(argv)
-    except ValueError as e:
+        argv, markers = _lsl_markers(argv)
+    except (ValueError, ImportError) as e:  # ImportError: the extra the markers need
         print(f"rrm view: {e}", file=sys.stderr)
         return 2
-    with tempfile.TemporaryFile("w+") as err:
-        try:
+    relay = None
+    try:
+        with tempfile.TemporaryFile("w+") as err:
             relay = _start_relay(relay_cmd, err) if relay_cmd else None
-        except ViewError as e:
-            print(f"rrm view: {e}", file=sys.stderr)
-            return 2
-        try:
             view_main(argv)
-        except RuntimeError as e:
-            print(f"rrm view: {e}", file=sys.stderr)
-            return 2
-        finally:
-            if relay is not None:
-                _stop_relay(relay)
+    except (ViewError, RuntimeError) as e:
+        print(f"rrm view: {e}", file=sys.stderr)
+        return 2
+    finally:
+        if relay is not None:
+            _stop_relay(relay)
+        if markers is not None:
+            markers.close()
     return 0
+
+
+def _option(argv: list[str], flag: str) -> tuple[list[str], str | None]:
+    """argv without ``flag VALUE`` (or ``flag=VALUE``), and the value (None if absent)."""
+    for i, a in enumerate(argv):
+        if a == flag:
+            if i + 1 >= len(argv):
+                raise ValueError(f"{flag} needs a value")
+            return argv[:i] + argv[i + 2 :], argv[i + 1]
+        if a.startswith(flag + "="):
+            return argv[:i] + argv[i + 1 :], a[len(flag) + 1 :]
+    return argv, None
+
+
+def _lsl_markers(argv: list[str]) -> tuple[list[str], Any]:
+    """``--lsl-markers NAME``: the viewer's per-frame log goes through a pipe to an LSL outlet
+    (`rrm.lsl.ViewerFrames`), and on to the ``--stats-json`` file where one is asked for."""
+    argv, name = _option(argv, "--lsl-markers")
+    if name is None:
+        return argv, None
+    from .lsl import ViewerFrames
+
+    argv, tee = _option(argv, "--stats-json")
+    frames = ViewerFrames(name, tee)
+    return [*argv, "--stats-json", frames.path], frames

@@ -82,6 +82,8 @@ const _: () = assert!(DEFAULT_SIZE.0 == 1920 && DEFAULT_SIZE.1 == 1080);
 #[pyclass(name = "Renderer", module = "rrm._core", frozen)]
 pub struct PyRenderer {
     inner: Mutex<Renderer>,
+    /// The LSL frame outlet of `publish_lsl` (an rrm.lsl.FrameOutlet), pushed after each step.
+    frames_out: Mutex<Option<Py<PyAny>>>,
 }
 
 impl PyRenderer {
@@ -123,6 +125,7 @@ impl PyRenderer {
             .map_err(to_py)?;
         Ok(PyRenderer {
             inner: Mutex::new(inner),
+            frames_out: Mutex::new(None),
         })
     }
 
@@ -281,16 +284,54 @@ impl PyRenderer {
     /// without `readback` (the frame is still complete on the GPU when this returns).
     #[pyo3(signature = (readback = true))]
     fn step<'py>(
-        &self,
-        py: Python<'py>,
+        slf: &Bound<'py, Self>,
         readback: bool,
     ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
-        let (size, out) = self
+        let py = slf.py();
+        let (size, out) = slf
+            .get()
             .with(py, |r| {
                 Ok::<_, rrm_core::Error>((r.size(), r.step(readback)?))
             })
             .map_err(to_py)?;
+        let outlet = slf
+            .get()
+            .frames_out
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .as_ref()
+            .map(|o| o.clone_ref(py));
+        if let Some(o) = outlet {
+            o.call_method1(py, "push", (slf,))?;
+        }
         out.map(|v| convert::image(py, size, v)).transpose()
+    }
+
+    /// Publishes every frame step() makes as a sample of an LSL stream called `name`
+    /// (rrm.lsl.FrameOutlet: frame index, gaze, foveal rectangle, N, mode, stamped when the
+    /// step returns), for LabRecorder to record beside the tracker; returns the outlet. None
+    /// stops publishing. Needs pylsl (pip install 'rrm[lsl]').
+    fn publish_lsl(&self, py: Python<'_>, name: Option<&str>) -> PyResult<Option<Py<PyAny>>> {
+        let outlet = match name {
+            Some(n) => Some(
+                py.import("rrm.lsl")?
+                    .getattr("FrameOutlet")?
+                    .call1((n,))?
+                    .unbind(),
+            ),
+            None => None,
+        };
+        let old = std::mem::replace(
+            &mut *self
+                .frames_out
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner),
+            outlet.as_ref().map(|o| o.clone_ref(py)),
+        );
+        if let Some(o) = old {
+            o.call_method0(py, "close")?;
+        }
+        Ok(outlet)
     }
 
     /// A full refresh of the current state, (H, W, 4) uint8; the RRM state is untouched.

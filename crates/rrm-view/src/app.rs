@@ -11,7 +11,7 @@ use crate::marks;
 use crate::painter::Shown;
 use crate::physics::{self, Rain};
 use crate::scenes;
-use crate::stats_log::{Record, StatsLog};
+use crate::stats_log::{self, Record, StatsLog};
 use rrm_core::gpu::Gpu;
 use rrm_core::render::PixelOrder;
 use rrm_core::scene::MAX_DEPTH;
@@ -532,6 +532,7 @@ impl ViewerApp {
             physics_ms: self.rain.as_ref().map(|r| r.step_ms),
             coarse_bodies: self.rain.as_ref().map(|r| r.coarse_bodies),
             blit: self.blit.name(),
+            n: self.renderer.schedule().n(),
             ..Record::default()
         });
         Ok(())
@@ -546,6 +547,7 @@ impl ViewerApp {
             r.present_ms = now.duration_since(e).as_secs_f64() * 1e3;
             r.frame_ms = now.duration_since(s).as_secs_f64() * 1e3;
         }
+        r.present_clock_us = stats_log::monotonic_us(now);
         if self.history.len() == HISTORY {
             self.history.pop_front();
         }

@@ -4,6 +4,7 @@
 use serde::Serialize;
 use std::io::{self, Write};
 use std::path::Path;
+use std::time::Instant;
 
 /// One presented frame, a JSON object in field order.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -38,6 +39,35 @@ pub struct Record {
     /// How the image reaches the screen: "copy" (copies into the frame buffer and the
     /// surface) or "draw" (a fragment pass: the surface takes no copies).
     pub blit: &'static str,
+    /// Frames per peripheral refresh cycle (1 in full refresh).
+    pub n: u32,
+    /// When the frame's present returned, microseconds on CLOCK_MONOTONIC: the clock of LSL's
+    /// `local_clock()` on Linux, so `rrm view --lsl-markers` stamps the frame with it; None on
+    /// other systems.
+    pub present_clock_us: Option<u64>,
+}
+
+/// `at` on CLOCK_MONOTONIC, microseconds (Instant's clock on Linux, which Instant does not
+/// expose: read now with clock_gettime, less the time since `at`).
+pub fn monotonic_us(at: Instant) -> Option<u64> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime only writes the timespec it is given.
+        if unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) } != 0 {
+            return None;
+        }
+        let now_us = ts.tv_sec as u64 * 1_000_000 + ts.tv_nsec as u64 / 1_000;
+        Some(now_us.saturating_sub(at.elapsed().as_micros() as u64))
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = at;
+        None
+    }
 }
 
 /// The log's JSON style, which its readers (tests/view_helpers.py, rrm.view_bench) and the
@@ -128,6 +158,20 @@ mod tests {
     }
 
     #[test]
+    fn present_times_are_on_the_monotonic_clock() {
+        // Linux: CLOCK_MONOTONIC read twice brackets an Instant taken between the reads.
+        let before = monotonic_us(Instant::now());
+        let at = Instant::now();
+        let t = monotonic_us(at);
+        if cfg!(target_os = "linux") {
+            let (b, t) = (before.unwrap(), t.unwrap());
+            assert!(t >= b && t - b < 1_000_000, "{b} {t}");
+        } else {
+            assert!(t.is_none());
+        }
+    }
+
+    #[test]
     fn a_record_reads_byte_for_byte_as_the_log_always_has() {
         let r = Record {
             frame: 12,
@@ -148,6 +192,8 @@ mod tests {
             physics_ms: None,
             coarse_bodies: Some(3),
             blit: "copy",
+            n: 12,
+            present_clock_us: Some(1_234_567_890_123),
         };
         assert_eq!(
             r.json(),
@@ -155,7 +201,8 @@ mod tests {
              \"gpu_ms\": 3.0000, \"present_ms\": null, \"frame_ms\": 16.6667, \"gaze_age_ms\": \
              1.5000, \"gaze_stale\": true, \"gaze_drops\": 7, \"mode\": \"reproject\", \"overlays\": \
              [\"fovea\", \"cursor\"], \"paused\": false, \"image\": [300, 0, 960, 540], \"rays\": \
-             123456, \"physics_ms\": null, \"coarse_bodies\": 3, \"blit\": \"copy\"}"
+             123456, \"physics_ms\": null, \"coarse_bodies\": 3, \"blit\": \"copy\", \"n\": 12, \
+             \"present_clock_us\": 1234567890123}"
         );
         let empty = Record {
             overlays: vec![],
