@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -77,7 +78,9 @@ class ErrorResult:
         rows = e[np.isfinite(e).any(axis=1)]
         if not len(rows):
             return np.full(len(ECC_BINS_DEG), np.nan)
-        with np.errstate(all="ignore"):
+        # A bin with no value on any frame stays NaN, which np.nanmean warns of.
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
             return np.nanmean(rows, axis=0)
 
 
@@ -109,14 +112,14 @@ def run_config(
     persistent buffer holds a complete image, as in a running system), then the moving frames and
     `max_period` (N, or adaptive refresh's longest period) + `still_tail` still frames. All
     metrics on every `stride`-th moving frame and on still frames 0, N - 1, max_period - 1 and
-    the last; MSE and PSNR on every frame. The state is set for every frame,
-    so configurations can share one renderer. `vdp_frames` (consecutive moving frames): also
+    the last; MSE and PSNR on every frame. The state is set for every frame and the renderer
+    starts afresh (`start_afresh`), so configurations can share one renderer in any order: the
+    result does not depend on what it rendered before (which is what lets `rrm eval --workers`
+    hand the configurations to several). `vdp_frames` (consecutive moving frames): also
     FovVideoVDP of those frames as one video at the sequence's rate, with the gaze the renderer
     used on each (needs pyfvvdp), whatever the configuration."""
-    cfg.apply(r)
     n = cfg.n
-    seq.apply(r, 0)
-    r.set_gaze(*gaze[0])
+    start_afresh(r, seq, cfg, gaze[0])
     for _ in range(n):
         r.step(readback=False)
     # Still frames: until every pixel is traced once more (N, or adaptive refresh's longest
@@ -182,6 +185,24 @@ def run_config(
         jod_frames=jod_frames,
         extra=extra,
     )
+
+
+def start_afresh(r: Renderer, seq: Seq, cfg: Config, gaze: tuple[float, float]) -> None:
+    """Sets `cfg` on `r` at the sequence's first state and gaze, as from a new renderer: what
+    the renderer did before must not reach the result. Two things would: the frame counter, whose
+    remainder modulo N is the cycle's phase (which blocks a frame traces), so it is stepped on to
+    a multiple of N; and reprojection's surfaces (and adaptive refresh's credits), so
+    reprojection is switched off and on again, which forgets them (its next frame traces every
+    pixel) and starts the credits anew. Plain RRM's and the baseline's images hold nothing older
+    than the N frames `run_config` renders first, each block traced once in them."""
+    cfg.apply(r)
+    seq.apply(r, 0)
+    r.set_gaze(*gaze)
+    while r.frame % cfg.n:
+        r.step(readback=False)
+    if cfg.reproject:
+        replace(cfg, reproject=False, adaptive=False).apply(r)
+        cfg.apply(r)
 
 
 def new_renderer(seq: Seq, display: Display, device: str) -> Renderer:
