@@ -76,7 +76,8 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
 	$(VPY) -m pip install -q "maturin>=1.7,<2" "numpy>=1.24" "pytest>=8" "pytest-benchmark>=4" "ruff>=0.6" \
-		"mypy>=1.18" "trimesh>=4" "embreex>=2.17" "pybullet>=3.2" "hidapi>=0.14" "flip-evaluator>=1.7" "matplotlib>=3.8"
+		"mypy>=1.18" "trimesh>=4" "embreex>=2.17" "pybullet>=3.2" "hidapi>=0.14" "flip-evaluator>=1.7" "matplotlib>=3.8" \
+		"ray>=2.9"
 	touch $@
 
 setup: vulkan $(VENV)/.installed

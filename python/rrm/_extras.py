@@ -1,9 +1,9 @@
 """Optional dependencies: each is imported through `require`, which names the extra that brings it.
 
-Rendering needs only numpy (and trimesh to load mesh files); the evaluation, the Embree
-comparison, HID trackers and the physics comparison pull in packages of their own. A missing one
-raises `MissingExtra` (an ImportError) with a one-line message; the command line prints it and
-exits with status 2.
+Rendering needs only numpy (and trimesh to load mesh files); the evaluation (and its sweeps on a
+Ray cluster), the Embree comparison, HID trackers and the physics comparison pull in packages of
+their own. A missing one raises `MissingExtra` (an ImportError) with a one-line message; the
+command line prints it and exits with status 2.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "hid": ("hidapi", "hid"),
     "pybullet": ("pybullet", "bench"),
     "pyfvvdp": ("pyfvvdp", "vdp"),
+    "ray": ("ray", "cluster"),
 }
 
 

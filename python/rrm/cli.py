@@ -194,16 +194,68 @@ def _add_eval(sub) -> argparse.ArgumentParser:
         help="FovVideoVDP (JOD) on a subset, needs pip install 'rrm[vdp]' (default: where "
         "pyfvvdp is installed)",
     )
+    e.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="the error pass in N local processes, a renderer each (default 1: this one); with "
+        "--cluster, N Ray actors (default: one per CPU of the cluster). The speed is measured "
+        "first, in this process alone; the report is the serial run's but for what is timed",
+    )
+    e.add_argument(
+        "--cluster",
+        type=_cluster,
+        default=None,
+        metavar="ray|ray://ADDRESS",
+        help="the error pass as Ray actors: 'ray' starts Ray here (or joins the cluster "
+        "$RAY_ADDRESS names), ray://ADDRESS connects a Ray client; needs pip install "
+        "'rrm[cluster]', and rrm installed on the cluster's nodes",
+    )
     return e
+
+
+def _workers(text: str) -> int:
+    from .eval.workers import check_workers
+
+    try:
+        n = int(text)
+    except ValueError:
+        n = text  # check_workers says what a count must be
+    try:
+        return check_workers(n)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _cluster(text: str) -> str:
+    from .eval.workers import parse_cluster
+
+    try:
+        parse_cluster(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
 
 
 def _run_eval(a: argparse.Namespace) -> None:
     from .eval import run
 
+    # The flags that decide the numbers; --workers and --cluster, which do not, are in the
+    # report's run sentence beside its time.
     cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
     if a.vdp is not None:
         cmd += " --vdp" if a.vdp else " --no-vdp"
-    run(a.out, a.quick, gaze=a.gaze, device=a.device, vdp=a.vdp, command=cmd)
+    run(
+        a.out,
+        a.quick,
+        gaze=a.gaze,
+        device=a.device,
+        vdp=a.vdp,
+        command=cmd,
+        workers=a.workers,
+        cluster=a.cluster,
+    )
 
 
 def _add_adapters(sub) -> argparse.ArgumentParser:

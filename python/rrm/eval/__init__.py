@@ -5,8 +5,9 @@
 
 `rrm eval [--quick] --out DIR` runs the same from the command line. Modules: metrics (PSNR, SSIM,
 FLIP over masks), sequences (scenes in motion, gaze per frame), baseline (the configurations, the
-equal-speedup comparison), sweep (the error pass), report (Markdown, plots, JSON/CSV); the
-speed is `rrm.speed`'s, the paper's frame-rate method that `rrm bench` uses too.
+equal-speedup comparison), sweep (the error pass), workers (the error pass in other processes:
+`--workers`, `--cluster`), report (Markdown, plots, JSON/CSV); the speed is `rrm.speed`'s, the
+paper's frame-rate method that `rrm bench` uses too.
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ from .baseline import (
 )
 from .metrics import Display, fovvdp_available
 from .report import write_report
-from .sequences import default_sequences, gaze_per_frame, has_bunny
-from .sweep import new_renderer, render_references, run_config
+from .sequences import Sequence, default_sequences, gaze_per_frame, has_bunny
+from .sweep import ErrorResult, new_renderer, render_references
+from .workers import Done, InProcess, Job, backend, check_workers, parse_cluster
 
 __all__ = ["Config", "Settings", "run"]
 
@@ -62,6 +64,11 @@ class Settings:
     vdp: bool | None = None
     vdp_frames: int = 40  # 0.67 s at 60 Hz
     vdp_ns: tuple[int, ...] = VDP_NS
+
+    @property
+    def vdp_window(self) -> tuple[int, int]:
+        """The moving frames [start, stop) FovVideoVDP scores: the last `vdp_frames`."""
+        return max(0, self.moving_frames - self.vdp_frames), self.moving_frames
 
     @classmethod
     def for_quick(cls) -> Settings:
@@ -92,13 +99,23 @@ def run(
     settings: Settings | None = None,
     log: Callable[[str], None] | None = _stderr,
     command: str = "rrm.eval.run",
+    workers: int | None = None,
+    cluster: str | None = None,
 ) -> Path:
     """Runs the evaluation and writes `out`/report.md with its plots; returns the report's path.
     `vdp`: FovVideoVDP on (needs pyfvvdp), off, or None: where pyfvvdp is installed (overrides
-    the settings' own when given)."""
+    the settings' own when given). `workers`: the error pass in that many local processes
+    (None or 1: in this one); `cluster` ("ray" or "ray://ADDRESS", needs rrm[cluster]): in Ray
+    actors instead, `workers` of them (None: one per CPU of the cluster). The speed is measured
+    here first, alone, either way (`workers.py` says what runs where); the report is the serial
+    run's but for what is timed."""
     # Fail before minutes of rendering, not at the first metric or plot.
     require("flip_evaluator", "FLIP (rrm eval)")
     require("matplotlib", "the report's plots (rrm eval)")
+    check_workers(workers)
+    if cluster is not None:
+        parse_cluster(cluster)
+        require("ray", "rrm eval --cluster")
     s = settings or (Settings.for_quick() if quick else Settings())
     s.gaze = gaze
     if vdp is not None:
@@ -106,60 +123,25 @@ def run(
     if s.vdp:
         require("pyfvvdp", "FovVideoVDP (rrm eval)")
     use_vdp = fovvdp_available() if s.vdp is None else s.vdp
-    vdp_window = range(max(0, s.moving_frames - s.vdp_frames), s.moving_frames)
-    vdp_s = 0.0
     say = log or (lambda m: None)
     t0 = time.perf_counter()
     display = Display(s.size[0], s.size[1], tuple(s.screen_size_m), s.viewing_distance_m)
-    max_n = max(c.max_period for c in s.configs)
-    results, speeds, refs, adapter = [], {}, {}, "?"
     seqs = default_sequences(s.moving_frames)
     if not has_bunny():
         say(
             f"rrm eval: the bunny model is not in {models_dir()} (the shared data); the mesh "
             "sequence orbits the procedural lumpy torus instead"
         )
-    for seq in seqs:
-        # The curve of JOD against N on the mesh sequence only (FovVideoVDP's time).
-        curve = s.vdp_ns if use_vdp and seq is seqs[1] else ()
-        configs = s.configs if seq is seqs[0] else _subset(s.configs, curve)
-        say(
-            f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
-            f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)"
-        )
-
-        r = Renderer(seq.scene(), *s.speed_size, device=device)
-        r.configure(screen_size_m=s.screen_size_m, viewing_distance_m=s.viewing_distance_m)
-        seq.apply(r, 0)
-        sp = dict(
-            zip(
-                configs,
-                measure_speed(
-                    r, [c.keywords for c in configs], s.speed_grid, s.speed_frames, log=say
-                ),
-                strict=True,
-            )
-        )
-        adapter = r.adapter
-        for c, v in sp.items():
-            speeds[(seq.name, c)] = v
-        say(f"rrm eval: {seq.name}: references ({time.perf_counter() - t0:.0f} s)")
-        r = new_renderer(seq, display, device)
-        ref = render_references(r, seq, say)
-        refs[seq.name] = ref[seq.moving_frames - 1]
-        g = gaze_per_frame(gaze, s.moving_frames + max_n + s.still_tail, display, seq.fps)
-        for i, c in enumerate(configs):
-            t = time.perf_counter()
-            window = vdp_window if use_vdp and vdp_selected(c, s.vdp_ns) else None
-            res = run_config(r, seq, c, ref, g, display, s.stride, s.still_tail, window)
-            results.append(res)
-            vdp_s += res.extra.get("vdp_s", 0.0)
-            jod = f", JOD {res.jod:.2f}" if window is not None else ""
-            say(
-                f"[{i + 1}/{len(configs)}] {seq.name}: {c.label}: speedup "
-                f"{sp[c].speedup:.2f}x, peripheral FLIP {res.moving_mean('flip'):.3f}{jod} "
-                f"({time.perf_counter() - t:.1f} s, total {time.perf_counter() - t0:.0f} s)"
-            )
+    plan = [(q, _configs_of(q, seqs, s, use_vdp)) for q in seqs]
+    speeds, adapter = _measure_speeds(plan, s, device, say, t0)
+    # Made after the speed measurement, so that no worker (nor Ray's daemons) shares its cores.
+    ex = backend(workers, cluster)
+    try:
+        say(f"rrm eval: the error pass {ex.label}")
+        progress = _Progress(plan, speeds, say, t0, show_worker=not isinstance(ex, InProcess))
+        results, refs = _error_pass(ex, plan, s, display, device, use_vdp, progress)
+    finally:
+        ex.close()
     meta = {
         **asdict(s),
         "configs": len(s.configs),
@@ -167,11 +149,12 @@ def run(
         "quick": s.quick,
         "ppd": display.pixels_per_degree,
         "fovvdp": use_vdp,
-        "vdp_window": [vdp_window.start, vdp_window.stop] if use_vdp else None,
+        "vdp_window": list(s.vdp_window) if use_vdp else None,
         "vdp_configs": sum(1 for x in results if x.jod_frames is not None),
-        "vdp_s": vdp_s,
+        "vdp_s": sum(x.extra.get("vdp_s", 0.0) for x in results),
         "vdp_version": _version("pyfvvdp") if use_vdp else None,
         "elapsed_s": time.perf_counter() - t0,
+        "execution": ex.label,
         "command": command,
         "sequences": [q.name for q in seqs],
         "groups": {str(k): v for k, v in GROUPS.items()},
@@ -179,6 +162,100 @@ def run(
     path = write_report(Path(out), results, speeds, refs, meta)
     say(f"rrm eval: wrote {path} ({time.perf_counter() - t0:.0f} s)")
     return path
+
+
+def _configs_of(seq: Sequence, seqs: list[Sequence], s: Settings, use_vdp: bool) -> list[Config]:
+    """The first sequence's configurations are all of them, the others' a subset."""
+    if seq is seqs[0]:
+        return s.configs
+    # The curve of JOD against N on the mesh sequence only (FovVideoVDP's time).
+    return _subset(s.configs, s.vdp_ns if use_vdp and seq is seqs[1] else ())
+
+
+def _error_pass(ex, plan, s: Settings, display: Display, device: str, use_vdp: bool, progress):
+    """Every configuration's errors on every sequence (`sweep.run_config`) on `ex`: a job each,
+    submitted in the serial order after its sequence's references; returns the results in that
+    order, whatever order they finished in, and each sequence's last moving reference."""
+    jobs: list[Job] = []
+    results: dict[int, ErrorResult] = {}
+    refs = {}
+    frames = s.moving_frames + max(c.max_period for c in s.configs) + s.still_tail
+    for seq, configs in plan:
+        progress.say(f"rrm eval: {seq.name}: references ({progress.elapsed():.0f} s)")
+        r = new_renderer(seq, display, device)
+        ref = render_references(r, seq, progress.say)
+        refs[seq.name] = ref[seq.moving_frames - 1]
+        shared = ex.share(seq, ref, r)
+        g = gaze_per_frame(s.gaze, frames, display, seq.fps)
+        for c in configs:
+            window = s.vdp_window if use_vdp and vdp_selected(c, s.vdp_ns) else None
+            job = Job(
+                len(jobs),
+                seq.name,
+                seq.moving_frames,
+                c,
+                g,
+                display,
+                s.stride,
+                s.still_tail,
+                window,
+                device,
+            )
+            jobs.append(job)
+            ex.submit(job, shared)
+            for d in ex.finished(block=False):
+                results[d.index] = progress(jobs[d.index], d)
+    for d in ex.finished(block=True):
+        results[d.index] = progress(jobs[d.index], d)
+    return [results[i] for i in range(len(jobs))], refs
+
+
+class _Progress:
+    """One line on stderr per finished configuration: its sequence's count, its speedup and
+    error, and (in parallel) the worker that computed it."""
+
+    def __init__(self, plan, speeds, say, t0: float, show_worker: bool) -> None:
+        self.say, self._speeds, self._t0, self._show_worker = say, speeds, t0, show_worker
+        self._total = {q.name: len(c) for q, c in plan}
+        self._done = dict.fromkeys(self._total, 0)
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self._t0
+
+    def __call__(self, job: Job, d: Done) -> ErrorResult:
+        res, q = d.result, job.sequence
+        self._done[q] += 1
+        jod = f", JOD {res.jod:.2f}" if res.jod_frames is not None else ""
+        who = f"{d.worker}, " if self._show_worker else ""
+        self.say(
+            f"[{self._done[q]}/{self._total[q]}] {q}: {job.config.label}: speedup "
+            f"{self._speeds[(q, job.config)].speedup:.2f}x, peripheral FLIP "
+            f"{res.moving_mean('flip'):.3f}{jod} ({who}{d.seconds:.1f} s, total "
+            f"{self.elapsed():.0f} s)"
+        )
+        return res
+
+
+def _measure_speeds(plan, s: Settings, device: str, say, t0: float):
+    """Every sequence's configurations timed against full refresh (`rrm.speed`), in this
+    process, before any worker starts: {(sequence, config): Speed} and the adapter's name."""
+    speeds = {}
+    adapter = "?"
+    for seq, configs in plan:
+        say(
+            f"rrm eval: {seq.name}: speed of {len(configs)} configurations at "
+            f"{s.speed_size[0]}x{s.speed_size[1]} ({time.perf_counter() - t0:.0f} s)"
+        )
+        r = Renderer(seq.scene(), *s.speed_size, device=device)
+        r.configure(screen_size_m=s.screen_size_m, viewing_distance_m=s.viewing_distance_m)
+        seq.apply(r, 0)
+        measured = measure_speed(
+            r, [c.keywords for c in configs], s.speed_grid, s.speed_frames, log=say
+        )
+        for c, v in zip(configs, measured, strict=True):
+            speeds[(seq.name, c)] = v
+        adapter = r.adapter
+    return speeds, adapter
 
 
 def _version(dist: str) -> str | None:

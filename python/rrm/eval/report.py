@@ -28,6 +28,12 @@ from .baseline import (
 from .plots import eccentricity_plot, jod_plot, pareto_plot, snapshots, still_plot
 from .sweep import ErrorResult
 
+# What two runs of one sweep differ in, on one machine and whatever their workers (`rrm eval
+# --workers`), besides the measured frame times and what follows from them (speedups, the
+# comparisons at equal speedup, the Pareto plot): these meta keys, wall-clock seconds and where
+# the error pass ran, in report.md `run_sentence` and the FovVideoVDP seconds of `_vdp_method`.
+# Every other byte is the sweep's (tests/test_eval_workers.py).
+RUN_META = ("elapsed_s", "vdp_s", "execution")
 # Decimals: errors (FLIP, SSIM) and ratios (speedups, efficiency; PSNR in dB).
 DIGITS = 3
 RATIO_DIGITS = 2
@@ -185,8 +191,7 @@ def _method_section(meta: dict) -> list[str]:
     """The title and how the numbers were made."""
     md = [f"# rrm eval: speed against error{' (quick)' if meta.get('quick') else ''}", ""]
     return md + [
-        f"Adapter: {meta['adapter']}. Total time {meta['elapsed_s']:.0f} s. "
-        f"Command: `{meta['command']}`.",
+        f"Adapter: {meta['adapter']}. {run_sentence(meta)} Command: `{meta['command']}`.",
         "",
         "**Method.** Errors: each configuration renders the sequence at "
         f"{meta['size'][0]}x{meta['size'][1]} on a {meta['screen_size_m'][0]:.3f} x "
@@ -212,6 +217,15 @@ def _method_section(meta: dict) -> list[str]:
         "counted. " + _vdp_method(meta),
         "",
     ]
+
+
+def run_sentence(meta: dict) -> str:
+    """The run's wall-clock time and where its error pass ran (the report's one sentence that
+    depends on the run, not on the sweep)."""
+    where = meta.get("execution")
+    return f"Total time {meta['elapsed_s']:.0f} s" + (
+        f", the error pass {where}." if where else "."
+    )
 
 
 def _vdp_method(meta: dict) -> str:
