@@ -108,7 +108,8 @@ def run(
     (None or 1: in this one); `cluster` ("ray" or "ray://ADDRESS", needs rrm[cluster]): in Ray
     actors instead, `workers` of them (None: one per CPU of the cluster). The speed is measured
     here first, alone, either way (`workers.py` says what runs where); the report is the serial
-    run's but for what is timed."""
+    run's but for what is timed. A script calling this with workers needs the
+    `if __name__ == "__main__":` guard: the local workers are spawned, and import the script."""
     # Fail before minutes of rendering, not at the first metric or plot.
     require("flip_evaluator", "FLIP (rrm eval)")
     require("matplotlib", "the report's plots (rrm eval)")
