@@ -3,9 +3,10 @@ with exact collisions, with perceptual ones, and in pybullet, under one syntheti
 
 Every step runs the three worlds one after the other with the same gaze, so machine noise hits
 all three alike; times are means over the steps (the paper averaged 1000 frames). The errors are
-measured against the true surface: penetration (any body), the resting gap of peripheral bodies
-(coarse, touching the mesh's stand-in, slower than REST_SPEED), and the divergence of the
-perceptual run's positions from the exact run's.
+measured against the true surface: penetration (the deepest any body goes, in the perceptual
+world and, beside it, in the exact one), the resting gap of peripheral bodies (coarse, touching
+the mesh's stand-in, slower than REST_SPEED), and the divergence of the perceptual run's
+positions from the exact run's.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ KEYS = (
     "pybullet_ms",
     "coarse_fraction",
     "max_penetration_m",
+    "exact_penetration_m",
     "mean_gap_m",
     "max_gap_deg",
     "rms_divergence_m",
@@ -142,7 +144,9 @@ def measure(
     t_exact, t_perc, t_pb = [], [], []
     cd_exact, cd_perc, t_choose = [], [], []
     coarse = probes = 0
-    max_pen = 0.0
+    # Deepest any ball went into the true surface, in each world: Rapier's solver lets a
+    # contact sink up to its allowed linear error (1 mm) under a heavy pile, exact or not.
+    max_pen = exact_pen = 0.0
     gaps_m, gaps_deg, below = [], [], []
     sq_div = 0.0
     for k in range(steps):
@@ -161,7 +165,8 @@ def measure(
         coarse += tp["coarse_bodies"]
         probes += tp["probes"]
         se, sp = exact.states(g), perc.states(g)
-        max_pen = max(max_pen, float(-se["surface_m"].min()), float(-sp["surface_m"].min()))
+        exact_pen = max(exact_pen, float(-se["surface_m"].min()))
+        max_pen = max(max_pen, float(-sp["surface_m"].min()))
         rest = (
             (sp["depth"] >= 0)
             & sp["on_mesh"]
@@ -189,7 +194,8 @@ def measure(
         "speedup": e_ms / p_ms,
         "pybullet_ms": float(np.mean(t_pb)) if t_pb else None,
         "coarse_fraction": coarse / (steps * bodies),
-        "max_penetration_m": max(max_pen, 0.0),
+        "max_penetration_m": max_pen,
+        "exact_penetration_m": exact_pen,
         "mean_gap_m": float(np.mean(gaps_m)) if gaps_m else 0.0,
         "max_gap_m": float(np.max(gaps_m)) if gaps_m else 0.0,
         "max_gap_deg": float(np.max(gaps_deg)) if gaps_deg else 0.0,
@@ -210,7 +216,8 @@ def _row(r: dict) -> str:
         f"{r['bodies']:>6} {str(r['depth']):>5} {r['proxy']:>4} {r['proxy_build_ms'] / 1e3:6.2f}"
         f"{r['proxy_origin'][0]}"
         f" {r['triangles']:>9,} {r['exact_ms']:8.3f} {r['perceptual_ms']:8.3f} {r['speedup']:6.2f}x"
-        f" {pb} {r['coarse_fraction']:7.1%} {r['max_penetration_m'] * 1e3:8.3f}"
+        f" {pb} {r['coarse_fraction']:7.1%} {r['max_penetration_m'] * 1e3:7.3f}"
+        f"/{r['exact_penetration_m'] * 1e3:.3f}"
         f" {r['mean_gap_m'] * 1e3:7.2f} {r['max_gap_m'] * 1e3:7.2f} {r['max_gap_deg']:7.3f}"
         f" {r['gap_below_acuity_fraction']:6.1%} {r['rms_divergence_m'] * 1e3:7.1f}"
         f" {r['mesh_share']:6.1%} {r['mesh_speedup']:6.2f}x"
@@ -238,7 +245,8 @@ def run_bench_physics(
         flush=True,
     )
     print(
-        "bodies depth kind  build(s) triangles    exact   percep speedup pybullet  coarse  pen(mm)"
+        "bodies depth kind  build(s) triangles    exact   percep speedup pybullet  coarse"
+        " pen/exact(mm)"
         " gap(mm) max(mm)"
         "  max(deg) <acuity div(mm)  cd%   cd-speedup"
     )
