@@ -165,7 +165,8 @@ mod tests {
         let t = monotonic_us(at);
         if cfg!(target_os = "linux") {
             let (b, t) = (before.unwrap(), t.unwrap());
-            assert!(t >= b && t - b < 1_000_000, "{b} {t}");
+            // Each reading rounds down to the microsecond: allow the two roundings.
+            assert!(t + 2 >= b && t < b + 1_000_000, "{b} {t}");
         } else {
             assert!(t.is_none());
         }

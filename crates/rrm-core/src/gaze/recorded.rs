@@ -144,7 +144,7 @@ fn parse_asc(text: &str) -> Result<(Trace, Option<(f64, f64)>)> {
         let v: f64 = s
             .parse()
             .map_err(|_| invalid(format!("line {n}: time '{s}' is not a number")))?;
-        if !(v.is_finite() && v >= 0.0 && v < 9.0e12) {
+        if !(0.0..9.0e12).contains(&v) {
             return Err(invalid(format!(
                 "line {n}: time {s} is not a plausible timestamp"
             )));
