@@ -148,10 +148,12 @@ pub fn parse_descriptor(desc: &[u8]) -> Result<Descriptor> {
                 }
                 let constant = u & 1 != 0;
                 let variable = u & 2 != 0;
-                if !constant && variable {
+                // Before any Report Size the fields have 0 bits: no value to read.
+                if !constant && variable && bsize > 0 {
                     for k in 0..count {
                         let usage = match usage_range {
-                            Some((lo, hi)) => (lo + k).min(hi),
+                            // Saturating: a range may start at u32::MAX.
+                            Some((lo, hi)) => lo.saturating_add(k).min(hi),
                             None => *usages.get(k as usize).or(usages.last()).unwrap_or(&0),
                         };
                         let page = if usage > 0xFFFF {
@@ -551,6 +553,29 @@ mod tests {
         let d = parse_descriptor(&[0x05, 0x01, 0x09, 0x02]).unwrap(); // a mouse page: no tracking
         assert!(d.tracking.is_none());
         assert_eq!(d.parse_report(&[1, 2]), Err(DropReason::Garbage));
+    }
+
+    /// Found by tests/fuzz_parsers.rs: an Input before any Report Size made 0-bit fields, whose
+    /// sign extension (a negative Logical Minimum) computes `bit_size - 1` and overflowed.
+    #[test]
+    fn an_input_before_a_report_size_makes_no_fields() {
+        // Usage Page (0x12), Logical Minimum (-128), Report Count (2), Usage (X), Input.
+        let desc = [0x05, 0x12, 0x15, 0x80, 0x95, 0x02, 0x09, 0x21, 0x81, 0x02];
+        assert!(parse_descriptor(&desc).unwrap().fields.is_empty());
+    }
+
+    /// Found by tests/fuzz_parsers.rs: a Usage Minimum of u32::MAX overflowed counting the
+    /// range's usages (a panic in debug builds, usage 0 in release ones).
+    #[test]
+    fn a_usage_range_at_u32_max_stays_there() {
+        // Report Size (8), Report Count (2), Usage Minimum and Maximum (u32::MAX), Input.
+        let desc = [
+            0x75, 0x08, 0x95, 0x02, 0x1B, 0xFF, 0xFF, 0xFF, 0xFF, 0x2B, 0xFF, 0xFF, 0xFF, 0xFF,
+            0x81, 0x02,
+        ];
+        let d = parse_descriptor(&desc).unwrap();
+        let usages: Vec<_> = d.fields.iter().map(|f| (f.page, f.usage)).collect();
+        assert_eq!(usages, vec![(0xFFFF, 0xFFFF); 2]);
     }
 
     /// Seeded mutations of the descriptor and of reports: never a panic.

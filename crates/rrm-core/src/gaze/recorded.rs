@@ -183,7 +183,8 @@ fn parse_asc(text: &str) -> Result<(Trace, Option<(f64, f64)>)> {
             } else {
                 (f64::NAN, f64::NAN)
             };
-            tr.push(t, x, y, k > 0.0);
+            // Two huge eyes can sum past f64's range: no position either.
+            tr.push(t, x, y, x.is_finite() && y.is_finite());
             continue;
         }
         match head {
@@ -207,13 +208,14 @@ fn parse_asc(text: &str) -> Result<(Trace, Option<(f64, f64)>)> {
                     })
                 };
                 let (l, t, r, b) = (c(3)?, c(4)?, c(5)?, c(6)?);
-                if !(r > l && b > t) {
+                // Inclusive pixel bounds: 0 0 1919 1079 is a 1920 x 1080 screen.
+                let (w, h) = (r - l + 1.0, b - t + 1.0);
+                if !(r > l && b > t && w.is_finite() && h.is_finite()) {
                     return Err(invalid(format!(
-                        "line {n}: DISPLAY_COORDS give an empty screen"
+                        "line {n}: DISPLAY_COORDS give an empty or infinite screen"
                     )));
                 }
-                // Inclusive pixel bounds: 0 0 1919 1079 is a 1920 x 1080 screen.
-                screen = Some((r - l + 1.0, b - t + 1.0));
+                screen = Some((w, h));
             }
             _ => {}
         }
@@ -225,7 +227,8 @@ fn parse_asc(text: &str) -> Result<(Trace, Option<(f64, f64)>)> {
     for (s, e) in blinks {
         let from = tr.t_us.partition_point(|&t| t < s);
         let to = tr.t_us.partition_point(|&t| t <= e);
-        for v in &mut tr.valid[from..to] {
+        // An EBLINK that ends before it starts (a corrupt file) covers nothing.
+        for v in &mut tr.valid[from..to.max(from)] {
             *v = false;
         }
     }
@@ -391,6 +394,36 @@ mod tests {
             .trace;
         assert_eq!(t.valid, vec![true, false]);
         assert!((t.y[0] - 0.8).abs() < 1e-12);
+    }
+
+    /// Found by tests/fuzz_parsers.rs: a blink ending before it starts, with a sample between
+    /// its end and its start, sliced `valid[from..to]` with `from > to` and panicked.
+    #[test]
+    fn a_blink_that_ends_before_it_starts_covers_nothing() {
+        let asc = "1000 1 2 3\n1001 1 2 3\n1002 1 2 3\nEBLINK R 1002 1000 2\n";
+        let t = parse(asc, RecordFormat::EyelinkAsc, MIN_CONFIDENCE)
+            .unwrap()
+            .trace;
+        assert_eq!(t.valid, vec![true; 3]);
+    }
+
+    /// Found by tests/fuzz_parsers.rs: a screen of infinite size was accepted, and two eyes'
+    /// huge coordinates averaged to an infinite valid sample.
+    #[test]
+    fn infinite_screens_and_means_are_not_accepted() {
+        let e = parse(
+            "MSG 1 DISPLAY_COORDS -inf 0 1919 1079\n1000 1 2 3\n",
+            RecordFormat::EyelinkAsc,
+            MIN_CONFIDENCE,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("infinite screen"), "{e}");
+        let asc = "SAMPLES GAZE LEFT RIGHT\n1000 1e308 1 0 1e308 1 0\n1001 1 1 0 3 1 0\n";
+        let t = parse(asc, RecordFormat::EyelinkAsc, MIN_CONFIDENCE)
+            .unwrap()
+            .trace;
+        assert_eq!(t.valid, vec![false, true]);
+        assert_eq!(t.x[1], 2.0);
     }
 
     #[test]

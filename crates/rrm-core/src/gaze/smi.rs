@@ -83,9 +83,10 @@ fn sample<'a>(tok: &mut impl Iterator<Item = &'a str>) -> Result<Raw, DropReason
     let (x, y) = if seen.is_empty() {
         (0.0, 0.0)
     } else {
+        // Each divided first: the mean of two finite values then stays finite.
         (
-            seen.iter().map(|p| p.0).sum::<f64>() / n,
-            seen.iter().map(|p| p.1).sum::<f64>() / n,
+            seen.iter().map(|p| p.0 / n).sum::<f64>(),
+            seen.iter().map(|p| p.1 / n).sum::<f64>(),
         )
     };
     Ok(Raw {
@@ -144,6 +145,16 @@ mod tests {
         assert_eq!((r.x, r.y, r.valid), (420.0, 390.0, true));
         assert!(!raw(parse_line(b"ET_SPL 100 b 0 0 0 0")).valid);
         assert!(!raw(parse_line(b"ET_SPL 100 r 0 0")).valid);
+    }
+
+    /// Found by tests/fuzz_parsers.rs: two eyes near f64::MAX summed to infinity, a valid
+    /// sample with an infinite x.
+    #[test]
+    fn the_mean_of_huge_eyes_is_finite() {
+        let r = raw(parse_line(
+            b"ET_SPL 3 b 1.7976931348623157e308 1.7976931348623157e308 3 5",
+        ));
+        assert_eq!((r.x, r.y, r.valid), (f64::MAX, 4.0, true));
     }
 
     #[test]

@@ -240,7 +240,12 @@ impl Scene {
                 let faces = (0..r.len(12)?)
                     .map(|_| Ok([r.u32()?, r.u32()?, r.u32()?]))
                     .collect::<Result<Vec<_>>>()?;
-                let mesh = Mesh::new(vertices, faces)?.with_dropped(dropped);
+                let mesh = Mesh::new(vertices, faces)?;
+                // Faces dropped on reading plus the file's count: past usize is corrupt.
+                if mesh.dropped().checked_add(dropped).is_none() {
+                    return Err(invalid("rrm scene: a dropped-face count past usize"));
+                }
+                let mesh = mesh.with_dropped(dropped);
                 Ok(MeshObject {
                     name,
                     mesh: Arc::new(mesh),
@@ -306,6 +311,34 @@ mod tests {
             let back = Scene::from_bytes(&s.to_bytes()).unwrap();
             assert_eq!(back, s);
         }
+    }
+
+    /// Replaces the one occurrence of `from` in `bytes` by `to`.
+    fn patch(bytes: &mut [u8], from: &[u8], to: &[u8]) {
+        let at: Vec<usize> = (0..=bytes.len() - from.len())
+            .filter(|&i| bytes[i..].starts_with(from))
+            .collect();
+        assert_eq!(at.len(), 1, "{from:?} occurs {} times", at.len());
+        bytes[at[0]..at[0] + to.len()].copy_from_slice(to);
+    }
+
+    /// Found reading the parser for tests/fuzz_parsers.rs (its mutations seldom make both at
+    /// once): a dropped-face count near u64::MAX plus the faces the reader drops itself
+    /// overflowed the sum (a panic in debug builds, a wrapped count in release ones).
+    #[test]
+    fn a_dropped_count_that_overflows_is_an_error() {
+        let v = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mesh = Mesh::new(v, vec![[0, 1, 2], [0, 1, 3]]).unwrap();
+        let mut s = mesh_mirror(&icosphere(0), 1);
+        s.meshes[0].mesh = Arc::new(mesh.with_dropped(0x0123_4567_89AB_CDEF));
+        let mut bytes = s.to_bytes();
+        let marker = 0x0123_4567_89AB_CDEFu64.to_le_bytes();
+        patch(&mut bytes, &marker, &u64::MAX.to_le_bytes());
+        // The face [0, 1, 3] becomes [0, 1, 1]: degenerate, dropped on reading.
+        let face = |k: u32| [0u32, 1, k].map(u32::to_le_bytes).concat();
+        patch(&mut bytes, &face(3), &face(1));
+        let e = Scene::from_bytes(&bytes).unwrap_err();
+        assert!(e.to_string().contains("dropped-face count"), "{e}");
     }
 
     #[test]
