@@ -16,6 +16,8 @@ __all__ = [
     "DEFAULT_SCREEN_SIZE_M",
     "DEFAULT_SIZE",
     "DEFAULT_VIEWING_DISTANCE_M",
+    "GAZE_MIN_CONFIDENCE",
+    "GAZE_TRACE_FORMATS",
     "HID_USAGE_EYE_TRACKER",
     "HID_USAGE_PAGE",
     "LUMPY_SIZE",
@@ -433,9 +435,10 @@ class Renderer:
     def _lose_device(self) -> None: ...
 
 def view_main(args: list[str]) -> None:
-    """Runs the live view (crates/rrm-view) with command-line `args` until its window closes;
-    RuntimeError with the viewer's message on failure. One window event loop per process:
-    `rrm.view()` runs it in a child process."""
+    """Runs the live view (crates/rrm-view) with command-line `args` until its window closes.
+    Raises with the viewer's message: ValueError for a bad configuration (before any window
+    opens), DeviceError for no display or Vulkan driver or a lost device, RuntimeError for any
+    other failure. One window event loop per process: `rrm.view()` runs it in a child process."""
 
 @final
 class World:
