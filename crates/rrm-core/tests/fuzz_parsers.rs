@@ -423,8 +423,7 @@ fn use_scene(s: &Scene) {
     s.validate().expect("an accepted scene validates");
     let bytes = s.to_bytes();
     let back = Scene::from_bytes(&bytes).expect("a scene's own bytes parse");
-    // Compared as bytes: the sky colours are not validated, and a NaN there is unequal to
-    // itself in the Scene.
+    // Compared as bytes: the file format is what must round-trip.
     assert_eq!(back.to_bytes(), bytes, "a scene's bytes do not round-trip");
     if let Some((mesh, materials)) = s.combined_mesh() {
         check_mesh(&mesh);

@@ -382,6 +382,13 @@ impl Scene {
                 .map(|v| v.to_array())
                 .concat(),
         )?;
+        // A NaN sky would reach every pixel whose ray leaves the scene.
+        check_finite(
+            "sky",
+            &[self.sky_top, self.sky_horizon]
+                .map(|v| v.to_array())
+                .concat(),
+        )?;
         Ok(())
     }
 
@@ -438,6 +445,17 @@ impl Scene {
 mod tests {
     use super::*;
     use crate::mesh::icosphere;
+
+    /// Found by tests/fuzz_parsers.rs: a scene file with a NaN sky was accepted.
+    #[test]
+    fn a_sky_that_is_not_finite_is_refused() {
+        let mut s = builtin::whitted(1);
+        s.sky_top.x = f32::NAN;
+        assert!(s.validate().unwrap_err().to_string().contains("sky"));
+        s.sky_top.x = 0.5;
+        s.sky_horizon.z = f32::INFINITY;
+        assert!(s.validate().is_err());
+    }
 
     #[test]
     fn shadow_packets_only_where_any_hit_gives_one_answer() {
