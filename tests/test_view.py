@@ -274,34 +274,85 @@ def test_pointer_and_keys_drive_the_view(xvfb, tmp_path):
         v.kill()
 
 
-def run_fail(xvfb, *args, **env):
+def run_fail(xvfb, *args, status, **env):
+    """The viewer's one-line error for `args`, checking its exit status: 2 a bad configuration,
+    3 no display or Vulkan driver or a lost device (rrm.viewer.STATUS_*)."""
     p = subprocess.run(
-        viewer_cmd(*args, "--frames", "1"),
+        viewer_cmd(*args, "--frames", "1") if "--frames" not in args else viewer_cmd(*args),
         env=xvfb.env(**env),
         capture_output=True,
         text=True,
         timeout=FIRST_FRAME_S,
     )
-    assert p.returncode != 0, p.stderr
+    assert p.returncode == status, p.stderr
     assert "panicked" not in p.stderr and "Traceback" not in p.stderr, p.stderr
-    return p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rrm view: "), p.stderr
+    return lines[0]
 
 
-def test_bad_input_is_a_clear_error_and_a_nonzero_status(xvfb, tmp_path):
-    assert "unknown scene 'cornell'" in run_fail(xvfb, "--scene", "cornell")
-    assert "unknown gaze source 'tobii'" in run_fail(xvfb, "--gaze", "tobii")
+CONFIG, DISPLAY = rrm.viewer.STATUS_CONFIG, rrm.viewer.STATUS_DISPLAY
+
+
+def test_bad_input_is_a_clear_error_and_status_2(xvfb, tmp_path):
+    assert "unknown scene 'cornell'" in run_fail(xvfb, "--scene", "cornell", status=CONFIG)
+    assert "unknown gaze source 'tobii'" in run_fail(xvfb, "--gaze", "tobii", status=CONFIG)
     bad = tmp_path / "broken.obj"
     bad.write_text("v 0 0 zero\n")
-    assert "cannot read the mesh file" in run_fail(xvfb, "--scene", str(bad))
-    assert "no such file" in run_fail(xvfb, "--scene", str(tmp_path / "missing.obj"))
+    assert "cannot read the mesh file" in run_fail(xvfb, "--scene", str(bad), status=CONFIG)
+    missing = str(tmp_path / "missing.obj")
+    assert "no such file" in run_fail(xvfb, "--scene", missing, status=CONFIG)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as held:
         held.bind(("0.0.0.0", 0))
         port = held.getsockname()[1]
-        assert "cannot bind" in run_fail(xvfb, "--gaze", f"udp:{port}")
-    err = run_fail(xvfb, VK_ICD_FILENAMES=str(tmp_path / "no-driver.json"))
+        assert "cannot bind" in run_fail(xvfb, "--gaze", f"udp:{port}", status=CONFIG)
+
+
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (("--group", "0x4"), "--group: group must be at least 1 x 1 blocks"),
+        (("--group", "100x100"), "--group: N = gw * gh must be <= 4096"),
+        (("--block", "9x9"), "--block: block must be"),
+        (("--fovea-deg", "nan"), "--fovea-deg: fovea_deg must be in [0, 60)"),
+        (("--order", "zigzag"), "--order: "),
+        (("--viewing-distance-m", "0"), "--screen-size-m / --viewing-distance-m: "),
+        (("--stats-json", "/no/such/folder/log.jsonl"), "--stats-json: cannot write"),
+        (("--screenshot", "/no/such/folder/shot.png"), "--screenshot: the folder"),
+        (("--physics", "exact", "--scene", "whitted"), "--physics: "),
+    ],
+)
+def test_a_bad_configuration_names_its_flag_before_any_window(xvfb, args, flag):
+    """Reported as what it is, not as a display failure: with no display at all the message and
+    the status are the same, so nothing reached the window."""
+    assert run_fail(xvfb, *args, status=CONFIG).startswith(f"rrm view: {flag}")
+    no_display = run_fail(xvfb, *args, status=CONFIG, DISPLAY="")
+    assert no_display.startswith(f"rrm view: {flag}")
+
+
+def test_no_display_or_vulkan_driver_is_status_3(xvfb, tmp_path):
+    err = run_fail(xvfb, status=DISPLAY, VK_ICD_FILENAMES=str(tmp_path / "no-driver.json"))
     assert "Vulkan adapter" in err or "cannot open the window" in err, err
-    err = run_fail(xvfb, DISPLAY="")
-    assert "cannot open the window" in err, err
+    err = run_fail(xvfb, status=DISPLAY, DISPLAY="")
+    assert "cannot open the window" in err and "DISPLAY" in err, err
+
+
+def test_a_lost_device_ends_the_run_with_one_line_and_status_3(xvfb, tmp_path):
+    """The debug hook loses the device between frames 3 and 4 as a driver reset would; the
+    stats log holds the three frames shown before it."""
+    log = tmp_path / "lost.jsonl"
+    args = ("--size", "64x48", "--device", "cpu", "--frames", "50", "--stats-json", str(log))
+    err = run_fail(xvfb, *args, "--lose-device-after", "3", status=DISPLAY)
+    assert "the GPU device was lost" in err, err
+    assert len(log.read_text().splitlines()) == 3
+
+
+def test_python_view_errors_carry_the_viewer_status(xvfb, monkeypatch):
+    for k, val in xvfb.env().items():
+        monkeypatch.setenv(k, val)
+    with pytest.raises(rrm.ViewError, match="--group") as e:
+        rrm.view("whitted", group=(0, 4), frames=1)
+    assert e.value.status == CONFIG
 
 
 def test_rrm_view_returns_and_can_be_called_again(xvfb, tmp_path, monkeypatch):

@@ -18,7 +18,12 @@ _PAIRS = {"size", "window", "group", "block", "screen_size_m", "tracker_size"}
 
 
 class ViewError(RuntimeError):
-    """The viewer could not start or ended with an error; the message is the viewer's own."""
+    """The viewer could not start or ended with an error; the message is the viewer's own, and
+    ``status`` its exit status where it ran (STATUS_CONFIG, STATUS_DISPLAY or STATUS_RUN)."""
+
+    def __init__(self, message: str, status: int | None = None) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 def _flag(name: str, value: object) -> list[str]:
@@ -81,7 +86,9 @@ def view(
         p = subprocess.run(argv, stderr=subprocess.PIPE, text=True)
     if p.returncode != 0:
         msg = p.stderr.strip().splitlines()
-        raise ViewError(msg[-1] if msg else f"the viewer exited with status {p.returncode}")
+        raise ViewError(
+            msg[-1] if msg else f"the viewer exited with status {p.returncode}", p.returncode
+        )
 
 
 def _start_relay(cmd: list[str], err: IO[str]) -> subprocess.Popen[str]:
@@ -107,28 +114,41 @@ def _stop_relay(p: subprocess.Popen[str]) -> None:
         p.wait()
 
 
+# `rrm view`'s exit statuses, as rrm-view's (crates/rrm-view/src/failure.rs): a bad
+# configuration, reported before any window opens; no display or Vulkan driver, or the device
+# lost; any other failure of a run.
+STATUS_CONFIG, STATUS_DISPLAY, STATUS_RUN = 2, 3, 1
+
+
+def _failed(e: Exception, status: int) -> int:
+    print(f"rrm view: {e}", file=sys.stderr)
+    return status
+
+
 def run_view(argv: list[str]) -> int:
     """`rrm view ARGS`: the viewer in this process. ``--gaze lsl:...`` and ``pupil:...`` start
     ``rrm gaze relay`` in a child process on a free UDP port and give the viewer
     ``udp:PORT``; the relay stops when the viewer ends. ``--lsl-markers NAME`` publishes the
     frames shown as an LSL stream (`rrm.lsl.ViewerFrames`)."""
-    from ._core import view_main
+    from ._core import DeviceError, view_main
     from .gaze_relay import relay_view_args
 
     try:
         argv, relay_cmd = relay_view_args(argv)
         argv, markers = _lsl_markers(argv)
     except (ValueError, ImportError) as e:  # ImportError: the extra the markers need
-        print(f"rrm view: {e}", file=sys.stderr)
-        return 2
+        return _failed(e, STATUS_CONFIG)
     relay = None
     try:
         with tempfile.TemporaryFile("w+") as err:
             relay = _start_relay(relay_cmd, err) if relay_cmd else None
             view_main(argv)
-    except (ViewError, RuntimeError) as e:
-        print(f"rrm view: {e}", file=sys.stderr)
-        return 2
+    except (ValueError, ViewError) as e:  # the configuration, or a relay it names
+        return _failed(e, STATUS_CONFIG)
+    except DeviceError as e:
+        return _failed(e, STATUS_DISPLAY)
+    except RuntimeError as e:
+        return _failed(e, STATUS_RUN)
     finally:
         if relay is not None:
             _stop_relay(relay)

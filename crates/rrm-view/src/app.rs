@@ -10,6 +10,7 @@ use crate::gaze_input::{GazeInput, GazeSpec};
 use crate::marks;
 use crate::painter::Shown;
 use crate::physics::{self, Rain};
+use crate::prepare::Prepared;
 use crate::scenes;
 use crate::stats_log::{self, Record, StatsLog};
 use rrm_core::gpu::Gpu;
@@ -107,6 +108,26 @@ pub struct ViewerApp {
     pub quit: bool,
 }
 
+/// The panel as the command line sets it.
+fn panel_of(o: &Options, depth: u32) -> Panel {
+    Panel {
+        scene: o.scene.clone(),
+        depth,
+        group: o.group,
+        block: o.block,
+        order: o.order.clone(),
+        fovea_deg: o.fovea_deg,
+        screen_m: (o.display.width_m, o.display.height_m),
+        distance_m: o.display.distance_m,
+        mode: o.mode,
+    }
+}
+
+/// The schedule the command line asks for.
+pub(crate) fn options_schedule(o: &Options) -> Result<ScheduleConfig, String> {
+    schedule_config(&panel_of(o, 0))
+}
+
 /// The panel's schedule in the panel's mode (the core's presets).
 fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
     let mut c = ScheduleConfig {
@@ -123,26 +144,22 @@ fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
 }
 
 impl ViewerApp {
+    /// The viewer on the window's device; `before` is what `prepare` made of the options.
     pub fn new(
         opts: Options,
-        scene: rrm_core::Scene,
+        before: Prepared,
         gpu: Gpu,
-        gaze: GazeInput,
         size: (u32, u32),
         order: PixelOrder,
         blit: Blit,
     ) -> Result<Self, String> {
-        let panel = Panel {
-            scene: opts.scene.clone(),
-            depth: scene.max_depth,
-            group: opts.group,
-            block: opts.block,
-            order: opts.order.clone(),
-            fovea_deg: opts.fovea_deg,
-            screen_m: (opts.display.width_m, opts.display.height_m),
-            distance_m: opts.display.distance_m,
-            mode: opts.mode,
-        };
+        let Prepared {
+            scene,
+            gaze,
+            rain,
+            log,
+        } = before;
+        let panel = panel_of(&opts, scene.max_depth);
         let cfg = schedule_config(&panel)?;
         let mut renderer = Renderer::with_gpu_order(scene, size.0, size.1, gpu.clone(), order)
             .map_err(|e| e.to_string())?;
@@ -150,19 +167,6 @@ impl ViewerApp {
         renderer
             .attach_gaze(Some(gaze.feed.clone()))
             .map_err(|e| e.to_string())?;
-        let rain = Rain::new(
-            renderer.scene(),
-            opts.physics
-                .unwrap_or_else(|| physics::default_mode(&opts.scene)),
-            size,
-            opts.display,
-            opts.fovea_deg,
-        )?;
-        let log = opts
-            .stats_json
-            .as_deref()
-            .map(StatsLog::create)
-            .transpose()?;
         Ok(ViewerApp {
             overlays: opts.overlays,
             gpu,
@@ -649,6 +653,10 @@ impl ViewerApp {
     /// asks for the final screenshot or ends the session.
     pub fn tick(&mut self, minimised: bool) -> Result<(), String> {
         self.times = StepTimes::default();
+        if self.opts.lose_device_after == Some(self.shown) {
+            // The test hook: as a driver reset would, between two frames.
+            self.renderer.lose_device();
+        }
         let limit = self.opts.frames.is_some_and(|n| self.shown >= n);
         if !minimised && !self.finishing && !limit && (!self.paused || self.step_once) {
             self.follow_pointer();

@@ -201,13 +201,24 @@ impl fmt::Display for Usage {
              reproject and degraded, the gaze at the image centre; JSON to PATH (rrm bench \
              --live prints the table)",
         )?;
+        option(
+            f,
+            "--lose-device-after N",
+            "for tests: lose the GPU device after N frames, as a driver reset would",
+        )?;
         option(f, "--help", "this text")?;
         writeln!(
             f,
             "keys: Space pause, N single step, F full refresh, O overlays, 1-4 each overlay, \
              S screenshot,"
         )?;
-        write!(f, "      F11 fullscreen, Esc quit")
+        writeln!(f, "      F11 fullscreen, Esc quit")?;
+        writeln!(
+            f,
+            "exit status: 0 closed, 1 a run that failed, 2 a bad configuration (before any \
+             window opens),"
+        )?;
+        write!(f, "      3 no display or Vulkan driver, or the device lost")
     }
 }
 
@@ -299,6 +310,8 @@ pub struct Options {
     pub screenshot: Option<PathBuf>,
     pub stats_json: Option<PathBuf>,
     pub bench_live: Option<PathBuf>,
+    /// For tests: lose the GPU device after this many frames, as a driver reset would.
+    pub lose_device_after: Option<u64>,
 }
 
 impl Default for Options {
@@ -327,6 +340,7 @@ impl Default for Options {
             screenshot: None,
             stats_json: None,
             bench_live: None,
+            lose_device_after: None,
         }
     }
 }
@@ -410,12 +424,13 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--screenshot" => o.screenshot = Some(value()?.into()),
             "--stats-json" => o.stats_json = Some(value()?.into()),
             "--bench-live" => o.bench_live = Some(value()?.into()),
+            "--lose-device-after" => o.lose_device_after = Some(number(flag, &value()?)?),
             _ => return Err(format!("unknown option '{flag}' (see --help)")),
         }
     }
     o.display
         .validate()
-        .map_err(|e| format!("display geometry: {e}"))?;
+        .map_err(|e| format!("--screen-size-m / --viewing-distance-m: {e}"))?;
     Ok(Some(o))
 }
 

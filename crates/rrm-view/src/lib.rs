@@ -8,12 +8,14 @@ pub mod args;
 mod bench_live;
 pub mod blit;
 pub mod display;
+pub mod failure;
 pub mod gaze_input;
 mod hidraw;
 pub mod marks;
 mod painter;
 pub mod panel;
 pub mod physics;
+pub mod prepare;
 pub mod scenes;
 mod screenshot;
 pub mod stats_log;
@@ -21,6 +23,7 @@ mod surface;
 mod window;
 
 use args::{Options, DEFAULT_WINDOW, TRACKER_RENDER_SIZE, USAGE};
+pub use failure::Failure;
 use std::io::Write;
 
 /// The render size before the window has laid out: the window less the side panel, or the
@@ -50,22 +53,24 @@ fn window_size(o: &Options, render: (u32, u32)) -> (u32, u32) {
 }
 
 /// The viewer, from its command-line arguments (without the program name). Returns when the
-/// window closes; every failure is an `Err` with a message for the user.
-pub fn run(args: &[String]) -> Result<(), String> {
-    let Some(opts) = args::parse(args)? else {
+/// window closes; every failure is a `Failure` with a message for the user and its exit status.
+/// Everything the configuration names (flags, scene, gaze source, output files) is checked
+/// before the window opens.
+pub fn run(args: &[String]) -> Result<(), Failure> {
+    let Some(opts) = args::parse(args).map_err(Failure::Config)? else {
         // Not println!: it panics when stdout is a closed pipe (`rrm view --help | head`).
         let _ = writeln!(std::io::stdout(), "{USAGE}");
         return Ok(());
     };
-    let scene = scenes::build(&opts.scene, opts.depth)?;
-    let mouse = gaze_input::GazeSpec::parse(&opts.gaze)?.is_mouse();
+    let mouse = gaze_input::GazeSpec::parse(&opts.gaze)
+        .map_err(Failure::Config)?
+        .is_mouse();
     let render = first_render_size(&opts, mouse);
-    let gaze = app::start_gaze(&opts, render)?;
+    let prepared = prepare::prepare(&opts, render).map_err(Failure::Config)?;
     let window = window_size(&opts, render);
     window::run(window::Start {
         opts,
-        scene,
-        gaze,
+        prepared,
         render,
         window,
     })

@@ -4,6 +4,6 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let Err(e) = rrm_view::run(&args) {
         eprintln!("rrm-view: {e}");
-        std::process::exit(2);
+        std::process::exit(e.status());
     }
 }

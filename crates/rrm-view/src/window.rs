@@ -7,9 +7,10 @@
 use crate::app::ViewerApp;
 use crate::args::Options;
 use crate::bench_live::{BenchLive, Do};
-use crate::gaze_input::GazeInput;
+use crate::failure::Failure;
 use crate::painter::Painter;
 use crate::panel::PanelClock;
+use crate::prepare::Prepared;
 use crate::screenshot;
 use crate::surface::Surface;
 use egui_winit::winit;
@@ -27,8 +28,7 @@ const MINIMISED_POLL: Duration = Duration::from_millis(100);
 /// Everything the window needs before it opens.
 pub struct Start {
     pub opts: Options,
-    pub scene: rrm_core::Scene,
-    pub gaze: GazeInput,
+    pub prepared: Prepared,
     pub render: (u32, u32),
     pub window: (u32, u32),
 }
@@ -50,18 +50,26 @@ struct Running {
 struct Shell {
     start: Option<Start>,
     running: Option<Running>,
-    error: Option<String>,
+    error: Option<Failure>,
 }
 
-fn no_window(e: impl std::fmt::Display) -> String {
-    format!(
+fn no_window(e: impl std::fmt::Display) -> Failure {
+    Failure::Display(format!(
         "cannot open the window: {e} (a display is needed: DISPLAY or WAYLAND_DISPLAY, and a \
          Vulkan driver that can present to it)"
-    )
+    ))
+}
+
+/// What ended a run: the device, when it is lost (whichever call noticed first), else `e`.
+fn during_run(gpu: &Gpu, e: String) -> Failure {
+    match gpu.alive() {
+        Err(lost) => Failure::Display(format!("the GPU device was lost: {lost}")),
+        Ok(()) => Failure::Run(e),
+    }
 }
 
 /// Opens the window and runs it until it closes; the first error ends it and is returned.
-pub fn run(start: Start) -> Result<(), String> {
+pub fn run(start: Start) -> Result<(), Failure> {
     let event_loop = EventLoop::new().map_err(no_window)?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut shell = Shell {
@@ -76,7 +84,7 @@ pub fn run(start: Start) -> Result<(), String> {
 }
 
 impl Shell {
-    fn fail(&mut self, el: &ActiveEventLoop, e: String) {
+    fn fail(&mut self, el: &ActiveEventLoop, e: Failure) {
         self.error.get_or_insert(e);
         el.exit();
     }
@@ -98,7 +106,8 @@ impl ApplicationHandler for Shell {
             return;
         };
         if let Err(e) = r.on_event(event) {
-            self.fail(el, e);
+            let f = during_run(&r.gpu, e);
+            self.fail(el, f);
         }
     }
 
@@ -108,7 +117,8 @@ impl ApplicationHandler for Shell {
         };
         if r.app.quit {
             if let Err(e) = r.app.end() {
-                self.error.get_or_insert(e);
+                let f = during_run(&r.gpu, e);
+                self.error.get_or_insert(f);
             }
             el.exit();
         } else if r.minimised && r.window.is_minimized() == Some(true) {
@@ -122,7 +132,7 @@ impl ApplicationHandler for Shell {
 }
 
 impl Running {
-    fn new(el: &ActiveEventLoop, s: Start) -> Result<Running, String> {
+    fn new(el: &ActiveEventLoop, s: Start) -> Result<Running, Failure> {
         let ctx = egui::Context::default();
         let builder = egui::ViewportBuilder::default()
             .with_title("rrm")
@@ -139,11 +149,12 @@ impl Running {
         if presents.is_empty() && !all.is_empty() {
             return Err(no_window("no Vulkan adapter here can present to it"));
         }
-        let adapter = rrm_core::gpu::pick(presents, &s.opts.device).map_err(|e| e.to_string())?;
+        let adapter = rrm_core::gpu::pick(presents, &s.opts.device)
+            .map_err(|e| Failure::Display(e.to_string()))?;
         let info = adapter.get_info();
         let (device, queue) =
             pollster::block_on(adapter.request_device(&rrm_core::gpu::device_descriptor(&adapter)))
-                .map_err(|e| format!("could not open '{}': {e}", info.name))?;
+                .map_err(|e| Failure::Display(format!("could not open '{}': {e}", info.name)))?;
         let gpu = Gpu::from_device(&adapter, device, queue);
         let size = window.inner_size();
         let surface = Surface::new(
@@ -152,7 +163,8 @@ impl Running {
             &gpu.device,
             (size.width, size.height),
             s.opts.immediate,
-        )?;
+        )
+        .map_err(Failure::Display)?;
         let painter = Painter::new(&gpu.device, surface);
         let bench = s.opts.bench_live.clone().map(|out| {
             let c = &painter.surface.config;
@@ -161,7 +173,8 @@ impl Running {
         });
         let order = painter.pixel_order();
         let blit = painter.blit();
-        let app = ViewerApp::new(s.opts, s.scene, gpu.clone(), s.gaze, s.render, order, blit)?;
+        let app = ViewerApp::new(s.opts, s.prepared, gpu.clone(), s.render, order, blit)
+            .map_err(|e| during_run(&gpu, e))?;
         let input = egui_winit::State::new(
             ctx.clone(),
             egui::ViewportId::ROOT,
