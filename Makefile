@@ -16,7 +16,8 @@ export XDG_RUNTIME_DIR ?= /tmp
 demo: build
 	$(VPY) -m rrm demo --out out
 
-test: build x11
+# RRM_REQUIRE_VDP=1 (CI) installs pyfvvdp first, so the FovVideoVDP tests run instead of skipping.
+test: build x11 $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vdp-installed)
 	cargo fmt --all --check
 	cargo clippy --release --workspace --all-targets -- -D warnings
 	cargo test --release --workspace
@@ -39,8 +40,9 @@ bench-py: build
 	$(VPY) -m pytest benchmarks -q --benchmark-columns=mean,stddev,rounds
 
 # Speed against error: the report in out/eval (under 20 minutes on the 2-core lavapipe machine,
-# FovVideoVDP included). pyfvvdp (CC BY-NC 4.0, with PyTorch: some GB) is installed here only,
-# not by `make test`, whose FovVideoVDP tests skip without it.
+# FovVideoVDP included). pyfvvdp (CC BY-NC 4.0, with PyTorch: 5.8 GB, 3.5 minutes to install
+# here) is installed here and by `make test` under RRM_REQUIRE_VDP=1 (CI); a plain `make test`
+# skips the FovVideoVDP tests with the reason.
 eval: build $(VENV)/.vdp-installed
 	$(VPY) -m rrm eval --out out/eval
 

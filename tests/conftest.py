@@ -38,6 +38,48 @@ def shared_file(rel: str) -> Path:
     return path
 
 
+# Hardware a machine may lack (an HID eye tracker, /dev/uhid): a test skipped for it says so with
+# this prefix. CI sets RRM_REQUIRE_NO_SKIPS=1: there every other skip fails the run, listed.
+NO_HARDWARE = "no hardware: "
+REQUIRE_NO_SKIPS = os.environ.get("RRM_REQUIRE_NO_SKIPS") == "1"
+
+
+def _skips(config) -> list[tuple[str, str, bool]]:
+    """(test, reason, for absent hardware) of every skipped test so far."""
+    tr = config.pluginmanager.get_plugin("terminalreporter")
+    out = []
+    for rep in tr.stats.get("skipped", []) if tr is not None else []:
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        reason = reason.removeprefix("Skipped: ")
+        out.append((rep.nodeid, reason, reason.startswith(NO_HARDWARE)))
+    return out
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """Lists every skip with its reason, and under RRM_REQUIRE_NO_SKIPS=1 says which fail the
+    run (pytest_sessionfinish sets the status)."""
+    skips = _skips(config)
+    if not skips:
+        return
+    terminalreporter.section("skips")
+    for test, reason, hardware in skips:
+        kind = "hardware" if hardware else "NOT HARDWARE"
+        terminalreporter.write_line(f"{kind}  {test}: {reason}")
+    bad = sum(not h for _, _, h in skips)
+    if REQUIRE_NO_SKIPS and bad:
+        terminalreporter.write_line(
+            f"RRM_REQUIRE_NO_SKIPS=1: {bad} test(s) skipped for a reason other than absent "
+            f"hardware (a reason starting '{NO_HARDWARE}'): the run fails",
+            red=True,
+        )
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus):
+    if REQUIRE_NO_SKIPS and exitstatus == 0 and any(not h for _, _, h in _skips(session.config)):
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
 # The seed of the tests' random data. No expected value may depend on it: a test whose numbers
 # do (a tolerance measured on particular data) keeps its own seed and says so.
 TEST_SEED = 20261216

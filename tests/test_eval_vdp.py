@@ -6,6 +6,7 @@ Sizes: 128x72 frames on a screen 0.1062 m wide at 0.6 m, the eval's 12.6 pixels 
 (128 pixels = 10 degrees), 10 frames; each metric call takes well under a second on one core."""
 
 import math
+import os
 import sys
 
 import numpy as np
@@ -27,6 +28,8 @@ MARGIN_JOD = 0.1
 @pytest.fixture(scope="module")
 def vdp():
     if not metrics.fovvdp_available():
+        if os.environ.get("RRM_REQUIRE_VDP") == "1":  # CI installs it (make test with the flag)
+            pytest.fail(f"RRM_REQUIRE_VDP=1 but {SKIP_REASON}")
         pytest.skip(SKIP_REASON)
     import torch
 

@@ -10,6 +10,7 @@ import types
 
 import pytest
 import rrm.gaze
+from conftest import NO_HARDWARE
 from gaze_helpers import wait_until
 
 G = rrm.gaze
@@ -121,7 +122,7 @@ def test_hid_devices_lists_only_eye_trackers():
     devs = G.hid_devices()
     assert isinstance(devs, list)
     if not devs:
-        pytest.skip("no HID eye tracker attached (hid_devices() is empty)")
+        pytest.skip(f"{NO_HARDWARE}no HID eye tracker attached (hid_devices() is empty)")
     assert all(d["usage_page"] == 0x12 for d in devs)
 
 
@@ -155,9 +156,9 @@ VENDOR, PRODUCT = 0x1209, 0x0E7E
 
 def uhid_usable() -> str | None:
     if not os.path.exists("/dev/uhid"):
-        return "no /dev/uhid on this machine (the uhid kernel module is not loaded or exposed)"
+        return f"{NO_HARDWARE}no /dev/uhid here (the uhid module is not loaded or exposed)"
     if not os.access("/dev/uhid", os.R_OK | os.W_OK):
-        return "/dev/uhid exists but is not readable and writable by this user"
+        return f"{NO_HARDWARE}/dev/uhid exists but is not readable and writable by this user"
     return None
 
 
