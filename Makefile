@@ -11,7 +11,7 @@ VPY     := $(VENV)/bin/python
 # Mesa prints a warning per process without it; it has no other effect on compute.
 export XDG_RUNTIME_DIR ?= /tmp
 
-.PHONY: demo test setup vulkan x11 build bench bench-py bench-view eval viewer-shot clean
+.PHONY: demo test test-4wide setup vulkan x11 build bench bench-py bench-view eval viewer-shot clean
 
 demo: build
 	$(VPY) -m rrm demo --out out
@@ -26,6 +26,16 @@ test: build x11 $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vdp-installed)
 	RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q tests
 	$(VPY) -m mypy.stubtest rrm._core --allowlist scripts/stubtest-allowlist.txt
 	bash scripts/check-wheel.sh
+
+# A second device shape (CI runs it after `make test`): lavapipe at 128-bit vectors, 4-wide
+# subgroups and another mapping of workgroups to threads. The Rust GPU tests and pytest's
+# renderer, mesh, reprojection, failure-path and viewer tests; tests/test_device_shape.py (in
+# `make test`) checks the frames equal the 8-wide ones byte for byte.
+SHAPE_TESTS := tests/test_api.py tests/test_schedule.py tests/test_mesh.py tests/test_reproject.py \
+	tests/test_failure_paths.py tests/test_speed.py tests/test_view.py
+test-4wide: build x11
+	LP_NATIVE_VECTOR_WIDTH=128 cargo test --release -p rrm-core --tests
+	LP_NATIVE_VECTOR_WIDTH=128 RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q $(SHAPE_TESTS)
 
 bench: build
 	$(VPY) -m rrm bench
