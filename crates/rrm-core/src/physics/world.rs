@@ -55,6 +55,11 @@ const BEHIND_DEG: f32 = 180.0;
 /// until the body has moved this far: a resting body never probes again, a falling one every
 /// few steps. A fraction of the balls' radius, so it adds little to the gaps seen.
 const PROBE_SLACK_M: f32 = 0.01;
+/// The keep-out correction's passes per ball and step (a crease of two faces needs two, a
+/// corner three) and the depth below which a ball counts as on the surface: a micrometre, the
+/// f32 noise of the distance query at metre scale.
+const KEEP_OUT_PASSES: usize = 4;
+const KEEP_OUT_SLACK_M: f32 = 1e-6;
 
 /// A dynamic ball to simulate.
 #[derive(Debug, Clone, PartialEq)]
@@ -581,31 +586,38 @@ impl World {
     /// millimetre past the contact skin into what it collides with for a step or two: into the
     /// true surface for an exact ball, and for a coarse one too where its hull's faces are the
     /// mesh's own (wherever the surface is convex). After each step, such a ball is put back on
-    /// the surface and its inward velocity removed (which takes energy out, never adds it).
-    /// Sleeping balls have not moved, so they are not queried.
+    /// the surface and its inward velocity removed (which takes energy out, never adds it). In
+    /// a concave crease, out of one face can be into the next: the projection is repeated from
+    /// where the ball was put, up to KEEP_OUT_PASSES times. Sleeping balls have not moved, so
+    /// they are not queried.
     fn keep_out(&mut self) {
         for b in &self.balls {
             let rb = &mut self.pw.bodies[b.body];
             if rb.is_sleeping() {
                 continue;
             }
-            let p = rb.translation();
-            let Some(proj) = self
-                .truth
-                .project_local_point_with_max_dist(p, false, b.radius)
-            else {
-                continue;
-            };
-            let to = p - proj.point;
-            let d = to.length();
-            // The outward normal at the nearest point: towards the centre when it is outside.
-            let n = if proj.is_inside { -to } else { to } / d;
-            if !n.is_finite() || (!proj.is_inside && d >= b.radius) {
-                continue;
+            let (start, mut p, mut v) = (rb.translation(), rb.translation(), rb.linvel());
+            for _ in 0..KEEP_OUT_PASSES {
+                let Some(proj) = self
+                    .truth
+                    .project_local_point_with_max_dist(p, false, b.radius)
+                else {
+                    break;
+                };
+                let to = p - proj.point;
+                let d = to.length();
+                // The outward normal at the nearest point: towards the centre when it is outside.
+                let n = if proj.is_inside { -to } else { to } / d;
+                if !n.is_finite() || (!proj.is_inside && d >= b.radius - KEEP_OUT_SLACK_M) {
+                    break;
+                }
+                p = proj.point + n * b.radius;
+                v -= n * v.dot(n).min(0.0);
             }
-            rb.set_translation(proj.point + n * b.radius, true);
-            let v = rb.linvel();
-            rb.set_linvel(v - n * v.dot(n).min(0.0), true);
+            if p != start {
+                rb.set_translation(p, true);
+                rb.set_linvel(v, true);
+            }
         }
     }
 
