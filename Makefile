@@ -11,7 +11,7 @@ VPY     := $(VENV)/bin/python
 # Mesa prints a warning per process without it; it has no other effect on compute.
 export XDG_RUNTIME_DIR ?= /tmp
 
-.PHONY: demo test test-4wide setup vulkan x11 build bench bench-py bench-view eval viewer-shot clean
+.PHONY: demo test test-4wide test-validation validation-layer setup vulkan x11 build bench bench-py bench-view eval viewer-shot clean
 
 demo: build
 	$(VPY) -m rrm demo --out out
@@ -36,6 +36,21 @@ SHAPE_TESTS := tests/test_api.py tests/test_schedule.py tests/test_mesh.py tests
 test-4wide: build x11
 	LP_NATIVE_VECTOR_WIDTH=128 cargo test --release -p rrm-core --tests
 	LP_NATIVE_VECTOR_WIDTH=128 RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q $(SHAPE_TESTS)
+
+# The GPU tests under the Khronos validation layer (CI runs it after `make test`):
+# RRM_VALIDATION=1 turns on wgpu's InstanceFlags::VALIDATION in every instance rrm makes, and
+# any error the layer reports fails the call, so the test, that caused it
+# (crates/rrm-core/src/gpu/validation.rs). One test thread: the layer's messages carry no test.
+test-validation: build x11 validation-layer
+	RRM_VALIDATION=1 cargo test --release -p rrm-core --tests -- --test-threads=1
+	RRM_VALIDATION=1 RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q $(SHAPE_TESTS) tests/test_device_shape.py
+
+validation-layer:
+	@if [ ! -e /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json ]; then \
+		echo "installing the Vulkan validation layer ..."; \
+		if [ "$$(id -u)" = 0 ]; then S=; else S=sudo; fi; \
+		$$S apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$S apt-get install -y -qq vulkan-validationlayers; \
+	fi
 
 bench: build
 	$(VPY) -m rrm bench

@@ -510,6 +510,6 @@ mod tests {
                 "{flag}: {err:?}"
             );
         }
-        assert_eq!(flags.len(), 22, "{flags:?}");
+        assert_eq!(flags.len(), 23, "{flags:?}");
     }
 }

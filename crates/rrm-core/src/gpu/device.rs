@@ -57,6 +57,9 @@ pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
         desc.flags
             .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
     }
+    if super::validation::enabled() {
+        desc.flags |= wgpu::InstanceFlags::VALIDATION;
+    }
     desc
 }
 
@@ -257,6 +260,9 @@ impl Gpu {
     /// Fails with the first wgpu error reported since the last call.
     pub fn take_error(&self) -> Result<()> {
         self.alive()?;
+        if let Some(v) = super::validation::take() {
+            return Err(Error::Device(format!("Vulkan validation: {v}")));
+        }
         let mut errs = self.errors.lock().expect("error sink");
         if errs.is_empty() {
             Ok(())

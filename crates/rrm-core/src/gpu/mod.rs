@@ -9,5 +9,6 @@ pub mod pipelines;
 pub mod prelude;
 pub mod shaders;
 pub mod types;
+pub mod validation;
 
 pub use device::{adapters, device_descriptor, instance_descriptor, pick, AdapterSummary, Gpu};

@@ -1,0 +1,108 @@
+//! The Khronos validation layer as a test of every GPU call: with `RRM_VALIDATION=1` every
+//! instance rrm makes (the renderer's and the viewer's) asks wgpu for `InstanceFlags::VALIDATION`,
+//! and what the layer reports as an error, which wgpu-hal logs through `log`, is caught here and
+//! turned into the `Error::Device` of the next call that checks for errors (`Gpu::take_error`,
+//! after every frame), so the test that caused it fails. Also printed to stderr as it arrives.
+//! Needs the layer installed (Debian: vulkan-validationlayers; `make test` installs it).
+
+use std::sync::{Mutex, OnceLock};
+
+/// The environment variable that turns validation on ("1").
+pub const ENV: &str = "RRM_VALIDATION";
+
+/// Whether validation is asked for; the logger is installed the first time it is.
+pub fn enabled() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| {
+        let on = std::env::var(ENV).is_ok_and(|v| v == "1");
+        if on && log::set_logger(&LAYER).is_ok() {
+            log::set_max_level(log::LevelFilter::Debug);
+        }
+        on
+    })
+}
+
+/// The first validation error since the last call, if any (the rest are dropped with it: one
+/// failure is enough to fail a test, and the first is the cause).
+pub fn take() -> Option<String> {
+    let mut found = LAYER.found.lock().unwrap_or_else(|e| e.into_inner());
+    let first = (!found.is_empty()).then(|| found.remove(0));
+    found.clear();
+    first
+}
+
+/// Where wgpu-hal's Vulkan debug messenger logs the layer's messages.
+const LAYER_TARGET: &str = "wgpu_hal::vulkan::instance";
+
+struct Layer {
+    found: Mutex<Vec<String>>,
+}
+
+static LAYER: Layer = Layer {
+    found: Mutex::new(Vec::new()),
+};
+
+/// wgpu-hal's note (at debug level) when the layer asked for is not installed: validation would
+/// silently not happen, so it counts as an error.
+const NO_LAYER: &str = "unable to find layer";
+
+impl log::Log for Layer {
+    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
+        m.target().starts_with(LAYER_TARGET)
+    }
+
+    fn log(&self, r: &log::Record<'_>) {
+        if !self.enabled(r.metadata()) {
+            return;
+        }
+        let mut msg = r.args().to_string();
+        if r.level() != log::Level::Error {
+            if !msg.contains(NO_LAYER) {
+                return; // the layer's warnings and notes (best practices) are not failures
+            }
+            msg = format!("{ENV}=1 but {msg} (Debian: apt-get install vulkan-validationlayers)");
+        }
+        eprintln!("rrm: Vulkan validation: {msg}");
+        // wgpu-hal logs a message, then its queues, command buffers and objects on lines of
+        // their own: the message is the one that names the VUID.
+        if !msg.starts_with('\t') {
+            let mut found = self.found.lock().unwrap_or_else(|e| e.into_inner());
+            found.push(msg);
+        }
+    }
+
+    fn flush(&self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use log::Log;
+
+    fn record(layer: &Layer, level: log::Level, target: &str, msg: &str) {
+        layer.log(
+            &log::Record::builder()
+                .level(level)
+                .target(target)
+                .args(format_args!("{msg}"))
+                .build(),
+        );
+    }
+
+    #[test]
+    fn errors_of_the_layer_and_a_missing_layer_are_kept_the_rest_not() {
+        let layer = Layer {
+            found: Mutex::new(Vec::new()),
+        };
+        record(&layer, log::Level::Error, LAYER_TARGET, "VALIDATION [VUID-1] bad");
+        record(&layer, log::Level::Error, LAYER_TARGET, "\tobjects: (type: BUFFER)");
+        record(&layer, log::Level::Warn, LAYER_TARGET, "PERFORMANCE [BestPractices] slow");
+        record(&layer, log::Level::Error, "wgpu_core::device", "not the layer");
+        let missing = "InstanceFlags::VALIDATION requested, but unable to find layer: X";
+        record(&layer, log::Level::Debug, LAYER_TARGET, missing);
+        let found = layer.found.lock().unwrap();
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert_eq!(found[0], "VALIDATION [VUID-1] bad");
+        assert!(found[1].starts_with("RRM_VALIDATION=1 but") && found[1].contains("apt-get"));
+    }
+}
