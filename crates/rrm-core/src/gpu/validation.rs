@@ -3,24 +3,29 @@
 //! and what the layer reports as an error, which wgpu-hal logs through `log`, is caught here and
 //! turned into the `Error::Device` of the next call that checks for errors (`Gpu::take_error`,
 //! after every frame), so the test that caused it fails. Also printed to stderr as it arrives.
-//! Needs the layer installed (Debian: vulkan-validationlayers; `make test` installs it).
+//! Needs the layer installed (Debian: vulkan-validationlayers; `make test-validation` installs
+//! it). `RRM_VALIDATION=verbose` also prints the layer's warnings and notes (not failures).
 
 use std::sync::{Mutex, OnceLock};
 
-/// The environment variable that turns validation on ("1").
+/// The environment variable that turns validation on ("1", or "verbose").
 pub const ENV: &str = "RRM_VALIDATION";
 
 /// Whether validation is asked for; the logger is installed the first time it is.
 pub fn enabled() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| {
-        let on = std::env::var(ENV).is_ok_and(|v| v == "1");
+        let v = std::env::var(ENV).unwrap_or_default();
+        let on = v == "1" || v == "verbose";
+        VERBOSE.get_or_init(|| v == "verbose");
         if on && log::set_logger(&LAYER).is_ok() {
             log::set_max_level(log::LevelFilter::Debug);
         }
         on
     })
 }
+
+static VERBOSE: OnceLock<bool> = OnceLock::new();
 
 /// The first validation error since the last call, if any (the rest are dropped with it: one
 /// failure is enough to fail a test, and the first is the cause).
@@ -58,7 +63,11 @@ impl log::Log for Layer {
         let mut msg = r.args().to_string();
         if r.level() != log::Level::Error {
             if !msg.contains(NO_LAYER) {
-                return; // the layer's warnings and notes (best practices) are not failures
+                // The layer's warnings and notes (best practices) are not failures.
+                if VERBOSE.get() == Some(&true) {
+                    eprintln!("rrm: Vulkan validation ({}): {msg}", r.level());
+                }
+                return;
             }
             msg = format!("{ENV}=1 but {msg} (Debian: apt-get install vulkan-validationlayers)");
         }
@@ -94,10 +103,30 @@ mod tests {
         let layer = Layer {
             found: Mutex::new(Vec::new()),
         };
-        record(&layer, log::Level::Error, LAYER_TARGET, "VALIDATION [VUID-1] bad");
-        record(&layer, log::Level::Error, LAYER_TARGET, "\tobjects: (type: BUFFER)");
-        record(&layer, log::Level::Warn, LAYER_TARGET, "PERFORMANCE [BestPractices] slow");
-        record(&layer, log::Level::Error, "wgpu_core::device", "not the layer");
+        record(
+            &layer,
+            log::Level::Error,
+            LAYER_TARGET,
+            "VALIDATION [VUID-1] bad",
+        );
+        record(
+            &layer,
+            log::Level::Error,
+            LAYER_TARGET,
+            "\tobjects: (type: BUFFER)",
+        );
+        record(
+            &layer,
+            log::Level::Warn,
+            LAYER_TARGET,
+            "PERFORMANCE [BestPractices] slow",
+        );
+        record(
+            &layer,
+            log::Level::Error,
+            "wgpu_core::device",
+            "not the layer",
+        );
         let missing = "InstanceFlags::VALIDATION requested, but unable to find layer: X";
         record(&layer, log::Level::Debug, LAYER_TARGET, missing);
         let found = layer.found.lock().unwrap();
