@@ -58,7 +58,9 @@ pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
             .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
     }
     if super::validation::enabled() {
-        desc.flags |= wgpu::InstanceFlags::VALIDATION;
+        // DEBUG too: without it wgpu-hal does not ask for VK_EXT_debug_utils, and the layer's
+        // messages never reach its messenger (nor this crate's logger).
+        desc.flags |= wgpu::InstanceFlags::VALIDATION | wgpu::InstanceFlags::DEBUG;
     }
     desc
 }

@@ -1,5 +1,6 @@
 //! The Khronos validation layer as a test of every GPU call: with `RRM_VALIDATION=1` every
-//! instance rrm makes (the renderer's and the viewer's) asks wgpu for `InstanceFlags::VALIDATION`,
+//! instance rrm makes (the renderer's and the viewer's) asks wgpu for `InstanceFlags::VALIDATION`
+//! (and `DEBUG`, which brings the debug messenger),
 //! and what the layer reports as an error, which wgpu-hal logs through `log`, is caught here and
 //! turned into the `Error::Device` of the next call that checks for errors (`Gpu::take_error`,
 //! after every frame), so the test that caused it fails. Also printed to stderr as it arrives.
