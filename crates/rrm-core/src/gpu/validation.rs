@@ -48,6 +48,12 @@ static LAYER: Layer = Layer {
     found: Mutex::new(Vec::new()),
 };
 
+/// Messages of the layer that are not errors of ours, each with why (matched on the text):
+/// - Debian bookworm's layer (1.3.239, early 2023) predates SPIR-V's SourceLanguage WGSL (10),
+///   which naga writes in OpSource when wgpu's DEBUG flag asks for debug info; its spirv-val
+///   rejects the module at that operand. naga validates every module itself before it is made.
+const NOT_OURS: &[&str] = &["Invalid source language operand: 10"];
+
 /// wgpu-hal's note (at debug level) when the layer asked for is not installed: validation would
 /// silently not happen, so it counts as an error.
 const NO_LAYER: &str = "unable to find layer";
@@ -72,6 +78,9 @@ impl log::Log for Layer {
             }
             msg = format!("{ENV}=1 but {msg} (Debian: apt-get install vulkan-validationlayers)");
         }
+        if NOT_OURS.iter().any(|n| msg.contains(n)) {
+            return;
+        }
         eprintln!("rrm: Vulkan validation: {msg}");
         // wgpu-hal logs a message, then its queues, command buffers and objects on lines of
         // their own: the message is the one that names the VUID.
@@ -87,49 +96,36 @@ impl log::Log for Layer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use log::Log;
-
-    fn record(layer: &Layer, level: log::Level, target: &str, msg: &str) {
-        layer.log(
-            &log::Record::builder()
-                .level(level)
-                .target(target)
-                .args(format_args!("{msg}"))
-                .build(),
-        );
-    }
+    use log::{Level, Log};
 
     #[test]
     fn errors_of_the_layer_and_a_missing_layer_are_kept_the_rest_not() {
         let layer = Layer {
             found: Mutex::new(Vec::new()),
         };
-        record(
-            &layer,
-            log::Level::Error,
-            LAYER_TARGET,
-            "VALIDATION [VUID-1] bad",
-        );
-        record(
-            &layer,
-            log::Level::Error,
-            LAYER_TARGET,
-            "\tobjects: (type: BUFFER)",
-        );
-        record(
-            &layer,
-            log::Level::Warn,
+        let rec = |level: Level, target: &str, msg: &str| {
+            let r = log::Record::builder()
+                .level(level)
+                .target(target)
+                .args(format_args!("{msg}"))
+                .build();
+            layer.log(&r);
+        };
+        rec(Level::Error, LAYER_TARGET, "VALIDATION [VUID-1] bad");
+        rec(Level::Error, LAYER_TARGET, "\tobjects: (type: BUFFER)");
+        rec(
+            Level::Warn,
             LAYER_TARGET,
             "PERFORMANCE [BestPractices] slow",
         );
-        record(
-            &layer,
-            log::Level::Error,
-            "wgpu_core::device",
-            "not the layer",
+        rec(Level::Error, "wgpu_core::device", "not the layer");
+        rec(
+            Level::Error,
+            LAYER_TARGET,
+            "VALIDATION [X] Invalid source language operand: 10",
         );
         let missing = "InstanceFlags::VALIDATION requested, but unable to find layer: X";
-        record(&layer, log::Level::Debug, LAYER_TARGET, missing);
+        rec(Level::Debug, LAYER_TARGET, missing);
         let found = layer.found.lock().unwrap();
         assert_eq!(found.len(), 2, "{found:?}");
         assert_eq!(found[0], "VALIDATION [VUID-1] bad");
