@@ -17,7 +17,7 @@ demo: build
 	$(VPY) -m rrm demo --out out
 
 # RRM_REQUIRE_VDP=1 (CI) installs pyfvvdp first, so the FovVideoVDP tests run instead of skipping.
-test: build x11 $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vdp-installed)
+test: build x11 validation-layer $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vdp-installed)
 	cargo fmt --all --check
 	cargo clippy --release --workspace --all-targets -- -D warnings
 	cargo test --release --workspace

@@ -1,6 +1,8 @@
 """Failure paths of the Python layer: the GIL is released while the GPU works, one Renderer
 shared by two threads, a lost device, and optional dependencies that are not installed."""
 
+import os
+import subprocess
 import sys
 import threading
 
@@ -196,3 +198,38 @@ def test_a_tiny_queue_drops_and_counts_rays_through_the_python_api():
 def test_bad_debug_options_raise(debug, error):
     with pytest.raises(error):
         rrm.Renderer(rrm.scenes.whitted(1), 16, 16, debug=debug)
+
+
+LAYER_MANIFEST = "/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json"
+
+
+def _validated(env: dict[str, str], tmp_path) -> subprocess.CompletedProcess[str]:
+    """A renderer made and one frame read back in a child process (the validation setting is
+    read once per process), under RRM_VALIDATION with `env`."""
+    code = "import rrm; r = rrm.Renderer(rrm.scenes.whitted(1), 16, 16); r.step(); print('ok')"
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        env={**os.environ, **env},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+
+
+def test_validation_without_the_layer_is_an_error_not_silence(tmp_path):
+    """RRM_VALIDATION=1 where the layer cannot be found (looked for in an empty folder): the
+    renderer fails with the install hint instead of validating nothing."""
+    p = _validated({"RRM_VALIDATION": "1", "VK_LAYER_PATH": str(tmp_path)}, tmp_path)
+    assert p.returncode != 0 and "ok" not in p.stdout, p.stdout
+    assert "DeviceError" in p.stderr and "vulkan-validationlayers" in p.stderr, p.stderr
+
+
+def test_the_layers_messages_reach_rrm(tmp_path):
+    """With the layer installed (make test installs it), its own start-up message arrives
+    through wgpu's messenger, so an error of the layer would too; the frame has none."""
+    if not os.path.exists(LAYER_MANIFEST):
+        pytest.skip(f"needs the Vulkan validation layer ({LAYER_MANIFEST}; make test installs it)")
+    p = _validated({"RRM_VALIDATION": "verbose"}, tmp_path)
+    assert p.returncode == 0 and "ok" in p.stdout, p.stderr
+    assert "khronos-validation-createinstance-status-message" in p.stderr, p.stderr

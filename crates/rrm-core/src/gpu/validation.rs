@@ -7,6 +7,7 @@
 //! Needs the layer installed (Debian: vulkan-validationlayers; `make test-validation` installs
 //! it). `RRM_VALIDATION=verbose` also prints the layer's warnings and notes (not failures).
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 /// The environment variable that turns validation on ("1", or "verbose").
@@ -42,10 +43,13 @@ const LAYER_TARGET: &str = "wgpu_hal::vulkan::instance";
 
 struct Layer {
     found: Mutex<Vec<String>>,
+    /// The last message was not ours: its detail lines are dropped with it.
+    skipping: AtomicBool,
 }
 
 static LAYER: Layer = Layer {
     found: Mutex::new(Vec::new()),
+    skipping: AtomicBool::new(false),
 };
 
 /// Messages of the layer that are not errors of ours, each with why (matched on the text):
@@ -78,13 +82,18 @@ impl log::Log for Layer {
             }
             msg = format!("{ENV}=1 but {msg} (Debian: apt-get install vulkan-validationlayers)");
         }
-        if NOT_OURS.iter().any(|n| msg.contains(n)) {
+        // wgpu-hal logs a message, then its queues, command buffers and objects on lines of
+        // their own (starting with a tab): those follow their message's fate.
+        let detail = msg.starts_with('\t');
+        if !detail {
+            let ours = !NOT_OURS.iter().any(|n| msg.contains(n));
+            self.skipping.store(!ours, Ordering::Relaxed);
+        }
+        if self.skipping.load(Ordering::Relaxed) {
             return;
         }
         eprintln!("rrm: Vulkan validation: {msg}");
-        // wgpu-hal logs a message, then its queues, command buffers and objects on lines of
-        // their own: the message is the one that names the VUID.
-        if !msg.starts_with('\t') {
+        if !detail {
             let mut found = self.found.lock().unwrap_or_else(|e| e.into_inner());
             found.push(msg);
         }
@@ -102,6 +111,7 @@ mod tests {
     fn errors_of_the_layer_and_a_missing_layer_are_kept_the_rest_not() {
         let layer = Layer {
             found: Mutex::new(Vec::new()),
+            skipping: AtomicBool::new(false),
         };
         let rec = |level: Level, target: &str, msg: &str| {
             let r = log::Record::builder()
