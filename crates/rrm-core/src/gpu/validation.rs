@@ -86,7 +86,11 @@ impl log::Log for Layer {
         // their own (starting with a tab): those follow their message's fate.
         let detail = msg.starts_with('\t');
         if !detail {
-            let ours = !NOT_OURS.iter().any(|n| msg.contains(n));
+            // Errors of type VALIDATION are the layer's findings; GENERAL ones are the
+            // loader's (no driver found: the environment, reported where it fails).
+            let kind = msg.split(" [").next().unwrap_or("");
+            let validation = kind.contains("VALIDATION") || msg.contains(NO_LAYER);
+            let ours = validation && !NOT_OURS.iter().any(|n| msg.contains(n));
             self.skipping.store(!ours, Ordering::Relaxed);
         }
         if self.skipping.load(Ordering::Relaxed) {
@@ -129,6 +133,7 @@ mod tests {
             "PERFORMANCE [BestPractices] slow",
         );
         rec(Level::Error, "wgpu_core::device", "not the layer");
+        rec(Level::Error, LAYER_TARGET, "GENERAL [Loader Message (0x0)]");
         rec(
             Level::Error,
             LAYER_TARGET,
