@@ -28,24 +28,24 @@ test: build x11 validation-layer $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vd
 	bash scripts/check-wheel.sh
 
 # A second device shape: lavapipe at 128-bit vectors, 4-wide subgroups and another mapping of
-# workgroups to threads. The Rust GPU tests and pytest's renderer, mesh, reprojection,
-# failure-path and viewer tests; tests/test_device_shape.py (in `make test`) checks the frames
-# equal the 8-wide ones byte for byte. CI runs it under the validation layer too
-# (RRM_VALIDATION=1 make test-4wide): one pass for both, as the layer checks API use, which
-# does not depend on the vector width.
+# workgroups to threads. The Rust GPU tests and pytest's renderer, mesh, reprojection and
+# failure-path tests; tests/test_device_shape.py (in `make test`) checks the frames equal the
+# 8-wide ones byte for byte. Not the viewer: at 128 bits lavapipe crashes in its JIT code now
+# and then under a window (SIGSEGV or heap corruption, most often in the degraded mode; the same
+# passes in process run clean), a driver fault not found yet (issue 26's note).
 SHAPE_TESTS := tests/test_api.py tests/test_schedule.py tests/test_mesh.py tests/test_reproject.py \
-	tests/test_failure_paths.py tests/test_speed.py tests/test_view.py
-test-4wide: build x11 validation-layer
+	tests/test_failure_paths.py tests/test_speed.py tests/test_device_shape.py
+test-4wide: build validation-layer
 	LP_NATIVE_VECTOR_WIDTH=128 cargo test --release -p rrm-core --tests -- $(if $(RRM_VALIDATION),--test-threads=1)
-	LP_NATIVE_VECTOR_WIDTH=128 RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q $(SHAPE_TESTS)
+	LP_NATIVE_VECTOR_WIDTH=128 $(VPY) -m pytest -q $(SHAPE_TESTS)
 
-# The GPU tests under the Khronos validation layer, at the default shape: RRM_VALIDATION=1 turns
-# on wgpu's InstanceFlags::VALIDATION in every instance rrm makes, and any error the layer
-# reports fails the call, so the test, that caused it (crates/rrm-core/src/gpu/validation.rs).
-# One test thread: the layer's messages carry no test.
+# Under the Khronos validation layer: RRM_VALIDATION=1 turns on wgpu's InstanceFlags::VALIDATION
+# in every instance rrm makes, and any error the layer reports fails the call, so the test,
+# that caused it (crates/rrm-core/src/gpu/validation.rs; one test thread: the layer's messages
+# carry no test). CI runs the 4-wide pass under it (RRM_VALIDATION=1 make test-4wide) and this,
+# the viewer's tests at the default shape.
 test-validation: build x11 validation-layer
-	RRM_VALIDATION=1 cargo test --release -p rrm-core --tests -- --test-threads=1
-	RRM_VALIDATION=1 RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q $(SHAPE_TESTS) tests/test_device_shape.py
+	RRM_VALIDATION=1 RRM_REQUIRE_XVFB=1 $(VPY) -m pytest -q tests/test_view.py
 
 validation-layer:
 	@if [ ! -e /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json ]; then \

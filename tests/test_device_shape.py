@@ -3,7 +3,7 @@ subgroups, a different mapping of workgroups to threads) renders every frame of
 shape_frames.py byte for byte as at 256 bits (8-wide). Nothing in a pixel's result depends on
 the subgroup: the subgroup walk shares a packet's traversal but each lane keeps its own nearest
 hit, and the queues' order (atomic appends) decides where a ray is stored, not what it finds.
-CI also runs the whole GPU suite at 128 bits (make test-4wide)."""
+CI also runs the GPU tests at 128 bits (make test-4wide)."""
 
 from __future__ import annotations
 
