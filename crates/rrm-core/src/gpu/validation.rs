@@ -118,12 +118,14 @@ mod tests {
             skipping: AtomicBool::new(false),
         };
         let rec = |level: Level, target: &str, msg: &str| {
-            let r = log::Record::builder()
-                .level(level)
-                .target(target)
-                .args(format_args!("{msg}"))
-                .build();
-            layer.log(&r);
+            // One expression: format_args! borrows temporaries that live to its end.
+            layer.log(
+                &log::Record::builder()
+                    .level(level)
+                    .target(target)
+                    .args(format_args!("{msg}"))
+                    .build(),
+            );
         };
         rec(Level::Error, LAYER_TARGET, "VALIDATION [VUID-1] bad");
         rec(Level::Error, LAYER_TARGET, "\tobjects: (type: BUFFER)");
