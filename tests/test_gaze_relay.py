@@ -127,11 +127,12 @@ def test_rrm_view_stops_the_relay_when_the_viewer_ends(monkeypatch, capsys):
     def view_main(argv):  # stands in for the window: checks what it was given, then fails
         seen.append(list(argv))
         assert started and started[0].poll() is None, "the relay runs while the viewer does"
-        raise RuntimeError("no display")
+        raise rrm.DeviceError("no display")  # what the viewer raises without one
 
     monkeypatch.setattr(rrm.viewer, "_start_relay", start)
     monkeypatch.setattr(rrm._core, "view_main", view_main)
-    assert rrm.viewer.run_view(["--scene", "whitted", "--gaze", f"lsl:{name}"]) == 2
+    status = rrm.viewer.run_view(["--scene", "whitted", "--gaze", f"lsl:{name}"])
+    assert status == rrm.viewer.STATUS_DISPLAY
     assert "rrm view: no display" in capsys.readouterr().err
     (argv,) = seen
     port = int(argv[3].removeprefix("udp:"))
