@@ -660,21 +660,8 @@ fn fuzz_replay_csv() {
     );
 }
 
-/// recorded.rs's unit-test file: two eyes, blinks, lost samples, a screen size.
-const ASC: &str = "** CONVERTED FROM test.edf\n** DATE: Tue Dec 22 2026\n\
-    MSG\t1000 DISPLAY_COORDS 0 0 1919 1079\n\
-    START\t1000 \tLEFT\tRIGHT\tSAMPLES\tEVENTS\n\
-    SAMPLES\tGAZE\tLEFT\tRIGHT\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2\n\
-    1000\t 100.0\t 200.0\t 900.0\t 110.0\t 210.0\t 910.0\t.....\n\
-    1001\t   .\t   .\t    0.0\t 120.0\t 220.0\t 900.0\t.....\n\
-    SBLINK R 1002\n\
-    1002\t   .\t   .\t    0.0\t 130.0\t 230.0\t 900.0\t.....\n\
-    EBLINK R 1002 1003 2\n\
-    1003\t 140.0\t 240.0\t 900.0\t 150.0\t 250.0\t 900.0\t.....\n\
-    SFIX L 1004\n\
-    1004\t   .\t   .\t    0.0\t   .\t   .\t    0.0\t.....\n\
-    1005.5\t 160.0\t 260.0\t 900.0\t 170.0\t 270.0\t 900.0\t.....\n\
-    END\t1006 \tSAMPLES\tEVENTS\tRES\t 38.0\t 38.0\n";
+/// recorded.rs's example file: two eyes, blinks, lost samples, a screen size.
+const ASC: &str = rrm_core::gaze::recorded::EXAMPLE_ASC;
 
 /// One eye, a blink left open at the end.
 const ASC_MONO: &str = "SAMPLES GAZE LEFT RATE 500\n\

@@ -95,6 +95,22 @@ pub struct Recording {
     pub screen_px: Option<(f64, f64)>,
 }
 
+/// A small EyeLink ASC file (two eyes, a blink, lost samples, the screen): for tests.
+pub const EXAMPLE_ASC: &str = "** CONVERTED FROM test.edf\n** DATE: Tue Dec 22 2026\n\
+    MSG\t1000 DISPLAY_COORDS 0 0 1919 1079\n\
+    START\t1000 \tLEFT\tRIGHT\tSAMPLES\tEVENTS\n\
+    SAMPLES\tGAZE\tLEFT\tRIGHT\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2\n\
+    1000\t 100.0\t 200.0\t 900.0\t 110.0\t 210.0\t 910.0\t.....\n\
+    1001\t   .\t   .\t    0.0\t 120.0\t 220.0\t 900.0\t.....\n\
+    SBLINK R 1002\n\
+    1002\t   .\t   .\t    0.0\t 130.0\t 230.0\t 900.0\t.....\n\
+    EBLINK R 1002 1003 2\n\
+    1003\t 140.0\t 240.0\t 900.0\t 150.0\t 250.0\t 900.0\t.....\n\
+    SFIX L 1004\n\
+    1004\t   .\t   .\t    0.0\t   .\t   .\t    0.0\t.....\n\
+    1005.5\t 160.0\t 260.0\t 900.0\t 170.0\t 270.0\t 900.0\t.....\n\
+    END\t1006 \tSAMPLES\tEVENTS\tRES\t 38.0\t 38.0\n";
+
 /// The confidence below which Pupil's samples are invalid (Pupil's own default for its views).
 pub const MIN_CONFIDENCE: f64 = 0.6;
 
@@ -334,20 +350,7 @@ fn parse_pupil(text: &str, format: RecordFormat, min_confidence: f64) -> Result<
 mod tests {
     use super::*;
 
-    const ASC: &str = "** CONVERTED FROM test.edf\n** DATE: Tue Dec 22 2026\n\
-        MSG\t1000 DISPLAY_COORDS 0 0 1919 1079\n\
-        START\t1000 \tLEFT\tRIGHT\tSAMPLES\tEVENTS\n\
-        SAMPLES\tGAZE\tLEFT\tRIGHT\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2\n\
-        1000\t 100.0\t 200.0\t 900.0\t 110.0\t 210.0\t 910.0\t.....\n\
-        1001\t   .\t   .\t    0.0\t 120.0\t 220.0\t 900.0\t.....\n\
-        SBLINK R 1002\n\
-        1002\t   .\t   .\t    0.0\t 130.0\t 230.0\t 900.0\t.....\n\
-        EBLINK R 1002 1003 2\n\
-        1003\t 140.0\t 240.0\t 900.0\t 150.0\t 250.0\t 900.0\t.....\n\
-        SFIX L 1004\n\
-        1004\t   .\t   .\t    0.0\t   .\t   .\t    0.0\t.....\n\
-        1005.5\t 160.0\t 260.0\t 900.0\t 170.0\t 270.0\t 900.0\t.....\n\
-        END\t1006 \tSAMPLES\tEVENTS\tRES\t 38.0\t 38.0\n";
+    const ASC: &str = EXAMPLE_ASC;
 
     #[test]
     fn reads_eyelink_samples_blinks_and_screen() {
