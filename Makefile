@@ -11,7 +11,7 @@ VPY     := $(VENV)/bin/python
 # Mesa prints a warning per process without it; it has no other effect on compute.
 export XDG_RUNTIME_DIR ?= /tmp
 
-.PHONY: demo test test-4wide test-validation validation-layer setup vulkan x11 build bench bench-py bench-view eval viewer-shot clean
+.PHONY: demo test test-4wide test-validation validation-layer setup vulkan x11 build bench bench-py bench-view soak eval viewer-shot clean
 
 demo: build
 	$(VPY) -m rrm demo --out out
@@ -30,9 +30,12 @@ test: build x11 validation-layer $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vd
 # A second device shape: lavapipe at 128-bit vectors, 4-wide subgroups and another mapping of
 # workgroups to threads. The Rust GPU tests and pytest's renderer, mesh, reprojection and
 # failure-path tests; tests/test_device_shape.py (in `make test`) checks the frames equal the
-# 8-wide ones byte for byte. Not the viewer: at 128 bits lavapipe crashes in its JIT code now
-# and then under a window (SIGSEGV or heap corruption, most often in the degraded mode; the same
-# passes in process run clean), a driver fault not found yet (issue 26's note).
+# 8-wide ones byte for byte. Not the viewer: at 128 bits lavapipe's JIT-compiled vertex
+# processing (its draw module, on the queue thread) writes past the end of a heap block: 13 of
+# 18 viewer runs died (SIGSEGV at a 16-byte store of a ymm register's upper half one page past
+# the block, or glibc's heap-corruption abort), in every mode, overlays on or off, while the same
+# compute passes run clean without a window. With DRAW_USE_LLVM=0 (vertices interpreted) none of
+# 6 died, but that path does not draw the viewer's marks at either width, so it is no way round.
 SHAPE_TESTS := tests/test_api.py tests/test_schedule.py tests/test_mesh.py tests/test_reproject.py \
 	tests/test_failure_paths.py tests/test_speed.py tests/test_device_shape.py
 test-4wide: build validation-layer
@@ -96,6 +99,11 @@ viewer-shot: build x11
 # (python/rrm/view_bench.py, the same as `rrm bench --live`).
 bench-view: build x11
 	xvfb-run -a -s "-screen 0 2400x1300x24" $(VPY) -m rrm bench --live
+
+# Ten minutes of the viewer under a 1 kHz gaze stream and 50,000 junk datagrams a second: memory,
+# frame times, every datagram accounted for (python/rrm/soak.py; report in soak-out/).
+soak: build x11
+	$(VPY) -m rrm.soak --out soak-out
 
 # A GPU's own driver, or Mesa's lavapipe >= 24.1 (from bookworm-backports on Debian 12).
 vulkan:

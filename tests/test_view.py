@@ -318,6 +318,8 @@ def test_bad_input_is_a_clear_error_and_status_2(xvfb, tmp_path):
         (("--order", "zigzag"), "--order: "),
         (("--viewing-distance-m", "0"), "--screen-size-m / --viewing-distance-m: "),
         (("--stats-json", "/no/such/folder/log.jsonl"), "--stats-json: cannot write"),
+        (("--summary-json", "/no/such/folder/s.json"), "--summary-json: cannot write"),
+        (("--seconds", "0"), "--seconds must be a positive number"),
         (("--screenshot", "/no/such/folder/shot.png"), "--screenshot: the folder"),
         (("--physics", "exact", "--scene", "whitted"), "--physics: "),
     ],
@@ -339,12 +341,16 @@ def test_no_display_or_vulkan_driver_is_status_3(xvfb, tmp_path):
 
 def test_a_lost_device_ends_the_run_with_one_line_and_status_3(xvfb, tmp_path):
     """The debug hook loses the device between frames 3 and 4 as a driver reset would; the
-    stats log holds the three frames shown before it."""
-    log = tmp_path / "lost.jsonl"
+    stats log holds the three frames shown before it, and the summary says how it ended."""
+    log, summary = tmp_path / "lost.jsonl", tmp_path / "summary.json"
     args = ("--size", "64x48", "--device", "cpu", "--frames", "50", "--stats-json", str(log))
+    args += ("--summary-json", str(summary))
     err = run_fail(xvfb, *args, "--lose-device-after", "3", status=DISPLAY)
     assert "the GPU device was lost" in err, err
     assert len(log.read_text().splitlines()) == 3
+    s = json.loads(summary.read_text())
+    assert s["status"] == DISPLAY and "the GPU device was lost" in s["error"]
+    assert s["frames"] == 3 and s["gaze"]["source"] == "mouse"
 
 
 def test_python_view_errors_carry_the_viewer_status(xvfb, monkeypatch):

@@ -72,8 +72,8 @@ def view(
     "reproject", "adaptive", "full", "degraded"), depth, physics ("off", "exact",
     "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
     tracker_size=(w, h), viewing_distance_m, overlays=("fovea", "cursor", "age", "phase"),
-    present ("vsync", "immediate"), device, frames, screenshot, stats_json, lsl_markers (an
-    LSL stream of the frames shown: `rrm.lsl`). Raises ViewError
+    present ("vsync", "immediate"), device, frames, seconds, screenshot, stats_json,
+    summary_json, lsl_markers (an LSL stream of the frames shown: `rrm.lsl`). Raises ViewError
     with the viewer's message when it fails (unknown scene, port in use, no display, ...).
     """
     with tempfile.TemporaryDirectory(prefix="rrm-view-") as tmp:

@@ -6,6 +6,7 @@
 use crate::args::{Options, Overlays, ViewMode};
 use crate::blit::Blit;
 use crate::display::{self, ViewGpu};
+use crate::failure::Failure;
 use crate::gaze_input::{GazeInput, GazeSpec};
 use crate::marks;
 use crate::painter::Shown;
@@ -13,6 +14,7 @@ use crate::physics::{self, Rain};
 use crate::prepare::Prepared;
 use crate::scenes;
 use crate::stats_log::{self, Record, StatsLog};
+use crate::summary::{self, Summary, SummaryFile};
 use rrm_core::gpu::Gpu;
 use rrm_core::render::PixelOrder;
 use rrm_core::scene::MAX_DEPTH;
@@ -85,6 +87,10 @@ pub struct ViewerApp {
     paused: bool,
     step_once: bool,
     log: Option<StatsLog>,
+    /// `--summary-json`'s file, written when the window closes.
+    summary: Option<SummaryFile>,
+    /// The first frame's start, for `--seconds` and the summary.
+    first_start: Option<Instant>,
     /// The last stepped frame's record, written once its present time is known.
     pending: Option<Record>,
     last_start: Option<Instant>,
@@ -158,6 +164,7 @@ impl ViewerApp {
             gaze,
             rain,
             log,
+            summary,
         } = before;
         let panel = panel_of(&opts, scene.max_depth);
         let cfg = schedule_config(&panel)?;
@@ -184,6 +191,8 @@ impl ViewerApp {
             paused: false,
             step_once: false,
             log,
+            summary,
+            first_start: None,
             pending: None,
             last_start: None,
             last_end: None,
@@ -641,6 +650,7 @@ impl ViewerApp {
     pub fn begin(&mut self, now: Instant) -> Result<(), String> {
         self.flush_record(now)?;
         self.last_start = Some(now);
+        self.first_start.get_or_insert(now);
         Ok(())
     }
 
@@ -657,13 +667,16 @@ impl ViewerApp {
             // The test hook: as a driver reset would, between two frames.
             self.renderer.lose_device();
         }
-        let limit = self.opts.frames.is_some_and(|n| self.shown >= n);
-        if !minimised && !self.finishing && !limit && (!self.paused || self.step_once) {
+        if !minimised
+            && !self.finishing
+            && !self.limit_reached()
+            && (!self.paused || self.step_once)
+        {
             self.follow_pointer();
             self.step()?;
             self.step_once = false;
         }
-        if !self.finishing && self.opts.frames.is_some_and(|n| self.shown >= n) {
+        if !self.finishing && self.limit_reached() {
             self.finishing = true;
             match self.opts.screenshot.clone() {
                 Some(p) => self.request_shot(p),
@@ -672,6 +685,29 @@ impl ViewerApp {
         }
         self.last_end = Some(Instant::now());
         Ok(())
+    }
+
+    /// `--frames` or `--seconds` reached.
+    fn limit_reached(&self) -> bool {
+        let frames = self.opts.frames.is_some_and(|n| self.shown >= n);
+        let ran = self.first_start.map(|t| t.elapsed().as_secs_f64());
+        frames || self.opts.seconds.zip(ran).is_some_and(|(s, r)| r >= s)
+    }
+
+    /// Writes `--summary-json` (once) with how the run ended.
+    pub fn write_summary(&mut self, outcome: Option<&Failure>) -> Result<(), String> {
+        let Some(file) = self.summary.take() else {
+            return Ok(());
+        };
+        let feed = self.gaze.feed.stats();
+        let summary = Summary {
+            frames: self.shown,
+            seconds: self.first_start.map_or(0.0, |t| t.elapsed().as_secs_f64()),
+            gaze: summary::Gaze::new(&self.gaze.name, &feed, self.gaze.counters()),
+            status: 0,
+            error: None,
+        };
+        file.write(&summary.with_outcome(outcome))
     }
 
     /// What this frame shows: the renderer's newest buffers (asked after every step, as

@@ -186,6 +186,11 @@ impl fmt::Display for Usage {
         option(f, "--frames N", "exit after N presented frames")?;
         option(
             f,
+            "--seconds S",
+            "exit after S seconds from the first frame",
+        )?;
+        option(
+            f,
             "--screenshot PATH",
             "write the last presented window contents as PNG (with --frames, at the end)",
         )?;
@@ -193,6 +198,12 @@ impl fmt::Display for Usage {
             f,
             "--stats-json PATH",
             "one JSON record per frame (JSON lines)",
+        )?;
+        option(
+            f,
+            "--summary-json PATH",
+            "at the end, one JSON object: frames, seconds, the gaze source's counts (received, \
+             accepted, dropped by reason), exit status and error",
         )?;
         option(
             f,
@@ -307,8 +318,10 @@ pub struct Options {
     pub immediate: bool,
     pub device: String,
     pub frames: Option<u64>,
+    pub seconds: Option<f64>,
     pub screenshot: Option<PathBuf>,
     pub stats_json: Option<PathBuf>,
+    pub summary_json: Option<PathBuf>,
     pub bench_live: Option<PathBuf>,
     /// For tests: lose the GPU device after this many frames, as a driver reset would.
     pub lose_device_after: Option<u64>,
@@ -337,8 +350,10 @@ impl Default for Options {
             immediate: false,
             device: "auto".into(),
             frames: None,
+            seconds: None,
             screenshot: None,
             stats_json: None,
+            summary_json: None,
             bench_live: None,
             lose_device_after: None,
         }
@@ -421,8 +436,16 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
                 }
                 o.frames = Some(n);
             }
+            "--seconds" => {
+                let s: f64 = number(flag, &value()?)?;
+                if !(s > 0.0 && s.is_finite()) {
+                    return Err(format!("--seconds must be a positive number, got {s}"));
+                }
+                o.seconds = Some(s);
+            }
             "--screenshot" => o.screenshot = Some(value()?.into()),
             "--stats-json" => o.stats_json = Some(value()?.into()),
+            "--summary-json" => o.summary_json = Some(value()?.into()),
             "--bench-live" => o.bench_live = Some(value()?.into()),
             "--lose-device-after" => o.lose_device_after = Some(number(flag, &value()?)?),
             _ => return Err(format!("unknown option '{flag}' (see --help)")),
@@ -457,6 +480,16 @@ mod tests {
     fn bad_input_is_an_error_naming_the_flag() {
         assert!(p(&["--size", "320"]).unwrap_err().contains("--size"));
         assert!(p(&["--frames", "0"]).unwrap_err().contains("--frames"));
+        for bad in ["0", "-1", "nan", "inf", "soon"] {
+            assert!(
+                p(&["--seconds", bad]).unwrap_err().contains("--seconds"),
+                "{bad}"
+            );
+        }
+        assert_eq!(
+            p(&["--seconds", "2.5"]).unwrap().unwrap().seconds,
+            Some(2.5)
+        );
         assert!(p(&["--mode", "fast"]).unwrap_err().contains("fast"));
         assert!(p(&["--bogus"]).unwrap_err().contains("--bogus"));
         assert!(p(&["--depth"]).unwrap_err().contains("needs a value"));
@@ -510,6 +543,6 @@ mod tests {
                 "{flag}: {err:?}"
             );
         }
-        assert_eq!(flags.len(), 23, "{flags:?}");
+        assert_eq!(flags.len(), 25, "{flags:?}");
     }
 }

@@ -77,8 +77,8 @@ impl GazeSpec {
 pub struct GazeInput {
     pub feed: Arc<Feed>,
     pub name: String,
-    /// Dropping it stops the receiver thread.
-    _keep: Option<Box<dyn Source>>,
+    /// The receiver; dropping it stops its thread.
+    source: Option<Box<dyn Source>>,
     /// The pointer's source, which the app pushes into.
     mouse: Option<Arc<PushSource>>,
 }
@@ -117,7 +117,7 @@ impl GazeInput {
         Ok(GazeInput {
             feed: push.feed().clone(),
             name: "mouse".into(),
-            _keep: None,
+            source: None,
             mouse: Some(push),
         })
     }
@@ -173,7 +173,7 @@ impl GazeInput {
         Ok(GazeInput {
             feed: keep.feed().clone(),
             name,
-            _keep: Some(keep),
+            source: Some(keep),
             mouse: None,
         })
     }
@@ -187,6 +187,11 @@ impl GazeInput {
 
     pub fn is_mouse(&self) -> bool {
         self.mouse.is_some()
+    }
+
+    /// The source's own counters beside the feed's (a UDP source's socket errors).
+    pub fn counters(&self) -> Vec<(&'static str, u64)> {
+        self.source.as_ref().map_or_else(Vec::new, |k| k.counters())
     }
 }
 

@@ -9,6 +9,7 @@ use crate::gaze_input::GazeInput;
 use crate::physics::{self, Rain};
 use crate::scenes;
 use crate::stats_log::StatsLog;
+use crate::summary::SummaryFile;
 
 /// What the viewer builds from its options before the window opens, so that anything they
 /// name that cannot be used is reported as that, before any window (`Failure::Config`).
@@ -17,10 +18,11 @@ pub struct Prepared {
     pub gaze: GazeInput,
     pub rain: Option<Rain>,
     pub log: Option<StatsLog>,
+    pub summary: Option<SummaryFile>,
 }
 
 /// Checks the options at the first render size and builds what needs no device: the scene,
-/// the schedule (checked), the physics world, the output files' folders and the stats log, and
+/// the schedule (checked), the physics world, the output files' folders, the stats log and summary, and
 /// the gaze source last (it binds its port). Errors name the flag at fault.
 pub fn prepare(opts: &Options, render: (u32, u32)) -> Result<Prepared, String> {
     let scene = scenes::build(&opts.scene, opts.depth)?;
@@ -45,6 +47,12 @@ pub fn prepare(opts: &Options, render: (u32, u32)) -> Result<Prepared, String> {
         .map(StatsLog::create)
         .transpose()
         .map_err(|e| format!("--stats-json: {e}"))?;
+    let summary = opts
+        .summary_json
+        .as_deref()
+        .map(SummaryFile::create)
+        .transpose()
+        .map_err(|e| format!("--summary-json: {e}"))?;
     let rain = Rain::new(
         &scene,
         opts.physics
@@ -59,6 +67,7 @@ pub fn prepare(opts: &Options, render: (u32, u32)) -> Result<Prepared, String> {
         gaze,
         rain,
         log,
+        summary,
     })
 }
 

@@ -77,6 +77,13 @@ pub fn run(start: Start) -> Result<(), Failure> {
         ..Shell::default()
     };
     event_loop.run_app(&mut shell).map_err(no_window)?;
+    if let Some(r) = &mut shell.running {
+        // How the run ended goes in the summary too; failing to write it fails a run that
+        // had not failed already.
+        if let Err(e) = r.app.write_summary(shell.error.as_ref()) {
+            shell.error.get_or_insert(Failure::Run(e));
+        }
+    }
     match shell.error {
         Some(e) => Err(e),
         None => Ok(()),

@@ -45,6 +45,12 @@ impl Format {
 /// oversized one is seen whole and counted as such.
 const BUF: usize = 65_536;
 const READ_TIMEOUT: Duration = Duration::from_millis(50);
+/// The receive buffer asked of the kernel (it grants at most net.core.rmem_max, and doubles
+/// that for its bookkeeping). The default, 208 KiB, holds about 5 ms of a 50,000 datagram/s
+/// flood (each small datagram costs the buffer about 1 KiB): the soak run lost 8% of every
+/// datagram, real samples among them, whenever a busy machine kept the receiver off the CPU
+/// for a few milliseconds. 4 MiB holds about 100 ms of it; it costs memory only while full.
+pub const RECV_BUFFER_BYTES: usize = 4 << 20;
 
 pub struct UdpSource {
     feed: Arc<Feed>,
@@ -77,6 +83,8 @@ impl UdpSource {
         socket
             .set_read_timeout(Some(READ_TIMEOUT))
             .map_err(|e| invalid(format!("cannot set a read timeout on UDP {bind}: {e}")))?;
+        // Best effort: a smaller buffer than asked is still a working source.
+        let _ = set_recv_buffer(&socket, RECV_BUFFER_BYTES);
         let local = socket
             .local_addr()
             .map_err(|e| invalid(format!("cannot read the bound address: {e}")))?;
@@ -191,6 +199,33 @@ impl Drop for UdpSource {
     }
 }
 
+/// SO_RCVBUF; the kernel caps it at net.core.rmem_max.
+#[cfg(unix)]
+fn set_recv_buffer(socket: &UdpSocket, bytes: usize) -> std::io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let v = libc::c_int::try_from(bytes).unwrap_or(libc::c_int::MAX);
+    // SAFETY: setsockopt reads `size_of::<c_int>()` bytes from a live c_int on an open socket.
+    let r = unsafe {
+        libc::setsockopt(
+            socket.as_raw_fd(),
+            libc::SOL_SOCKET,
+            libc::SO_RCVBUF,
+            (&v as *const libc::c_int).cast(),
+            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+        )
+    };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(unix))]
+fn set_recv_buffer(_socket: &UdpSocket, _bytes: usize) -> std::io::Result<()> {
+    Ok(())
+}
+
 fn receive(socket: &UdpSocket, format: Format, feed: &Feed, stop: &AtomicBool, errors: &AtomicU64) {
     let mut buf = vec![0u8; BUF];
     while !stop.load(Ordering::Relaxed) {
@@ -240,6 +275,45 @@ mod tests {
             assert!(Instant::now() < deadline, "timed out waiting for {what}");
             std::thread::yield_now();
         }
+    }
+
+    /// SO_RCVBUF as the kernel granted it (twice what it accepted of the request).
+    #[cfg(target_os = "linux")]
+    fn granted_buffer(s: &UdpSocket) -> usize {
+        use std::os::fd::AsRawFd;
+        let mut v: libc::c_int = 0;
+        let mut len = std::mem::size_of::<libc::c_int>() as libc::socklen_t;
+        // SAFETY: getsockopt writes at most `len` bytes into the live c_int.
+        let r = unsafe {
+            libc::getsockopt(
+                s.as_raw_fd(),
+                libc::SOL_SOCKET,
+                libc::SO_RCVBUF,
+                (&mut v as *mut libc::c_int).cast(),
+                &mut len,
+            )
+        };
+        assert_eq!(r, 0);
+        v as usize
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn the_receive_buffer_is_as_large_as_the_kernel_allows() {
+        let src = UdpSource::start(
+            "127.0.0.1:0".parse().unwrap(),
+            Format::Native,
+            None,
+            Config::default(),
+        )
+        .unwrap();
+        let max: usize = std::fs::read_to_string("/proc/sys/net/core/rmem_max")
+            .expect("Linux has net.core.rmem_max")
+            .trim()
+            .parse()
+            .unwrap();
+        // The kernel doubles what it grants; the default is 212,992 bytes, granted 425,984.
+        assert_eq!(granted_buffer(&src.socket), 2 * RECV_BUFFER_BYTES.min(max));
     }
 
     #[test]
