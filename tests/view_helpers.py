@@ -7,19 +7,19 @@ import ctypes
 import ctypes.util
 import json
 import os
-import select
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import rrm.xvfb
 from gaze_helpers import wait_until
 
 # Xvfb's screen: room for the test windows (panel + image) and the README screenshot.
 SCREEN = "1600x1000x24"
-# Bounded waits: Xvfb start, the viewer's first frame (window, Vulkan device, pipelines on
-# lavapipe with two other builds on the machine), a condition in the log.
-XVFB_START_S = 20.0
+# Bounded waits: a window manager's start, the viewer's first frame (window, Vulkan device,
+# pipelines on lavapipe with two other builds on the machine), a condition in the log.
+WM_START_S = 20.0
 FIRST_FRAME_S = 120.0
 CONDITION_S = 60.0
 
@@ -35,51 +35,19 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-class Xvfb:
-    """An X server on a free display number (Xvfb picks it: -displayfd)."""
+class Xvfb(rrm.xvfb.Xvfb):
+    """An X server on a free display number, with room for the test windows; a window manager
+    on request."""
 
     def __init__(self) -> None:
-        r, w = os.pipe()
-        self.proc = subprocess.Popen(
-            ["Xvfb", "-displayfd", str(w), "-screen", "0", SCREEN, "-nolisten", "tcp"],
-            pass_fds=(w,),
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        os.close(w)
-        # The pipe stays open while Xvfb runs: it writes the number and the newline separately
-        # and treats a failed write as fatal.
-        self._fd = r
-        num = b""
-        while not num.endswith(b"\n"):
-            ready, _, _ = select.select([r], [], [], XVFB_START_S)
-            chunk = os.read(r, 64) if ready else b""
-            if not chunk:
-                self.proc.kill()
-                raise RuntimeError(f"Xvfb did not report a display within {XVFB_START_S} s")
-            num += chunk
-        num = num.decode().strip()
-        if not num.isdigit():
-            self.proc.kill()
-            raise RuntimeError(f"Xvfb failed to start (displayfd gave {num!r})")
-        self.display = f":{num}"
+        super().__init__(SCREEN)
         self._wm: list[subprocess.Popen] = []
-
-    def env(self, **extra: str) -> dict[str, str]:
-        e = dict(os.environ)
-        e.pop("WAYLAND_DISPLAY", None)
-        e["DISPLAY"] = self.display
-        e.setdefault("XDG_RUNTIME_DIR", "/tmp")
-        e.update(extra)
-        return e
 
     def close(self) -> None:
         for wm in self._wm:
             wm.terminate()
             wm.wait(timeout=10)
-        self.proc.terminate()
-        self.proc.wait(timeout=10)
-        os.close(self._fd)
+        super().close()
 
     def start_wm(self, tmp: Path) -> None:
         """Openbox on this display: fullscreen and minimising are requests to a window manager
@@ -94,7 +62,7 @@ class Xvfb:
                 stderr=subprocess.DEVNULL,
             )
         )
-        wait_until(lambda: ready.exists(), "openbox to start", XVFB_START_S)
+        wait_until(lambda: ready.exists(), "openbox to start", WM_START_S)
 
 
 def viewer_cmd(*args: str) -> list[str]:

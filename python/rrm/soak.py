@@ -18,8 +18,6 @@ import json
 import math
 import multiprocessing as mp
 import os
-import select
-import shutil
 import socket
 import struct
 import subprocess
@@ -31,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from . import gaze
+from .xvfb import Xvfb
 
 SIZE = (640, 360)
 SCENE = "bunny-rain"
@@ -198,42 +197,23 @@ def free_udp_port() -> int:
 
 
 class Display:
-    """DISPLAY if there is one, else a private Xvfb (it picks a free display number)."""
+    """DISPLAY if there is one, else a private Xvfb."""
 
     def __init__(self) -> None:
-        self.proc = None
+        self.xvfb = None
         self.env = dict(os.environ)
         if os.environ.get("DISPLAY"):
             return
-        if shutil.which("Xvfb") is None:
-            raise RuntimeError("the soak needs a display: set DISPLAY, or install Xvfb (make x11)")
-        r, w = os.pipe()
-        self.proc = subprocess.Popen(
-            ["Xvfb", "-displayfd", str(w), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-            pass_fds=(w,),
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        os.close(w)
-        self._fd = r
-        num = b""
-        while not num.endswith(b"\n"):
-            ready, _, _ = select.select([r], [], [], 20.0)
-            chunk = os.read(r, 64) if ready else b""
-            if not chunk:
-                self.close()
-                raise RuntimeError("Xvfb did not report a display within 20 s")
-            num += chunk
-        self.env.pop("WAYLAND_DISPLAY", None)
-        self.env["DISPLAY"] = ":" + num.decode().strip()
-        self.env.setdefault("XDG_RUNTIME_DIR", "/tmp")
+        try:
+            self.xvfb = Xvfb()
+        except RuntimeError as e:
+            raise RuntimeError(f"the soak needs a display: {e}") from None
+        self.env = self.xvfb.env()
 
     def close(self) -> None:
-        if self.proc is not None:
-            self.proc.terminate()
-            self.proc.wait(timeout=10)
-            os.close(self._fd)
-            self.proc = None
+        if self.xvfb is not None:
+            self.xvfb.close()
+            self.xvfb = None
 
 
 def _records(path: Path) -> list[dict]:
