@@ -700,14 +700,12 @@ impl ViewerApp {
             return Ok(());
         };
         let feed = self.gaze.feed.stats();
-        let summary = Summary {
-            frames: self.shown,
-            seconds: self.first_start.map_or(0.0, |t| t.elapsed().as_secs_f64()),
-            gaze: summary::Gaze::new(&self.gaze.name, &feed, self.gaze.counters()),
-            status: 0,
-            error: None,
-        };
-        file.write(&summary.with_outcome(outcome))
+        file.write(&Summary::new(
+            self.shown,
+            self.first_start.map_or(0.0, |t| t.elapsed().as_secs_f64()),
+            summary::Gaze::new(&self.gaze.name, &feed, self.gaze.counters()),
+            outcome,
+        ))
     }
 
     /// What this frame shows: the renderer's newest buffers (asked after every step, as

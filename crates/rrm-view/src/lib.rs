@@ -1,6 +1,7 @@
 //! rrm-view: the live view. A window on the renderer's own wgpu device, the frame copied onto
 //! the screen, egui's side panel beside it; driven by the mouse or an eye tracker; scriptable
-//! (`--frames`, `--seconds`, `--screenshot`, `--stats-json`, `--summary-json`, `--bench-live`) for tests and experiments.
+//! (`--frames`, `--seconds`, `--screenshot`, `--stats-json`, `--summary-json`, `--bench-live`)
+//! for tests and experiments.
 //! `run` is the whole program; the binary and `rrm view` call it.
 
 pub mod app;

@@ -22,8 +22,8 @@ pub struct Prepared {
 }
 
 /// Checks the options at the first render size and builds what needs no device: the scene,
-/// the schedule (checked), the physics world, the output files' folders, the stats log and summary, and
-/// the gaze source last (it binds its port). Errors name the flag at fault.
+/// the schedule (checked), the physics world, the output files' folders, the stats log and the
+/// summary's file, and the gaze source last (it binds its port). Errors name the flag at fault.
 pub fn prepare(opts: &Options, render: (u32, u32)) -> Result<Prepared, String> {
     let scene = scenes::build(&opts.scene, opts.depth)?;
     check_schedule(opts, render)?;

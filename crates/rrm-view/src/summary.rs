@@ -55,10 +55,15 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn with_outcome(mut self, outcome: Option<&Failure>) -> Self {
-        self.status = outcome.map_or(0, Failure::status);
-        self.error = outcome.map(|f| f.message().to_string());
-        self
+    /// `outcome`: the failure that ended the run, None when it closed.
+    pub fn new(frames: u64, seconds: f64, gaze: Gaze, outcome: Option<&Failure>) -> Self {
+        Summary {
+            frames,
+            seconds,
+            gaze,
+            status: outcome.map_or(0, Failure::status),
+            error: outcome.map(|f| f.message().to_string()),
+        }
     }
 }
 
