@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 from gaze_helpers import Sender, received
-from rrm import _core, soak
+from rrm import _core, gaze, soak
 from view_helpers import missing_tools
 
 
@@ -22,7 +22,7 @@ def test_every_junk_kind_is_dropped_for_the_reason_it_is_labelled_with():
     tx = Sender(src.port)
     rng = np.random.default_rng(1)
     try:
-        last = soak.datagram(1, 1_000_000, 100.0, 100.0)
+        last = gaze.native_datagram(1, 1_000_000, 100.0, 100.0)
         tx.send(last)
         received(src, 1)
         per_kind = 3
@@ -43,7 +43,7 @@ def test_every_junk_kind_is_dropped_for_the_reason_it_is_labelled_with():
 
 def test_an_unknown_junk_kind_is_a_value_error():
     with pytest.raises(ValueError, match="unknown junk kind"):
-        soak.junk("polite", soak.datagram(1, 1, 0.0, 0.0), np.random.default_rng(0))
+        soak.junk("polite", gaze.native_datagram(1, 1, 0.0, 0.0), np.random.default_rng(0))
 
 
 def _sent(gaze: int, junk_each: int) -> dict:

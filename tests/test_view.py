@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import rrm
 from gaze_helpers import Sender, pack, wait_until
+from rrm.gaze_relay import free_udp_port
 from rrm.png import read_png
 from view_helpers import (
     CONDITION_S,
@@ -74,12 +75,6 @@ def xvfb_wm(tmp_path):
         yield x
     finally:
         x.close()
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def first_record(v: Viewer) -> dict:

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import gaze
+from . import gaze, gaze_relay
 from .xvfb import Xvfb
 
 SIZE = (640, 360)
@@ -50,8 +50,9 @@ PROGRESS_S = 30.0
 FIRST_FRAME_S = 180.0
 EXIT_S = 120.0
 
+# The native datagram's fields as the junk reads them from the sample just sent (the layout of
+# rrm_core::gaze::native; the samples themselves come from its encoder, gaze.native_datagram).
 NATIVE = struct.Struct("<4sHHIIQff")  # magic, version, flags, seq, reserved, t_us, x, y
-VALID = 1
 
 # Junk kind -> the drop reason the viewer counts it under (rrm_core::gaze::DropReason).
 JUNK = {
@@ -69,13 +70,13 @@ JUNK = {
 }
 
 
-def datagram(seq: int, t_us: int, x: float, y: float, flags: int = VALID) -> bytes:
-    return NATIVE.pack(b"RRMG", 1, flags, seq & 0xFFFFFFFF, 0, t_us, x, y)
-
-
 def junk(kind: str, last: bytes, rng: np.random.Generator) -> bytes:
     """One datagram of `kind` (a key of JUNK), made from `last`, the gaze datagram just sent."""
-    _, _, _, seq, _, t_us, x, y = NATIVE.unpack(last)
+    _, _, flags, seq, _, t_us, x, y = NATIVE.unpack(last)
+
+    def sample(seq: int, t_us: int, x: float) -> bytes:
+        return gaze.native_datagram(seq & 0xFFFFFFFF, t_us, x, y)
+
     if kind == "empty":
         return b""
     if kind == "random":
@@ -89,19 +90,19 @@ def junk(kind: str, last: bytes, rng: np.random.Generator) -> bytes:
     if kind == "oversized":
         return last + bytes(int(rng.integers(1, 100)))
     if kind == "bad_version":
-        return NATIVE.pack(b"RRMG", 2, VALID, seq, 0, t_us, x, y)
+        return last[:4] + struct.pack("<H", 2) + last[6:]
     if kind == "bad_flags":
-        return NATIVE.pack(b"RRMG", 1, VALID | 0x80, seq, 0, t_us, x, y)
+        return last[:6] + struct.pack("<H", flags | 0x80) + last[8:]
     if kind == "non_finite":
-        return datagram(seq + 1, t_us, math.nan, y)
+        return sample(seq + 1, t_us, math.nan)
     if kind == "out_of_range":
-        return datagram(seq + 1, t_us, 1e7, y)
+        return sample(seq + 1, t_us, 1e7)
     if kind == "bad_timestamp":
-        return datagram(seq + 1, 1 << 63, x, y)
+        return sample(seq + 1, 1 << 63, x)
     if kind == "duplicate":
         return last
     if kind == "out_of_order":
-        return datagram(seq - 1, t_us, x, y)
+        return sample(seq - 1, t_us, x)
     raise ValueError(f"unknown junk kind '{kind}'; one of {', '.join(JUNK)}")
 
 
@@ -136,7 +137,8 @@ def send(
         due = int(now * gaze_hz) + 1
         while tick < due:
             i = tick % len(xs)
-            last = datagram(tick + 1, time.monotonic_ns() // 1000, float(xs[i]), float(ys[i]))
+            t_us = time.monotonic_ns() // 1000
+            last = gaze.native_datagram(tick + 1, t_us, float(xs[i]), float(ys[i]))
             try:
                 sock.sendto(last, addr)
                 sent["gaze"] += 1
@@ -188,12 +190,6 @@ def udp_socket_counters(port: int) -> dict[str, int] | None:
     except OSError:
         return None
     return None
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("0.0.0.0", 0))
-        return s.getsockname()[1]
 
 
 class Display:
@@ -259,7 +255,7 @@ def run(
     log, summary_path = out / "frames.jsonl", out / "summary.json"
     for p in (log, summary_path):
         p.unlink(missing_ok=True)
-    port = free_udp_port()
+    port = gaze_relay.free_udp_port()
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     cmd = [sys.executable, "-m", "rrm", "view", "--scene", scene, "--physics", "perceptual"]
     cmd += ["--size", f"{size[0]}x{size[1]}", "--gaze", f"udp:{port}", "--present", "immediate"]
