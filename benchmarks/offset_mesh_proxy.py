@@ -62,7 +62,7 @@ def run(triangles: int, steps: int, seed: int) -> list[dict]:
     mesh = scene.mesh
     v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
     worlds = {"exact": physics.World(scene, mode="exact")}
-    worlds["hulls auto"] = physics.World(scene, mode="perceptual", depth="auto")
+    worlds["hulls auto"] = physics.World(scene, mode="perceptual", depth="auto", proxy="hull")
     info = {"exact": (mesh.triangle_count, math.nan), "hulls auto": (mesh.triangle_count, math.nan)}
     for keep in KEEP.get(triangles, (0.1, 0.03, 0.01)):
         sv, sf, gap = simplify(v, f, keep)

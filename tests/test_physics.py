@@ -79,7 +79,16 @@ def world_with_drops(mesh: rrm.Mesh, **kw) -> rrm.physics.World:
     return w
 
 
-@pytest.mark.parametrize("kw", [{"mode": "exact"}, {"depth": "top"}, {"depth": "auto"}])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"mode": "exact"},
+        {"depth": "top"},
+        {"depth": "auto"},
+        {"depth": "top", "proxy": "hull"},
+        {"depth": "auto", "proxy": "hull"},
+    ],
+)
 def test_no_body_penetrates_the_true_surface(mesh, kw):
     w = world_with_drops(mesh, **kw)
     worst = worst_coarse = 0.0
@@ -98,8 +107,9 @@ def test_no_body_penetrates_the_true_surface(mesh, kw):
     assert (coarse_seen > 0) == (kw != {"mode": "exact"}), f"{kw}: {coarse_seen} coarse body-steps"
     # Resting contacts sink by up to Rapier's allowed error (1 mm) into the 2 mm skin, so they
     # stay above the surface; 1e-4 m is the f32 noise of the distance query at 1 m.
-    # Coarse bounds contain the mesh: a ball colliding with a cut never reaches the true
-    # surface (1e-4 m: f32 noise of the distance query at 1 m).
+    # Coarse bounds contain the mesh (a cut's hulls, a level thickened by its reach): a ball
+    # colliding with one never reaches the true surface (1e-4 m: f32 noise of the distance
+    # query at 1 m).
     assert worst_coarse <= 1e-4, f"{kw}: a coarse ball sank {worst_coarse * 1e3:.3f} mm"
     # Exact contacts (also balls dropped inside the root's box, which may not coarsen while
     # they overlap it) are soft and linearised once per step, so an impact can press a ball
@@ -108,11 +118,19 @@ def test_no_body_penetrates_the_true_surface(mesh, kw):
     assert worst <= 1e-4, f"{kw}: a ball sank {worst * 1e3:.3f} mm into the surface"
 
 
-def test_auto_coarsens_far_from_a_corner_gaze_with_every_gap_below_the_acuity_limit(mesh):
+# Least share of the balls far from the gaze and on the mesh that are coarse. Measured on these
+# drops: hulls 96-100% of body-steps; simplified levels 100% on the bunny, 70% on the bumpy
+# sphere with the gaze in the corner (its finest level's reach, 19 mm, is the limit 22 degrees
+# out); the bounds leave room for where no stand-in is tight enough and a ball stays exact.
+FAR_COARSE = {"hull": 0.8, "offset": 0.6}
+
+
+@pytest.mark.parametrize("proxy", ["offset", "hull"])
+def test_auto_coarsens_far_from_a_corner_gaze_with_every_gap_below_the_acuity_limit(mesh, proxy):
     # Balls dropped onto the mesh with the gaze in the image's corner (the mesh 15-35 degrees
     # out) and off the image (every ball peripheral).
     for gaze in [(0.0, 0.0), AWAY]:
-        w = world_with_drops(mesh, depth="auto")
+        w = world_with_drops(mesh, depth="auto", proxy=proxy)
         c = w.config
         band = c["fovea_deg"] + c["margin_deg"] + c["hysteresis_deg"]
         ratios, depths, far_exact = [], set(), 0
@@ -127,11 +145,9 @@ def test_auto_coarsens_far_from_a_corner_gaze_with_every_gap_below_the_acuity_li
             depths |= set(s["depth"][coarse].tolist())
             far_exact += int((on & (s["depth"] < 0) & (s["eccentricity_deg"] > band)).sum())
         assert len(ratios) >= 100, f"{gaze}: balls on coarse proxies ({len(ratios)} body-steps)"
-        # Far from the gaze, balls on the mesh are coarse: the hulls' gaps are below the limit
-        # over most of the surface (measured: 95-100% of body-steps; 80% leaves room for the
-        # concave spots where no cut passes and a ball stays exact).
+        # Far from the gaze, balls on the mesh are coarse (FAR_COARSE).
         share = len(ratios) / (len(ratios) + far_exact)
-        assert share >= 0.8, f"{gaze}: only {share:.0%} of the far balls on the mesh are coarse"
+        assert share >= FAR_COARSE[proxy], f"{gaze}: only {share:.0%} of the far balls are coarse"
         # Every touching coarse ball, resting or rolling, floats above the true surface by less
         # than the acuity limit at its eccentricity: the gap bound is sound (the branch and bound
         # of physics/hausdorff.rs), and 2% covers the ball having rolled since the choice.
@@ -230,12 +246,14 @@ def test_a_body_entering_the_fovea_settles_without_gaining_energy(mesh):
     assert min(surface) < 0.1 * gap0, "it came down from the box onto the true surface"
 
 
-@pytest.mark.parametrize("mode", ["exact", "perceptual"])
-def test_worlds_are_bitwise_deterministic(mesh, mode):
+@pytest.mark.parametrize(
+    "mode,proxy", [("exact", "offset"), ("perceptual", "offset"), ("perceptual", "hull")]
+)
+def test_worlds_are_bitwise_deterministic(mesh, mode, proxy):
     scene = rrm.Scene.mesh_rain(mesh, 20, 3)
 
     def run():
-        w = rrm.physics.World(scene, mode=mode)
+        w = rrm.physics.World(scene, mode=mode, proxy=proxy)
         for _ in range(150):
             w.step((W / 2, H / 2))
         return w.positions
@@ -254,8 +272,8 @@ def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
     # A mesh no other test uses (scaled), so that its first world builds.
     verts = m.vertices * 1.01
     scene = rrm.Scene.mesh_rain(rrm.Mesh(verts, m.faces), 2, 0)
-    first = rrm.physics.World(scene).proxy_stats
-    again = rrm.physics.World(scene).proxy_stats
+    first = rrm.physics.World(scene, proxy="hull").proxy_stats
+    again = rrm.physics.World(scene, proxy="hull").proxy_stats
     boxes = rrm.physics.World(scene, proxy="box").proxy_stats
     assert first["kind"] == "hull" and first["origin"] == "built" and first["build_ms"] > 0
     assert again["origin"] == "memory" and again["proxies"] == first["proxies"] > 1
@@ -270,13 +288,14 @@ def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
     np.save(tmp_path / "v.npy", verts)
     np.save(tmp_path / "f.npy", m.faces)
     # ... and steps the same: the loaded hulls are the built ones.
-    w = rrm.physics.World(scene)
+    w = rrm.physics.World(scene, proxy="hull")
     for _ in range(60):
         w.step((0.0, 0.0))
     code = (
         "import numpy as np, rrm, sys; d = sys.argv[1];"
         "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
-        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0)); o = w.proxy_stats['origin'];"
+        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0), proxy='hull');"
+        "o = w.proxy_stats['origin'];"
         "[w.step((0.0, 0.0)) for _ in range(60)]; print(o, w.positions.tobytes().hex())"
     )
     run = lambda: subprocess.run(  # noqa: E731
@@ -286,6 +305,59 @@ def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
     data = bytearray(files[0].read_bytes())
     data[-3] ^= 0x40
     files[0].write_bytes(bytes(data))
+    assert run()[:2] == ["rebuilt", "(corrupt:"]
+    assert run()[0] == "disk", "the rebuilt file is good again"
+
+
+def test_simplified_levels_are_built_once_per_mesh_and_bounded(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRM_CACHE_DIR", str(tmp_path))
+    # A mesh no other test uses (scaled), so that its first world builds.
+    m = bumpy_mesh()
+    verts = m.vertices * 1.02
+    scene = rrm.Scene.mesh_rain(rrm.Mesh(verts, m.faces), 2, 0)
+    first = rrm.physics.World(scene)
+    again = rrm.physics.World(scene)
+    s, levels = first.proxy_stats, first.proxy_levels
+    assert s["kind"] == "offset" and s["origin"] == "built" and s["build_ms"] > 0
+    assert again.proxy_stats["origin"] == "memory" and again.proxy_levels == levels
+    assert s["proxies"] == len(levels) >= 2 and s["refused"] == 0
+    assert s["faces"] == sum(lv["triangles"] for lv in levels)
+    tris = [lv["triangles"] for lv in levels]
+    assert tris == sorted(tris) and tris[-1] <= m.faces.shape[0] // 4 + 1, "coarsest first"
+    # The coarser, the farther the true surface lies outside it.
+    reach = [lv["reach_m"] for lv in levels]
+    assert reach == sorted(reach, reverse=True) and reach[-1] > 0
+    assert all(lv["gap_m"] >= 0 for lv in levels)
+    with pytest.raises(ValueError, match="cuts"):
+        first.cut_gap(0)
+    # A fixed depth names a level; past the coarsest-to-finest range it is refused.
+    top = rrm.physics.World(scene, depth="top")
+    assert top.proxy_levels == levels
+    with pytest.raises(ValueError, match=f"go from 0 \\(the coarsest\\) to {len(levels) - 1}"):
+        rrm.physics.World(scene, depth=len(levels))
+    # The hulls report no levels.
+    assert rrm.physics.World(scene, proxy="hull", depth="top").proxy_levels == []
+
+    # A new process loads them from beside the BVH cache and steps the same; a damaged file is
+    # rebuilt, and says why.
+    (file,) = tmp_path.glob("levels-*.bin")
+    np.save(tmp_path / "v.npy", verts)
+    np.save(tmp_path / "f.npy", m.faces)
+    for _ in range(60):
+        first.step((0.0, 0.0))
+    code = (
+        "import numpy as np, rrm, sys; d = sys.argv[1];"
+        "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
+        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0)); o = w.proxy_stats['origin'];"
+        "[w.step((0.0, 0.0)) for _ in range(60)]; print(o, w.positions.tobytes().hex())"
+    )
+    run = lambda: subprocess.run(  # noqa: E731
+        [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert run() == ["disk", first.positions.tobytes().hex()]
+    data = bytearray(file.read_bytes())
+    data[-3] ^= 0x40
+    file.write_bytes(bytes(data))
     assert run()[:2] == ["rebuilt", "(corrupt:"]
     assert run()[0] == "disk", "the rebuilt file is good again"
 
@@ -320,6 +392,8 @@ def test_bad_input_raises_and_changes_nothing():
     with pytest.raises(ValueError, match="no bodies"):
         rrm.physics.World(rrm.scenes.mesh(bumpy_mesh()))
     with pytest.raises(ValueError, match="deeper"):
+        rrm.physics.World(scene, depth=w.tree_depth + 1, proxy="hull")
+    with pytest.raises(ValueError, match="level"):
         rrm.physics.World(scene, depth=w.tree_depth + 1)
     with pytest.raises(ValueError, match="depth"):
         rrm.physics.World(scene, depth=-1)
@@ -389,7 +463,7 @@ def test_bench_physics_writes_every_key(tmp_path):
     run_bench_physics(
         bodies=70,
         triangles=(5000,),
-        depth=("top", 3),
+        depth=("top", 2),
         steps=5,
         json_path=str(out),
         pybullet=False,
@@ -397,9 +471,14 @@ def test_bench_physics_writes_every_key(tmp_path):
     rec, rec3 = json.loads(out.read_text())
     assert set(KEYS) <= set(rec)
     assert rec["bodies"] == 70 and rec["triangles"] == 5000 and rec["pybullet_ms"] is None
-    assert (rec["depth"], rec3["depth"], rec["proxy"]) == ("top", 3, "hull")
+    assert (rec["depth"], rec3["depth"], rec["proxy"]) == ("top", 2, "offset")
     assert rec["exact_ms"] > 0 and rec["perceptual_ms"] > 0
-    assert 0.0 <= rec["coarse_fraction"] <= 1.0
+    assert 0.0 <= rec["coarse_fraction"] <= 1.0 and rec["gaze"] == "synthetic"
+    # With the gaze off the image every ball is peripheral, so every one is coarse.
+    (away,) = run_bench_physics(
+        bodies=20, triangles=(5000,), steps=3, pybullet=False, gaze_kind="away"
+    )
+    assert away["gaze"] == "away" and away["coarse_fraction"] == 1.0
 
 
 def test_demo_physics_writes_frames(tmp_path):

@@ -445,7 +445,7 @@ def test_physics_in_the_window_is_the_core_world_stepped_once_per_frame(xvfb, tm
     x, y, w, h = recs[-1]["image"]
     view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
     assert np.abs(view - ref).max() <= image_tol(recs[-1])
-    # Perceptual: the balls away from the gaze collide with the coarse cut.
+    # Perceptual: the balls away from the gaze collide with a coarse stand-in.
     v = Viewer(xvfb, tmp_path, *common, "--physics", "perceptual", "--frames", "10")
     assert max(r["coarse_bodies"] for r in v.run_to_end()) > 0
 

@@ -27,11 +27,15 @@ SCENE_BALLS = 64
 # A body slower than this (m/s) counts as resting: a ball rolling at 5 cm/s moves under a
 # millimetre per step.
 REST_SPEED = 0.05
+# The gaze of `--gaze away`: far off the image, so every ball is peripheral (what the coarse
+# stand-ins gain with no ball held exact in the fovea).
+AWAY = (-5000.0, -5000.0)
 KEYS = (
     "bodies",
     "triangles",
     "depth",
     "proxy",
+    "gaze",
     "proxy_build_ms",
     "exact_ms",
     "perceptual_ms",
@@ -126,9 +130,13 @@ def measure(
     steps: int = 1000,
     seed: int = 0,
     pybullet: bool = True,
-    proxy: str = "hull",
+    proxy: str = "offset",
+    gaze_kind: str = "synthetic",
 ) -> dict:
-    """One record of the benchmark for one mesh size (see KEYS)."""
+    """One record of the benchmark for one mesh size (see KEYS); `gaze_kind` "synthetic" (a
+    seeded eye-movement trace) or "away" (off the image)."""
+    if gaze_kind not in ("synthetic", "away"):
+        raise ValueError(f"gaze must be 'synthetic' or 'away', got {gaze_kind!r}")
     scene = scenes.bunny_rain(bodies=min(bodies, SCENE_BALLS), triangles=triangles, seed=seed)
     extra = extra_balls(scene, bodies, seed)
     exact = physics.World(scene, mode="exact")
@@ -150,7 +158,7 @@ def measure(
     gaps_m, gaps_deg, below = [], [], []
     sq_div = 0.0
     for k in range(steps):
-        g = (float(gx[k]), float(gy[k]))
+        g = (float(gx[k]), float(gy[k])) if gaze_kind == "synthetic" else AWAY
         exact.step(g)
         te = exact.timing()
         perc.step(g)
@@ -185,6 +193,7 @@ def measure(
         "triangles": triangles,
         "depth": depth,
         "proxy": proxy,
+        "gaze": gaze_kind,
         "proxy_build_ms": perc.proxy_stats["build_ms"],
         "proxy_origin": perc.proxy_stats["origin"],
         "proxy_faces": perc.proxy_stats["faces"],
@@ -232,7 +241,8 @@ def run_bench_physics(
     json_path: str | None = None,
     pybullet: bool = True,
     seed: int = 0,
-    proxy: str | tuple[str, ...] = "hull",
+    proxy: str | tuple[str, ...] = "offset",
+    gaze_kind: str = "synthetic",
 ) -> list[dict]:
     """Every combination of `bodies` x `triangles` x `depth` x `proxy`, a row each."""
     as_tuple = lambda v: v if isinstance(v, tuple) else (v,)  # noqa: E731
@@ -240,7 +250,7 @@ def run_bench_physics(
     if pybullet:  # fail before minutes of stepping, not at the first comparison
         require("pybullet", "the pybullet comparison (rrm bench-physics; --no-pybullet skips it)")
     print(
-        f"rrm bench-physics: balls on the bunny, {steps} steps at dt = 1/60, synthetic gaze; "
+        f"rrm bench-physics: balls on the bunny, {steps} steps at dt = 1/60, {gaze_kind} gaze; "
         "times are means per step (ms)",
         flush=True,
     )
@@ -255,7 +265,7 @@ def run_bench_physics(
         for n in triangles:
             for d in depths:
                 for k in proxies:
-                    r = measure(b, n, d, steps, seed, pybullet, k)
+                    r = measure(b, n, d, steps, seed, pybullet, k, gaze_kind)
                     out.append(r)
                     print(_row(r), flush=True)
     print(

@@ -156,12 +156,23 @@ def _add_bench_physics(sub) -> argparse.ArgumentParser:
     bp.add_argument("--bodies", default="50", help="comma-separated ball counts (default 50)")
     bp.add_argument("--triangles", default="5000,69451", help="comma-separated bunny sizes")
     bp.add_argument(
-        "--depth", default="auto", help="comma-separated: auto, top or a BVH depth (default auto)"
+        "--depth",
+        default="auto",
+        help="comma-separated: auto, top, or a BVH depth (hull, box) or level (offset; 0 the "
+        "coarsest) (default auto)",
     )
     bp.add_argument(
-        "--proxy", default="hull", help="comma-separated coarse proxies: hull, box (default hull)"
+        "--proxy",
+        default="offset",
+        help="comma-separated coarse proxies: offset, hull, box (default offset)",
     )
     bp.add_argument("--steps", type=int, default=1000)
+    bp.add_argument(
+        "--gaze",
+        choices=("synthetic", "away"),
+        default="synthetic",
+        help="a synthetic eye-movement trace (default), or off the image: every ball peripheral",
+    )
     bp.add_argument("--json", default=None, help="also write the records to this file")
     bp.add_argument("--no-pybullet", action="store_true", help="skip the pybullet comparison")
     return bp
@@ -179,6 +190,7 @@ def _run_bench_physics(a: argparse.Namespace) -> None:
         a.json,
         pybullet=not a.no_pybullet,
         proxy=tuple(a.proxy.split(",")),
+        gaze_kind=a.gaze,
     )
 
 

@@ -2,11 +2,19 @@
 
 Each step every ball collides with exactly one representation of the mesh, chosen from its
 eccentricity on the display from the current gaze: the exact triangles inside the fovea plus a
-margin, a cut of rrm's BVH outside (each node's convex hull, ``proxy="hull"``, or its box,
-``proxy="box"``; one compound collider per cut), with hysteresis. ``depth="auto"`` picks per
-ball the coarsest cut whose gap bound within its reach is below the acuity limit at its
-eccentricity; ``"top"`` (the paper's choice, depth 0) or an integer fixes it. The proxies are
-built once per mesh and cached beside the BVH (``World.proxy_stats``).
+margin, a coarse stand-in outside, with hysteresis. The stand-ins (``proxy=``):
+
+- ``"offset"`` (the default): the mesh simplified to a few levels (a quarter of its triangles,
+  then a third of that each, down to about 100; quadric edge collapse), each collided with as a
+  trimesh thickened by a sound bound on how far the true surface lies outside it, so no ball
+  reaches the true surface; a ball resting on a level floats at most ``skin_m + reach_m +
+  gap_m`` above it (``World.proxy_levels``). ``depth`` is a level: 0 (``"top"``) the coarsest.
+- ``"hull"`` / ``"box"``: cuts of rrm's BVH, each node's convex hull or box, one compound
+  collider per cut (cached beside the BVH); ``depth`` is the cut's depth.
+
+``depth="auto"`` picks per ball the coarsest stand-in whose gap bound (a cut's within the
+ball's reach, a level's everywhere) is below the acuity limit at its eccentricity. The
+stand-ins are built once per mesh (``World.proxy_stats``).
 
     scene = rrm.scenes.bunny_rain(bodies=50)
     world = rrm.physics.World(scene, depth="auto")

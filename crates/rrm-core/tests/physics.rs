@@ -95,28 +95,34 @@ fn no_body_penetrates_the_true_surface_dropped_on_vertices_edges_and_faces() {
         .map(|p| p + Vec3::Y * 0.3)
         .collect();
     // One ball per target, each in its own world, so that no ball lands on another.
-    for (mode, depth) in [
-        (Mode::Exact, Depth::Auto),
-        (Mode::Perceptual, Depth::Fixed(0)),
-        (Mode::Perceptual, Depth::Auto),
+    for (mode, depth, proxy) in [
+        (Mode::Exact, Depth::Auto, ProxyKind::Offset),
+        (Mode::Perceptual, Depth::Fixed(0), ProxyKind::Offset),
+        (Mode::Perceptual, Depth::Auto, ProxyKind::Offset),
+        (Mode::Perceptual, Depth::Fixed(0), ProxyKind::Hull),
+        (Mode::Perceptual, Depth::Auto, ProxyKind::Hull),
     ] {
         let (mut worst, mut worst_coarse) = (0.0f32, 0.0f32);
+        let c = Config {
+            proxy,
+            ..config(mode, depth)
+        };
         for &d in &drops {
-            let mut w = World::from_scene(&scene_with(&[d]), config(mode, depth)).unwrap();
+            let mut w = World::from_scene(&scene_with(&[d]), c).unwrap();
             let (all, coarse) = max_penetration(&mut w, 90, AWAY);
             (worst, worst_coarse) = (worst.max(all), worst_coarse.max(coarse));
         }
         // Coarse bounds contain the mesh (1e-4 m: f32 noise of the distance query at 1 m).
         assert!(
             worst_coarse <= 1e-4,
-            "{mode:?} {depth:?}: coarse ball sank {worst_coarse} m"
+            "{mode:?} {depth:?} {proxy:?}: coarse ball sank {worst_coarse} m"
         );
         // Exact contacts are soft and linearised once per step: an impact can press a ball
         // about a millimetre in, and the world puts it back on the surface after the step
         // (World::keep_out); 1e-4 m as above.
         assert!(
             worst <= 1e-4,
-            "{mode:?} {depth:?}: a ball sank {worst} m into the surface"
+            "{mode:?} {depth:?} {proxy:?}: a ball sank {worst} m into the surface"
         );
     }
 }
@@ -337,11 +343,13 @@ fn bad_input_is_rejected_and_changes_nothing() {
     zero.spheres[0].radius = 0.0;
     assert!(err(&zero, cfg).contains("radius"));
     assert!(err(&scene_with(&[]), cfg).contains("no bodies"));
-    assert!(err(
-        &scene_with(&good),
-        config(Mode::Perceptual, Depth::Fixed(99))
-    )
-    .contains("deeper"));
+    let too_deep = config(Mode::Perceptual, Depth::Fixed(99));
+    assert!(err(&scene_with(&good), too_deep).contains("does not exist"));
+    let hulls = Config {
+        proxy: ProxyKind::Hull,
+        ..too_deep
+    };
+    assert!(err(&scene_with(&good), hulls).contains("deeper"));
     let m = bumpy();
     let v: Vec<[f32; 3]> = m.vertices().iter().map(|p| p.to_array()).collect();
     let mut open = scene_with(&good);

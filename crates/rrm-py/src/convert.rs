@@ -10,7 +10,7 @@ use rrm_core::bvh::{BuildStats, MeshFeatures, NO_PRIM};
 use rrm_core::gaze::hid::TrackingData;
 use rrm_core::gaze::{FilterConfig, Recording, StatsSnapshot, Trace};
 use rrm_core::gpu::AdapterSummary;
-use rrm_core::physics::{self, BodyState, Depth, ProxyOrigin, ProxyStats, StepTiming};
+use rrm_core::physics::{self, BodyState, Depth, LevelStats, ProxyOrigin, ProxyStats, StepTiming};
 use rrm_core::query::{Built, Hits};
 use rrm_core::render::{BvhInfo, NEVER};
 use rrm_core::scene::registry::Builtin;
@@ -422,6 +422,14 @@ pub fn step_timing<'py>(py: Python<'py>, t: &StepTiming) -> Dict<'py> {
     Ok(d)
 }
 
+pub fn level_stats<'py>(py: Python<'py>, l: &LevelStats) -> Dict<'py> {
+    let d = PyDict::new(py);
+    d.set_item("triangles", l.triangles)?;
+    d.set_item("reach_m", l.reach_m)?;
+    d.set_item("gap_m", l.gap_m)?;
+    Ok(d)
+}
+
 pub fn proxy_stats<'py>(py: Python<'py>, s: &ProxyStats, origin: &ProxyOrigin) -> Dict<'py> {
     let d = PyDict::new(py);
     d.set_item("kind", s.kind.map(|k| k.name()))?;
@@ -429,6 +437,7 @@ pub fn proxy_stats<'py>(py: Python<'py>, s: &ProxyStats, origin: &ProxyOrigin) -
     d.set_item("hulls", s.hulls)?;
     d.set_item("faces", s.faces)?;
     d.set_item("outside_m", s.outside_m)?;
+    d.set_item("refused", s.refused)?;
     d.set_item("build_ms", s.build_ms)?;
     d.set_item("origin", origin.describe())?;
     Ok(d)

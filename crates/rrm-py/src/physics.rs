@@ -38,7 +38,8 @@ fn gaze(obj: &Bound<'_, PyAny>) -> PyResult<(f32, f32)> {
 const _: () = assert!(DEFAULT_SIZE.0 == 1920 && DEFAULT_SIZE.1 == 1080);
 
 /// Rigid balls on the static mesh of a scene, stepped by Rapier; outside the fovea each ball
-/// collides with a cut of rrm's BVH instead of the triangles.
+/// collides with a simplified level of the mesh (or a cut of rrm's BVH) instead of the
+/// triangles.
 #[pyclass(name = "World", module = "rrm._core")]
 pub struct PyWorld {
     inner: World,
@@ -47,7 +48,7 @@ pub struct PyWorld {
 #[pymethods]
 impl PyWorld {
     #[new]
-    #[pyo3(signature = (scene, *, mode = "perceptual", depth = None, proxy = "hull", fovea_deg = None,
+    #[pyo3(signature = (scene, *, mode = "perceptual", depth = None, proxy = "offset", fovea_deg = None,
                         margin_deg = None, hysteresis_deg = None, dt = None, skin_m = None,
                         soft_ccd_m = None, width = 1920, height = 1080, screen_size_m = None,
                         viewing_distance_m = None))]
@@ -148,6 +149,10 @@ impl PyWorld {
         self.inner.cut_gap(depth).ok_or_else(|| {
             PyValueError::new_err(match self.inner.proxy_depth() {
                 Some(d) => format!("this world has cut gaps for depths 0..={d}, got depth {depth}"),
+                None if !self.inner.proxy_levels().is_empty() => {
+                    "this world's proxies are simplified levels, not cuts: see proxy_levels"
+                        .to_string()
+                }
                 None => "cut gaps exist in perceptual mode only".to_string(),
             })
         })
@@ -166,9 +171,24 @@ impl PyWorld {
         convert::body_states(py, &s)
     }
 
-    /// What building the coarse proxies took and gave: kind ("hull", "box"; None in exact
-    /// mode), proxies, hulls (the rest fell back to boxes), faces, outside_m (farthest a vertex
-    /// lies outside its proxy), build_ms (of the build that made them), origin ("built",
+    /// The simplified levels of proxy "offset", coarsest first (empty for the other kinds):
+    /// per level a dict of triangles, reach_m (every true point outside it is within this of
+    /// it: its collider's extra skin) and gap_m (its points outside the true solid are within
+    /// this of the true surface); a ball resting on one is at most skin_m + reach_m + gap_m
+    /// above the true surface.
+    #[getter]
+    fn proxy_levels<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .proxy_levels()
+            .iter()
+            .map(|l| convert::level_stats(py, l))
+            .collect()
+    }
+
+    /// What building the coarse proxies took and gave: kind ("hull", "box", "offset"; None in
+    /// exact mode), proxies (for "offset": levels), hulls (the rest fell back to boxes), faces,
+    /// outside_m (farthest a vertex lies outside its proxy), refused (decimations that were not
+    /// a closed, consistently wound surface), build_ms (of the build that made them), origin ("built",
     /// "rebuilt (why)": the cache file was unusable, "memory": kept from an earlier world on the
     /// mesh, "disk": loaded from the proxy cache beside the BVH cache).
     #[getter]
@@ -178,7 +198,7 @@ impl PyWorld {
     }
 
     /// The last step's timings (ms), how many bodies were coarse in it and how many probed
-    /// the cuts again.
+    /// the coarse stand-ins near them again.
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         convert::step_timing(py, &self.inner.timing())
     }

@@ -491,7 +491,7 @@ impl ViewerApp {
         ));
         if let Some(r) = &self.rain {
             ui.label(format!(
-                "physics {:.2} ms  {}/{} balls on coarse {}s",
+                "physics {:.2} ms  {}/{} balls on coarse stand-ins ({})",
                 r.step_ms,
                 r.coarse_bodies,
                 r.balls(),

@@ -75,7 +75,7 @@ impl Rain {
         }))
     }
 
-    /// What stands for the mesh outside the fovea ("hull" or "box").
+    /// What stands for the mesh outside the fovea ("offset", "hull" or "box").
     pub fn proxy(&self) -> &'static str {
         self.world.config().proxy.name()
     }

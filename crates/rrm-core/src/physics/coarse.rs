@@ -52,6 +52,8 @@ pub struct ProxyStats {
     pub faces: usize,
     /// The largest distance of a node's vertex outside its proxy (m).
     pub outside_m: f32,
+    /// Simplified levels refused (proxy "offset": not a closed, consistently wound surface).
+    pub refused: usize,
     pub build_ms: f64,
 }
 

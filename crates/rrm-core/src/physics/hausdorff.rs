@@ -36,8 +36,10 @@ pub(super) const ABS_TOL_M: f32 = 1.5e-3;
 const REL_TOL: f32 = 0.1;
 /// A certified cell's bound: the shrunk copy lies this close to every point of the cell (m).
 const CERTIFIED_M: f32 = 0.5 * ABS_TOL_M;
-/// Most cells split per proxy; past it the bound is still sound, only looser.
+/// Most cells split per proxy, or per triangle of a large one (a simplified mesh, or the true
+/// mesh against one); past it the bound is still sound, only looser.
 const MAX_SPLITS: usize = 20_000;
+const SPLITS_PER_TRIANGLE: usize = 8;
 
 struct Cell {
     corners: [Vec3; 3],
@@ -208,8 +210,9 @@ impl<'a> Truth<'a> {
             heap.push(self.cell(*tri, [sd[0], sd[1], sd[2]], cands, f32::INFINITY));
         }
         let mut splits = 0;
+        let most = MAX_SPLITS.max(SPLITS_PER_TRIANGLE * tris.len());
         while let Some(top) = heap.peek() {
-            if top.upper <= lower + ABS_TOL_M.max(REL_TOL * lower) || splits >= MAX_SPLITS {
+            if top.upper <= lower + ABS_TOL_M.max(REL_TOL * lower) || splits >= most {
                 break;
             }
             let mut c = heap.pop().expect("peeked");

@@ -1,21 +1,25 @@
 //! Perceptual collision detection (the paper's section 3, driven by the gaze as its conclusion
-//! asks): Rapier does the dynamics; rrm contributes the coarse stand-ins for the static mesh (cuts
-//! of its own BVH, each node's convex hull as a part of one compound collider per cut, with a
-//! sound bound on how far each lies from the true surface) and the per-body choice between them
-//! and the exact triangles from the body's eccentricity on the display.
+//! asks): Rapier does the dynamics; rrm contributes the coarse stand-ins for the static mesh
+//! (simplified levels of it, each one trimesh thickened to contain the true surface, the default;
+//! or cuts of its own BVH, each node's convex hull as a part of one compound collider per cut),
+//! each with sound bounds on how far it lies from the true surface, and the per-body choice
+//! between them and the exact triangles from the body's eccentricity on the display.
 
 mod acuity;
 mod choice;
 mod coarse;
 mod hausdorff;
+mod level_cache;
 mod proxy;
 mod proxy_cache;
+mod simplified;
 mod sync;
 mod world;
 
 pub use acuity::{mar_deg, OMEGA0_DEG, SLOPE};
 pub use coarse::{Origin as ProxyOrigin, ProxyStats};
 pub use proxy::Kind as ProxyKind;
+pub use simplified::LevelStats;
 pub use sync::sync;
 pub use world::{
     BallSpec, BodyState, PlaneSpec, StepTiming, World, ANGULAR_DAMPING, DEFAULT_SKIN_M,
@@ -28,10 +32,11 @@ use crate::schedule::Display;
 /// Which cut of the BVH stands for the mesh outside the fovea.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Depth {
-    /// Per body, the shallowest cut whose worst gap under the body, seen from the camera, is
+    /// Per body, the coarsest stand-in whose worst gap under the body, seen from the camera, is
     /// below the acuity limit at the body's eccentricity.
     Auto,
-    /// The cut at this depth for every peripheral body; 0 ("top") is the paper's choice.
+    /// For every peripheral body the cut at this depth, or the simplified level (0 the
+    /// coarsest); 0 ("top") is the paper's choice.
     Fixed(u32),
 }
 
@@ -80,7 +85,8 @@ pub const DEFAULT_HYSTERESIS_DEG: f32 = 1.0;
 pub struct Config {
     pub mode: Mode,
     pub depth: Depth,
-    /// What stands for a node of a cut: its convex hull (the default) or its box.
+    /// The coarse stand-ins: simplified levels (the default), or cuts whose nodes stand as their
+    /// convex hulls or boxes.
     pub proxy: ProxyKind,
     /// Foveal radius (degrees of visual angle), as the renderer's.
     pub fovea_deg: f32,
@@ -105,7 +111,7 @@ impl Default for Config {
         Config {
             mode: Mode::Perceptual,
             depth: Depth::Auto,
-            proxy: ProxyKind::Hull,
+            proxy: ProxyKind::Offset,
             fovea_deg: crate::schedule::ScheduleConfig::default().fovea_deg,
             margin_deg: DEFAULT_MARGIN_DEG,
             hysteresis_deg: DEFAULT_HYSTERESIS_DEG,

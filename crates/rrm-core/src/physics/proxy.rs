@@ -26,6 +26,8 @@ const OUTSIDE_M: f32 = 1e-5;
 pub enum Kind {
     Hull,
     Box,
+    /// Not a proxy per node: simplified levels of the whole mesh (`simplified`).
+    Offset,
 }
 
 impl Kind {
@@ -33,7 +35,10 @@ impl Kind {
         match s {
             "hull" => Ok(Kind::Hull),
             "box" => Ok(Kind::Box),
-            _ => Err(invalid(format!("proxy must be 'hull' or 'box', got '{s}'"))),
+            "offset" => Ok(Kind::Offset),
+            _ => Err(invalid(format!(
+                "proxy must be 'hull', 'box' or 'offset', got '{s}'"
+            ))),
         }
     }
 
@@ -41,6 +46,7 @@ impl Kind {
         match self {
             Kind::Hull => "hull",
             Kind::Box => "box",
+            Kind::Offset => "offset",
         }
     }
 }

@@ -52,7 +52,7 @@ pub fn path(
     default_dir().map(|d| d.join(format!("proxies-{k:016x}-{}.bin", kind.name())))
 }
 
-fn put_f32s(out: &mut Vec<u8>, v: &[f32]) {
+pub(super) fn put_f32s(out: &mut Vec<u8>, v: &[f32]) {
     for x in v {
         out.extend_from_slice(&x.to_le_bytes());
     }
@@ -117,10 +117,10 @@ pub fn encode(
 }
 
 /// Reads little-endian fields, failing on a short read.
-struct Reader<'a>(&'a [u8]);
+pub(super) struct Reader<'a>(pub(super) &'a [u8]);
 
 impl Reader<'_> {
-    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+    pub(super) fn take(&mut self, n: usize) -> Result<&[u8], String> {
         if self.0.len() < n {
             return Err("truncated".into());
         }
@@ -128,23 +128,23 @@ impl Reader<'_> {
         self.0 = b;
         Ok(a)
     }
-    fn u8(&mut self) -> Result<u8, String> {
+    pub(super) fn u8(&mut self) -> Result<u8, String> {
         Ok(self.take(1)?[0])
     }
-    fn u32(&mut self) -> Result<u32, String> {
+    pub(super) fn u32(&mut self) -> Result<u32, String> {
         Ok(u32::from_le_bytes(
             self.take(4)?.try_into().expect("4 bytes"),
         ))
     }
-    fn u64(&mut self) -> Result<u64, String> {
+    pub(super) fn u64(&mut self) -> Result<u64, String> {
         Ok(u64::from_le_bytes(
             self.take(8)?.try_into().expect("8 bytes"),
         ))
     }
-    fn f32(&mut self) -> Result<f32, String> {
+    pub(super) fn f32(&mut self) -> Result<f32, String> {
         Ok(f32::from_bits(self.u32()?))
     }
-    fn vec3(&mut self) -> Result<Vec3, String> {
+    pub(super) fn vec3(&mut self) -> Result<Vec3, String> {
         Ok(Vec3::new(self.f32()?, self.f32()?, self.f32()?))
     }
 }

@@ -1,5 +1,6 @@
-//! The Rapier world: dynamic balls, the static mesh in two representations (its exact triangles
-//! and cuts of rrm's BVH), static planes, and each step the per-body choice from the gaze.
+//! The Rapier world: dynamic balls, the static mesh in several representations (its exact
+//! triangles, and either cuts of rrm's BVH or simplified levels of the mesh), static planes, and
+//! each step the per-body choice from the gaze.
 //!
 //! The switch is done with collision groups: every representation is one static collider in
 //! its own group, and a ball's filter names the one it collides with. The narrow phase tests
@@ -10,6 +11,8 @@
 use super::acuity::mar_deg;
 use super::choice;
 use super::coarse::{Origin, ProxyStats, Tree};
+use super::proxy::Kind;
+use super::simplified::{self, Level, LevelStats, Levels};
 use super::{Config, Depth, Mode};
 use crate::bvh::BuildParams;
 use crate::error::{check_finite, invalid, Result};
@@ -22,12 +25,12 @@ use rapier3d::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Collision groups: balls, static planes, the exact mesh, then one per coarse cut.
+/// Collision groups: balls, static planes, the exact mesh, then one per coarse representation.
 const G_BALLS: u32 = 1 << 0;
 const G_PLANES: u32 = 1 << 1;
 const G_EXACT: u32 = 1 << 2;
 const FIRST_COARSE_BIT: u32 = 3;
-/// Coarse cuts that fit in the 32 group bits left.
+/// Coarse representations that fit in the 32 group bits left.
 pub const MAX_COARSE: u32 = 32 - FIRST_COARSE_BIT;
 /// How far Rapier lets contacts sink before it pushes them apart (m). Its default, 5 mm, would
 /// show as balls sunk into the mesh; 1 mm is below a pixel at the scene's distance.
@@ -51,9 +54,9 @@ const PROBE_LENGTH_M: f32 = 1e-3;
 const TOUCH_M: f32 = 0.001;
 /// Eccentricity of a body behind the eye (degrees): the far periphery.
 const BEHIND_DEG: f32 = 180.0;
-/// A body's probe of the cuts reaches this much farther than it needs (m), so it stays valid
-/// until the body has moved this far: a resting body never probes again, a falling one every
-/// few steps. A fraction of the balls' radius, so it adds little to the gaps seen.
+/// A body's probe of the coarse stand-ins reaches this much farther than it needs (m), so it
+/// stays valid until the body has moved this far: a resting body never probes again, a falling
+/// one every few steps. A fraction of the balls' radius, so it adds little to the gaps seen.
 const PROBE_SLACK_M: f32 = 0.01;
 /// The keep-out correction's passes per ball and step (a crease of two faces needs two, a
 /// corner three) and the depth below which a ball counts as on the surface: a micrometre, the
@@ -84,10 +87,10 @@ struct Ball {
     body: RigidBodyHandle,
     collider: ColliderHandle,
     radius: f32,
-    /// Current representation: 0 the coarsest cut in `depths`, `depths.len()` the exact mesh.
+    /// Current representation: 0 the coarsest, `Coarse::len()` the exact mesh.
     fine: u32,
     switches: u64,
-    /// The last probe of the cuts near it (depth "auto").
+    /// The last probe of the coarse stand-ins near it (depth "auto").
     probe: Option<Probed>,
     /// Where it last failed to coarsen (it overlapped the coarser proxies) and what it tried:
     /// from the same place, the same try fails the same way, so it is not made again.
@@ -115,7 +118,8 @@ struct Probed {
 pub struct BodyState {
     pub center: Vec3,
     pub velocity: Vec3,
-    /// Depth of the cut it collides with; None for the exact mesh.
+    /// Depth of the cut (or index of the simplified level, 0 the coarsest) it collides with;
+    /// None for the exact mesh.
     pub depth: Option<u32>,
     pub eccentricity_deg: f32,
     /// The acuity limit at that eccentricity (degrees).
@@ -141,10 +145,46 @@ pub struct StepTiming {
     pub choose_ms: f64,
     /// Rapier's collision detection (broad and narrow phase), from its own counters.
     pub collision_ms: f64,
-    /// Bodies that collided with a coarse cut this step.
+    /// Bodies that collided with a coarse stand-in this step.
     pub coarse_bodies: u32,
-    /// Bodies whose cuts were probed again this step (they moved past PROBE_SLACK_M).
+    /// Bodies whose stand-ins were probed again this step (they moved past PROBE_SLACK_M).
     pub probes: u32,
+}
+
+/// The coarse representations, coarsest first; representation `len()` is the exact mesh.
+enum Coarse {
+    /// Cuts of the tree at these depths (their nodes' hulls or boxes).
+    Cuts(Vec<u32>),
+    /// These simplified levels (indices into `levels`).
+    Levels {
+        levels: Arc<Levels>,
+        used: Vec<usize>,
+    },
+}
+
+impl Coarse {
+    fn len(&self) -> usize {
+        match self {
+            Coarse::Cuts(d) => d.len(),
+            Coarse::Levels { used, .. } => used.len(),
+        }
+    }
+
+    /// The depth of cut `f`, or the index of level `f`.
+    fn label(&self, f: u32) -> u32 {
+        match self {
+            Coarse::Cuts(d) => d[f as usize],
+            Coarse::Levels { used, .. } => used[f as usize] as u32,
+        }
+    }
+
+    /// Whether `center` lies within `dist` of representation `f` (coarse).
+    fn within(&self, tree: &Tree, f: u32, center: Vec3, dist: f32) -> bool {
+        match self {
+            Coarse::Cuts(d) => tree.within(d[f as usize], center, dist),
+            Coarse::Levels { levels, used } => levels.levels[used[f as usize]].within(center, dist),
+        }
+    }
 }
 
 pub struct World {
@@ -152,8 +192,7 @@ pub struct World {
     balls: Vec<Ball>,
     tree: Arc<Tree>,
     proxy_origin: Origin,
-    /// Coarse depths in fineness order; representation `depths.len()` is the exact mesh.
-    depths: Vec<u32>,
+    coarse: Coarse,
     /// The true surface, with pseudo-normals so that a point knows whether it is inside.
     truth: TriMesh,
     camera: Camera,
@@ -265,21 +304,43 @@ impl World {
             Depth::Auto => None,
             Depth::Fixed(k) => Some(k),
         };
-        let (tree, proxy_origin) = match config.mode {
-            Mode::Perceptual => Tree::shared(mesh, bvh, &truth, config.proxy, build_to)?,
-            Mode::Exact => (Arc::new(Tree::build(mesh, bvh, None)?), Origin::Built),
+        let cuts = config.mode == Mode::Perceptual && config.proxy != Kind::Offset;
+        let (tree, mut proxy_origin) = if cuts {
+            Tree::shared(mesh, bvh, &truth, config.proxy, build_to)?
+        } else {
+            (Arc::new(Tree::build(mesh, bvh, None)?), Origin::Built)
         };
-        let deepest = tree.depth.min(MAX_COARSE - 1);
-        let depths: Vec<u32> = match (config.mode, config.depth) {
-            (Mode::Exact, _) => vec![],
-            (Mode::Perceptual, Depth::Auto) => (0..=tree.proxy_depth.min(deepest)).collect(),
-            (Mode::Perceptual, Depth::Fixed(k)) => {
-                if k > deepest {
-                    return Err(invalid(format!(
-                        "depth {k} is deeper than the mesh's BVH (its cuts go from 0 to {deepest})"
-                    )));
-                }
-                vec![k]
+        let coarse = match config.mode {
+            Mode::Exact => Coarse::Cuts(vec![]),
+            Mode::Perceptual if cuts => {
+                let deepest = tree.depth.min(MAX_COARSE - 1);
+                Coarse::Cuts(match config.depth {
+                    Depth::Auto => (0..=tree.proxy_depth.min(deepest)).collect(),
+                    Depth::Fixed(k) if k > deepest => {
+                        return Err(invalid(format!(
+                            "depth {k} is deeper than the mesh's BVH (its cuts go from 0 to \
+                             {deepest})"
+                        )))
+                    }
+                    Depth::Fixed(k) => vec![k],
+                })
+            }
+            Mode::Perceptual => {
+                let (levels, origin) = simplified::shared(mesh, &truth);
+                proxy_origin = origin;
+                let n = levels.levels.len().min(MAX_COARSE as usize);
+                let used: Vec<usize> = match config.depth {
+                    Depth::Auto => (0..n).collect(),
+                    Depth::Fixed(k) if k as usize >= n => {
+                        return Err(invalid(format!(
+                            "level {k} does not exist: the mesh's simplified levels go from 0 \
+                             (the coarsest) to {}",
+                            n as i64 - 1
+                        )))
+                    }
+                    Depth::Fixed(k) => vec![k as usize],
+                };
+                Coarse::Levels { levels, used }
             }
         };
         let exact = ColliderBuilder::trimesh_with_flags(
@@ -291,11 +352,28 @@ impl World {
 
         let mut pw = PhysicsWorld::new();
         let ground = pw.insert_body(RigidBodyBuilder::fixed());
-        let n_exact = depths.len() as u32;
-        for (f, &d) in depths.iter().enumerate() {
-            let co = ColliderBuilder::compound(tree.parts(d))
-                .collision_groups(static_groups(mesh_group(f as u32, n_exact)))
-                .contact_skin(config.skin_m);
+        let n_exact = coarse.len() as u32;
+        for f in 0..n_exact {
+            let (co, skin) = match &coarse {
+                Coarse::Cuts(d) => (
+                    ColliderBuilder::compound(tree.parts(d[f as usize])),
+                    config.skin_m,
+                ),
+                Coarse::Levels { levels, used } => {
+                    let l = &levels.levels[used[f as usize]];
+                    // Thickened by its reach: no true point is nearer a ball than the skin.
+                    let co = ColliderBuilder::trimesh_with_flags(
+                        l.vertices.clone(),
+                        l.faces.clone(),
+                        TriMeshFlags::FIX_INTERNAL_EDGES_TWO_SIDED,
+                    )
+                    .map_err(bad)?;
+                    (co, config.skin_m + l.reach_m)
+                }
+            };
+            let co = co
+                .collision_groups(static_groups(mesh_group(f, n_exact)))
+                .contact_skin(skin);
             pw.insert_collider(co, Some(ground));
         }
         let co = exact
@@ -315,12 +393,16 @@ impl World {
         pw.integration_parameters.dt = config.dt;
         // Normalised by the length unit, which is 1 m here.
         pw.integration_parameters.normalized_allowed_linear_error = ALLOWED_LINEAR_ERROR_M;
+        // Recycling keeps a pair's contacts while the ball moves less than 5 cm against the
+        // mesh: a ball falling onto a triangle its stale contacts do not include passes through
+        // it (measured: 16 mm through a level's skin, onto the true surface, at 2 m/s).
+        pw.integration_parameters.contact_recycling = false;
         let mut w = World {
             pw,
             balls: Vec::new(),
             tree,
             proxy_origin,
-            depths,
+            coarse,
             truth,
             camera,
             config,
@@ -337,7 +419,7 @@ impl World {
     }
 
     fn exact(&self) -> u32 {
-        self.depths.len() as u32
+        self.coarse.len() as u32
     }
 
     fn insert_ball(&mut self, b: &BallSpec) {
@@ -424,20 +506,35 @@ impl World {
     /// The worst gap over the whole cut at depth `d` (m); None where no proxies were built
     /// (exact mode, or deeper than a fixed depth).
     pub fn cut_gap(&self, d: u32) -> Option<f32> {
-        let g = (self.config.mode == Mode::Perceptual && d <= self.tree.depth)
+        let cuts = matches!(self.coarse, Coarse::Cuts(_));
+        let g = (cuts && self.config.mode == Mode::Perceptual && d <= self.tree.depth)
             .then(|| self.tree.cut_gap(d))?;
         g.is_finite().then_some(g)
     }
 
-    /// The deepest cut with proxies; None in exact mode.
+    /// The deepest cut with proxies; None in exact mode and for simplified levels.
     pub fn proxy_depth(&self) -> Option<u32> {
-        (self.config.mode == Mode::Perceptual).then_some(self.tree.proxy_depth)
+        let cuts = matches!(self.coarse, Coarse::Cuts(_));
+        (cuts && self.config.mode == Mode::Perceptual).then_some(self.tree.proxy_depth)
+    }
+
+    /// The simplified levels built for the mesh (proxy "offset"), coarsest first; empty for
+    /// the other kinds.
+    pub fn proxy_levels(&self) -> Vec<LevelStats> {
+        match &self.coarse {
+            Coarse::Levels { levels, .. } => levels.levels.iter().map(Level::stats).collect(),
+            Coarse::Cuts(_) => vec![],
+        }
     }
 
     /// What building the coarse proxies took and gave (all zero in exact mode), and where
     /// this world's came from.
     pub fn proxy_stats(&self) -> (ProxyStats, Origin) {
-        (self.tree.stats, self.proxy_origin.clone())
+        let stats = match &self.coarse {
+            Coarse::Levels { levels, .. } => levels.stats(),
+            Coarse::Cuts(_) => self.tree.stats,
+        };
+        (stats, self.proxy_origin.clone())
     }
 
     pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
@@ -698,16 +795,16 @@ impl World {
         if cur > allow && self.balls[i].stuck == Some(tried) {
             return cur;
         }
-        let tree = &self.tree;
-        let depths = &self.depths;
-        let f = choice::next(cur, need, allow, |f| {
-            tree.within(depths[f as usize], center, radius)
+        let (tree, coarse) = (&self.tree, &self.coarse);
+        let f = choice::next(cur, need, allow, exact, |f| {
+            coarse.within(tree, f, center, radius)
         });
         self.balls[i].stuck = (f == cur && cur > allow).then_some(tried);
         f
     }
 
-    /// Body `i`'s probe of the cuts, made again only when its reach has left the last one's.
+    /// Body `i`'s probe of the coarse stand-ins near it, made again only when its reach has left
+    /// the last one's.
     fn probed(&mut self, i: usize) -> &Probed {
         let c = self.config;
         let rb = &self.pw.bodies[self.balls[i].body];
@@ -723,14 +820,23 @@ impl World {
         if !valid {
             self.probes += 1;
             let reach = need + PROBE_SLACK_M;
-            let n = self.depths.len();
+            let n = self.coarse.len();
             let mut gap = Vec::with_capacity(n);
-            let mut frontier = std::mem::take(&mut self.frontier);
-            self.tree.probe(center, reach, &mut frontier, |_, p| {
-                gap.push(if p.gap == 0.0 { 0.0 } else { p.gap + c.skin_m });
-                gap.len() < n
-            });
-            self.frontier = frontier;
+            let with_skin = |g: f32| if g == 0.0 { 0.0 } else { g + c.skin_m };
+            match &self.coarse {
+                Coarse::Cuts(_) => {
+                    let mut frontier = std::mem::take(&mut self.frontier);
+                    self.tree.probe(center, reach, &mut frontier, |_, p| {
+                        gap.push(with_skin(p.gap));
+                        gap.len() < n
+                    });
+                    self.frontier = frontier;
+                }
+                Coarse::Levels { levels, used } => gap.extend(
+                    used.iter()
+                        .map(|&l| with_skin(levels.levels[l].rest_gap_near(center, reach))),
+                ),
+            }
             self.balls[i].probe = Some(Probed {
                 at: center,
                 reach,
@@ -762,12 +868,12 @@ impl World {
                 let on_mesh = if b.fine == exact {
                     surface_m + b.radius <= touch
                 } else {
-                    self.tree.within(self.depths[b.fine as usize], p, touch)
+                    self.coarse.within(&self.tree, b.fine, p, touch)
                 };
                 BodyState {
                     center: p,
                     velocity: rb.linvel(),
-                    depth: (b.fine != exact).then(|| self.depths[b.fine as usize]),
+                    depth: (b.fine != exact).then(|| self.coarse.label(b.fine)),
                     eccentricity_deg: ecc,
                     limit_deg: mar_deg(ecc),
                     surface_m,
