@@ -264,6 +264,35 @@ def test_worlds_are_bitwise_deterministic(mesh, mode, proxy):
     assert np.linalg.norm(a - start, axis=1).max() > 0.3, "the balls moved"
 
 
+def loads_from_disk_in_a_new_process(tmp_path, w, verts, faces, file, proxy: str) -> None:
+    """A new process on the mesh (`verts`, `faces`) loads `proxy`'s stand-ins from `file` in the
+    cache directory `tmp_path` and steps as the world `w` (fresh, built here) does; a damaged
+    file is rebuilt, and says why."""
+    np.save(tmp_path / "v.npy", verts)
+    np.save(tmp_path / "f.npy", faces)
+    for _ in range(60):
+        w.step((0.0, 0.0))
+    code = (
+        "import numpy as np, rrm, sys; d = sys.argv[1];"
+        "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
+        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0), proxy=sys.argv[2]);"
+        "o = w.proxy_stats['origin'];"
+        "[w.step((0.0, 0.0)) for _ in range(60)]; print(o, w.positions.tobytes().hex())"
+    )
+    run = lambda: subprocess.run(  # noqa: E731
+        [sys.executable, "-c", code, str(tmp_path), proxy],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    assert run() == ["disk", w.positions.tobytes().hex()]
+    data = bytearray(file.read_bytes())
+    data[-3] ^= 0x40
+    file.write_bytes(bytes(data))
+    assert run()[:2] == ["rebuilt", "(corrupt:"]
+    assert run()[0] == "disk", "the rebuilt file is good again"
+
+
 def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
     monkeypatch.setenv("RRM_CACHE_DIR", str(tmp_path))
     m = bumpy_mesh()
@@ -284,29 +313,9 @@ def test_proxies_are_built_once_per_mesh_and_reported(tmp_path, monkeypatch):
     files = sorted(tmp_path.glob("proxies-*-hull.bin"))
     assert len(files) == 1, "written beside the BVH cache"
 
-    # A new process loads them; a damaged file is rebuilt, and says why.
-    np.save(tmp_path / "v.npy", verts)
-    np.save(tmp_path / "f.npy", m.faces)
     # ... and steps the same: the loaded hulls are the built ones.
     w = rrm.physics.World(scene, proxy="hull")
-    for _ in range(60):
-        w.step((0.0, 0.0))
-    code = (
-        "import numpy as np, rrm, sys; d = sys.argv[1];"
-        "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
-        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0), proxy='hull');"
-        "o = w.proxy_stats['origin'];"
-        "[w.step((0.0, 0.0)) for _ in range(60)]; print(o, w.positions.tobytes().hex())"
-    )
-    run = lambda: subprocess.run(  # noqa: E731
-        [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True
-    ).stdout.split()
-    assert run() == ["disk", w.positions.tobytes().hex()]
-    data = bytearray(files[0].read_bytes())
-    data[-3] ^= 0x40
-    files[0].write_bytes(bytes(data))
-    assert run()[:2] == ["rebuilt", "(corrupt:"]
-    assert run()[0] == "disk", "the rebuilt file is good again"
+    loads_from_disk_in_a_new_process(tmp_path, w, verts, m.faces, files[0], "hull")
 
 
 def test_simplified_levels_are_built_once_per_mesh_and_bounded(tmp_path, monkeypatch):
@@ -338,28 +347,9 @@ def test_simplified_levels_are_built_once_per_mesh_and_bounded(tmp_path, monkeyp
     # The hulls report no levels.
     assert rrm.physics.World(scene, proxy="hull", depth="top").proxy_levels == []
 
-    # A new process loads them from beside the BVH cache and steps the same; a damaged file is
-    # rebuilt, and says why.
+    # They are kept beside the BVH cache too.
     (file,) = tmp_path.glob("levels-*.bin")
-    np.save(tmp_path / "v.npy", verts)
-    np.save(tmp_path / "f.npy", m.faces)
-    for _ in range(60):
-        first.step((0.0, 0.0))
-    code = (
-        "import numpy as np, rrm, sys; d = sys.argv[1];"
-        "m = rrm.Mesh(np.load(d + '/v.npy'), np.load(d + '/f.npy'));"
-        "w = rrm.physics.World(rrm.Scene.mesh_rain(m, 2, 0)); o = w.proxy_stats['origin'];"
-        "[w.step((0.0, 0.0)) for _ in range(60)]; print(o, w.positions.tobytes().hex())"
-    )
-    run = lambda: subprocess.run(  # noqa: E731
-        [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True
-    ).stdout.split()
-    assert run() == ["disk", first.positions.tobytes().hex()]
-    data = bytearray(file.read_bytes())
-    data[-3] ^= 0x40
-    file.write_bytes(bytes(data))
-    assert run()[:2] == ["rebuilt", "(corrupt:"]
-    assert run()[0] == "disk", "the rebuilt file is good again"
+    loads_from_disk_in_a_new_process(tmp_path, first, verts, m.faces, file, "offset")
 
 
 def test_bad_input_raises_and_changes_nothing():

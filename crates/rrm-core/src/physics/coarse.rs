@@ -399,16 +399,7 @@ impl Tree {
 mod tests {
     use super::*;
     use crate::mesh::icosphere;
-    use rapier3d::parry::shape::TriMeshFlags;
-
-    fn truth_of(m: &Mesh) -> TriMesh {
-        TriMesh::with_flags(
-            m.vertices().to_vec(),
-            m.faces().to_vec(),
-            TriMeshFlags::ORIENTED,
-        )
-        .unwrap()
-    }
+    use crate::physics::hausdorff::truth_of;
 
     /// Points on a proxy's surface, `n` per face edge, in world space.
     fn surface_points(p: &Proxy, n: usize) -> Vec<Vec3> {

@@ -250,20 +250,23 @@ impl<'a> Truth<'a> {
     }
 }
 
+/// A closed mesh's trimesh with pseudo-normals, as `Truth` needs (for the tests here and of the
+/// stand-ins built on it).
+#[cfg(test)]
+pub(super) fn truth_of(m: &crate::mesh::Mesh) -> TriMesh {
+    use rapier3d::parry::shape::TriMeshFlags;
+    TriMesh::with_flags(
+        m.vertices().to_vec(),
+        m.faces().to_vec(),
+        TriMeshFlags::ORIENTED,
+    )
+    .expect("a closed mesh")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mesh::icosphere;
-    use rapier3d::parry::shape::TriMeshFlags;
-
-    fn truth_of(m: &crate::mesh::Mesh) -> TriMesh {
-        TriMesh::with_flags(
-            m.vertices().to_vec(),
-            m.faces().to_vec(),
-            TriMeshFlags::ORIENTED,
-        )
-        .unwrap()
-    }
 
     #[test]
     fn a_face_of_the_mesh_has_no_gap_and_a_lifted_one_its_height() {

@@ -60,23 +60,12 @@ pub fn encode(mesh: &Mesh, l: &Levels) -> Vec<u8> {
 /// Parses a cache file for `mesh`'s levels; Err says why it cannot be used.
 pub fn decode(b: &[u8], mesh: &Mesh) -> Result<Levels, String> {
     let mut r = Reader(b);
-    if r.take(8).ok() != Some(MAGIC.as_slice()) {
-        return Err("not an rrm level file".into());
-    }
-    let format = r.u32()?;
-    if format != FORMAT {
-        return Err(format!("format {format} (this rrm writes {FORMAT})"));
-    }
+    r.header(MAGIC, FORMAT, "level")?;
     let n = r.u32()? as usize;
     if r.u64()? != key(mesh) {
         return Err("stale: made for another mesh".into());
     }
-    let want = r.u64()?;
-    let mut h = Hasher::new();
-    h.bytes(r.0);
-    if h.finish() != want {
-        return Err("corrupt: the payload hash does not match".into());
-    }
+    r.payload_hash()?;
     let refused = r.u32()? as usize;
     let build_ms = f64::from_bits(r.u64()?);
     let mut levels = Vec::with_capacity(n);
@@ -110,18 +99,12 @@ pub fn decode(b: &[u8], mesh: &Mesh) -> Result<Levels, String> {
 mod tests {
     use super::*;
     use crate::mesh::icosphere;
-    use rapier3d::parry::shape::{TriMesh, TriMeshFlags};
+    use crate::physics::hausdorff::truth_of;
 
     #[test]
     fn a_file_round_trips_and_a_damaged_or_stale_one_is_refused() {
         let m = icosphere(4);
-        let tm = TriMesh::with_flags(
-            m.vertices().to_vec(),
-            m.faces().to_vec(),
-            TriMeshFlags::ORIENTED,
-        )
-        .unwrap();
-        let built = crate::physics::simplified::build(&m, &tm);
+        let built = crate::physics::simplified::build(&m, &truth_of(&m));
         let bytes = encode(&m, &built);
         let back = decode(&bytes, &m).unwrap();
         assert_eq!(back.levels.len(), built.levels.len());

@@ -120,7 +120,35 @@ pub fn encode(
 pub(super) struct Reader<'a>(pub(super) &'a [u8]);
 
 impl Reader<'_> {
-    pub(super) fn take(&mut self, n: usize) -> Result<&[u8], String> {
+    /// The file's magic and format, or why they are not this rrm's.
+    pub(super) fn header(
+        &mut self,
+        magic: &[u8; 8],
+        format: u32,
+        what: &str,
+    ) -> Result<(), String> {
+        if self.take(8).ok() != Some(magic.as_slice()) {
+            return Err(format!("not an rrm {what} file"));
+        }
+        let f = self.u32()?;
+        if f != format {
+            return Err(format!("format {f} (this rrm writes {format})"));
+        }
+        Ok(())
+    }
+
+    /// The payload hash, checked against the rest of the file.
+    pub(super) fn payload_hash(&mut self) -> Result<(), String> {
+        let want = self.u64()?;
+        let mut h = Hasher::new();
+        h.bytes(self.0);
+        if h.finish() != want {
+            return Err("corrupt: the payload hash does not match".into());
+        }
+        Ok(())
+    }
+
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
         if self.0.len() < n {
             return Err("truncated".into());
         }
@@ -128,7 +156,7 @@ impl Reader<'_> {
         self.0 = b;
         Ok(a)
     }
-    pub(super) fn u8(&mut self) -> Result<u8, String> {
+    fn u8(&mut self) -> Result<u8, String> {
         Ok(self.take(1)?[0])
     }
     pub(super) fn u32(&mut self) -> Result<u32, String> {
@@ -159,22 +187,11 @@ pub fn decode(
     nodes: usize,
 ) -> Result<Cached, String> {
     let mut r = Reader(b);
-    if r.take(8).ok() != Some(MAGIC.as_slice()) {
-        return Err("not an rrm proxy file".into());
-    }
-    let format = r.u32()?;
-    if format != FORMAT {
-        return Err(format!("format {format} (this rrm writes {FORMAT})"));
-    }
+    r.header(MAGIC, FORMAT, "proxy")?;
     if r.u32()? as usize != nodes || r.u64()? != key(mesh, params, kind, deepest) {
         return Err("stale: made for another mesh or other parameters".into());
     }
-    let want = r.u64()?;
-    let mut h = Hasher::new();
-    h.bytes(r.0);
-    if h.finish() != want {
-        return Err("corrupt: the payload hash does not match".into());
-    }
+    r.payload_hash()?;
     let mut stats = ProxyStats {
         kind: Some(kind),
         proxies: r.u64()? as usize,

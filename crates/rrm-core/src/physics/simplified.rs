@@ -344,15 +344,7 @@ pub fn build(mesh: &Mesh, truth: &TriMesh) -> Levels {
 mod tests {
     use super::*;
     use crate::mesh::icosphere;
-
-    fn truth_of(m: &Mesh) -> TriMesh {
-        TriMesh::with_flags(
-            m.vertices().to_vec(),
-            m.faces().to_vec(),
-            TriMeshFlags::ORIENTED,
-        )
-        .unwrap()
-    }
+    use crate::physics::hausdorff::truth_of;
 
     #[test]
     fn the_targets_run_from_coarse_to_a_quarter() {
