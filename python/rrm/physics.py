@@ -7,14 +7,15 @@ margin, a coarse stand-in outside, with hysteresis. The stand-ins (``proxy=``):
 - ``"offset"`` (the default): the mesh simplified to a few levels (a quarter of its triangles,
   then a third of that each, down to about 100; quadric edge collapse), each collided with as a
   trimesh thickened by a sound bound on how far the true surface lies outside it, so no ball
-  reaches the true surface; a ball resting on a level floats at most ``skin_m + reach_m +
-  gap_m`` above it (``World.proxy_levels``). ``depth`` is a level: 0 (``"top"``) the coarsest.
+  reaches the true surface; a ball resting on a level floats at most ``skin_m + reach_m`` + the
+  gap bound of the level's triangles near it above it (``World.proxy_levels``: reach_m and the
+  largest gap_m per level). ``depth`` is a level: 0 (``"top"``) the coarsest.
 - ``"hull"`` / ``"box"``: cuts of rrm's BVH, each node's convex hull or box, one compound
-  collider per cut (cached beside the BVH); ``depth`` is the cut's depth.
+  collider per cut; ``depth`` is the cut's depth.
 
-``depth="auto"`` picks per ball the coarsest stand-in whose gap bound (a cut's within the
-ball's reach, a level's everywhere) is below the acuity limit at its eccentricity. The
-stand-ins are built once per mesh (``World.proxy_stats``).
+``depth="auto"`` picks per ball the coarsest stand-in whose gap bound within the ball's reach is
+below the acuity limit at its eccentricity. The stand-ins are built once per mesh, kept in
+memory and on disk beside the BVH cache (``World.proxy_stats``).
 
     scene = rrm.scenes.bunny_rain(bodies=50)
     world = rrm.physics.World(scene, depth="auto")
