@@ -71,15 +71,10 @@ pub fn decode(b: &[u8], mesh: &Mesh) -> Result<Levels, String> {
     let mut levels = Vec::with_capacity(n);
     for _ in 0..n {
         let reach_m = r.f32()?;
-        let (nv, nf) = (r.u32()? as usize, r.u32()? as usize);
-        let vertices = (0..nv).map(|_| r.vec3()).collect::<Result<Vec<_>, _>>()?;
-        let faces = (0..nf)
-            .map(|_| Ok([r.u32()?, r.u32()?, r.u32()?]))
-            .collect::<Result<Vec<_>, String>>()?;
-        if faces.iter().flatten().any(|&i| i as usize >= nv) {
-            return Err("corrupt: a face names a missing vertex".into());
-        }
-        let tri_gap = (0..nf).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+        let (vertices, faces) = r.mesh()?;
+        let tri_gap = (0..faces.len())
+            .map(|_| r.f32())
+            .collect::<Result<Vec<_>, _>>()?;
         levels.push(
             Level::new(vertices, faces, reach_m, tri_gap)
                 .ok_or("corrupt: Rapier refuses a level's mesh")?,

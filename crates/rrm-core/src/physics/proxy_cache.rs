@@ -175,6 +175,22 @@ impl Reader<'_> {
     pub(super) fn vec3(&mut self) -> Result<Vec3, String> {
         Ok(Vec3::new(self.f32()?, self.f32()?, self.f32()?))
     }
+
+    /// A triangle mesh as both files store one: vertex and face counts, the vertices, the
+    /// faces; refused where a face names a missing vertex.
+    pub(super) fn mesh(&mut self) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), String> {
+        let (nv, nf) = (self.u32()? as usize, self.u32()? as usize);
+        let verts = (0..nv)
+            .map(|_| self.vec3())
+            .collect::<Result<Vec<_>, _>>()?;
+        let faces = (0..nf)
+            .map(|_| Ok([self.u32()?, self.u32()?, self.u32()?]))
+            .collect::<Result<Vec<_>, String>>()?;
+        if faces.iter().flatten().any(|&i| i as usize >= nv) {
+            return Err("corrupt: a face names a missing vertex".into());
+        }
+        Ok((verts, faces))
+    }
 }
 
 /// Parses a cache file for a tree of `nodes` nodes; Err says why it cannot be used.
@@ -213,14 +229,7 @@ pub fn decode(
         let p = match tag {
             TAG_HULL => {
                 let faces = r.u32()? as usize;
-                let (nv, nf) = (r.u32()? as usize, r.u32()? as usize);
-                let verts = (0..nv).map(|_| r.vec3()).collect::<Result<Vec<_>, _>>()?;
-                let tris = (0..nf)
-                    .map(|_| Ok([r.u32()?, r.u32()?, r.u32()?]))
-                    .collect::<Result<Vec<_>, String>>()?;
-                if tris.iter().flatten().any(|&i| i as usize >= nv) {
-                    return Err("corrupt: a face names a missing vertex".into());
-                }
+                let (verts, tris) = r.mesh()?;
                 let poly = ConvexPolyhedron::from_convex_mesh(verts.clone(), &tris)
                     .ok_or("corrupt: a hull is not convex")?;
                 Proxy {
