@@ -99,7 +99,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>,
             pixels[i] = prev_pixels[src - 1u];
             last_refresh[i] = prev_last[src - 1u];
             surface[i] = prev_surface[src - 1u];
-            if (frame.adaptive != 0u) {
+            if (frame.scored != 0u) {
                 let origin = vec2<i32>(pixel_at(src - 1u));
                 let d = abs(vec2<i32>(px) - origin);
                 score(px, min(u32(max(d.x, d.y)), MOTION_SCORE_CAP), &acc);

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 from conftest import REQUIRE_SHARED, shared_file
+from rrm import _core
 from rrm.cli import main
 from rrm.eval import baseline, metrics, sequences, sweep
 from rrm.eval.report import parse_tables
@@ -112,14 +113,30 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
     rrm_rows = [r for r in every_row if r["family"].startswith("RRM")]
     assert rrm_rows
     for row in rrm_rows:
-        # The still phase reaches zero error after N frames; with adaptive refresh within its
-        # longest period, 2N + 1 (config["max_period"]: a group whose pixels do not move, or
-        # hardly, refreshes at half the rate).
-        n, exact = int(row["N"]), row["exact after (frames)"]
-        if "adaptive" in row["family"]:
-            assert exact != "never" and n <= int(exact) <= 2 * n + 1, row
+        # The still phase reaches zero error after N frames; with graded rates (adaptive
+        # refresh, eccentricity or both) within their longest period (config["max_period"]: a
+        # group refreshed at a lower rate waits longer); with the saccade refresh a saccade
+        # after the stop may refresh the periphery sooner.
+        n, exact, fam = int(row["N"]), row["exact after (frames)"], row["family"]
+        rates = "eccentricity" if "eccentricity" in fam else "uniform"
+        period = _core.max_period(n, "adaptive" in fam, rates)
+        if period > n:
+            assert exact != "never" and n <= int(exact) <= period, row
+        elif "saccade" in fam:
+            assert exact != "never" and 1 <= int(exact) <= n, row
         else:
             assert exact == row["N"], row
+    # The perceptual schedules' table, beside uniform RRM at N = 12.
+    sched = [t for t in tables if t and "FLIP after landing" in t[0]]
+    assert len(sched) == 3
+    names = {r["schedule"] for r in sched[0]}
+    assert {"plain", "reprojected", "eccentricity rates", "saccade refresh"} <= names
+    for r in sched[0]:
+        # The same ray budget as uniform RRM within 2%; the saccade refresh spends more.
+        if r["schedule"] == "eccentricity rates":
+            assert abs(float(r["rays vs RRM"]) - 1) <= 0.02, r
+        if r["schedule"] == "saccade refresh":
+            assert float(r["rays vs RRM"]) > 1, r
     budgets = [t for t in tables if t and "nearest speedup" in t[0]]
     assert len(budgets) == 3
     assert {"N", "RRM FLIP", "reprojection FLIP", "nearest FLIP"} <= set(budgets[0][0])
@@ -163,3 +180,38 @@ def test_rrm_eval_is_reachable_from_the_package():
 
     code = "import rrm, sys; rrm.eval.run; sys.exit('rrm.eval' not in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_ivt_finds_the_synthetic_traces_saccades():
+    # The synthetic trace marks its saccades; I-VT at the gaze filter's 100 deg/s finds their
+    # fast middle (not the slow start and end of each) and nothing in the fixations.
+    d = metrics.Display(640, 360)
+    tr = sequences.gaze_trace("synthetic", 300, d)
+    found, marked = sequences.ivt(tr, d), tr["saccade"]
+    assert found.sum() >= 0.5 * marked.sum() and not (found & ~marked).any()
+    per_frame = sequences.saccade_per_frame("synthetic", 300, d)
+    assert per_frame.shape == (300,) and 5 <= per_frame.sum() < 100
+
+
+def test_post_landing_marks_the_frames_after_each_landing():
+    s = np.zeros(30, bool)
+    s[3:5] = True  # a saccade over frames 3 and 4: lands on 5
+    s[20] = True  # lands on 21; frames 21 .. 26
+    post = sweep.post_landing(s)
+    want = np.zeros(30, bool)
+    want[5 : 5 + sweep.POST_LANDING_FRAMES] = True
+    want[21 : 21 + sweep.POST_LANDING_FRAMES] = True
+    assert np.array_equal(post, want)
+    s[8] = True  # a saccade inside the window is not "after landing"
+    assert not sweep.post_landing(s)[8]
+
+
+def test_the_schedules_focus_runs_its_configurations_alone(tmp_path, capsys):
+    out = tmp_path / "eval"
+    assert main(["eval", "--quick", "--configs", "schedules", "--no-vdp", "--out", str(out)]) == 0
+    n = len(baseline.focus_configs(quick=True))
+    assert f"[{n}/" in capsys.readouterr().err
+    md = (out / "report.md").read_text()
+    assert "--configs schedules" in md
+    sched = [t for t in parse_tables(md) if t and "FLIP after landing" in t[0]]
+    assert len(sched) == 3 and all(len(t) == 5 for t in sched)

@@ -172,6 +172,29 @@ def test_reprojecting_modes_show_the_newest_of_the_two_targets(xvfb, tmp_path, m
     assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= image_tol(recs[-1])
 
 
+def test_graded_rates_and_the_saccade_refresh_in_the_window(xvfb, tmp_path):
+    """`--rates eccentricity --saccade-refresh` under the synthetic tracker, whose saccades the
+    gaze filter reports: the saccade frames add rays, and the still scene is render_full()
+    exactly after the graded rates' longest period."""
+    shot = tmp_path / "rates.png"
+    frames = rrm._core.max_period(12, rates="eccentricity") + 1
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "synthetic:2", "--size", f"{W}x{H}", "--overlays", "none"),
+        *("--rates", "eccentricity", "--saccade-refresh"),
+        *("--frames", str(frames), "--screenshot", str(shot)),
+    )
+    recs = v.run_to_end()
+    assert len(recs) == frames and all(r["rates"] == "eccentricity" for r in recs)
+    assert any(r["saccade"] and r["saccade_rays"] > 0 for r in recs), "no saccade refreshed"
+    assert all(r["saccade_rays"] == 0 for r in recs if not r["saccade"])
+    x, y, w, h = recs[-1]["image"]
+    view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
+    r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
+    assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= image_tol(recs[-1])
+
+
 def test_degraded_mode_shows_the_upsampled_frame(xvfb, tmp_path):
     """The baseline's frame is its samples; the window composes them (Renderer::compose) and
     shows what step() reads back for the same gaze, periphery included."""
@@ -317,6 +340,8 @@ def test_bad_input_is_a_clear_error_and_status_2(xvfb, tmp_path):
         (("--seconds", "0"), "--seconds must be a positive number"),
         (("--screenshot", "/no/such/folder/shot.png"), "--screenshot: the folder"),
         (("--physics", "exact", "--scene", "whitted"), "--physics: "),
+        (("--rates", "steep"), "--rates: "),
+        (("--mode", "full", "--rates", "eccentricity"), "--rates / --saccade-refresh apply"),
     ],
 )
 def test_a_bad_configuration_names_its_flag_before_any_window(xvfb, args, flag):

@@ -206,6 +206,14 @@ def _add_eval(sub) -> argparse.ArgumentParser:
     )
     e.add_argument("--device", default="auto")
     e.add_argument(
+        "--configs",
+        choices=("all", "schedules"),
+        default="all",
+        help="all (default): the whole sweep; schedules: the perceptual schedules beside "
+        "uniform RRM at N = 12, with and without reprojection, and the baselines that bracket "
+        "their speedups (a third of the time)",
+    )
+    e.add_argument(
         "--vdp",
         action=argparse.BooleanOptionalAction,
         default=None,
@@ -257,16 +265,23 @@ def _cluster(text: str) -> str:
 
 
 def _run_eval(a: argparse.Namespace) -> None:
-    from .eval import run
+    from .eval import Settings, run
+    from .eval.baseline import focus_configs
 
     # The flags that decide the numbers; --workers and --cluster, which do not, are in the
     # report's run sentence beside its time.
     cmd = "rrm eval" + (" --quick" if a.quick else "") + f" --gaze {a.gaze} --out {a.out}"
+    settings = None
+    if a.configs != "all":
+        cmd += f" --configs {a.configs}"
+        settings = Settings.for_quick() if a.quick else Settings()
+        settings.configs = focus_configs(quick=a.quick)
     if a.vdp is not None:
         cmd += " --vdp" if a.vdp else " --no-vdp"
     run(
         a.out,
         a.quick,
+        settings=settings,
         gaze=a.gaze,
         device=a.device,
         vdp=a.vdp,

@@ -108,7 +108,7 @@ def junk(kind: str, last: bytes, rng: np.random.Generator) -> bytes:
 
 def send(
     port: int,
-    seconds: float,
+    until: float,
     gaze_hz: int,
     junk_hz: int,
     size: tuple[int, int],
@@ -116,7 +116,8 @@ def send(
     out: mp.Queue,
 ) -> None:
     """The sender process: per gaze tick one gaze sample (a looped synthetic trace in tracker
-    pixels) and junk_hz / gaze_hz junk datagrams of the kinds in turn; puts what it sent."""
+    pixels) and junk_hz / gaze_hz junk datagrams of the kinds in turn, until `until` on
+    time.monotonic() (CLOCK_MONOTONIC, the same clock in every process); puts what it sent."""
     rng = np.random.default_rng(seed)
     tr = gaze.synthetic_trace(60.0, gaze_hz, width=size[0], height=size[1], seed=seed)
     xs, ys = tr["x"].astype(np.float32), tr["y"].astype(np.float32)
@@ -128,6 +129,9 @@ def send(
     errors = 0
     junk_due = 0.0
     k = 0
+    # A deadline rather than a duration: the process may take seconds to start on a loaded
+    # machine, and it must still stop before the viewer does.
+    seconds = until - time.monotonic()
     start = time.perf_counter()
     tick = 0
     while True:
@@ -275,7 +279,7 @@ def run(
         # the socket closes.
         send_s = max(1.0, seconds - 5.0)
         sender = mp.get_context("spawn").Process(
-            target=send, args=(port, send_s, gaze_hz, junk_hz, size, seed, q), daemon=True
+            target=send, args=(port, t0 + send_s, gaze_hz, junk_hz, size, seed, q), daemon=True
         )
         sender.start()
         say(f"soak: {gaze_hz} gaze + {junk_hz} junk datagrams/s to udp:{port} for {send_s:.0f} s")

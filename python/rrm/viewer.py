@@ -15,6 +15,8 @@ from ._core import Scene
 
 # Settings that are pairs on the command line (AxB).
 _PAIRS = {"size", "window", "group", "block", "screen_size_m", "tracker_size"}
+# Flags without a value: True passes the flag, False leaves it out.
+_SWITCHES = {"saccade_refresh"}
 
 
 class ViewError(RuntimeError):
@@ -32,6 +34,10 @@ def _flag(name: str, value: object) -> list[str]:
         if not (isinstance(value, (tuple, list)) and len(value) == 2):
             raise TypeError(f"{name} must be a pair (a, b), got {value!r}")
         return [flag, f"{value[0]}x{value[1]}"]
+    if name in _SWITCHES:
+        if not isinstance(value, bool):
+            raise TypeError(f"{name} is True or False, got {value!r}")
+        return [flag] if value else []
     if name == "overlays" and isinstance(value, (tuple, list)):
         return [flag, ",".join(value) or "none"]
     if isinstance(value, bool) or value is None:
@@ -69,7 +75,8 @@ def view(
     (Pupil Capture; options in `rrm.gaze_relay`).
 
     ``settings``: size=(w, h), group=(gw, gh), block=(bw, bh), order, fovea_deg, mode ("rrm",
-    "reproject", "adaptive", "full", "degraded"), depth, physics ("off", "exact",
+    "reproject", "adaptive", "full", "degraded"), rates ("uniform", "eccentricity"),
+    saccade_refresh (bool), depth, physics ("off", "exact",
     "perceptual": the scene's spheres fall onto its mesh), screen_size_m=(w, h),
     tracker_size=(w, h), viewing_distance_m, overlays=("fovea", "cursor", "age", "phase"),
     present ("vsync", "immediate"), device, frames, seconds, screenshot, stats_json,

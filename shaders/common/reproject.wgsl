@@ -80,7 +80,7 @@ fn flush_score(acc: ptr<function, Score>) {
 
 // Adds w to pixel p's cycle group's score (adaptive refresh only), through the run in acc.
 fn score(p: vec2<u32>, w: u32, acc: ptr<function, Score>) {
-    if (frame.adaptive == 0u) {
+    if (frame.scored == 0u) {
         return;
     }
     let b = vec2<u32>(div_u(p.x, frame.block.x), div_u(p.y, frame.block.y));

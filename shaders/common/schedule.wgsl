@@ -51,8 +51,9 @@ fn in_fovea_px(p: vec2<u32>) -> bool {
 }
 
 // The unit invocation `inv` traces this frame: foveal units first, then one unit per cycle
-// group. False when it owns none: padding, off screen, or a peripheral block inside the fovea
-// (the foveal units trace it this frame already). One invocation traces a whole block: on CPU
+// group, or the listed blocks (graded rates: schedule/rates.rs). False when it owns none:
+// padding, off screen, or a peripheral block inside the fovea (the foveal units trace it this
+// frame already). One invocation traces a whole block: on CPU
 // backends each invocation has a fixed cost that a one-pixel work unit pays per pixel.
 //
 // The degraded baseline's periphery is packed instead: from the first workgroup after the
@@ -85,18 +86,18 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
             return first < frame.cells.x * frame.cells.y;
         }
         let g = inv - n_fovea;
-        if (g >= frame.groups.x * frame.groups.y) {
-            return false;
-        }
-        let gy = div_u(g, frame.groups.x);
-        let gg = vec2<u32>(g - gy * frame.groups.x, gy);
-        if (frame.adaptive != 0u) {
+        if (frame.listed != 0u) {
             if (g >= frame.units) {
                 return false;
             }
             let p = schedule_list[list_words() + g];
             b = vec2<i32>(vec2<u32>(p & 0xFFFFu, p >> 16u));
         } else {
+            if (g >= frame.groups.x * frame.groups.y) {
+                return false;
+            }
+            let gy = div_u(g, frame.groups.x);
+            let gg = vec2<u32>(g - gy * frame.groups.x, gy);
             b = vec2<i32>(gg * frame.group + frame.cell);
         }
         if (in_fovea_block(b)) {
@@ -110,7 +111,7 @@ fn scheduled_unit(inv: u32, out_u: ptr<function, WorkUnit>) -> bool {
     return true;
 }
 
-// Words of adaptive refresh's block bits at the start of schedule_list.
+// Words of the listed blocks' bits at the start of schedule_list.
 fn list_words() -> u32 {
     return (frame.blocks.x * frame.blocks.y + 31u) / 32u;
 }

@@ -95,7 +95,7 @@ fn traced_now(p: vec2<u32>) -> bool {
     if (in_fovea_block(vec2<i32>(b))) {
         return true;
     }
-    if (frame.adaptive != 0u) {
+    if (frame.listed != 0u) {
         let k = b.y * frame.blocks.x + b.x;
         return ((schedule_list[k >> 5u] >> (k & 31u)) & 1u) != 0u;
     }

@@ -36,10 +36,11 @@ struct Frame {
     upsample: u32,             // baseline upsample: 0 nearest, 1 blur (tent filter)
     reproject: u32,            // 1: stale pixels are reprojected and record their surface
     hole_base: u32,            // first invocation of the primary and resolve passes that traces holes
-    adaptive: u32,             // 1: the peripheral blocks are schedule_list's, not one per group
-    units: u32,                // adaptive: how many blocks schedule_list holds
+    listed: u32,               // 1: the peripheral blocks are schedule_list's, not one per group
+    units: u32,                // listed: how many blocks schedule_list holds
     cells: vec2<u32>,          // degraded: cells (gw x gh pixels) across, down the image
-    _pad: vec2<u32>,
+    scored: u32,               // 1: the gather scores the cycle groups' motion (adaptive refresh)
+    _pad: u32,
 }
 
 struct Sphere {
@@ -110,7 +111,7 @@ struct PassInfo {
 @group(1) @binding(2) var<storage, read_write> accum: array<atomic<u32>>;  // 3 fixed-point channels per pixel
 @group(1) @binding(3) var<storage, read_write> surface: array<vec4<f32>>;  // what each pixel shows (surface.wgsl)
 @group(1) @binding(4) var<storage, read_write> holes: array<u32>;          // this frame's holes, x | y << 16
-// Adaptive refresh's blocks for this frame (schedule/adaptive.rs): one bit per block, then the
+// The listed blocks of this frame (graded rates: schedule/rates.rs): one bit per block, then the
 // blocks, bx | by << 16.
 @group(1) @binding(5) var<storage, read_write> schedule_list: array<u32>;
 // The spatial-degradation baseline's compact target: one RGBA8 sample per gw x gh cell, in rows

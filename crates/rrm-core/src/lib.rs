@@ -2,6 +2,7 @@
 //! Bailey, GRAPP 2014). The fovea is traced every frame, the periphery once every N frames, and a
 //! persistent GPU pixel buffer keeps the stale pixels.
 
+pub mod acuity;
 pub mod bvh;
 pub mod error;
 pub mod gaze;

@@ -67,6 +67,9 @@ fn motion_into(d: &Bound<'_, PyDict>, c: &ScheduleConfig) -> PyResult<()> {
     d.set_item("upsample", c.upsample.name())?;
     d.set_item("reproject", c.reproject)?;
     d.set_item("adaptive", c.adaptive)?;
+    d.set_item("rates", c.rates.name())?;
+    d.set_item("saccade_refresh", c.saccade_refresh)?;
+    d.set_item("saccade_cap", c.saccade_cap)?;
     d.set_item("max_period", c.max_period())?;
     Ok(())
 }
@@ -144,6 +147,9 @@ impl Stats {
         d.set_item("scatter", self.scatter)?;
         d.set_item("reprojection", self.reprojection)?;
         d.set_item("reprojected", s.reprojected)?;
+        d.set_item("saccade", s.saccade)?;
+        d.set_item("saccade_age_ms", s.saccade_age_ms)?;
+        d.set_item("saccade_rays", s.saccade_rays)?;
         if let Some(b) = &self.bvh {
             let bd = bvh(py, &b.stats, &b.cache, b.ms)?;
             bd.set_item("gpu_bytes", b.gpu_bytes)?;

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::gaze::hid;
 use rrm_core::scene::registry;
-use rrm_core::schedule::Preset;
+use rrm_core::schedule::{Preset, Rates};
 use rrm_core::ScheduleConfig;
 use std::path::PathBuf;
 
@@ -43,10 +43,11 @@ pub fn set_package_data(dir: PathBuf) {
 }
 
 /// The most frames between two traces of a peripheral pixel for a cycle of `n` blocks: `n`,
-/// or adaptive refresh's longest period (`Renderer.config["max_period"]`).
+/// or the longest period adaptive refresh, eccentricity-graded rates or both allow
+/// (`Renderer.config["max_period"]`).
 #[pyfunction]
-#[pyo3(signature = (n, adaptive = false))]
-pub fn max_period(n: i64, adaptive: bool) -> PyResult<u32> {
+#[pyo3(signature = (n, adaptive = false, rates = "uniform"))]
+pub fn max_period(n: i64, adaptive: bool, rates: &str) -> PyResult<u32> {
     let n = u32::try_from(n)
         .ok()
         .filter(|n| (1..=4096).contains(n))
@@ -55,6 +56,7 @@ pub fn max_period(n: i64, adaptive: bool) -> PyResult<u32> {
         group: (n, 1),
         reproject: adaptive,
         adaptive,
+        rates: Rates::parse(rates).map_err(to_py)?,
         ..ScheduleConfig::default()
     };
     Ok(c.max_period())

@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 use rrm_core::render::DebugOptions;
 use rrm_core::scene::registry::DEFAULT_SIZE;
 use rrm_core::scene::{Camera, ObjectUpdate};
-use rrm_core::schedule::{Display, Mode, Preset, Upsample};
+use rrm_core::schedule::{Display, Mode, Preset, Rates, Upsample};
 use rrm_core::{RefreshOrder, Renderer};
 use std::sync::{Mutex, PoisonError};
 
@@ -136,7 +136,8 @@ impl PyRenderer {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
                         screen_size_m = None, viewing_distance_m = None, mode = None,
-                        upsample = None, reproject = None, adaptive = None, preset = None))]
+                        upsample = None, reproject = None, adaptive = None, rates = None,
+                        saccade_refresh = None, saccade_cap = None, preset = None))]
     fn configure(
         &self,
         py: Python<'_>,
@@ -150,6 +151,9 @@ impl PyRenderer {
         upsample: Option<&str>,
         reproject: Option<bool>,
         adaptive: Option<bool>,
+        rates: Option<&str>,
+        saccade_refresh: Option<bool>,
+        saccade_cap: Option<f64>,
         preset: Option<&str>,
     ) -> PyResult<()> {
         let mut c = self.with(py, |r| r.schedule().config.clone());
@@ -199,6 +203,15 @@ impl PyRenderer {
         if let Some(a) = adaptive {
             c.adaptive = a;
         }
+        if let Some(r) = rates {
+            c.rates = Rates::parse(r).map_err(to_py)?;
+        }
+        if let Some(b) = saccade_refresh {
+            c.saccade_refresh = b;
+        }
+        if let Some(cap) = saccade_cap {
+            c.saccade_cap = cap as f32;
+        }
         self.with(py, move |r| r.configure(c)).map_err(to_py)
     }
 
@@ -209,10 +222,16 @@ impl PyRenderer {
         convert::schedule(py, &s)
     }
 
-    /// Gaze in image pixels, top-left origin; off-screen positions are allowed.
-    fn set_gaze(&self, py: Python<'_>, x: f64, y: f64) -> PyResult<()> {
-        self.with(py, |r| r.set_gaze(x as f32, y as f32))
-            .map_err(to_py)
+    /// Gaze in image pixels, top-left origin; off-screen positions are allowed. `saccade`
+    /// says the eye is in a saccade (for `saccade_refresh`; an attached source says it itself).
+    #[pyo3(signature = (x, y, *, saccade = false))]
+    fn set_gaze(&self, py: Python<'_>, x: f64, y: f64, saccade: bool) -> PyResult<()> {
+        self.with(py, |r| {
+            r.set_gaze(x as f32, y as f32)?;
+            r.set_saccade(saccade);
+            Ok(())
+        })
+        .map_err(to_py)
     }
 
     #[getter]

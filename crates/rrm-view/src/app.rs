@@ -18,7 +18,7 @@ use crate::summary::{self, Summary, SummaryFile};
 use rrm_core::gpu::Gpu;
 use rrm_core::render::PixelOrder;
 use rrm_core::scene::MAX_DEPTH;
-use rrm_core::schedule::{RefreshOrder, ScheduleConfig};
+use rrm_core::schedule::{Mode, Rates, RefreshOrder, ScheduleConfig};
 use rrm_core::{FrameStats, Renderer};
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -42,6 +42,8 @@ struct Panel {
     screen_m: (f32, f32),
     distance_m: f32,
     mode: ViewMode,
+    rates: Rates,
+    saccade_refresh: bool,
 }
 
 /// Where the image goes in the window, from the last UI pass (physical pixels).
@@ -126,6 +128,8 @@ fn panel_of(o: &Options, depth: u32) -> Panel {
         screen_m: (o.display.width_m, o.display.height_m),
         distance_m: o.display.distance_m,
         mode: o.mode,
+        rates: o.rates,
+        saccade_refresh: o.saccade_refresh,
     }
 }
 
@@ -146,7 +150,13 @@ fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
     c.display.width_m = p.screen_m.0;
     c.display.height_m = p.screen_m.1;
     c.display.distance_m = p.distance_m;
-    Ok(p.mode.apply(c))
+    let mut c = p.mode.apply(c);
+    // Graded rates and the saccade refresh are RRM's: full refresh and the baseline ignore them.
+    if c.mode == Mode::Rrm && c.group != (1, 1) {
+        c.rates = p.rates;
+        c.saccade_refresh = p.saccade_refresh;
+    }
+    Ok(c)
 }
 
 impl ViewerApp {
@@ -263,7 +273,9 @@ impl ViewerApp {
             || p.fovea_deg != a.fovea_deg
             || p.screen_m != a.screen_m
             || p.distance_m != a.distance_m
-            || p.mode != a.mode;
+            || p.mode != a.mode
+            || p.rates != a.rates
+            || p.saccade_refresh != a.saccade_refresh;
         if !(scene_changed || sched_changed) {
             return;
         }
@@ -425,6 +437,13 @@ impl ViewerApp {
             }
         });
         ui.horizontal(|ui| {
+            ui.label("rates");
+            for r in [Rates::Uniform, Rates::Eccentricity] {
+                ui.radio_value(&mut p.rates, r, r.name());
+            }
+            ui.checkbox(&mut p.saccade_refresh, "saccade refresh");
+        });
+        ui.horizontal(|ui| {
             ui.label("screen m");
             ui.add(
                 egui::DragValue::new(&mut p.screen_m.0)
@@ -546,6 +565,9 @@ impl ViewerApp {
             coarse_bodies: self.rain.as_ref().map(|r| r.coarse_bodies),
             blit: self.blit.name(),
             n: self.renderer.schedule().n(),
+            rates: self.renderer.schedule().config.rates.name(),
+            saccade: s.saccade,
+            saccade_rays: s.saccade_rays,
             ..Record::default()
         });
         Ok(())

@@ -2,7 +2,7 @@
 
 use crate::physics::PhysicsMode;
 use rrm_core::scene::{self, registry};
-use rrm_core::schedule::{Display, RefreshOrder, ScheduleConfig};
+use rrm_core::schedule::{Display, Rates, RefreshOrder, ScheduleConfig};
 use std::fmt;
 use std::path::PathBuf;
 
@@ -152,6 +152,21 @@ impl fmt::Display for Usage {
             })
             .collect();
         option(f, "--mode MODE", &modes.join(", "))?;
+        option(
+            f,
+            "--rates NAME",
+            &format!(
+                "{}: the periphery's refresh periods, one N or graded by eccentricity at the same \
+                 ray budget (RRM modes)",
+                choices(Rates::NAMES, o.rates.name())
+            ),
+        )?;
+        option(
+            f,
+            "--saccade-refresh",
+            "frames during a saccade (as the gaze source reports it) also refresh the periphery, \
+             up to one whole cycle per saccade (RRM modes)",
+        )?;
         option(
             f,
             "--screen-size-m WxH",
@@ -313,6 +328,8 @@ pub struct Options {
     pub order: String,
     pub fovea_deg: f32,
     pub mode: ViewMode,
+    pub rates: Rates,
+    pub saccade_refresh: bool,
     pub display: Display,
     pub overlays: Overlays,
     pub immediate: bool,
@@ -345,6 +362,8 @@ impl Default for Options {
             order: c.order.name().into(),
             fovea_deg: c.fovea_deg,
             mode: ViewMode::of(&c),
+            rates: c.rates,
+            saccade_refresh: c.saccade_refresh,
             display: c.display,
             overlays: Overlays::parse("fovea,cursor").expect("valid"),
             immediate: false,
@@ -415,6 +434,8 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--order" => o.order = value()?,
             "--fovea-deg" => o.fovea_deg = number(flag, &value()?)?,
             "--mode" => o.mode = ViewMode::parse(&value()?).map_err(|e| e.to_string())?,
+            "--rates" => o.rates = Rates::parse(&value()?).map_err(|e| format!("--rates: {e}"))?,
+            "--saccade-refresh" => o.saccade_refresh = true,
             "--screen-size-m" => {
                 let (w, h) = pair::<f32>(flag, &value()?)?;
                 (o.display.width_m, o.display.height_m) = (w, h);
@@ -454,6 +475,14 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
     o.display
         .validate()
         .map_err(|e| format!("--screen-size-m / --viewing-distance-m: {e}"))?;
+    let graded = o.rates != Rates::Uniform || o.saccade_refresh;
+    if graded && matches!(o.mode, ViewMode::Full | ViewMode::Degraded) {
+        return Err(format!(
+            "--rates / --saccade-refresh apply to the RRM modes (rrm, reproject, adaptive), not \
+             --mode {}",
+            o.mode.name()
+        ));
+    }
     Ok(Some(o))
 }
 
@@ -491,6 +520,16 @@ mod tests {
             Some(2.5)
         );
         assert!(p(&["--mode", "fast"]).unwrap_err().contains("fast"));
+        assert!(p(&["--rates", "steep"])
+            .unwrap_err()
+            .contains("eccentricity"));
+        let o = p(&["--rates", "eccentricity", "--saccade-refresh"])
+            .unwrap()
+            .unwrap();
+        assert_eq!(o.rates, Rates::Eccentricity);
+        assert!(o.saccade_refresh);
+        let e = p(&["--mode", "degraded", "--saccade-refresh"]).unwrap_err();
+        assert!(e.contains("RRM modes"), "{e}");
         assert!(p(&["--bogus"]).unwrap_err().contains("--bogus"));
         assert!(p(&["--depth"]).unwrap_err().contains("needs a value"));
         assert!(p(&["--viewing-distance-m", "-1"]).is_err());
@@ -543,6 +582,6 @@ mod tests {
                 "{flag}: {err:?}"
             );
         }
-        assert_eq!(flags.len(), 25, "{flags:?}");
+        assert_eq!(flags.len(), 27, "{flags:?}");
     }
 }

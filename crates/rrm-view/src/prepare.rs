@@ -125,6 +125,15 @@ fn check_schedule(opts: &Options, render: (u32, u32)) -> Result<(), String> {
             },
         ),
         (
+            "--rates / --saccade-refresh",
+            Options {
+                mode: opts.mode,
+                rates: opts.rates,
+                saccade_refresh: opts.saccade_refresh,
+                ..d()
+            },
+        ),
+        (
             "--screen-size-m / --viewing-distance-m",
             Options {
                 display: opts.display,

@@ -45,6 +45,13 @@ pub struct Record {
     /// `local_clock()` on Linux, so `rrm view --lsl-markers` stamps the frame with it; None on
     /// other systems.
     pub present_clock_us: Option<u64>,
+    // Added after present_clock_us, so that older keys keep their place in the line.
+    /// The schedule's rates ("uniform" or "eccentricity").
+    pub rates: &'static str,
+    /// Whether the gaze source reported a saccade, and the primary rays the saccade refresh
+    /// added (FrameStats::saccade, saccade_rays).
+    pub saccade: bool,
+    pub saccade_rays: u64,
 }
 
 /// `at` on CLOCK_MONOTONIC, microseconds (Instant's clock on Linux, which Instant does not
@@ -195,6 +202,9 @@ mod tests {
             blit: "copy",
             n: 12,
             present_clock_us: Some(1_234_567_890_123),
+            rates: "eccentricity",
+            saccade: true,
+            saccade_rays: 96,
         };
         assert_eq!(
             r.json(),
@@ -203,7 +213,8 @@ mod tests {
              1.5000, \"gaze_stale\": true, \"gaze_drops\": 7, \"mode\": \"reproject\", \"overlays\": \
              [\"fovea\", \"cursor\"], \"paused\": false, \"image\": [300, 0, 960, 540], \"rays\": \
              123456, \"physics_ms\": null, \"coarse_bodies\": 3, \"blit\": \"copy\", \"n\": 12, \
-             \"present_clock_us\": 1234567890123}"
+             \"present_clock_us\": 1234567890123, \"rates\": \"eccentricity\", \"saccade\": true, \
+             \"saccade_rays\": 96}"
         );
         let empty = Record {
             overlays: vec![],

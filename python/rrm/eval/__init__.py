@@ -33,7 +33,13 @@ from .baseline import (
 )
 from .metrics import Display, fovvdp_available
 from .report import write_report
-from .sequences import Sequence, default_sequences, gaze_per_frame, has_bunny
+from .sequences import (
+    Sequence,
+    default_sequences,
+    gaze_per_frame,
+    has_bunny,
+    saccade_per_frame,
+)
 from .sweep import ErrorResult, new_renderer, render_references
 from .workers import Done, InProcess, Job, backend, check_workers, parse_cluster
 
@@ -188,6 +194,7 @@ def _error_pass(ex, plan, s: Settings, display: Display, device: str, use_vdp: b
         refs[seq.name] = ref[seq.moving_frames - 1]
         shared = ex.share(seq, ref, r)
         g = gaze_per_frame(s.gaze, frames, display, seq.fps)
+        sacc = saccade_per_frame(s.gaze, frames, display, seq.fps)
         for c in configs:
             window = s.vdp_window if use_vdp and vdp_selected(c, s.vdp_ns) else None
             job = Job(
@@ -201,6 +208,7 @@ def _error_pass(ex, plan, s: Settings, display: Display, device: str, use_vdp: b
                 s.still_tail,
                 window,
                 device,
+                sacc,
             )
             jobs.append(job)
             ex.submit(job, shared)

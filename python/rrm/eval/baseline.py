@@ -39,6 +39,12 @@ RRM_FAMILY = "RRM serpentine"
 # the motion), at the same mean rays per frame.
 REPROJECT_FAMILY = "RRM serpentine + reprojection"
 ADAPTIVE_FAMILY = "RRM serpentine + reprojection + adaptive"
+# Perceptual scheduling beyond the paper (issue 27): eccentricity-graded rates, alone and with
+# reprojection, and the periphery refresh inside saccades, at the headline N and fovea.
+ECCENTRIC_FAMILY = "RRM serpentine + eccentricity rates"
+ECCENTRIC_REPROJECT_FAMILY = "RRM serpentine + reprojection + eccentricity rates"
+SACCADE_FAMILY = "RRM serpentine + saccade refresh"
+SCHEDULE_FAMILIES = (ECCENTRIC_FAMILY, ECCENTRIC_REPROJECT_FAMILY, SACCADE_FAMILY)
 RRM_FAMILIES = (RRM_FAMILY, REPROJECT_FAMILY, ADAPTIVE_FAMILY)
 BASELINE_FAMILIES = ("baseline nearest", "baseline blur")
 COMPARED_FAMILIES = (*RRM_FAMILIES, *BASELINE_FAMILIES)
@@ -67,6 +73,8 @@ class Config:
     upsample: str = "nearest"  # baseline only
     reproject: bool = False  # RRM only
     adaptive: bool = False  # RRM with reprojection only
+    rates: str = "uniform"  # RRM only: "eccentricity" grades the periods (schedule/rates.rs)
+    saccade_refresh: bool = False  # RRM only: the periphery refreshed inside saccades
 
     @property
     def group(self) -> tuple[int, int]:
@@ -76,7 +84,7 @@ class Config:
     def max_period(self) -> int:
         """The most frames between two traces of a peripheral pixel: Renderer.config's
         "max_period", from the core before a renderer exists."""
-        return max_period(self.n, self.adaptive)
+        return max_period(self.n, self.adaptive, self.rates)
 
     @property
     def preset(self) -> str:
@@ -89,8 +97,11 @@ class Config:
     def family(self) -> str:
         if self.mode != "rrm":
             return f"baseline {self.upsample}"
-        extra = (" + reprojection" if self.reproject else "") + (
-            " + adaptive" if self.adaptive else ""
+        extra = (
+            (" + reprojection" if self.reproject else "")
+            + (" + adaptive" if self.adaptive else "")
+            + (f" + {self.rates} rates" if self.rates != "uniform" else "")
+            + (" + saccade refresh" if self.saccade_refresh else "")
         )
         return f"RRM {self.order}{extra}"
 
@@ -101,7 +112,9 @@ class Config:
     @property
     def keywords(self) -> dict[str, Any]:
         """`Renderer.configure`'s keywords for it, from any configuration."""
-        kw = {"order": self.order} if self.mode == "rrm" else {"upsample": self.upsample}
+        kw: dict[str, Any] = {"upsample": self.upsample}
+        if self.mode == "rrm":
+            kw = {"order": self.order, "rates": self.rates, "saccade_refresh": self.saccade_refresh}
         return {
             "preset": self.preset,
             "group": self.group,
@@ -129,7 +142,8 @@ def default_configs(quick: bool = False) -> list[Config]:
     """The sweep: at a 5 degree fovea every N with every order and with both baseline filters (at
     N = 1 the orders and the filters are all the same image, so once each); at 2.5 and 10 degrees
     N in {4, 12, 48} for RRM (serpentine) and both filters; RRM with reprojection, and with
-    adaptive refresh too, at 5 degrees and N in REPROJECT_NS. `quick`: a few points."""
+    adaptive refresh too, at 5 degrees and N in REPROJECT_NS; `schedule_configs`. `quick`: a few
+    points."""
     if quick:
         ns = (1, 4, 12)
         out = [Config("rrm", n) for n in ns] + [Config("degraded", n) for n in ns]
@@ -138,6 +152,7 @@ def default_configs(quick: bool = False) -> list[Config]:
             Config("rrm", 12, order="scattered"),
             Config("rrm", 12, reproject=True),
             Config("rrm", 12, reproject=True, adaptive=True),
+            *schedule_configs(),
         ]
     out: list[Config] = []
     for n in GROUPS:
@@ -145,10 +160,33 @@ def default_configs(quick: bool = False) -> list[Config]:
         out += [Config("degraded", n, upsample=u) for u in (UPSAMPLES if n > 1 else UPSAMPLES[:1])]
     out += [Config("rrm", n, reproject=True) for n in REPROJECT_NS]
     out += [Config("rrm", n, reproject=True, adaptive=True) for n in REPROJECT_NS]
+    out += schedule_configs()
     for f in (2.5, 10.0):
         for n in (4, 12, 48):
             out.append(Config("rrm", n, f))
             out += [Config("degraded", n, f, upsample=u) for u in UPSAMPLES]
+    return out
+
+
+def schedule_configs() -> list[Config]:
+    """SCHEDULE_FAMILIES at the headline N and fovea."""
+    n = HEADLINE_N
+    return [
+        Config("rrm", n, rates="eccentricity"),
+        Config("rrm", n, reproject=True, rates="eccentricity"),
+        Config("rrm", n, saccade_refresh=True),
+    ]
+
+
+def focus_configs(quick: bool = False) -> list[Config]:
+    """`rrm eval --configs schedules`: uniform RRM at the headline N, with and without
+    reprojection, the perceptual schedules, full refresh (N = 1) and the baselines at the N
+    that bracket their measured speedups (BRACKET_NS and the headline's neighbours)."""
+    ns = (1, 4, 12) if quick else (1, *BRACKET_NS[1:], 4, 6, 12, 20)
+    out = [Config("rrm", HEADLINE_N), Config("rrm", HEADLINE_N, reproject=True)]
+    out += schedule_configs()
+    for n in ns:
+        out += [Config("degraded", n, upsample=u) for u in (UPSAMPLES if n > 1 else UPSAMPLES[:1])]
     return out
 
 

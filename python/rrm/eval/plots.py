@@ -24,6 +24,9 @@ FAMILY_COLORS = {
     "RRM serpentine": "tab:blue",
     "RRM serpentine + reprojection": "tab:green",
     "RRM serpentine + reprojection + adaptive": "tab:olive",
+    "RRM serpentine + eccentricity rates": "tab:brown",
+    "RRM serpentine + reprojection + eccentricity rates": "tab:pink",
+    "RRM serpentine + saccade refresh": "tab:gray",
     "RRM horizontal": "tab:cyan",
     "RRM scattered": "tab:purple",
     "baseline nearest": "tab:red",
@@ -61,7 +64,8 @@ def _save(plt, fig, ax, out: Path, name: str, **legend) -> str:
     ax.grid(True, which="both" if ax.get_xscale() == "log" else "major", alpha=GRID_ALPHA)
     ax.legend(**legend)
     fig.tight_layout()
-    fig.savefig(out / name, dpi=DPI)
+    # "tight": a legend placed beside the axes (the JOD plot's) is kept in the picture.
+    fig.savefig(out / name, dpi=DPI, bbox_inches="tight")
     plt.close(fig)
     return name
 
@@ -245,4 +249,6 @@ def jod_plot(out: Path, rs: list[dict], noticeable_above_n: int, noticeable_loss
     ax.set_xlabel("N, frames per peripheral refresh (log scale)")
     ax.set_ylabel("FovVideoVDP, JOD (10 = the full render)")
     ax.set_title(f"Quality against N (moving frames, {HEADLINE_FOVEA_DEG:g} degree fovea)")
-    return _save(plt, fig, ax, out, "jod-vs-n.png", fontsize=SMALL_FONT)
+    # Beside the axes, not over the curves it names.
+    legend = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0}
+    return _save(plt, fig, ax, out, "jod-vs-n.png", fontsize=SMALL_FONT, **legend)

@@ -13,20 +13,25 @@ import numpy as np
 
 from ..speed import Speed
 from .baseline import (
+    ADAPTIVE_FAMILY,
     BASELINE_FAMILIES,
     BRACKET_NS,
     COMPARED_FAMILIES,
+    ECCENTRIC_FAMILY,
+    ECCENTRIC_REPROJECT_FAMILY,
     HEADLINE_FOVEA_DEG,
     HEADLINE_N,
     ORDERS,
     REPROJECT_FAMILY,
     RRM_FAMILIES,
     RRM_FAMILY,
+    SACCADE_FAMILY,
+    SCHEDULE_FAMILIES,
     Config,
     at_equal_speedup,
 )
 from .plots import eccentricity_plot, jod_plot, pareto_plot, snapshots, still_plot
-from .sweep import ErrorResult
+from .sweep import POST_LANDING_FRAMES, ErrorResult
 
 # What two runs of one sweep differ in, on one machine and whatever their workers (`rrm eval
 # --workers`), besides the measured frame times and what follows from them (speedups, the
@@ -81,6 +86,32 @@ EQUAL_SPEEDUP_COLUMNS = [
     "blur JOD",
     "blur at",
 ]
+SCHEDULE_COLUMNS = [
+    "schedule",
+    "rays vs RRM",
+    "speedup",
+    "FLIP periphery",
+    "JOD",
+    "JOD vs uniform",
+    "FLIP after landing",
+    "FLIP rest",
+    "after / rest",
+    "landings",
+]
+# Each schedule's short name in the tables, and the uniform schedule its JOD is set against.
+SHORT_NAMES = {
+    RRM_FAMILY: "plain",
+    REPROJECT_FAMILY: "reprojected",
+    ADAPTIVE_FAMILY: "adaptive",
+    ECCENTRIC_FAMILY: "eccentricity rates",
+    ECCENTRIC_REPROJECT_FAMILY: "eccentricity rates, reprojected",
+    SACCADE_FAMILY: "saccade refresh",
+}
+UNIFORM_OF = {
+    ECCENTRIC_FAMILY: RRM_FAMILY,
+    ECCENTRIC_REPROJECT_FAMILY: REPROJECT_FAMILY,
+    SACCADE_FAMILY: RRM_FAMILY,
+}
 RRM_AT_BASELINE_COLUMNS = ["baseline", "N", "speedup", "FLIP", "RRM FLIP", "RRM at"]
 EVERY_CONFIG_COLUMNS = [
     "family",
@@ -123,6 +154,8 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "upsample": c.upsample if c.mode == "degraded" else "",
                 "reproject": c.reproject,
                 "adaptive": c.adaptive,
+                "rates": c.rates,
+                "saccade_refresh": c.saccade_refresh,
                 "n": n,
                 "group": f"{c.group[0]}x{c.group[1]}",
                 "fovea_deg": c.fovea_deg,
@@ -147,6 +180,13 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "still_flip_periphery_at_n": res.still("flip", n - 1),
                 "still_psnr_periphery_at_n": res.still("psnr", n - 1),
                 "still_zero_after": za if za is not None else -1,
+                # Peripheral FLIP in the POST_LANDING_FRAMES after each saccade's landing, and
+                # on the other moving frames where FLIP ran; the saccade refresh's rays.
+                "post_landing_flip_periphery": res.landing_flip()[0],
+                "rest_flip_periphery": res.landing_flip()[1],
+                "landings": res.landings(),
+                "saccade_rays_per_frame": res.extra.get("saccade_rays", 0.0)
+                / max(1, len(res.mse["overall"])),
             }
         )
     return out
@@ -200,10 +240,12 @@ def _method_section(meta: dict) -> list[str]:
         "at lower pixel density, so the eval fits its time budget), after N frames of the "
         "first state so the persistent buffer is complete; every frame is compared with the full "
         f"render of the same instant. {meta['moving_frames']} moving frames at 60 Hz, then N "
-        f"(2N + 1 with adaptive refresh, its longest period) + {meta['still_tail']} still "
+        "(with graded rates their longest period: 2N + 1 adaptive, 4N + 1 by eccentricity, "
+        f"8N + 1 both) + {meta['still_tail']} still "
         "frames. PSNR and MSE on every frame; SSIM (luma, 11x11 Gaussian, sigma 1.5) and FLIP "
         f"(flip-evaluator, LDR, {meta['ppd']:.1f} ppd) on every {meta['stride']}th moving "
-        "frame and on still frames 1, N, 2N + 1 (adaptive) and the last. Gaze: "
+        f"frame, on the {POST_LANDING_FRAMES} frames from each saccade's landing, and on still "
+        "frames 1, N, the longest period and the last. Gaze: "
         f"{meta['gaze']}. Fovea = the block-aligned rectangle the renderer traces every frame "
         "(its error is zero by construction); periphery = the rest. "
         f"Speed: the paper's method at {meta['speed_size'][0]}x{meta['speed_size'][1]}: frame "
@@ -301,10 +343,10 @@ def _equal_budget_table(sub: list[dict]) -> list[str]:
 def _equal_speedup_table(sub: list[dict]) -> list[str]:
     """Each baseline's FLIP (and JOD) at the measured speedup of RRM, plain and reprojected."""
     body = []
-    for fam in RRM_FAMILIES:
+    for fam in (*RRM_FAMILIES, *SCHEDULE_FAMILIES):
         for r in sorted(_headline_rows(sub, fam), key=lambda r: r["n"]):
             line = [
-                {RRM_FAMILY: "plain", REPROJECT_FAMILY: "reprojected"}.get(fam, "adaptive"),
+                SHORT_NAMES[fam],
                 str(r["n"]),
                 _f(r["speedup"], RATIO_DIGITS),
                 _f(r["moving_flip_periphery"]),
@@ -324,8 +366,60 @@ def _equal_speedup_table(sub: list[dict]) -> list[str]:
         f"### Equal measured speedup ({FOVEA} fovea)",
         "",
         "The baseline's peripheral FLIP (and JOD) at RRM's measured speedup (plain, with "
-        "reprojection, and with adaptive refresh on top), linear in log speedup between the "
-        "two baseline points around it.",
+        "reprojection, with adaptive refresh on top, and the perceptual schedules), linear in "
+        "log speedup between the two baseline points around it.",
+        "",
+        _table(header, body),
+        "",
+    ]
+
+
+def _schedule_table(sub: list[dict]) -> list[str]:
+    """The perceptual schedules (issue 27) beside uniform RRM at the headline N and fovea: their
+    rays and speed, their JOD against the uniform schedule's, and the error in the frames
+    after each saccade's landing against the rest."""
+    cell = {
+        r["family"]: r for r in sub if r["n"] == HEADLINE_N and r["fovea_deg"] == HEADLINE_FOVEA_DEG
+    }
+    base = cell.get(RRM_FAMILY)
+    body = []
+    for fam in (RRM_FAMILY, REPROJECT_FAMILY, *SCHEDULE_FAMILIES):
+        r = cell.get(fam)
+        if r is None:
+            continue
+        u = cell.get(UNIFORM_OF.get(fam, ""))
+        dj = (
+            _f(r["moving_jod"] - u["moving_jod"], RATIO_DIGITS)
+            if u and r["moving_jod"] is not None and u["moving_jod"] is not None
+            else "-"
+        )
+        post, rest = r["post_landing_flip_periphery"], r["rest_flip_periphery"]
+        body.append(
+            [
+                SHORT_NAMES[fam],
+                _f(r["rays_per_frame_eval"] / base["rays_per_frame_eval"], 3) if base else "-",
+                _f(r["speedup"], RATIO_DIGITS),
+                _f(r["moving_flip_periphery"]),
+                _jod(r),
+                dj,
+                _f(post),
+                _f(rest),
+                _f(post / rest, RATIO_DIGITS) if rest and math.isfinite(rest) else "-",
+                str(r["landings"]),
+            ]
+        )
+    if len(body) < 2:
+        return []
+    header, body = _drop_jod(SCHEDULE_COLUMNS, body, _has_jod(sub))
+    return [
+        f"### Perceptual schedules (N = {HEADLINE_N}, {FOVEA} fovea)",
+        "",
+        "Rays per frame against uniform RRM's (the eval's count, fovea included); FLIP after "
+        f"landing: peripheral FLIP on the {POST_LANDING_FRAMES} frames (100 ms) from each "
+        "saccade's landing (I-VT on the 1000 Hz trace, the gaze filter's threshold), against "
+        "the other moving frames where FLIP ran. The speed runs hold the gaze still on a grid: "
+        "the saccade refresh's speedup is that of its frames outside saccades, and its cost "
+        "inside them is in the rays column.",
         "",
         _table(header, body),
         "",
@@ -444,6 +538,7 @@ def _sequence_section(
         *_headline(sub),
         *_equal_budget_table(sub),
         *_equal_speedup_table(sub),
+        *_schedule_table(sub),
         *_rrm_at_baseline_table(sub),
         *_figures_section(files, snap),
         *_every_config_table(sub),

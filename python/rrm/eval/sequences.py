@@ -145,6 +145,51 @@ def gaze_per_frame(
     reading the newest sample would see it. `kind`: "synthetic" (rrm.gaze.synthetic_trace, seeded),
     "recorded" (the shared 1000 Hz recording mapped onto the render by visual angle), or a gaze
     file (`file_on_render`)."""
+    return sample_trace(gaze_trace(kind, frames, display, fps, seed), frames, fps)
+
+
+def saccade_per_frame(
+    kind: str, frames: int, display: Display, fps: float = FPS, seed: int = 0
+) -> np.ndarray:
+    """(frames,) bool: whether frame i's newest valid sample (as `gaze_per_frame` takes it) is
+    inside a saccade by I-VT on the 1000 Hz trace (`ivt`), the gaze filter's rule."""
+    tr = gaze_trace(kind, frames, display, fps, seed)
+    marks = ivt(tr, display)
+    m = marks.astype(np.float64)
+    return sample_trace({**tr, "x": m, "y": m}, frames, fps)[:, 0] > 0
+
+
+# I-VT's threshold and its velocity's span: the gaze filter's defaults (FilterConfig's
+# saccade_deg_s; its velocity is low-passed at 40 Hz, about what a +-2 sample central
+# difference at 1000 Hz passes).
+SACCADE_DEG_S = 100.0
+IVT_HALF_SPAN = 2
+
+
+def ivt(tr: dict[str, np.ndarray], display: Display) -> np.ndarray:
+    """Per sample: whether the eye moves faster than SACCADE_DEG_S (degrees at the screen
+    centre's scale), from a central difference over IVT_HALF_SPAN samples each side; invalid
+    samples and differences across them are never saccades."""
+    t = np.asarray(tr["t_us"], dtype=np.float64) / 1e6
+    x, y = np.asarray(tr["x"], np.float64), np.asarray(tr["y"], np.float64)
+    valid = np.asarray(tr.get("valid", np.ones(len(t), bool)), bool) & np.isfinite(x + y)
+    k = IVT_HALF_SPAN
+    out = np.zeros(len(t), bool)
+    if len(t) <= 2 * k:
+        return out
+    dx, dy = x[2 * k :] - x[: -2 * k], y[2 * k :] - y[: -2 * k]
+    dt = np.maximum(t[2 * k :] - t[: -2 * k], 1e-6)
+    v = np.hypot(dx, dy) / display.pixels_per_degree / dt
+    ok = valid[2 * k :] & valid[: -2 * k]
+    with np.errstate(invalid="ignore"):
+        out[k:-k] = ok & (v > SACCADE_DEG_S)
+    return out
+
+
+def gaze_trace(
+    kind: str, frames: int, display: Display, fps: float = FPS, seed: int = 0
+) -> dict[str, np.ndarray]:
+    """The 1000 Hz trace `gaze_per_frame` samples, in render pixels."""
     from .. import gaze
 
     geom = {
@@ -165,7 +210,7 @@ def gaze_per_frame(
     t_end = (tr["t_us"][-1] - tr["t_us"][0]) / 1e6
     if t_end < frames / fps:
         raise ValueError(f"the gaze trace lasts {t_end:.1f} s, {frames} frames need more")
-    return sample_trace(tr, frames, fps)
+    return tr
 
 
 def file_on_render(path: str, display: Display) -> dict[str, np.ndarray]:

@@ -73,6 +73,25 @@ class ErrorResult:
         k = int(nz[-1]) + 1
         return k + 1 if k < len(m) else None
 
+    def landing_flip(self) -> tuple[float, float]:
+        """Mean peripheral FLIP of the moving frames after a saccade's landing
+        (`extra["post_landing"]`) and of the other moving frames where FLIP ran; NaN where
+        there are none."""
+        post = np.asarray(self.extra.get("post_landing", np.zeros(0, bool)), bool)
+        flip = self.flip["periphery"][: self.moving]
+        post = np.pad(post, (0, max(0, len(flip) - len(post))))[: len(flip)]
+        ok = np.isfinite(flip)
+
+        def mean(m):
+            return float(flip[m].mean()) if m.any() else math.nan
+
+        return mean(ok & post), mean(ok & ~post)
+
+    def landings(self) -> int:
+        """Saccade landings within the moving frames."""
+        post = np.asarray(self.extra.get("post_landing", np.zeros(0, bool)), bool)[: self.moving]
+        return int(np.sum(post[1:] & ~post[:-1]) + (post[:1].sum() if len(post) else 0))
+
     def moving_ecc_flip(self) -> np.ndarray:
         e = self.ecc_flip[: self.moving]
         rows = e[np.isfinite(e).any(axis=1)]
@@ -107,6 +126,7 @@ def run_config(
     stride: int,
     still_tail: int,
     vdp_frames: range | None = None,
+    saccades: np.ndarray | None = None,
 ) -> ErrorResult:
     """Renders the sequence with `cfg` on `r`: first N frames of the first state (so the
     persistent buffer holds a complete image, as in a running system), then the moving frames and
@@ -117,7 +137,9 @@ def run_config(
     result does not depend on what it rendered before (which is what lets `rrm eval --workers`
     hand the configurations to several). `vdp_frames` (consecutive moving frames): also
     FovVideoVDP of those frames as one video at the sequence's rate, with the gaze the renderer
-    used on each (needs pyfvvdp), whatever the configuration."""
+    used on each (needs pyfvvdp), whatever the configuration. `saccades` (per frame, as
+    `sequences.saccade_per_frame`): the frames `set_gaze` marks as inside a saccade; all metrics
+    also on the POST_LANDING_FRAMES after each landing (`extra["post_landing"]`, their mask)."""
     n = cfg.n
     start_afresh(r, seq, cfg, gaze[0])
     for _ in range(n):
@@ -129,10 +151,14 @@ def run_config(
     if len(gaze) < frames:
         raise ValueError(f"the gaze covers {len(gaze)} frames, {frames} are needed")
     still_full = {0, n - 1, period - 1, period + still_tail - 1}
+    sacc = np.zeros(frames, bool) if saccades is None else np.asarray(saccades[:frames], bool)
+    if len(sacc) < frames:
+        raise ValueError(f"the saccade marks cover {len(sacc)} frames, {frames} are needed")
+    post = post_landing(sacc)
     regions = {k: np.full(frames, np.nan) for k in MASKS}
     out = {m: {k: v.copy() for k, v in regions.items()} for m in ("mse", "psnr", "ssim", "flip")}
     ecc = np.full((frames, len(ECC_BINS_DEG)), np.nan)
-    rays, snapshot = [], None
+    rays, saccade_rays, snapshot = [], [], None
     if vdp_frames is not None:
         w = vdp_frames
         if w.step != 1 or not (0 <= w.start < w.stop <= seq.moving_frames):
@@ -140,16 +166,17 @@ def run_config(
     vdp_test, vdp_gaze = [], []
     for i in range(frames):
         seq.apply(r, i)
-        r.set_gaze(*gaze[i])
+        r.set_gaze(*gaze[i], saccade=bool(sacc[i]))
         img = r.step()
         # The gaze and foveal rectangle the renderer used for this frame, as it reports them.
         st = r.stats()
         g = st["gaze"]
         rays.append(st["rays"][0])
+        saccade_rays.append(st["saccade_rays"])
         ref = refs[seq.state_frame(i)]
         fovea = rect_mask(r.width, r.height, st["fovea"])
         k = i - seq.moving_frames
-        full = (i % stride == stride - 1) if k < 0 else (k in still_full)
+        full = (i % stride == stride - 1 or post[i]) if k < 0 else (k in still_full)
         fe = frame_errors(ref, img, fovea, display, g, full=full)
         for m in out:
             for reg in MASKS:
@@ -160,7 +187,8 @@ def run_config(
         if vdp_frames is not None and i in vdp_frames:
             vdp_test.append(np.ascontiguousarray(img[..., :3]))
             vdp_gaze.append(g)
-    jod, jod_frames, extra = math.nan, None, {}
+    jod, jod_frames = math.nan, None
+    extra: dict = {"post_landing": post, "saccade_rays": float(np.sum(saccade_rays))}
     if vdp_frames is not None:
         t = time.perf_counter()
         vdp_ref = np.stack([refs[seq.state_frame(i)] for i in vdp_frames])
@@ -185,6 +213,21 @@ def run_config(
         jod_frames=jod_frames,
         extra=extra,
     )
+
+
+# The frames after a saccade's landing whose error the report tabulates: 100 ms at 60 Hz.
+POST_LANDING_FRAMES = 6
+
+
+def post_landing(saccade: np.ndarray, frames: int = POST_LANDING_FRAMES) -> np.ndarray:
+    """Per frame: whether it is one of the `frames` frames from a landing (the first frame out of
+    a saccade) on."""
+    s = np.asarray(saccade, bool)
+    land = np.flatnonzero(~s[1:] & s[:-1]) + 1
+    out = np.zeros(len(s), bool)
+    for i in land:
+        out[i : i + frames] = True
+    return out & ~s
 
 
 def start_afresh(r: Renderer, seq: Seq, cfg: Config, gaze: tuple[float, float]) -> None:

@@ -62,6 +62,7 @@ class Job:
     still_tail: int
     vdp_frames: tuple[int, int] | None  # [start, stop) of the moving frames, or None
     device: str
+    saccades: np.ndarray | None = None  # per frame, sequences.saccade_per_frame
 
 
 @dataclass
@@ -121,7 +122,16 @@ class Worker:
         seq, r = self._renderers[job.sequence]
         window = range(*job.vdp_frames) if job.vdp_frames is not None else None
         res = run_config(
-            r, seq, job.config, refs, job.gaze, job.display, job.stride, job.still_tail, window
+            r,
+            seq,
+            job.config,
+            refs,
+            job.gaze,
+            job.display,
+            job.stride,
+            job.still_tail,
+            window,
+            job.saccades,
         )
         return Done(job.index, res, self.name, time.perf_counter() - t)
 

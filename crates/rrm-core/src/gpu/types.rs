@@ -37,10 +37,11 @@ pub struct FrameGpu {
     pub upsample: u32, // baseline upsample: 0 nearest, 1 blur (tent filter)
     pub reproject: u32, // 1: stale pixels are reprojected and record their surface
     pub hole_base: u32, // first invocation of the primary and resolve passes that traces holes
-    pub adaptive: u32, // 1: the peripheral blocks are schedule_list's, not one per group
-    pub units: u32, // adaptive: how many blocks schedule_list holds
+    pub listed: u32, // 1: the peripheral blocks are schedule_list's, not one per group
+    pub units: u32, // listed: how many blocks schedule_list holds
     pub cells: [u32; 2], // degraded: cells (gw x gh pixels) across, down the image
-    pub _pad: [u32; 2],
+    pub scored: u32, // 1: the gather scores the cycle groups' motion (adaptive refresh)
+    pub _pad: u32,
 }
 
 #[repr(C)]

@@ -5,7 +5,6 @@
 //! each with sound bounds on how far it lies from the true surface, and the per-body choice
 //! between them and the exact triangles from the body's eccentricity on the display.
 
-mod acuity;
 mod choice;
 mod coarse;
 mod hausdorff;
@@ -16,7 +15,7 @@ mod simplified;
 mod sync;
 mod world;
 
-pub use acuity::{mar_deg, OMEGA0_DEG, SLOPE};
+pub use crate::acuity::{mar_deg, OMEGA0_DEG, SLOPE};
 pub use coarse::{Origin as ProxyOrigin, ProxyStats};
 pub use proxy::Kind as ProxyKind;
 pub use simplified::LevelStats;

@@ -8,12 +8,12 @@
 //! write, with no collider added or removed (no broad-phase rebuild, other contacts' warm starts
 //! kept).
 
-use super::acuity::mar_deg;
 use super::choice;
 use super::coarse::{Origin, ProxyStats, Tree};
 use super::proxy::Kind;
 use super::simplified::{self, Level, LevelStats, Levels};
 use super::{Config, Depth, Mode};
+use crate::acuity::mar_deg;
 use crate::bvh::BuildParams;
 use crate::error::{check_finite, invalid, Result};
 use crate::mesh::Mesh;

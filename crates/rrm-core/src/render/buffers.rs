@@ -52,7 +52,7 @@ pub struct Shared<'a> {
     pub accum: &'a wgpu::Buffer,
     /// The hole list of reprojection, or a placeholder.
     pub holes: &'a wgpu::Buffer,
-    /// Adaptive refresh's blocks of the frame, or a placeholder.
+    /// The frame's listed blocks (graded rates: rates.rs).
     pub list: &'a wgpu::Buffer,
     /// The degraded baseline's compact target.
     pub samples: &'a wgpu::Buffer,
@@ -194,10 +194,10 @@ pub struct Scratch {
     /// in rows of cells (shaders/upsample.wgsl reads it). Sized for 1 x 1 cells, so a new group
     /// never reallocates it; every degraded frame rewrites the cells it needs.
     pub samples: wgpu::Buffer,
-    /// What a target binds as its hole list and adaptive block list until reprojection makes
-    /// the real ones.
+    /// What a target binds as its hole list until reprojection makes the real one.
     pub no_holes: wgpu::Buffer,
-    pub no_list: wgpu::Buffer,
+    /// The frame's listed blocks (graded rates: rates.rs), bound with every target.
+    pub list: wgpu::Buffer,
     pub control: wgpu::Buffer,
     /// Level d is dispatched from `args[d % 2]` and counts level d + 1 into the other one.
     pub args: [wgpu::Buffer; 2],
@@ -316,7 +316,7 @@ impl Scratch {
         ];
         Ok(Scratch {
             no_holes: storage_buffer(gpu, "no holes", 4, wgpu::BufferUsages::empty())?,
-            no_list: storage_buffer(gpu, "no block list", 4, wgpu::BufferUsages::empty())?,
+            list: super::rates::block_list(gpu, pixels_n)?,
             accum,
             samples,
             control,
@@ -336,7 +336,7 @@ impl Scratch {
             layout,
             accum: &self.accum,
             holes: &self.no_holes,
-            list: &self.no_list,
+            list: &self.list,
             samples: &self.samples,
         }
     }

@@ -1,15 +1,16 @@
 //! The one interface between the frame loop (render/mod.rs) and the frame features a
-//! configuration turns on: reprojection (`reproject.rs`), adaptive refresh (`adaptive.rs`) and
-//! the degraded baseline (`degraded.rs`). Each owns its buffers and its per-frame steps; the
-//! loop calls every active feature at each step of an RRM frame, in the order of `Extras::active`.
+//! configuration turns on: graded refresh rates (`rates.rs`: eccentricity, adaptive refresh, a
+//! saccade's refresh), reprojection (`reproject.rs`) and the degraded baseline (`degraded.rs`).
+//! Each owns its buffers and its per-frame steps; the loop calls every active feature at each
+//! step of an RRM frame, in the order of `Extras::active`.
 //! A full refresh runs none of them.
 
-use super::adaptive::AdaptiveRefresh;
 use super::buffers::Scratch;
 use super::buffers::Target;
 use super::degraded::Degraded;
 use super::passes::{FrameGroups, PassSpec};
 use super::pipelines::Pipelines;
+use super::rates::RateRefresh;
 use super::reproject::{self, Method, Reprojection};
 use super::shaders::Pass;
 use super::stats::FrameStats;
@@ -25,6 +26,10 @@ pub struct FrameCx<'a> {
     pub scene: &'a Scene,
     pub schedule: &'a Schedule,
     pub plan: &'a FramePlan,
+    /// The gaze the frame is scheduled with, image pixels.
+    pub gaze: (f32, f32),
+    /// Whether the gaze source reports a saccade (or `set_saccade` says so).
+    pub saccade: bool,
 }
 
 /// What a feature sees of the frame's pass list being built.
@@ -75,7 +80,7 @@ pub trait FrameFeature {
 #[derive(Default)]
 pub struct Extras {
     pub reprojection: Option<Reprojection>,
-    pub adaptive: Option<AdaptiveRefresh>,
+    pub rates: Option<RateRefresh>,
     pub degraded: Option<Degraded>,
 }
 
@@ -95,7 +100,7 @@ impl Extras {
         let (reproject, degraded) = (c.reproject, c.mode == Mode::Degraded);
         if reproject {
             let max = gpu.limits.max_compute_workgroups_per_dimension;
-            reproject::unit_workgroups(s, max)?;
+            reproject::unit_workgroups(s, s.max_invocations(), max)?;
         }
         let mut on_demand = Vec::new();
         if reproject {
@@ -121,30 +126,31 @@ impl Extras {
             }
             r.on = reproject;
         }
-        self.adaptive = match (&self.reprojection, c.adaptive) {
-            (Some(r), true) => Some(AdaptiveRefresh::new(s, &r.adaptive)),
-            _ => None,
-        };
+        let scores = self.reprojection.as_ref().filter(|_| c.adaptive);
+        let scores = scores.map(|r| &r.scores);
+        self.rates =
+            (c.listed() && c.mode == Mode::Rrm).then(|| RateRefresh::new(s, &scratch.list, scores));
         self.degraded = degraded.then_some(Degraded);
         Ok(())
     }
 
-    /// The features an RRM frame of the current configuration runs, in order.
+    /// The features an RRM frame of the current configuration runs, in order: the rates first,
+    /// since reprojection places its holes after the blocks they list.
     pub fn active(&self) -> impl Iterator<Item = &dyn FrameFeature> {
+        let a = self.rates.as_ref().map(|a| a as &dyn FrameFeature);
         let r = self.reprojection.as_ref().filter(|r| r.on);
         let r = r.map(|r| r as &dyn FrameFeature);
-        let a = self.adaptive.as_ref().map(|a| a as &dyn FrameFeature);
         let d = self.degraded.as_ref().map(|d| d as &dyn FrameFeature);
-        [r, a, d].into_iter().flatten()
+        [a, r, d].into_iter().flatten()
     }
 
     /// `active`, to change them.
     pub fn active_mut(&mut self) -> impl Iterator<Item = &mut dyn FrameFeature> {
+        let a = self.rates.as_mut().map(|a| a as &mut dyn FrameFeature);
         let r = self.reprojection.as_mut().filter(|r| r.on);
         let r = r.map(|r| r as &mut dyn FrameFeature);
-        let a = self.adaptive.as_mut().map(|a| a as &mut dyn FrameFeature);
         let d = self.degraded.as_mut().map(|d| d as &mut dyn FrameFeature);
-        [r, a, d].into_iter().flatten()
+        [a, r, d].into_iter().flatten()
     }
 
     /// The target holding the newest RRM frame, of the bundle's own target and the features'.

@@ -1,16 +1,16 @@
 //! The frame loop and the renderer's common state. A frame uploads its uniforms, builds its
 //! list of passes (`passes.rs`: primary, one compacted secondary pass per level, resolve), encodes
 //! by walking it and submits; the frame features a configuration turns on (reprojection,
-//! adaptive refresh, the degraded baseline) each add their part through `feature::FrameFeature`,
+//! graded rates, the degraded baseline) each add their part through `feature::FrameFeature`,
 //! from their own module. The persistent buffers keep the stale periphery between frames.
 
-mod adaptive;
 mod buffers;
 mod degraded;
 mod feature;
 mod pack;
 mod passes;
 mod pipelines;
+mod rates;
 mod reproject;
 mod scene_mesh;
 pub mod shaders;
@@ -88,6 +88,9 @@ pub struct Renderer {
     height: u32,
     schedule: Schedule,
     gaze: (f32, f32),
+    /// Whether the eye is in a saccade, as `set_saccade` says (an attached gaze source's own
+    /// report replaces it).
+    saccade: bool,
     frame: u64,
     scene_dirty: bool,
     scene_buf: wgpu::Buffer,
@@ -110,7 +113,7 @@ pub struct Renderer {
     /// How reprojection finds each pixel's source, and how its reference scatters on this device.
     method: Method,
     scatter: Scatter,
-    /// Reprojection, adaptive refresh and the degraded baseline.
+    /// Graded rates, reprojection and the degraded baseline.
     extras: Extras,
     /// The persistent buffer's byte order (a window's surface order, or RGBA).
     order: PixelOrder,
@@ -122,6 +125,9 @@ struct Uploaded {
     schedule: Schedule,
     plan: FramePlan,
     followed: Option<Followed>,
+    /// The primary and resolve dispatches' invocations (rates::unit_invocations).
+    invocations: u64,
+    saccade: bool,
 }
 
 impl Renderer {
@@ -246,6 +252,7 @@ impl Renderer {
         };
         Ok(Renderer {
             gaze: (width as f32 * 0.5, height as f32 * 0.5),
+            saccade: false,
             method,
             scatter,
             newest_step: None,
@@ -362,6 +369,13 @@ impl Renderer {
         Ok(())
     }
 
+    /// Says whether the eye is in a saccade, for a caller that sets the gaze itself
+    /// (`set_gaze`); `saccade_refresh` spends its extra budget on the frames encoded while it
+    /// is. An attached gaze source's own report takes its place.
+    pub fn set_saccade(&mut self, saccade: bool) {
+        self.saccade = saccade;
+    }
+
     pub fn gaze_feed(&self) -> Option<&Arc<Feed>> {
         self.follower.as_ref().map(Follower::feed)
     }
@@ -422,6 +436,10 @@ impl Renderer {
             }
             _ => None,
         };
+        let saccade = match &followed {
+            Some(f) => f.saccade,
+            None => self.saccade && !full,
+        };
         let plan = schedule.plan(self.gaze, self.frame);
         if full && self.full.is_none() {
             let n = u64::from(self.width) * u64::from(self.height);
@@ -449,11 +467,14 @@ impl Renderer {
                 scene: &self.scene,
                 schedule: &schedule,
                 plan: &plan,
+                gaze: self.gaze,
+                saccade,
             };
             for f in self.extras.active_mut() {
                 f.upload(&cx, &mut fu)?;
             }
         }
+        let invocations = rates::unit_invocations(&schedule, &fu);
         let q = &self.gpu.queue;
         q.write_buffer(&self.bundle(full).frame, 0, bytemuck::bytes_of(&fu));
         q.write_buffer(
@@ -469,6 +490,8 @@ impl Renderer {
             schedule,
             plan,
             followed,
+            invocations,
+            saccade,
         })
     }
 
@@ -494,7 +517,7 @@ impl Renderer {
     fn frame_passes(&self, frame: &Uploaded, readback: bool) -> Result<Vec<PassSpec>> {
         let groups = self.groups(self.bundle(frame.full), self.written(frame.full));
         let max = self.gpu.limits.max_compute_workgroups_per_dimension;
-        let units = dispatch::for_invocations(frame.schedule.invocations(), max)?;
+        let units = dispatch::for_invocations(frame.invocations, max)?;
         let mut list = passes::tracing(self.features.max_depth, &groups, units.into());
         if !frame.full {
             let cx = FrameCx {
@@ -502,6 +525,8 @@ impl Renderer {
                 scene: &self.scene,
                 schedule: &frame.schedule,
                 plan: &frame.plan,
+                gaze: self.gaze,
+                saccade: frame.saccade,
             };
             let pcx = PassCx {
                 frame: &cx,
@@ -585,6 +610,12 @@ impl Renderer {
             frame_ms: t0.elapsed().as_secs_f64() * 1e3,
             gaze: self.gaze,
             fovea: fovea_pixels(&frame.schedule, &frame.plan),
+            saccade: frame.saccade,
+            saccade_age_ms: frame
+                .followed
+                .as_ref()
+                .filter(|f| f.saccade)
+                .and_then(|f| f.age_ms),
             followed: frame.followed,
             ..FrameStats::default()
         };

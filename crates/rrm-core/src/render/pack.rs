@@ -71,9 +71,10 @@ pub fn frame_gpu(
         upsample: c.upsample.gpu(),
         reproject: u32::from(c.reproject),
         hole_base: 0,
-        adaptive: 0,
+        listed: 0,
         units: 0,
         cells: schedule.degraded_cells().into(),
-        _pad: [0; 2],
+        scored: 0,
+        _pad: 0,
     }
 }

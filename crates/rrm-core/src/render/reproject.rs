@@ -11,10 +11,10 @@
 //! place); the scatter's landing buffer; the warp's seeds and tiles; the hole list; and the
 //! indirect arguments of the primary and resolve passes, which the last pass grows by the holes.
 
-use super::adaptive::AdaptiveBuffers;
 use super::buffers::{bind_buffers, storage_buffer, Shared, Target};
 use super::feature::{FrameCx, FrameFeature, PassCx};
 use super::passes::{self, Dispatch, PassSpec};
+use super::rates::{unit_invocations, ScoreBuffers};
 use super::shaders::Pass;
 use super::stats::FrameStats;
 use crate::error::Result;
@@ -179,8 +179,8 @@ pub struct Reprojection {
     groups: [wgpu::BindGroup; 2],
     /// The scatter's landing: cleared before each frame's scatter (0 is empty).
     landing: wgpu::Buffer,
-    /// Adaptive refresh's buffers, bound with reprojection's: its gather scores the groups.
-    pub adaptive: AdaptiveBuffers,
+    /// Adaptive refresh's scores, bound with reprojection's: its gather scores the groups.
+    pub scores: ScoreBuffers,
     // Held with the bind groups that use them.
     _holes: wgpu::Buffer,
     _warp: wgpu::Buffer,
@@ -198,10 +198,9 @@ impl Reprojection {
     ) -> Result<Reprojection> {
         let pixels_n = u64::from(width) * u64::from(height);
         let holes = storage_buffer(gpu, "holes", pixels_n * 4, wgpu::BufferUsages::empty())?;
-        let adaptive = AdaptiveBuffers::new(gpu, pixels_n)?;
+        let scores = ScoreBuffers::new(gpu, pixels_n)?;
         let shared = Shared {
             holes: &holes,
-            list: &adaptive.list,
             ..*shared
         };
         own.with_surface(gpu, &shared, pixels_n)?;
@@ -232,7 +231,7 @@ impl Reprojection {
                 &prev.surface,
                 &landing,
                 &args,
-                &adaptive.scores,
+                &scores.scores,
                 &warp,
             ];
             bind_buffers(gpu, "reproject", layout, &buffers)
@@ -248,7 +247,7 @@ impl Reprojection {
             args,
             groups,
             landing,
-            adaptive,
+            scores,
             _holes: holes,
             _warp: warp,
         })
@@ -306,7 +305,7 @@ impl FrameFeature for Reprojection {
         }
         self.seen = Some(key);
         let max = cx.gpu.limits.max_compute_workgroups_per_dimension;
-        let x = unit_workgroups(cx.schedule, max)?;
+        let x = unit_workgroups(cx.schedule, unit_invocations(cx.schedule, frame), max)?;
         let args = [x, 1, 1, 0];
         cx.gpu
             .queue
@@ -378,11 +377,11 @@ pub fn seed_grid(width: u32, height: u32) -> (u32, u32) {
     )
 }
 
-/// The scheduled units' workgroups of a reprojecting frame, in one dispatch row (the gather
-/// adds the holes' after them): an error where the units and every pixel as a hole would not
-/// fit the device's per-dimension limit.
-pub fn unit_workgroups(s: &Schedule, max: u32) -> Result<u32> {
-    let (x, y) = dispatch::for_invocations(s.invocations(), max)?;
+/// The workgroups of a reprojecting frame's `invocations` scheduled units, in one dispatch row
+/// (the gather adds the holes' after them): an error where the units and every pixel as a hole
+/// would not fit the device's per-dimension limit.
+pub fn unit_workgroups(s: &Schedule, invocations: u64, max: u32) -> Result<u32> {
+    let (x, y) = dispatch::for_invocations(invocations, max)?;
     let block = u64::from(s.config.block.0 * s.config.block.1);
     let pixels = u64::from(s.width) * u64::from(s.height);
     let hole_units = pixels.div_ceil(block);

@@ -1,7 +1,7 @@
 //! The renderer's compute passes: which WGSL files each is assembled from (`gpu::shaders`), and
 //! the constants the renderer shares with them (its own here, each frame feature's in its module).
 
-use super::{adaptive, reproject};
+use super::{rates, reproject};
 use crate::gpu::prelude::Const;
 use crate::gpu::shaders::{self, shader, File};
 
@@ -30,7 +30,7 @@ const FRAME: &[Const] = &[
 
 /// Every constant the renderer's passes take besides `gpu::prelude::CORE`.
 pub fn constants() -> Vec<Const> {
-    [FRAME, reproject::CONSTS, adaptive::CONSTS].concat()
+    [FRAME, reproject::CONSTS, rates::CONSTS].concat()
 }
 
 const TYPES: File = shader!("common/types.wgsl");

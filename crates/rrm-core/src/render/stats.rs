@@ -40,6 +40,15 @@ pub struct FrameStats {
     pub fovea: Option<[u32; 4]>,
     /// What the attached gaze source gave this frame; None without one.
     pub followed: Option<Followed>,
+    /// Whether the frame was encoded during a saccade, as the gaze source reported it (or
+    /// `set_saccade` said).
+    pub saccade: bool,
+    /// During a saccade, the age of the gaze sample that reported it when the frame was
+    /// encoded: how late the renderer learnt of it (None without a gaze source).
+    pub saccade_age_ms: Option<f64>,
+    /// Primary rays a saccade's refresh (`saccade_refresh`) added to the frame; included in
+    /// `primary_rays`.
+    pub saccade_rays: u64,
 }
 
 impl FrameStats {

@@ -2,111 +2,52 @@
 //! follows how wrong its stale pixels are likely to be, within RRM's own budget. A group's
 //! score (shaders/reproject_gather.wgsl) sums, over its pixels last frame, how far each moved
 //! and whether reprojection had to fill or trace it. Its rate, in blocks per frame, is
-//! MIN_RATE plus its share of the rest in proportion to its score, so the rates add up to one
-//! block per group (what plain RRM traces); a still screen gives every group rate 1, plain RRM.
-//! Each group keeps a credit and walks its own cycle order: the frame traces floor(credit)
-//! blocks of it. Never more blocks than groups in a frame: where the credits ask for more,
-//! the groups with the most credit go first.
+//! MIN_RATE of its base rate (1, or its eccentricity rate: rates.rs) plus its share of the rest
+//! in proportion to its score times its base rate, so the rates add up to what the base rates
+//! trace; a still screen gives every group its base rate. `rates::Credits` turns the rates into
+//! blocks.
 
-use super::Schedule;
-
-/// Blocks per frame of a group whose pixels do not move: its period is at most N / MIN_RATE.
+/// The share of its base rate a group whose pixels do not move keeps: its period is at most
+/// N / (MIN_RATE * the lowest base rate).
 pub const MIN_RATE: f32 = 0.5;
 
-/// The longest a block waits between two refreshes, in frames, for a cycle of `n` blocks (the
-/// credit of a group never falls below MIN_RATE per frame; one frame of slack for the budget's
-/// tie-break).
-pub fn max_period(n: u32) -> u32 {
-    (n as f32 / MIN_RATE).ceil() as u32 + 1
-}
-
-/// The blocks one frame traces outside the fovea.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct AdaptivePlan {
-    /// One bit per block, row-major, set for the blocks listed in `units`.
-    pub bits: Vec<u32>,
-    /// The blocks, bx | by << 16.
-    pub units: Vec<u32>,
-}
-
-#[derive(Debug, Clone)]
-pub struct Adaptive {
-    credit: Vec<f32>,
-    /// Each group's next phase in its cycle order.
-    next: Vec<u32>,
-}
-
-impl Adaptive {
-    pub fn new(s: &Schedule) -> Adaptive {
-        let g = (s.groups.0 * s.groups.1) as usize;
-        Adaptive {
-            // Staggered (the golden ratio's fractions), so groups at the same rate do not all
-            // ask for a block in the same frame.
-            credit: (0..g).map(|i| (i as f32 * 0.618_034).fract()).collect(),
-            next: vec![0; g],
-        }
+/// Each group's rate from its score of the last frame (None: no scores yet, the base rates).
+pub fn rates(base: &[f32], scores: Option<&[u32]>) -> Vec<f32> {
+    let Some(scores) = scores else {
+        return base.to_vec();
+    };
+    let weighted: f64 = scores
+        .iter()
+        .zip(base)
+        .map(|(&s, &b)| f64::from(s) * f64::from(b))
+        .sum();
+    if weighted <= 0.0 {
+        return base.to_vec();
     }
-
-    /// Whether this state fits `s` (the same groups).
-    pub fn fits(&self, s: &Schedule) -> bool {
-        self.credit.len() == (s.groups.0 * s.groups.1) as usize
-    }
-
-    /// The next frame's blocks, from each group's score of the last frame (None: no scores
-    /// yet, every group at rate 1).
-    pub fn plan(&mut self, s: &Schedule, scores: Option<&[u32]>) -> AdaptivePlan {
-        let groups = self.credit.len();
-        let n = s.n();
-        let total: f64 = scores.map_or(0.0, |v| v.iter().map(|&x| f64::from(x)).sum());
-        let share = (1.0 - MIN_RATE) * groups as f32;
-        for (g, c) in self.credit.iter_mut().enumerate() {
-            let rate = match scores {
-                Some(v) if total > 0.0 => MIN_RATE + share * (f64::from(v[g]) / total) as f32,
-                _ => 1.0,
-            };
-            // A group cannot trace more than its whole cycle in one frame.
-            *c = (*c + rate).min(n as f32);
-        }
-        let mut take: Vec<u32> = self.credit.iter().map(|&c| c.floor() as u32).collect();
-        let asked: usize = take.iter().map(|&k| k as usize).sum();
-        if asked > groups {
-            // Over budget: the groups with the most credit first; the others keep theirs.
-            let mut order: Vec<usize> = (0..groups).collect();
-            order.sort_by(|&a, &b| self.credit[b].total_cmp(&self.credit[a]).then(a.cmp(&b)));
-            let mut left = groups as u32;
-            for g in order {
-                take[g] = take[g].min(left);
-                left -= take[g];
-            }
-        }
-        let (gw, gh) = s.config.group;
-        let words = (s.blocks.0 as usize * s.blocks.1 as usize).div_ceil(32);
-        let mut plan = AdaptivePlan {
-            bits: vec![0; words],
-            units: Vec::with_capacity(groups),
-        };
-        for (g, &k) in take.iter().enumerate() {
-            self.credit[g] -= k as f32;
-            let (gx, gy) = (g as u32 % s.groups.0, g as u32 / s.groups.0);
-            for j in 0..k {
-                let (cx, cy) = s.cell_at((self.next[g] + j) % n);
-                let (bx, by) = (gx * gw + cx, gy * gh + cy);
-                if s.on_screen(i64::from(bx), i64::from(by)) {
-                    let b = by as usize * s.blocks.0 as usize + bx as usize;
-                    plan.bits[b / 32] |= 1 << (b % 32);
-                    plan.units.push(bx | by << 16);
-                }
-            }
-            self.next[g] = (self.next[g] + k) % n;
-        }
-        plan
-    }
+    let share = f64::from(1.0 - MIN_RATE) * base.iter().map(|&b| f64::from(b)).sum::<f64>();
+    scores
+        .iter()
+        .zip(base)
+        .map(|(&s, &b)| MIN_RATE * b + (share * f64::from(s) * f64::from(b) / weighted) as f32)
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::schedule::ScheduleConfig;
+    use crate::schedule::rates::Credits;
+    use crate::schedule::{FramePlan, Schedule, ScheduleConfig};
+
+    /// The frame's blocks for these scores, on plain RRM's base rates, the fovea off screen.
+    fn plan(
+        a: &mut Credits,
+        s: &Schedule,
+        scores: Option<&[u32]>,
+    ) -> super::super::rates::BlockPlan {
+        let fp: FramePlan = s.plan((-1e4, -1e4), 0);
+        let base = vec![1.0; (s.groups.0 * s.groups.1) as usize];
+        a.plan(s, &fp, &rates(&base, scores), 0)
+    }
 
     fn schedule() -> Schedule {
         let c = ScheduleConfig {
@@ -120,7 +61,7 @@ mod tests {
     #[test]
     fn never_over_budget_and_every_block_within_the_max_period() {
         let s = schedule();
-        let mut a = Adaptive::new(&s);
+        let mut a = Credits::new(&s);
         let groups = (s.groups.0 * s.groups.1) as usize;
         let blocks = (s.blocks.0 * s.blocks.1) as usize;
         let mut last = vec![0u32; blocks];
@@ -134,7 +75,7 @@ mod tests {
                     hot + u32::from((seed >> 40).is_multiple_of(3)) * (seed >> 50) as u32 % 50
                 })
                 .collect();
-            let p = a.plan(&s, Some(&scores));
+            let p = plan(&mut a, &s, Some(&scores));
             assert!(
                 p.units.len() <= groups,
                 "frame {f}: {} blocks",
@@ -146,10 +87,10 @@ mod tests {
                 assert!(p.bits[b / 32] >> (b % 32) & 1 == 1);
                 last[b] = f;
             }
-            if f > 2 * max_period(s.n()) {
+            if f > 2 * s.config.max_period() {
                 let oldest = last.iter().map(|&l| f - l).max().unwrap();
                 assert!(
-                    oldest < max_period(s.n()),
+                    oldest < s.config.max_period(),
                     "frame {f}: a block waited {oldest}"
                 );
             }
@@ -159,11 +100,11 @@ mod tests {
     #[test]
     fn without_motion_it_is_plain_rrm() {
         let s = schedule();
-        let mut a = Adaptive::new(&s);
+        let mut a = Credits::new(&s);
         let groups = (s.groups.0 * s.groups.1) as usize;
         let (gw, gh) = s.config.group;
         for k in 0..s.n() {
-            let p = a.plan(&s, Some(&vec![0; groups]));
+            let p = plan(&mut a, &s, Some(&vec![0; groups]));
             // One block of every group, at phase k of its order (the last column of groups
             // overhangs the image: its blocks there are off screen).
             let (cx, cy) = s.cell_at(k);
@@ -184,12 +125,12 @@ mod tests {
     #[test]
     fn moving_groups_get_more_blocks_than_still_ones() {
         let s = schedule();
-        let mut a = Adaptive::new(&s);
+        let mut a = Credits::new(&s);
         let groups = (s.groups.0 * s.groups.1) as usize;
         let scores: Vec<u32> = (0..groups).map(|g| u32::from(g == 0) * 100).collect();
         let mut count = vec![0usize; groups];
         for _ in 0..24 {
-            for u in a.plan(&s, Some(&scores)).units {
+            for u in plan(&mut a, &s, Some(&scores)).units {
                 let (bx, by) = (u & 0xFFFF, u >> 16);
                 let g = (by / s.config.group.1) * s.groups.0 + bx / s.config.group.0;
                 count[g as usize] += 1;

@@ -7,8 +7,10 @@ use crate::gpu::types::WG;
 pub mod adaptive;
 mod degraded;
 mod presets;
+pub mod rates;
 pub use degraded::{Mode, Upsample};
 pub use presets::Preset;
+pub use rates::Rates;
 
 /// Physical display the image is shown on, full screen. Pixels per degree follow from it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -181,6 +183,13 @@ pub struct ScheduleConfig {
     /// Adaptive refresh (adaptive.rs): each group's share of the blocks follows how much its
     /// pixels move, at RRM's ray budget; needs `reproject`, whose pass measures the motion.
     pub adaptive: bool,
+    /// Each group's rate from its eccentricity, at RRM's ray budget (rates.rs; RRM only).
+    pub rates: Rates,
+    /// Frames encoded during a saccade also trace up to `saccade_cap` of a whole cycle of every
+    /// group, the oldest blocks first (rates.rs; RRM only).
+    pub saccade_refresh: bool,
+    /// The share of a whole cycle one saccade may add, in (0, 1].
+    pub saccade_cap: f32,
 }
 
 impl Default for ScheduleConfig {
@@ -195,6 +204,9 @@ impl Default for ScheduleConfig {
             upsample: Upsample::Nearest,
             reproject: false,
             adaptive: false,
+            rates: Rates::Uniform,
+            saccade_refresh: false,
+            saccade_cap: rates::DEFAULT_SACCADE_CAP,
         }
     }
 }
@@ -205,14 +217,26 @@ impl ScheduleConfig {
         self.group.0 * self.group.1
     }
 
-    /// The most frames between two traces of a pixel outside the fovea: N, or adaptive
-    /// refresh's longest period.
+    /// The most frames between two traces of a pixel outside the fovea: N, or the longest
+    /// period the graded rates allow (eccentricity, adaptive refresh, or both).
     pub fn max_period(&self) -> u32 {
-        if self.adaptive {
-            adaptive::max_period(self.n())
-        } else {
-            self.n()
+        let mut lowest = 1.0;
+        if self.rates == Rates::Eccentricity {
+            lowest = rates::ECCENTRIC_MIN_RATE;
         }
+        if self.adaptive {
+            lowest *= adaptive::MIN_RATE;
+        }
+        match lowest < 1.0 {
+            true => rates::max_period(self.n(), lowest),
+            false => self.n(),
+        }
+    }
+
+    /// Whether the frame's peripheral blocks are planned per group on the host and listed for
+    /// the GPU (rates.rs), rather than one fixed cell of every group.
+    pub fn listed(&self) -> bool {
+        self.adaptive || self.rates != Rates::Uniform || self.saccade_refresh
     }
 
     /// Full refresh: every block every frame, no fovea. The same pipeline as RRM.
@@ -227,6 +251,9 @@ impl ScheduleConfig {
             upsample: Upsample::Nearest,
             reproject: false,
             adaptive: false,
+            rates: Rates::Uniform,
+            saccade_refresh: false,
+            saccade_cap: rates::DEFAULT_SACCADE_CAP,
         }
     }
 }
@@ -301,6 +328,18 @@ impl Schedule {
                 "adaptive refresh needs reproject=True: the reprojection pass measures the motion",
             ));
         }
+        if config.mode != Mode::Rrm && (config.rates != Rates::Uniform || config.saccade_refresh) {
+            return Err(invalid(
+                "rates and saccade_refresh apply to mode 'rrm': the degraded baseline keeps no \
+                 stale pixels",
+            ));
+        }
+        if !(config.saccade_cap > 0.0 && config.saccade_cap <= 1.0) {
+            return Err(invalid(format!(
+                "saccade_cap is the share of a whole cycle a saccade may add, in (0, 1]; got {}",
+                config.saccade_cap
+            )));
+        }
         let cells = config.order.cells(gw, gh)?;
         let blocks = (width.div_ceil(bw), height.div_ceil(bh));
         let groups = (blocks.0.div_ceil(gw), blocks.1.div_ceil(gh));
@@ -345,6 +384,21 @@ impl Schedule {
         match self.config.mode {
             Mode::Rrm => fovea + u64::from(self.groups.0) * u64::from(self.groups.1),
             Mode::Degraded => fovea.next_multiple_of(u64::from(WG)) + self.degraded_units(),
+        }
+    }
+
+    /// `invocations` of a frame whose peripheral blocks are listed (`ScheduleConfig::listed`):
+    /// the foveal blocks, then the `units` listed ones.
+    pub fn listed_invocations(&self, units: u32) -> u64 {
+        u64::from(self.fovea_blocks.0) * u64::from(self.fovea_blocks.1) + u64::from(units)
+    }
+
+    /// The most invocations a frame of this schedule dispatches (a listed frame may list every
+    /// block of the image: a saccade's refresh).
+    pub fn max_invocations(&self) -> u64 {
+        match self.config.listed() {
+            true => self.listed_invocations(self.blocks.0 * self.blocks.1),
+            false => self.invocations(),
         }
     }
 
@@ -520,8 +574,13 @@ mod tests {
         };
         assert_eq!(c.max_period(), 12);
         (c.reproject, c.adaptive) = (true, true);
-        assert_eq!(c.max_period(), adaptive::max_period(12));
+        assert_eq!(c.max_period(), rates::max_period(12, adaptive::MIN_RATE));
         assert!(c.max_period() > 12);
+        c.rates = Rates::Eccentricity;
+        let both = adaptive::MIN_RATE * rates::ECCENTRIC_MIN_RATE;
+        assert_eq!(c.max_period(), rates::max_period(12, both));
+        (c.reproject, c.adaptive) = (false, false);
+        assert_eq!(c.max_period(), 4 * 12 + 1);
     }
 
     #[test]
@@ -536,6 +595,15 @@ mod tests {
         assert!(bad(&|c| c.fovea_deg = f32::NAN));
         assert!(bad(&|c| c.fovea_deg = -1.0));
         assert!(bad(&|c| c.display.distance_m = 0.0));
+        assert!(bad(&|c| c.saccade_cap = 0.0));
+        assert!(bad(&|c| c.saccade_cap = 1.5));
+        assert!(bad(&|c| c.saccade_cap = f32::NAN));
+        assert!(bad(
+            &|c| (c.mode, c.rates) = (Mode::Degraded, Rates::Eccentricity)
+        ));
+        assert!(bad(
+            &|c| (c.mode, c.saccade_refresh) = (Mode::Degraded, true)
+        ));
         assert!(Schedule::new(0, 64, ScheduleConfig::default()).is_err());
         assert!(Schedule::new(4097, 4096, ScheduleConfig::default()).is_err());
         assert!(Schedule::new(4096, 4096, ScheduleConfig::default()).is_ok());

@@ -2,7 +2,7 @@
 //! refresh too, full refresh, and the spatial-degradation baseline. The viewer's `--mode`, the
 //! bindings' `configure(preset=...)`, the benches and the eval all name them this way.
 
-use super::{Mode, ScheduleConfig};
+use super::{Mode, Rates, ScheduleConfig};
 use crate::error::{invalid, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,7 +67,7 @@ impl Preset {
     }
 
     /// `base` in this mode. RRM and the baseline keep its schedule and set the mode and the
-    /// motion options; full refresh keeps its block and display and traces everything.
+    /// motion options (the baseline has no graded rates or saccade refresh); full refresh keeps its block and display and traces everything.
     pub fn apply(self, base: ScheduleConfig) -> ScheduleConfig {
         let rrm = |reproject, adaptive| ScheduleConfig {
             mode: Mode::Rrm,
@@ -83,6 +83,8 @@ impl Preset {
                 mode: Mode::Degraded,
                 reproject: false,
                 adaptive: false,
+                rates: Rates::Uniform,
+                saccade_refresh: false,
                 ..base.clone()
             },
             Preset::Full => ScheduleConfig {

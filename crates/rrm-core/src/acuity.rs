@@ -1,6 +1,8 @@
 //! The acuity limit: the minimum angle of resolution (MAR) grows linearly with eccentricity,
 //! MAR(e) = OMEGA0 + SLOPE * e (Weymouth 1958; the form and constants of Guenter, Finch, Drucker,
-//! Tan and Snyder, "Foveated 3D Graphics", SIGGRAPH Asia 2012).
+//! Tan and Snyder, "Foveated 3D Graphics", SIGGRAPH Asia 2012). One model for the whole crate:
+//! the perceptual physics' gap limit and the eccentricity-graded refresh rates
+//! (schedule/rates.rs) both read it.
 
 /// Foveal MAR in degrees: 1/48 degree (1.25 arc minutes), Guenter et al.'s omega_0.
 pub const OMEGA0_DEG: f32 = 1.0 / 48.0;
