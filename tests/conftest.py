@@ -147,6 +147,23 @@ def make(
     return r
 
 
+class Waits:
+    """The longest any pixel waits between two traces, from the frames' `last_refresh() == i`
+    maps, counting at the end the wait since its last trace too."""
+
+    def __init__(self, h: int = H, w: int = W) -> None:
+        self.last = np.full((h, w), -1)
+        self.gaps = np.zeros((h, w), int)
+
+    def traced(self, i: int, mask: np.ndarray) -> None:
+        since = np.where(self.last >= 0, i - self.last, 0)
+        self.gaps = np.maximum(self.gaps, np.where(mask, since, 0))
+        self.last[mask] = i
+
+    def longest(self, frames: int) -> int:
+        return int(np.maximum(self.gaps, frames - 1 - self.last).max())
+
+
 def fovea_blocks(r: rrm.Renderer) -> np.ndarray:
     """Boolean (blocks_y, blocks_x) map of the blocks the foveal rectangle covers, computed here
     from the configuration (the radius in pixels), independently of the renderer's schedule."""

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import rrm.gaze as G
 import rrm.viewer
-from conftest import REC_SCREEN, H, W, make, recording
+from conftest import REC_SCREEN, H, W, Waits, make, recording
 from gaze_helpers import Sender, pack, wait_until
 from rrm import _core
 from rrm.eval.sequences import whitted_sequence
@@ -76,17 +76,13 @@ def test_every_pixel_is_refreshed_within_the_longest_period(combo):
     assert period == _core.max_period(r.config["n"], "adaptive" in combo, rates="eccentricity")
     assert period > r.config["n"]
     frames = 3 * period
-    last = np.full((H, W), -1)
-    gaps = np.zeros((H, W), int)
+    waits = Waits()
     for i in range(frames):
         r.set_gaze(*GAZES[(i // 20) % len(GAZES)])  # the fovea jumps every 20 frames
         r.step(readback=False)
-        now = r.last_refresh() == i
-        since = np.where(last >= 0, i - last, 0)
-        gaps = np.maximum(gaps, np.where(now, since, 0))
-        last[now] = i
-    gaps = np.maximum(gaps, frames - 1 - last)
-    assert gaps.max() <= period, f"a pixel waited {gaps.max()} frames, the bound is {period}"
+        waits.traced(i, r.last_refresh() == i)
+    longest = waits.longest(frames)
+    assert longest <= period, f"a pixel waited {longest} frames, the bound is {period}"
 
 
 @pytest.mark.parametrize("combo", list(COMBOS))

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 import rrm
-from conftest import H, W, make
+from conftest import H, W, Waits, make
 from rrm.eval.sequences import whitted_sequence
 
 # The Whitted scene's own view.
@@ -225,21 +225,17 @@ def test_adaptive_refresh_keeps_the_budget_and_the_maximum_period():
     period = r.config["max_period"]
     assert period > r.config["n"]
     frames = 3 * period
-    last_traced = np.full((H, W), -1)
-    gaps = np.zeros((H, W), int)
+    waits = Waits()
     for i in range(frames):
         seq.apply(r, i)  # the camera swings and the glass sphere circles all along
         r.set_gaze(40.0 + i % 80, 48.0)
         r.step(readback=False)
         s = r.stats()
         assert s["rays"][0] - s["holes"] <= scheduled_bound(r, s["fovea"]), f"frame {i}"
-        traced = r.last_refresh() == i
-        since = np.where(last_traced >= 0, i - last_traced, 0)
-        gaps = np.maximum(gaps, np.where(traced, since, 0))
-        last_traced[traced] = i
+        waits.traced(i, r.last_refresh() == i)
     # Every pixel traced within the period, counting the wait since its last trace too.
-    gaps = np.maximum(gaps, frames - 1 - last_traced)
-    assert gaps.max() <= period, f"a pixel waited {gaps.max()} frames, the bound is {period}"
+    longest = waits.longest(frames)
+    assert longest <= period, f"a pixel waited {longest} frames, the bound is {period}"
 
 
 def test_adaptive_refresh_spends_the_rays_where_things_move():

@@ -36,9 +36,10 @@ from .report import write_report
 from .sequences import (
     Sequence,
     default_sequences,
-    gaze_per_frame,
+    gaze_trace,
     has_bunny,
-    saccade_per_frame,
+    saccade_marks,
+    sample_trace,
 )
 from .sweep import ErrorResult, new_renderer, render_references
 from .workers import Done, InProcess, Job, backend, check_workers, parse_cluster
@@ -193,8 +194,9 @@ def _error_pass(ex, plan, s: Settings, display: Display, device: str, use_vdp: b
         ref = render_references(r, seq, progress.say)
         refs[seq.name] = ref[seq.moving_frames - 1]
         shared = ex.share(seq, ref, r)
-        g = gaze_per_frame(s.gaze, frames, display, seq.fps)
-        sacc = saccade_per_frame(s.gaze, frames, display, seq.fps)
+        tr = gaze_trace(s.gaze, frames, display, seq.fps)  # read once: the gaze and saccades
+        g = sample_trace(tr, frames, seq.fps)
+        sacc = saccade_marks(tr, display, frames, seq.fps)
         for c in configs:
             window = s.vdp_window if use_vdp and vdp_selected(c, s.vdp_ns) else None
             job = Job(

@@ -145,6 +145,7 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
         c, s = res.config, speeds[(res.sequence, res.config)]
         n = c.n
         za = res.zero_after()
+        post, rest = res.landing_flip()
         out.append(
             {
                 "sequence": res.sequence,
@@ -182,8 +183,8 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "still_zero_after": za if za is not None else -1,
                 # Peripheral FLIP in the POST_LANDING_FRAMES after each saccade's landing, and
                 # on the other moving frames where FLIP ran; the saccade refresh's rays.
-                "post_landing_flip_periphery": res.landing_flip()[0],
-                "rest_flip_periphery": res.landing_flip()[1],
+                "post_landing_flip_periphery": post,
+                "rest_flip_periphery": rest,
                 "landings": res.landings(),
                 "saccade_rays_per_frame": res.extra.get("saccade_rays", 0.0)
                 / max(1, len(res.mse["overall"])),

@@ -153,9 +153,14 @@ def saccade_per_frame(
 ) -> np.ndarray:
     """(frames,) bool: whether frame i's newest valid sample (as `gaze_per_frame` takes it) is
     inside a saccade by I-VT on the 1000 Hz trace (`ivt`), the gaze filter's rule."""
-    tr = gaze_trace(kind, frames, display, fps, seed)
-    marks = ivt(tr, display)
-    m = marks.astype(np.float64)
+    return saccade_marks(gaze_trace(kind, frames, display, fps, seed), display, frames, fps)
+
+
+def saccade_marks(
+    tr: dict[str, np.ndarray], display: Display, frames: int, fps: float = FPS
+) -> np.ndarray:
+    """`saccade_per_frame` of a trace already loaded (`gaze_trace`)."""
+    m = ivt(tr, display).astype(np.float64)
     return sample_trace({**tr, "x": m, "y": m}, frames, fps)[:, 0] > 0
 
 
