@@ -119,11 +119,12 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
         # after the stop may refresh the periphery sooner.
         n, exact, fam = int(row["N"]), row["exact after (frames)"], row["family"]
         rates = "eccentricity" if "eccentricity" in fam else "uniform"
-        period = _core.max_period(n, "adaptive" in fam, rates)
-        if period > n:
+        repay = 1.0 if "repay 1" in fam else 0.0
+        period = _core.max_period(n, "adaptive" in fam, rates, saccade_repay=repay)
+        if "saccade" in fam:
+            assert exact != "never" and 1 <= int(exact) <= period, row
+        elif period > n:
             assert exact != "never" and n <= int(exact) <= period, row
-        elif "saccade" in fam:
-            assert exact != "never" and 1 <= int(exact) <= n, row
         else:
             assert exact == row["N"], row
     # The perceptual schedules' table, beside uniform RRM at N = 12.
@@ -135,7 +136,7 @@ def test_quick_eval_writes_the_whole_report(tmp_path, capsys):
         # The same ray budget as uniform RRM within 2%; the saccade refresh spends more.
         if r["schedule"] == "eccentricity rates":
             assert abs(float(r["rays vs RRM"]) - 1) <= 0.02, r
-        if r["schedule"] == "saccade refresh":
+        if r["schedule"].startswith("saccade refresh"):
             assert float(r["rays vs RRM"]) > 1, r
     budgets = [t for t in tables if t and "nearest speedup" in t[0]]
     assert len(budgets) == 3
@@ -214,4 +215,4 @@ def test_the_schedules_focus_runs_its_configurations_alone(tmp_path, capsys):
     md = (out / "report.md").read_text()
     assert "--configs schedules" in md
     sched = [t for t in parse_tables(md) if t and "FLIP after landing" in t[0]]
-    assert len(sched) == 3 and all(len(t) == 5 for t in sched)
+    assert len(sched) == 3 and all(len(t) == 7 for t in sched)

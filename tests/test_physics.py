@@ -444,19 +444,23 @@ def test_sync_with_a_renderer_of_another_scene_moves_nothing():
         rrm.physics.sync(w, "a renderer")
 
 
-def test_bench_physics_writes_every_key(tmp_path):
+def test_bench_physics_writes_every_key(tmp_path, capsys):
     from rrm.bench_physics import KEYS, run_bench_physics
 
     out = tmp_path / "physics.json"
     # A few steps: the command's plumbing, not its figures (those are in BENCHMARKS.md).
-    # 70 balls: more than a scene holds, so the bench adds the rest to the worlds.
+    # 70 balls: more than a scene holds, so the bench adds the rest to the worlds. Depth 10
+    # (the command) is past the offset proxy's levels: skipped with its reason.
     run_bench_physics(
         bodies=70,
         triangles=(5000,),
-        depth=("top", 2),
+        depth=("top", 10, 2),
         steps=5,
         json_path=str(out),
         pybullet=False,
+    )
+    assert "skipped: depth 10 with proxy 'offset' on 5000 triangles: level 10 does not exist" in (
+        capsys.readouterr().out
     )
     rec, rec3 = json.loads(out.read_text())
     assert set(KEYS) <= set(rec)

@@ -1,7 +1,8 @@
 """Perceptual scheduling beyond the paper (schedule/rates.rs): refresh rates graded by
 eccentricity (`configure(rates="eccentricity")`) at uniform RRM's ray budget, and a periphery
-refresh inside saccades (`configure(saccade_refresh=True)`), driven by `set_gaze(saccade=...)`
-and by a real gaze feed (UDP on 127.0.0.1) whose I-VT filter reports the saccades."""
+refresh on each saccade's landing frame (`configure(saccade_refresh=True)`), driven by
+`set_gaze(saccade=...)` and by a real gaze feed (UDP on 127.0.0.1) whose I-VT filter reports the
+saccades."""
 
 import math
 
@@ -110,6 +111,11 @@ def test_bad_values_raise_and_change_nothing():
     for cap in (0.0, 1.5, float("nan")):
         with pytest.raises(ValueError, match="saccade_cap"):
             r.configure(saccade_refresh=True, saccade_cap=cap)
+    for repay in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="saccade_repay"):
+            r.configure(saccade_refresh=True, saccade_repay=repay)
+        with pytest.raises(ValueError, match="saccade_repay"):
+            _core.max_period(12, saccade_repay=repay)
     with pytest.raises(ValueError, match="mode 'rrm'"):
         r.configure(mode="degraded", rates="eccentricity")
     with pytest.raises(TypeError):
@@ -118,40 +124,40 @@ def test_bad_values_raise_and_change_nothing():
         _core.max_period(12, rates="steep")
     assert r.config == before
     # The baseline's preset drops them, as it drops reprojection.
-    r.configure(rates="eccentricity", saccade_refresh=True)
+    r.configure(rates="eccentricity", saccade_refresh=True, saccade_repay=1.0)
     r.configure(preset="degraded")
     assert (r.config["rates"], r.config["saccade_refresh"]) == ("uniform", False)
+    assert r.config["saccade_repay"] == 0.0
 
 
-# ---- the periphery refresh inside saccades ----------------------------------------------------
+# ---- the periphery refresh at a saccade's landing --------------------------------------------
 
 
-def test_a_saccade_refreshes_the_whole_periphery_within_the_cap():
+def test_a_saccade_refreshes_the_whole_periphery_on_its_landing_frame():
     r = make(0, saccade_refresh=True)
     for _ in range(r.config["n"]):
         r.set_gaze(20.0, 20.0)
         r.step(readback=False)
     assert r.stats()["saccade"] is False and r.stats()["saccade_rays"] == 0
-    start = r.frame
-    extra = 0
-    for _ in range(2):  # rates.rs's SACCADE_SPREAD_FRAMES: the refresh is spread over two
-        r.set_gaze(140.0, 80.0, saccade=True)
+    # The saccade's own frames are plain RRM: the refresh waits for the landing.
+    for x in (60.0, 100.0, 140.0):
+        r.set_gaze(x, 80.0, saccade=True)
         r.step(readback=False)
         s = r.stats()
-        assert s["saccade"] is True and s["saccade_rays"] > 0
+        assert s["saccade"] is True and s["saccade_rays"] == 0
         # set_gaze's saccade comes with no sample, so it has no age.
         assert s["saccade_age_ms"] is None
-        extra += s["saccade_rays"]
-    # The periphery is fresh when the eye lands: every pixel traced during the saccade.
-    assert (r.last_refresh() >= start).all()
-    assert extra <= cycle_pixels(r)
-    # A longer saccade adds nothing more, and the landing frame is plain RRM again.
-    r.set_gaze(140.0, 80.0, saccade=True)
-    r.step(readback=False)
-    assert r.stats()["saccade_rays"] == 0
+    landing = r.frame
     r.set_gaze(140.0, 80.0)
     r.step(readback=False)
-    assert r.stats()["saccade"] is False and r.stats()["saccade_rays"] == 0
+    s = r.stats()
+    assert s["saccade"] is False and 0 < s["saccade_rays"] <= cycle_pixels(r)
+    # The eye lands on a fresh periphery: every pixel traced in the landing frame.
+    assert (r.last_refresh() == landing).all()
+    # The next frame is plain RRM again.
+    r.set_gaze(140.0, 80.0)
+    r.step(readback=False)
+    assert r.stats()["saccade_rays"] == 0
 
 
 @pytest.mark.parametrize("cap", [0.25, 0.5])
@@ -159,9 +165,10 @@ def test_the_cap_bounds_what_a_saccade_adds(cap):
     r = make(0, saccade_refresh=True, saccade_cap=cap)
     plain = make(0)
     extra = 0
+    # Two saccades of two frames, each with its landing frame.
     for i in range(6):
         for x in (r, plain):
-            x.set_gaze(20.0 + 20 * i, 40.0, saccade=True)
+            x.set_gaze(20.0 + 20 * i, 40.0, saccade=i % 3 != 2)
             x.step(readback=False)
         extra += r.stats()["saccade_rays"]
         # What stats() calls the saccade's rays is what the frame traced beyond plain RRM, up to
@@ -169,8 +176,45 @@ def test_the_cap_bounds_what_a_saccade_adds(cap):
         # (plain RRM one fixed cell of every group, the credits planner its own): 2% of a cycle.
         diff = traced(r) - traced(plain) - r.stats()["saccade_rays"]
         assert abs(diff) <= 0.02 * cycle_pixels(r), diff
-    assert 0 < extra <= cap * cycle_pixels(r), extra
-    assert extra >= 0.5 * cap * cycle_pixels(r), extra
+    assert 0 < extra <= 2 * cap * cycle_pixels(r), extra
+    assert extra >= 2 * 0.5 * cap * cycle_pixels(r), extra
+
+
+@pytest.mark.parametrize("repay", [0.5, 1.0])
+def test_a_repaid_refresh_pauses_the_regular_one_and_keeps_the_bound(repay):
+    """With `saccade_repay`, the frames after a landing trace none of the periphery's regular
+    blocks for `repay` of the cycle's frames: at repay 1 a run costs no more rays than plain
+    RRM's, and every pixel still waits at most config["max_period"] (N plus the pause)."""
+    r = make(0, saccade_refresh=True, saccade_repay=repay)
+    plain, unpaid = make(0), make(0, saccade_refresh=True)
+    n = r.config["n"]
+    pause = round(repay * n)
+    assert r.config["max_period"] == n + pause == _core.max_period(n, saccade_repay=repay)
+    frames, waits = 6 * r.config["max_period"], Waits()
+    rays = {id(x): 0 for x in (r, plain, unpaid)}
+    for i in range(frames):
+        # A two-frame saccade every 17 frames (3.5 a second at 60 Hz), the fovea jumping.
+        saccade = i % 17 in (0, 1)
+        for x in (r, plain, unpaid):
+            x.set_gaze(*GAZES[(i // 17) % len(GAZES)], saccade=saccade)
+            x.step(readback=False)
+            rays[id(x)] += traced(x)
+        waits.traced(i, r.last_refresh() == i)
+        if i % 17 in range(3, 3 + pause):
+            # The pause, after the landing frame (i % 17 == 2): the foveal rectangle alone.
+            x0, y0, x1, y1 = r.stats()["fovea"]
+            assert traced(r) == (x1 - x0) * (y1 - y0), i
+            assert r.stats()["saccade_rays"] == 0
+    assert waits.longest(frames) <= r.config["max_period"]
+    got, lo, hi = rays[id(r)], rays[id(plain)], rays[id(unpaid)]
+    if repay == 1.0:
+        # Repaid in full, the landings' whole cycles cost nothing over the run: the pause
+        # skips N frames of regular blocks for the N - 1 the landing frame added (the run may
+        # end inside a pause, so it can save less than it spent: 1%).
+        assert got <= 1.01 * lo, (got, lo)
+    else:
+        # Half repaid: between plain RRM and the unpaid refresh.
+        assert lo < got < hi, (lo, got, hi)
 
 
 def test_without_saccade_refresh_a_saccade_costs_nothing():
@@ -212,17 +256,19 @@ def check_feed(frames, cycle):
     assert len(saccades) >= 2, "the trace's saccades reached the renderer"
     for s in saccades:
         assert s["saccade_age_ms"] is not None and 0 <= s["saccade_age_ms"] < 500
+    pairs = list(zip(frames[:-1], frames[1:], strict=True))
+    landings = [b for a, b in pairs if a[0]["saccade"] and not b[0]["saccade"]]
+    # The landing frames refresh the periphery, and no other frame adds anything.
+    assert landings and all(s["saccade_rays"] > 0 for s, _ in landings)
+    others = [b for a, b in pairs if not (a[0]["saccade"] and not b[0]["saccade"])]
+    assert all(s["saccade_rays"] == 0 for s, _ in others)
     for s, _ in frames:
         if not s["saccade"]:
-            assert s["saccade_age_ms"] is None and s["saccade_rays"] == 0
-    pairs = zip(frames[:-1], frames[1:], strict=True)
-    onsets = [b for a, b in pairs if b[0]["saccade"] and not a[0]["saccade"]]
-    assert onsets and all(s["saccade_rays"] > 0 for s, _ in onsets)
-    # What the saccades spent: at most one whole cycle each (the cap, 1.0), and in all only a
-    # fraction of what full refresh of every frame would trace.
+            assert s["saccade_age_ms"] is None
+    # What the saccades spent: one whole cycle each at most (the cap, 1.0).
     spent = sum(s["saccade_rays"] for s, _ in frames)
-    assert 0 < spent <= (len(onsets) + 1) * cycle
-    return onsets
+    assert 0 < spent <= len(landings) * cycle
+    return landings
 
 
 def test_saccades_of_a_synthetic_trace_through_the_udp_feed():

@@ -43,6 +43,18 @@ def test_a_fixed_frame_count_replaces_the_cycle():
     assert not math.isnan(s.cpu_ms)
 
 
+def test_a_reprojecting_configuration_is_timed_in_its_steady_state():
+    """Switched on after full refresh, reprojection has no surfaces: its first frame traces
+    every pixel. The method steps that frame untimed, so the rays it reports are the steady
+    state's, a fraction of full refresh's (N = 12: about 1/12 plus the fovea and the holes)."""
+    r = make(0)
+    start = r.frame
+    (s,) = measure_speed(r, [{"preset": "reproject", "group": (3, 4)}], (2, 1), frames=2)
+    assert r.frame - start == 2 + 2 * (2 + 1 + 2)
+    # Counting the first frame would put the mean at above half of full refresh's rays.
+    assert s.ideal > 3.0, s
+
+
 def test_a_reprojecting_configuration_is_timed_with_its_reprojection_running():
     """A still scene's frames skip reprojection (nothing moved), which would time it as free:
     the method nudges the eye by NUDGE on each of its timed frames, and puts it back after."""

@@ -174,8 +174,8 @@ def test_reprojecting_modes_show_the_newest_of_the_two_targets(xvfb, tmp_path, m
 
 def test_graded_rates_and_the_saccade_refresh_in_the_window(xvfb, tmp_path):
     """`--rates eccentricity --saccade-refresh` under the synthetic tracker, whose saccades the
-    gaze filter reports: the saccade frames add rays, and the still scene is render_full()
-    exactly after the graded rates' longest period."""
+    gaze filter reports: the landing frames add rays, no other frame does, and the still scene
+    is render_full() exactly after the graded rates' longest period."""
     shot = tmp_path / "rates.png"
     frames = rrm._core.max_period(12, rates="eccentricity") + 1
     v = Viewer(
@@ -187,8 +187,11 @@ def test_graded_rates_and_the_saccade_refresh_in_the_window(xvfb, tmp_path):
     )
     recs = v.run_to_end()
     assert len(recs) == frames and all(r["rates"] == "eccentricity" for r in recs)
-    assert any(r["saccade"] and r["saccade_rays"] > 0 for r in recs), "no saccade refreshed"
-    assert all(r["saccade_rays"] == 0 for r in recs if not r["saccade"])
+    pairs = list(zip(recs[:-1], recs[1:], strict=True))
+    landings = [b for a, b in pairs if a["saccade"] and not b["saccade"]]
+    assert landings, "no saccade landed"
+    assert all(b["saccade_rays"] > 0 for b in landings), "a landing refreshed nothing"
+    assert sum(b["saccade_rays"] > 0 for _, b in pairs) == len(landings)
     x, y, w, h = recs[-1]["image"]
     view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
     r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")

@@ -85,7 +85,14 @@ def scene_registry() -> list[dict[str, object]]: ...
 def shared_dir(bases: Sequence[str | os.PathLike[str]]) -> pathlib.Path: ...
 def models_dir(bases: Sequence[str | os.PathLike[str]]) -> pathlib.Path: ...
 def set_package_data(dir: str | os.PathLike[str]) -> None: ...
-def max_period(n: int, adaptive: bool = False, rates: str = "uniform") -> int: ...
+def max_period(
+    n: int,
+    adaptive: bool = False,
+    rates: str = "uniform",
+    *,
+    saccade_repay: float = 0.0,
+    saccade_cap: float = 1.0,
+) -> int: ...
 def eccentricity_deg(
     width: int,
     height: int,
@@ -394,6 +401,7 @@ class Renderer:
         rates: str | None = None,
         saccade_refresh: bool | None = None,
         saccade_cap: float | None = None,
+        saccade_repay: float | None = None,
         preset: str | None = None,
     ) -> None: ...
     @property

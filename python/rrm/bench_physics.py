@@ -123,6 +123,11 @@ def extra_balls(scene, bodies: int, seed: int) -> list[tuple[str, tuple, float]]
     return out
 
 
+class Skipped(Exception):
+    """A row the mesh cannot have: a fixed depth beyond its proxy's levels or cuts (the offset
+    proxy has 3 levels on the 5k bunny, 5 on the 69k one; the hulls' cuts go deeper)."""
+
+
 def measure(
     bodies: int = 50,
     triangles: int = 5000,
@@ -139,8 +144,13 @@ def measure(
         raise ValueError(f"gaze must be 'synthetic' or 'away', got {gaze_kind!r}")
     scene = scenes.bunny_rain(bodies=min(bodies, SCENE_BALLS), triangles=triangles, seed=seed)
     extra = extra_balls(scene, bodies, seed)
+    try:
+        perc = physics.World(scene, mode="perceptual", depth=depth, proxy=proxy)
+    except ValueError as e:
+        if depth in ("auto", "top"):
+            raise
+        raise Skipped(f"depth {depth} with proxy {proxy!r} on {triangles} triangles: {e}") from e
     exact = physics.World(scene, mode="exact")
-    perc = physics.World(scene, mode="perceptual", depth=depth, proxy=proxy)
     for w in (exact, perc):
         for name, c, r in extra:
             w.add_ball(name, c, r)
@@ -244,7 +254,8 @@ def run_bench_physics(
     proxy: str | tuple[str, ...] = "offset",
     gaze_kind: str = "synthetic",
 ) -> list[dict]:
-    """Every combination of `bodies` x `triangles` x `depth` x `proxy`, a row each."""
+    """Every combination of `bodies` x `triangles` x `depth` x `proxy`, a row each; a fixed
+    depth a proxy does not have on a mesh is skipped with its reason, the other rows run."""
     as_tuple = lambda v: v if isinstance(v, tuple) else (v,)  # noqa: E731
     bodies_, depths, proxies = as_tuple(bodies), as_tuple(depth), as_tuple(proxy)
     if pybullet:  # fail before minutes of stepping, not at the first comparison
@@ -265,7 +276,11 @@ def run_bench_physics(
         for n in triangles:
             for d in depths:
                 for k in proxies:
-                    r = measure(b, n, d, steps, seed, pybullet, k, gaze_kind)
+                    try:
+                        r = measure(b, n, d, steps, seed, pybullet, k, gaze_kind)
+                    except Skipped as e:
+                        print(f"skipped: {e}", flush=True)
+                        continue
                     out.append(r)
                     print(_row(r), flush=True)
     print(

@@ -107,8 +107,11 @@ def measure_speed(
     set it after full refresh: a preset, a group, a fovea, an order) on `r`, interleaved per
     foveal position: at each, `full_frames` frames of full refresh, then `frames` frames of each
     configuration (None: one whole cycle of it, N frames; the phase runs on, so over the grid
-    the phases mix). With `upsample`, a degraded configuration's upsample is timed on one more
-    frame whose image is read back. Returns one Speed per configuration, in order."""
+    the phases mix). A reprojecting configuration first steps one frame untimed: switched on
+    after full refresh, reprojection has no surfaces to move, so that frame traces every pixel,
+    and the steady state is what is timed. With `upsample`, a degraded configuration's upsample
+    is timed on one more frame whose image is read back. Returns one Speed per configuration,
+    in order."""
     for c in [FULL, *configs]:  # warm up: the first dispatches compile the pipelines
         r.configure(**c)
         r.step(readback=False)
@@ -123,6 +126,8 @@ def measure_speed(
         full.time(r, full_frames)
         for c, a in zip(configs, acc, strict=True):
             r.configure(**c)
+            if r.config["reproject"]:
+                r.step(readback=False)
             a.time(r, frames if frames is not None else int(r.config["n"]))
             if upsample and r.config["mode"] == "degraded":
                 r.step()  # a frame whose image is wanted: the upsample runs, timed on its own

@@ -70,6 +70,7 @@ fn motion_into(d: &Bound<'_, PyDict>, c: &ScheduleConfig) -> PyResult<()> {
     d.set_item("rates", c.rates.name())?;
     d.set_item("saccade_refresh", c.saccade_refresh)?;
     d.set_item("saccade_cap", c.saccade_cap)?;
+    d.set_item("saccade_repay", c.saccade_repay)?;
     d.set_item("max_period", c.max_period())?;
     Ok(())
 }

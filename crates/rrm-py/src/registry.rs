@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rrm_core::gaze::hid;
 use rrm_core::scene::registry;
-use rrm_core::schedule::{Preset, Rates};
+use rrm_core::schedule::{Preset, Rates, Schedule};
 use rrm_core::ScheduleConfig;
 use std::path::PathBuf;
 
@@ -43,11 +43,17 @@ pub fn set_package_data(dir: PathBuf) {
 }
 
 /// The most frames between two traces of a peripheral pixel for a cycle of `n` blocks: `n`,
-/// or the longest period adaptive refresh, eccentricity-graded rates or both allow
-/// (`Renderer.config["max_period"]`).
+/// or the longest period adaptive refresh, eccentricity-graded rates or both allow, plus the
+/// pause of a repaid saccade refresh (`Renderer.config["max_period"]`).
 #[pyfunction]
-#[pyo3(signature = (n, adaptive = false, rates = "uniform"))]
-pub fn max_period(n: i64, adaptive: bool, rates: &str) -> PyResult<u32> {
+#[pyo3(signature = (n, adaptive = false, rates = "uniform", *, saccade_repay = 0.0, saccade_cap = 1.0))]
+pub fn max_period(
+    n: i64,
+    adaptive: bool,
+    rates: &str,
+    saccade_repay: f64,
+    saccade_cap: f64,
+) -> PyResult<u32> {
     let n = u32::try_from(n)
         .ok()
         .filter(|n| (1..=4096).contains(n))
@@ -57,8 +63,13 @@ pub fn max_period(n: i64, adaptive: bool, rates: &str) -> PyResult<u32> {
         reproject: adaptive,
         adaptive,
         rates: Rates::parse(rates).map_err(to_py)?,
+        saccade_refresh: saccade_repay > 0.0,
+        saccade_repay: saccade_repay as f32,
+        saccade_cap: saccade_cap as f32,
         ..ScheduleConfig::default()
     };
+    // Validates the saccade refresh's share and cap as configure() would.
+    Schedule::new(n, 1, c.clone()).map_err(to_py)?;
     Ok(c.max_period())
 }
 

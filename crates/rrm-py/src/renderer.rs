@@ -137,7 +137,8 @@ impl PyRenderer {
     #[pyo3(signature = (*, group = None, order = None, fovea_deg = None, block = None,
                         screen_size_m = None, viewing_distance_m = None, mode = None,
                         upsample = None, reproject = None, adaptive = None, rates = None,
-                        saccade_refresh = None, saccade_cap = None, preset = None))]
+                        saccade_refresh = None, saccade_cap = None, saccade_repay = None,
+                        preset = None))]
     fn configure(
         &self,
         py: Python<'_>,
@@ -154,6 +155,7 @@ impl PyRenderer {
         rates: Option<&str>,
         saccade_refresh: Option<bool>,
         saccade_cap: Option<f64>,
+        saccade_repay: Option<f64>,
         preset: Option<&str>,
     ) -> PyResult<()> {
         let mut c = self.with(py, |r| r.schedule().config.clone());
@@ -211,6 +213,9 @@ impl PyRenderer {
         }
         if let Some(cap) = saccade_cap {
             c.saccade_cap = cap as f32;
+        }
+        if let Some(r) = saccade_repay {
+            c.saccade_repay = r as f32;
         }
         self.with(py, move |r| r.configure(c)).map_err(to_py)
     }

@@ -164,8 +164,8 @@ impl fmt::Display for Usage {
         option(
             f,
             "--saccade-refresh",
-            "frames during a saccade (as the gaze source reports it) also refresh the periphery, \
-             up to one whole cycle per saccade (RRM modes)",
+            "the frame a saccade lands on (as the gaze source reports it) also refreshes the \
+             periphery, one whole cycle (RRM modes)",
         )?;
         option(
             f,

@@ -40,11 +40,23 @@ RRM_FAMILY = "RRM serpentine"
 REPROJECT_FAMILY = "RRM serpentine + reprojection"
 ADAPTIVE_FAMILY = "RRM serpentine + reprojection + adaptive"
 # Perceptual scheduling beyond the paper (issue 27): eccentricity-graded rates, alone and with
-# reprojection, and the periphery refresh inside saccades, at the headline N and fovea.
+# reprojection, and the periphery refresh at each saccade's landing (a whole cycle; half of one;
+# a whole one repaid by pausing the regular refresh after it: the cap and the repay trade its
+# rays against the error after landing), at the headline N and fovea.
 ECCENTRIC_FAMILY = "RRM serpentine + eccentricity rates"
 ECCENTRIC_REPROJECT_FAMILY = "RRM serpentine + reprojection + eccentricity rates"
 SACCADE_FAMILY = "RRM serpentine + saccade refresh"
-SCHEDULE_FAMILIES = (ECCENTRIC_FAMILY, ECCENTRIC_REPROJECT_FAMILY, SACCADE_FAMILY)
+SACCADE_HALF_CAP = 0.5
+SACCADE_HALF_FAMILY = f"RRM serpentine + saccade refresh (cap {SACCADE_HALF_CAP:g})"
+SACCADE_FULL_REPAY = 1.0
+SACCADE_REPAID_FAMILY = f"RRM serpentine + saccade refresh (repay {SACCADE_FULL_REPAY:g})"
+SCHEDULE_FAMILIES = (
+    ECCENTRIC_FAMILY,
+    ECCENTRIC_REPROJECT_FAMILY,
+    SACCADE_FAMILY,
+    SACCADE_HALF_FAMILY,
+    SACCADE_REPAID_FAMILY,
+)
 RRM_FAMILIES = (RRM_FAMILY, REPROJECT_FAMILY, ADAPTIVE_FAMILY)
 BASELINE_FAMILIES = ("baseline nearest", "baseline blur")
 COMPARED_FAMILIES = (*RRM_FAMILIES, *BASELINE_FAMILIES)
@@ -74,7 +86,9 @@ class Config:
     reproject: bool = False  # RRM only
     adaptive: bool = False  # RRM with reprojection only
     rates: str = "uniform"  # RRM only: "eccentricity" grades the periods (schedule/rates.rs)
-    saccade_refresh: bool = False  # RRM only: the periphery refreshed inside saccades
+    saccade_refresh: bool = False  # RRM only: the periphery refreshed at each saccade's landing
+    saccade_cap: float = 1.0  # with saccade_refresh: the share of a whole cycle it traces
+    saccade_repay: float = 0.0  # with saccade_refresh: the share repaid after the landing
 
     @property
     def group(self) -> tuple[int, int]:
@@ -84,7 +98,10 @@ class Config:
     def max_period(self) -> int:
         """The most frames between two traces of a peripheral pixel: Renderer.config's
         "max_period", from the core before a renderer exists."""
-        return max_period(self.n, self.adaptive, self.rates)
+        repay = self.saccade_repay if self.saccade_refresh else 0.0
+        return max_period(
+            self.n, self.adaptive, self.rates, saccade_repay=repay, saccade_cap=self.saccade_cap
+        )
 
     @property
     def preset(self) -> str:
@@ -102,8 +119,18 @@ class Config:
             + (" + adaptive" if self.adaptive else "")
             + (f" + {self.rates} rates" if self.rates != "uniform" else "")
             + (" + saccade refresh" if self.saccade_refresh else "")
+            + self._saccade_options
         )
         return f"RRM {self.order}{extra}"
+
+    @property
+    def _saccade_options(self) -> str:
+        """The saccade refresh's cap and repay where not the defaults: " (cap 0.5, repay 1)"."""
+        if not self.saccade_refresh:
+            return ""
+        opts = [f"cap {self.saccade_cap:g}"] if self.saccade_cap != 1 else []
+        opts += [f"repay {self.saccade_repay:g}"] if self.saccade_repay else []
+        return f" ({', '.join(opts)})" if opts else ""
 
     @property
     def label(self) -> str:
@@ -114,7 +141,13 @@ class Config:
         """`Renderer.configure`'s keywords for it, from any configuration."""
         kw: dict[str, Any] = {"upsample": self.upsample}
         if self.mode == "rrm":
-            kw = {"order": self.order, "rates": self.rates, "saccade_refresh": self.saccade_refresh}
+            kw = {
+                "order": self.order,
+                "rates": self.rates,
+                "saccade_refresh": self.saccade_refresh,
+                "saccade_cap": self.saccade_cap,
+                "saccade_repay": self.saccade_repay,
+            }
         return {
             "preset": self.preset,
             "group": self.group,
@@ -175,6 +208,8 @@ def schedule_configs() -> list[Config]:
         Config("rrm", n, rates="eccentricity"),
         Config("rrm", n, reproject=True, rates="eccentricity"),
         Config("rrm", n, saccade_refresh=True),
+        Config("rrm", n, saccade_refresh=True, saccade_cap=SACCADE_HALF_CAP),
+        Config("rrm", n, saccade_refresh=True, saccade_repay=SACCADE_FULL_REPAY),
     ]
 
 

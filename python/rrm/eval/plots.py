@@ -16,6 +16,8 @@ from .baseline import (
     HEADLINE_FOVEA_DEG,
     HEADLINE_N,
     RRM_FAMILY,
+    SACCADE_HALF_FAMILY,
+    SACCADE_REPAID_FAMILY,
 )
 from .metrics import ECC_BINS_DEG
 from .sweep import ErrorResult
@@ -27,6 +29,8 @@ FAMILY_COLORS = {
     "RRM serpentine + eccentricity rates": "tab:brown",
     "RRM serpentine + reprojection + eccentricity rates": "tab:pink",
     "RRM serpentine + saccade refresh": "tab:gray",
+    SACCADE_HALF_FAMILY: "black",
+    SACCADE_REPAID_FAMILY: "darkgoldenrod",
     "RRM horizontal": "tab:cyan",
     "RRM scattered": "tab:purple",
     "baseline nearest": "tab:red",

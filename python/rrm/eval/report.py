@@ -26,6 +26,9 @@ from .baseline import (
     RRM_FAMILIES,
     RRM_FAMILY,
     SACCADE_FAMILY,
+    SACCADE_HALF_CAP,
+    SACCADE_HALF_FAMILY,
+    SACCADE_REPAID_FAMILY,
     SCHEDULE_FAMILIES,
     Config,
     at_equal_speedup,
@@ -106,11 +109,15 @@ SHORT_NAMES = {
     ECCENTRIC_FAMILY: "eccentricity rates",
     ECCENTRIC_REPROJECT_FAMILY: "eccentricity rates, reprojected",
     SACCADE_FAMILY: "saccade refresh",
+    SACCADE_HALF_FAMILY: f"saccade refresh, cap {SACCADE_HALF_CAP:g}",
+    SACCADE_REPAID_FAMILY: "saccade refresh, repaid",
 }
 UNIFORM_OF = {
     ECCENTRIC_FAMILY: RRM_FAMILY,
     ECCENTRIC_REPROJECT_FAMILY: REPROJECT_FAMILY,
     SACCADE_FAMILY: RRM_FAMILY,
+    SACCADE_HALF_FAMILY: RRM_FAMILY,
+    SACCADE_REPAID_FAMILY: RRM_FAMILY,
 }
 RRM_AT_BASELINE_COLUMNS = ["baseline", "N", "speedup", "FLIP", "RRM FLIP", "RRM at"]
 EVERY_CONFIG_COLUMNS = [
@@ -157,6 +164,8 @@ def rows(results: list[ErrorResult], speeds: dict[tuple[str, Config], Speed]) ->
                 "adaptive": c.adaptive,
                 "rates": c.rates,
                 "saccade_refresh": c.saccade_refresh,
+                "saccade_cap": c.saccade_cap,
+                "saccade_repay": c.saccade_repay,
                 "n": n,
                 "group": f"{c.group[0]}x{c.group[1]}",
                 "fovea_deg": c.fovea_deg,

@@ -370,8 +370,9 @@ impl Renderer {
     }
 
     /// Says whether the eye is in a saccade, for a caller that sets the gaze itself
-    /// (`set_gaze`); `saccade_refresh` spends its extra budget on the frames encoded while it
-    /// is. An attached gaze source's own report takes its place.
+    /// (`set_gaze`); `saccade_refresh` spends its extra budget on the frame encoded as the
+    /// saccade lands (the first one it no longer is). An attached gaze source's own report
+    /// takes its place.
     pub fn set_saccade(&mut self, saccade: bool) {
         self.saccade = saccade;
     }

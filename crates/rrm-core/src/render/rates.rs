@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::gpu::prelude::Const;
 use crate::gpu::types::FrameGpu;
 use crate::gpu::Gpu;
-use crate::schedule::rates::{self, BlockPlan, Credits, Rates, SaccadeRefresh};
+use crate::schedule::rates::{BlockPlan, Credits, Eccentric, Rates, SaccadeRefresh};
 use crate::schedule::{adaptive, FramePlan, Schedule};
 
 /// A group's score (schedule/adaptive.rs), added per pixel by the gather: how far it moved in
@@ -86,8 +86,10 @@ pub struct RateRefresh {
     scores_ready: bool,
     /// Score bytes of this configuration's groups.
     score_bytes: u64,
-    /// The eccentricity rates and the gaze and fovea they are for.
-    eccentric: Option<(EccentricKey, Vec<f32>)>,
+    /// The eccentricity model's geometry (None for uniform rates), and its last rates with
+    /// the gaze and fovea they are for.
+    eccentric: Option<Eccentric>,
+    last: Option<(EccentricKey, Vec<f32>)>,
     spent: Spent,
 }
 
@@ -101,7 +103,8 @@ impl RateRefresh {
             saccade: SaccadeRefresh::default(),
             scores_ready: false,
             score_bytes: u64::from(s.groups.0 * s.groups.1) * 4,
-            eccentric: None,
+            eccentric: (s.config.rates == Rates::Eccentricity).then(|| Eccentric::new(s)),
+            last: None,
             spent: Spent::default(),
         }
     }
@@ -109,15 +112,15 @@ impl RateRefresh {
     /// Each group's base rate: 1, or its eccentricity rate (kept while the gaze and the fovea
     /// stay where they are).
     fn base(&mut self, s: &Schedule, plan: &FramePlan, gaze: (f32, f32)) -> Vec<f32> {
-        if s.config.rates == Rates::Uniform {
+        let Some(model) = &self.eccentric else {
             return vec![1.0; (s.groups.0 * s.groups.1) as usize];
-        }
+        };
         let key: EccentricKey = ((gaze.0.to_bits(), gaze.1.to_bits()), plan.fovea_origin);
-        match &self.eccentric {
+        match &self.last {
             Some((k, r)) if *k == key => r.clone(),
             _ => {
-                let r = rates::eccentric(s, plan, gaze);
-                self.eccentric = Some((key, r.clone()));
+                let r = model.rates(s, plan, gaze);
+                self.last = Some((key, r.clone()));
                 r
             }
         }
@@ -148,10 +151,15 @@ impl FrameFeature for RateRefresh {
         if s.config.adaptive {
             rates = adaptive::rates(&rates, scores.as_deref());
         }
-        let extra = match s.config.saccade_refresh {
-            true => self.saccade.extra(s, cx.saccade),
-            false => 0,
-        };
+        let mut extra = 0;
+        if s.config.saccade_refresh {
+            let f = self.saccade.frame(s, cx.saccade);
+            extra = f.extra;
+            if f.paused {
+                // The landing frame traced these frames' blocks already: no credit accrues.
+                rates.iter_mut().for_each(|r| *r = 0.0);
+            }
+        }
         let blocks = self.credits.plan(s, cx.plan, &rates, extra);
         self.write(gpu, &blocks);
         self.spent = Spent {

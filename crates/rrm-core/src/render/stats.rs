@@ -46,8 +46,8 @@ pub struct FrameStats {
     /// During a saccade, the age of the gaze sample that reported it when the frame was
     /// encoded: how late the renderer learnt of it (None without a gaze source).
     pub saccade_age_ms: Option<f64>,
-    /// Primary rays a saccade's refresh (`saccade_refresh`) added to the frame; included in
-    /// `primary_rays`.
+    /// Primary rays a saccade's refresh (`saccade_refresh`) added to the frame, the saccade's
+    /// landing frame; included in `primary_rays`.
     pub saccade_rays: u64,
 }
 

@@ -34,16 +34,22 @@ impl Display {
     /// Visual angle in degrees between two image points (pixels, top-left origin) of a
     /// `width` x `height` image shown full screen, the eye on the screen's central axis.
     pub fn angle_deg(&self, width: u32, height: u32, a: (f32, f32), b: (f32, f32)) -> f32 {
-        let ray = |p: (f32, f32)| {
-            glam::Vec3::new(
-                (p.0 / width as f32 - 0.5) * self.width_m,
-                (p.1 / height as f32 - 0.5) * self.height_m,
-                self.distance_m,
-            )
-        };
-        let (a, b) = (ray(a), ray(b));
+        let (a, b) = (
+            self.eye_ray(width, height, a),
+            self.eye_ray(width, height, b),
+        );
         // atan2 of |a x b| and a.b: exact for tiny angles, where acos of a cosine near 1 is not.
         a.cross(b).length().atan2(a.dot(b)).to_degrees()
+    }
+
+    /// The ray from the eye to image point `p` (pixels, top-left origin) of a `width` x
+    /// `height` image shown full screen, in metres (not normalised).
+    pub fn eye_ray(&self, width: u32, height: u32, p: (f32, f32)) -> glam::Vec3 {
+        glam::Vec3::new(
+            (p.0 / width as f32 - 0.5) * self.width_m,
+            (p.1 / height as f32 - 0.5) * self.height_m,
+            self.distance_m,
+        )
     }
 
     /// The visual angle in degrees between each pixel centre of a `width` x `height` image and
@@ -185,11 +191,17 @@ pub struct ScheduleConfig {
     pub adaptive: bool,
     /// Each group's rate from its eccentricity, at RRM's ray budget (rates.rs; RRM only).
     pub rates: Rates,
-    /// Frames encoded during a saccade also trace up to `saccade_cap` of a whole cycle of every
-    /// group, the oldest blocks first (rates.rs; RRM only).
+    /// The frame encoded as a saccade lands (the first one out of it) also traces up to
+    /// `saccade_cap` of a whole cycle of every group, the oldest blocks first (rates.rs; RRM
+    /// only).
     pub saccade_refresh: bool,
     /// The share of a whole cycle one saccade may add, in (0, 1].
     pub saccade_cap: f32,
+    /// The share of a saccade's refresh repaid from the frames after the landing, in [0, 1]:
+    /// the periphery's regular refresh pauses for that share of the blocks it added (per
+    /// group), since it would re-trace blocks the landing frame traced. 1 spends no more rays
+    /// than plain RRM over a run; 0 (the default) adds them all.
+    pub saccade_repay: f32,
 }
 
 impl Default for ScheduleConfig {
@@ -207,6 +219,7 @@ impl Default for ScheduleConfig {
             rates: Rates::Uniform,
             saccade_refresh: false,
             saccade_cap: rates::DEFAULT_SACCADE_CAP,
+            saccade_repay: 0.0,
         }
     }
 }
@@ -218,7 +231,8 @@ impl ScheduleConfig {
     }
 
     /// The most frames between two traces of a pixel outside the fovea: N, or the longest
-    /// period the graded rates allow (eccentricity, adaptive refresh, or both).
+    /// period the graded rates allow (eccentricity, adaptive refresh, or both), plus the pause
+    /// a saccade's repaid refresh may add.
     pub fn max_period(&self) -> u32 {
         let mut lowest = 1.0;
         if self.rates == Rates::Eccentricity {
@@ -227,9 +241,25 @@ impl ScheduleConfig {
         if self.adaptive {
             lowest *= adaptive::MIN_RATE;
         }
-        match lowest < 1.0 {
+        let graded = match lowest < 1.0 {
             true => rates::max_period(self.n(), lowest),
             false => self.n(),
+        };
+        graded + self.saccade_pause()
+    }
+
+    /// Blocks of every group a saccade's landing frame adds: `saccade_cap` of a cycle, at
+    /// least one (with `saccade_refresh`).
+    pub fn saccade_blocks(&self) -> u32 {
+        (self.saccade_cap * self.n() as f32).round().max(1.0) as u32
+    }
+
+    /// Frames the periphery's regular refresh pauses after a landing (`saccade_repay`): at one
+    /// block per group a frame, the frames whose blocks the landing frame brought forward.
+    pub fn saccade_pause(&self) -> u32 {
+        match self.saccade_refresh {
+            true => (self.saccade_repay * self.saccade_blocks() as f32).round() as u32,
+            false => 0,
         }
     }
 
@@ -254,6 +284,7 @@ impl ScheduleConfig {
             rates: Rates::Uniform,
             saccade_refresh: false,
             saccade_cap: rates::DEFAULT_SACCADE_CAP,
+            saccade_repay: 0.0,
         }
     }
 }
@@ -333,6 +364,13 @@ impl Schedule {
                 "rates and saccade_refresh apply to mode 'rrm': the degraded baseline keeps no \
                  stale pixels",
             ));
+        }
+        if !(0.0..=1.0).contains(&config.saccade_repay) {
+            return Err(invalid(format!(
+                "saccade_repay is the share of a saccade's refresh repaid after it, in [0, 1]; \
+                 got {}",
+                config.saccade_repay
+            )));
         }
         if !(config.saccade_cap > 0.0 && config.saccade_cap <= 1.0) {
             return Err(invalid(format!(
@@ -581,6 +619,9 @@ mod tests {
         assert_eq!(c.max_period(), rates::max_period(12, both));
         (c.reproject, c.adaptive) = (false, false);
         assert_eq!(c.max_period(), 4 * 12 + 1);
+        // A repaid saccade refresh pauses the regular one for the frames it brought forward.
+        (c.saccade_refresh, c.saccade_repay, c.saccade_cap) = (true, 0.5, 1.0);
+        assert_eq!(c.max_period(), 4 * 12 + 1 + 6);
     }
 
     #[test]
@@ -598,6 +639,9 @@ mod tests {
         assert!(bad(&|c| c.saccade_cap = 0.0));
         assert!(bad(&|c| c.saccade_cap = 1.5));
         assert!(bad(&|c| c.saccade_cap = f32::NAN));
+        assert!(bad(&|c| c.saccade_repay = -0.1));
+        assert!(bad(&|c| c.saccade_repay = 1.5));
+        assert!(bad(&|c| c.saccade_repay = f32::NAN));
         assert!(bad(
             &|c| (c.mode, c.rates) = (Mode::Degraded, Rates::Eccentricity)
         ));

@@ -85,6 +85,7 @@ impl Preset {
                 adaptive: false,
                 rates: Rates::Uniform,
                 saccade_refresh: false,
+                saccade_repay: 0.0,
                 ..base.clone()
             },
             Preset::Full => ScheduleConfig {
