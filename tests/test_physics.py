@@ -264,6 +264,24 @@ def test_worlds_are_bitwise_deterministic(mesh, mode, proxy):
     assert np.linalg.norm(a - start, axis=1).max() > 0.3, "the balls moved"
 
 
+def test_bodies_away_from_the_mesh_probe_it_rarely():
+    """The per-ball choice is amortised: a ball probes the stand-ins near it again only when it
+    has moved out of what its last probe covered, and one far from the mesh (falling, or rolling
+    on the floor) covers as far as one distance query shows nothing to be. Before that bound
+    the 20 balls here probed on 85% of their steps (each falling or rolling one every step);
+    now 11%. 30% leaves room for Rapier's trajectories to shift without letting the old
+    behaviour pass."""
+    scene = rrm.Scene.mesh_rain(bumpy_mesh(), 20, 3)
+    w = rrm.physics.World(scene)
+    steps, probes = 240, 0
+    for _ in range(steps):
+        w.step(AWAY)
+        probes += w.timing()["probes"]
+    moving = ~w.states(AWAY)["sleeping"]
+    assert moving.sum() >= 10, "most balls are still moving, so they would probe every step"
+    assert probes / (steps * len(w.names)) < 0.3
+
+
 def loads_from_disk_in_a_new_process(tmp_path, w, verts, faces, file, proxy: str) -> None:
     """A new process on the mesh (`verts`, `faces`) loads `proxy`'s stand-ins from `file` in the
     cache directory `tmp_path` and steps as the world `w` (fresh, built here) does; a damaged

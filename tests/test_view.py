@@ -198,6 +198,29 @@ def test_graded_rates_and_the_saccade_refresh_in_the_window(xvfb, tmp_path):
     assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= image_tol(recs[-1])
 
 
+def test_the_saccade_repay_pauses_the_periphery_in_the_window(xvfb, tmp_path):
+    """`--saccade-refresh --saccade-repay 1`: the frame after a landing traces the foveal
+    rectangle alone (the regular refresh pauses to pay for the landing's cycle)."""
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "synthetic:2", "--size", f"{W}x{H}", "--overlays", "none"),
+        # Depth 0: no secondary rays, so a frame's rays are its traced pixels.
+        *("--depth", "0", "--saccade-refresh", "--saccade-repay", "1", "--frames", "90"),
+    )
+    recs = v.run_to_end()
+    after = [
+        c
+        for a, b, c in zip(recs, recs[1:], recs[2:], strict=False)
+        if a["saccade"] and not b["saccade"] and not c["saccade"]
+    ]
+    assert after, "no saccade landed with a quiet frame after it"
+    for c in after:
+        x0, y0, x1, y1 = c["fovea"]
+        assert c["rays"] == (x1 - x0) * (y1 - y0), c
+        assert c["saccade_rays"] == 0
+
+
 def test_degraded_mode_shows_the_upsampled_frame(xvfb, tmp_path):
     """The baseline's frame is its samples; the window composes them (Renderer::compose) and
     shows what step() reads back for the same gaze, periphery included."""
@@ -345,6 +368,7 @@ def test_bad_input_is_a_clear_error_and_status_2(xvfb, tmp_path):
         (("--physics", "exact", "--scene", "whitted"), "--physics: "),
         (("--rates", "steep"), "--rates: "),
         (("--mode", "full", "--rates", "eccentricity"), "--rates / --saccade-refresh apply"),
+        (("--saccade-repay", "1"), "--saccade-repay repays the saccade refresh"),
     ],
 )
 def test_a_bad_configuration_names_its_flag_before_any_window(xvfb, args, flag):

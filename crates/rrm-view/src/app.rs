@@ -44,6 +44,7 @@ struct Panel {
     mode: ViewMode,
     rates: Rates,
     saccade_refresh: bool,
+    saccade_repay: f32,
 }
 
 /// Where the image goes in the window, from the last UI pass (physical pixels).
@@ -130,6 +131,7 @@ fn panel_of(o: &Options, depth: u32) -> Panel {
         mode: o.mode,
         rates: o.rates,
         saccade_refresh: o.saccade_refresh,
+        saccade_repay: o.saccade_repay,
     }
 }
 
@@ -155,6 +157,7 @@ fn schedule_config(p: &Panel) -> Result<ScheduleConfig, String> {
     if c.mode == Mode::Rrm && c.group != (1, 1) {
         c.rates = p.rates;
         c.saccade_refresh = p.saccade_refresh;
+        c.saccade_repay = p.saccade_repay;
     }
     Ok(c)
 }
@@ -275,7 +278,8 @@ impl ViewerApp {
             || p.distance_m != a.distance_m
             || p.mode != a.mode
             || p.rates != a.rates
-            || p.saccade_refresh != a.saccade_refresh;
+            || p.saccade_refresh != a.saccade_refresh
+            || p.saccade_repay != a.saccade_repay;
         if !(scene_changed || sched_changed) {
             return;
         }
@@ -442,6 +446,13 @@ impl ViewerApp {
                 ui.radio_value(&mut p.rates, r, r.name());
             }
             ui.checkbox(&mut p.saccade_refresh, "saccade refresh");
+            ui.add_enabled(
+                p.saccade_refresh,
+                egui::DragValue::new(&mut p.saccade_repay)
+                    .range(0.0..=1.0)
+                    .speed(0.01)
+                    .prefix("repay "),
+            );
         });
         ui.horizontal(|ui| {
             ui.label("screen m");

@@ -169,6 +169,13 @@ impl fmt::Display for Usage {
         )?;
         option(
             f,
+            "--saccade-repay R",
+            "with --saccade-refresh: the regular refresh then pauses for this share (0 to 1, \
+             default 0) of the frames the landing brought forward; 1 traces no more rays than \
+             plain RRM",
+        )?;
+        option(
+            f,
             "--screen-size-m WxH",
             &format!(
                 "physical screen size in metres (default {:.4}x{:.4})",
@@ -330,6 +337,7 @@ pub struct Options {
     pub mode: ViewMode,
     pub rates: Rates,
     pub saccade_refresh: bool,
+    pub saccade_repay: f32,
     pub display: Display,
     pub overlays: Overlays,
     pub immediate: bool,
@@ -364,6 +372,7 @@ impl Default for Options {
             mode: ViewMode::of(&c),
             rates: c.rates,
             saccade_refresh: c.saccade_refresh,
+            saccade_repay: c.saccade_repay,
             display: c.display,
             overlays: Overlays::parse("fovea,cursor").expect("valid"),
             immediate: false,
@@ -436,6 +445,13 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--mode" => o.mode = ViewMode::parse(&value()?).map_err(|e| e.to_string())?,
             "--rates" => o.rates = Rates::parse(&value()?).map_err(|e| format!("--rates: {e}"))?,
             "--saccade-refresh" => o.saccade_refresh = true,
+            "--saccade-repay" => {
+                let r: f32 = number(flag, &value()?)?;
+                if !(0.0..=1.0).contains(&r) {
+                    return Err(format!("--saccade-repay must be in [0, 1], got {r}"));
+                }
+                o.saccade_repay = r;
+            }
             "--screen-size-m" => {
                 let (w, h) = pair::<f32>(flag, &value()?)?;
                 (o.display.width_m, o.display.height_m) = (w, h);
@@ -475,6 +491,9 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
     o.display
         .validate()
         .map_err(|e| format!("--screen-size-m / --viewing-distance-m: {e}"))?;
+    if o.saccade_repay > 0.0 && !o.saccade_refresh {
+        return Err("--saccade-repay repays the saccade refresh: add --saccade-refresh".into());
+    }
     let graded = o.rates != Rates::Uniform || o.saccade_refresh;
     if graded && matches!(o.mode, ViewMode::Full | ViewMode::Degraded) {
         return Err(format!(
@@ -528,6 +547,17 @@ mod tests {
             .unwrap();
         assert_eq!(o.rates, Rates::Eccentricity);
         assert!(o.saccade_refresh);
+        assert_eq!(o.saccade_repay, 0.0, "the core's default");
+        let o = p(&["--saccade-refresh", "--saccade-repay=0.5"])
+            .unwrap()
+            .unwrap();
+        assert_eq!(o.saccade_repay, 0.5);
+        assert!(p(&["--saccade-refresh", "--saccade-repay", "1.5"])
+            .unwrap_err()
+            .contains("[0, 1]"));
+        assert!(p(&["--saccade-repay", "1"])
+            .unwrap_err()
+            .contains("add --saccade-refresh"));
         let e = p(&["--mode", "degraded", "--saccade-refresh"]).unwrap_err();
         assert!(e.contains("RRM modes"), "{e}");
         assert!(p(&["--bogus"]).unwrap_err().contains("--bogus"));
@@ -582,6 +612,6 @@ mod tests {
                 "{flag}: {err:?}"
             );
         }
-        assert_eq!(flags.len(), 27, "{flags:?}");
+        assert_eq!(flags.len(), 28, "{flags:?}");
     }
 }

@@ -125,11 +125,12 @@ fn check_schedule(opts: &Options, render: (u32, u32)) -> Result<(), String> {
             },
         ),
         (
-            "--rates / --saccade-refresh",
+            "--rates / --saccade-refresh / --saccade-repay",
             Options {
                 mode: opts.mode,
                 rates: opts.rates,
                 saccade_refresh: opts.saccade_refresh,
+                saccade_repay: opts.saccade_repay,
                 ..d()
             },
         ),

@@ -26,8 +26,8 @@ use super::{level_cache, proxy_cache};
 use crate::mesh::Mesh;
 use glam::Vec3;
 use rapier3d::parry::bounding_volume::Aabb;
-use rapier3d::parry::query::PointQuery;
-use rapier3d::parry::shape::{TriMesh, TriMeshFlags};
+use rapier3d::parry::query::{PointQuery, Ray};
+use rapier3d::parry::shape::{CompositeShapeRef, TriMesh, TriMeshFlags};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -122,9 +122,27 @@ impl Level {
         }
     }
 
-    /// Whether `p` lies within `dist` of the level thickened by `reach_m` (or inside it).
+    /// Whether `p` lies within `dist` of the level thickened by `reach_m` (or inside it). The
+    /// projection stops at that distance (an unbounded one from afar visits much of a fine
+    /// level); beyond it, `p` overlaps only if it is inside.
     pub fn within(&self, p: Vec3, dist: f32) -> bool {
-        self.distance(p) <= dist + self.reach_m
+        self.shape
+            .project_local_point_with_max_dist(p, false, dist + self.reach_m)
+            .is_some()
+            || self.inside(p)
+    }
+
+    /// Whether `p` is inside the level's solid: the first face a ray from it meets faces away
+    /// from it (the level is closed and wound outward; the direction is skewed so that it does
+    /// not run along the axis-aligned edges generated meshes have).
+    fn inside(&self, p: Vec3) -> bool {
+        let dir = Vec3::new(0.5377, 0.8122, 0.2261).normalize();
+        CompositeShapeRef(&self.shape)
+            .cast_local_ray_and_get_normal(&Ray::new(p, dir), f32::MAX, false)
+            .is_some_and(|(t, _)| {
+                let [a, b, c] = self.faces[t as usize].map(|i| self.vertices[i as usize]);
+                (b - a).cross(c - a).dot(dir) > 0.0
+            })
     }
 
     /// Distance from `p` to the level's solid (0 inside; the pseudo-normals tell).
@@ -147,6 +165,22 @@ pub struct Levels {
 }
 
 impl Levels {
+    /// A lower bound on the distance from `p` to every triangle of levels `used` thickened by
+    /// their reach, from one distance query to the coarsest level (a few hundred triangles; the
+    /// true mesh's best-first search visits thousands from afar): the true surface lies within
+    /// the coarsest level's reach of it, and each level's surface inside the true solid or
+    /// within its gap of the true surface. Negative: no bound.
+    pub fn clear_of(&self, used: &[usize], p: Vec3) -> f32 {
+        let Some(coarsest) = self.levels.first() else {
+            return f32::NEG_INFINITY;
+        };
+        let far = used
+            .iter()
+            .map(|&l| self.levels[l].gap_m + self.levels[l].reach_m)
+            .fold(0.0, f32::max);
+        coarsest.distance(p) - coarsest.reach_m - far
+    }
+
     /// As the cuts' stats: a level counts as a proxy, its triangles as faces.
     pub fn stats(&self) -> ProxyStats {
         ProxyStats {
@@ -394,5 +428,73 @@ mod tests {
             assert!(near >= l.reach_m && near <= l.reach_m + l.gap_m, "{near}");
             assert_eq!(l.rest_gap_near(Vec3::Y * 3.0, 0.1), 0.0);
         }
+    }
+
+    /// The lumpy torus's levels: real gaps (its bumps stand above their chords), and a hole.
+    fn torus_levels() -> Levels {
+        let m = crate::mesh::procedural::lumpy_torus(40, 60)
+            .wound_outward()
+            .expect("closed");
+        let ls = build(&m, &truth_of(&m));
+        assert!(!ls.levels.is_empty(), "refused {}", ls.refused);
+        ls
+    }
+
+    /// Points around the torus, inside and out.
+    fn points_around(n: usize) -> Vec<Vec3> {
+        let mut rng = crate::rng::Rng::new(7);
+        (0..n)
+            .map(|_| {
+                (Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 2.0 - 1.0) * Vec3::new(2.5, 2.5, 1.5)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn within_is_the_distance_to_the_thickened_solid() {
+        let ls = torus_levels();
+        let mut seen = [0; 3];
+        for p in points_around(3000) {
+            for l in &ls.levels {
+                for dist in [0.0, 0.05, 0.3] {
+                    let d = l.distance(p);
+                    // Skip the f32 rounding band at the threshold itself.
+                    if (d - dist - l.reach_m).abs() < 1e-5 {
+                        continue;
+                    }
+                    let want = d <= dist + l.reach_m;
+                    assert_eq!(l.within(p, dist), want, "at {p}, {dist}: distance {d}");
+                    seen[usize::from(want) + usize::from(d == 0.0)] += 1;
+                }
+            }
+        }
+        assert!(
+            seen.iter().all(|&n| n > 100),
+            "out / near / inside: {seen:?}"
+        );
+    }
+
+    #[test]
+    fn clear_of_bounds_the_distance_to_every_thickened_level() {
+        let ls = torus_levels();
+        let used: Vec<usize> = (0..ls.levels.len()).collect();
+        let (mut bounded, mut tight) = (0, 0.0f32);
+        for p in points_around(2000) {
+            let clear = ls.clear_of(&used, p);
+            if clear <= 0.0 {
+                continue;
+            }
+            bounded += 1;
+            for l in &ls.levels {
+                // Its solid's distance less its reach: what a ball's reach must cross to touch.
+                let d = l.distance(p) - l.reach_m;
+                // f32 rounding of two distance queries at metre scale.
+                assert!(clear <= d + 1e-5, "{clear} above {d} at {p}");
+                tight = tight.max(clear / d);
+            }
+        }
+        assert!(bounded > 500, "only {bounded} points bounded");
+        // Its deficit is a constant (the reaches and gaps), so far out it nears the distance.
+        assert!(tight > 0.8, "the bound is loose everywhere ({tight})");
     }
 }

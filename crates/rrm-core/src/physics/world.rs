@@ -17,7 +17,7 @@ use crate::acuity::mar_deg;
 use crate::bvh::BuildParams;
 use crate::error::{check_finite, invalid, Result};
 use crate::mesh::Mesh;
-use crate::scene::{Camera, Scene};
+use crate::scene::{Camera, Projector, Scene};
 use glam::{Mat3, Quat, Vec3};
 use rapier3d::parry::query::PointQuery;
 use rapier3d::parry::shape::{TriMesh, TriMeshFlags};
@@ -55,8 +55,9 @@ const TOUCH_M: f32 = 0.001;
 /// Eccentricity of a body behind the eye (degrees): the far periphery.
 const BEHIND_DEG: f32 = 180.0;
 /// A body's probe of the coarse stand-ins reaches this much farther than it needs (m), so it
-/// stays valid until the body has moved this far: a resting body never probes again, a falling
-/// one every few steps. A fraction of the balls' radius, so it adds little to the gaps seen.
+/// stays valid until the body has moved this far: a resting body never probes again, one
+/// rolling on the mesh every few steps. A fraction of the balls' radius, so it adds little to
+/// the gaps seen. (Far from the mesh a probe reaches as far as it finds nothing.)
 const PROBE_SLACK_M: f32 = 0.01;
 /// The keep-out correction's passes per ball and step (a crease of two faces needs two, a
 /// corner three) and the depth below which a ball counts as on the surface: a micrometre, the
@@ -111,6 +112,13 @@ struct Probed {
     /// Per coarse representation, the largest gap plus the skin of its proxies in reach (m); 0:
     /// none in reach.
     gap: Vec<f32>,
+}
+
+impl Probed {
+    /// No stand-in in reach.
+    fn clear(&self) -> bool {
+        self.gap.iter().all(|&g| g == 0.0)
+    }
 }
 
 /// One body's state, for measuring (nothing here is needed to step).
@@ -178,11 +186,36 @@ impl Coarse {
         }
     }
 
+    /// For levels, `Levels::clear_of` over those used; None for cuts (their probe walks node
+    /// boxes, which that does not bound).
+    fn clear_of(&self, p: Vec3) -> Option<f32> {
+        match self {
+            Coarse::Cuts(_) => None,
+            Coarse::Levels { levels, used } => Some(levels.clear_of(used, p)),
+        }
+    }
+
     /// Whether `center` lies within `dist` of representation `f` (coarse).
     fn within(&self, tree: &Tree, f: u32, center: Vec3, dist: f32) -> bool {
         match self {
             Coarse::Cuts(d) => tree.within(d[f as usize], center, dist),
             Coarse::Levels { levels, used } => levels.levels[used[f as usize]].within(center, dist),
+        }
+    }
+}
+
+/// What the places of bodies on the image are computed from, made again when the view changes.
+struct View {
+    projector: Projector,
+    /// The camera's right: display degrees per metre are measured along it.
+    right: Vec3,
+}
+
+impl View {
+    fn new(camera: &Camera, config: &Config) -> View {
+        View {
+            projector: camera.projector(config.width, config.height),
+            right: (camera.target - camera.eye).cross(camera.up).normalize(),
         }
     }
 }
@@ -196,6 +229,7 @@ pub struct World {
     /// The true surface, with pseudo-normals so that a point knows whether it is inside.
     truth: TriMesh,
     camera: Camera,
+    view: View,
     config: Config,
     frontier: Vec<u32>,
     timing: StepTiming,
@@ -405,6 +439,7 @@ impl World {
             coarse,
             truth,
             camera,
+            view: View::new(&camera, &config),
             config,
             frontier: Vec::new(),
             timing: StepTiming::default(),
@@ -582,8 +617,7 @@ impl World {
 
     /// Where a point is in the image (pixels), None behind the eye.
     fn pixel(&self, p: Vec3) -> Option<(f32, f32)> {
-        let c = &self.config;
-        self.camera.project(p, c.width, c.height)
+        self.view.projector.project(p)
     }
 
     /// (eccentricity from `gaze`, display degrees per metre) of a point.
@@ -597,7 +631,7 @@ impl World {
         let c = &self.config;
         let (Some(a), Some(b)) = (
             self.pixel(p),
-            self.pixel(p + self.camera_right() * PROBE_LENGTH_M),
+            self.pixel(p + self.view.right * PROBE_LENGTH_M),
         ) else {
             return (None, 0.0);
         };
@@ -631,15 +665,10 @@ impl World {
 
     /// The view changed: every body's place on the image is measured again.
     fn forget_places(&mut self) {
+        self.view = View::new(&self.camera, &self.config);
         for b in &mut self.balls {
             b.seen = None;
         }
-    }
-
-    fn camera_right(&self) -> Vec3 {
-        (self.camera.target - self.camera.eye)
-            .cross(self.camera.up)
-            .normalize()
     }
 
     fn check_gaze(&self, gaze: (f32, f32)) -> Result<()> {
@@ -821,6 +850,21 @@ impl World {
             self.probes += 1;
             let reach = need + PROBE_SLACK_M;
             let n = self.coarse.len();
+            // Off the mesh (in the air, on the floor) the last probe found nothing: one distance
+            // query may show that no stand-in is near for a while yet.
+            let was_clear = self.balls[i].probe.as_ref().is_none_or(|p| p.clear());
+            if was_clear {
+                if let Some(clear) = self.coarse.clear_of(center) {
+                    if clear >= reach {
+                        self.balls[i].probe = Some(Probed {
+                            at: center,
+                            reach: clear,
+                            gap: vec![0.0; n],
+                        });
+                        return self.balls[i].probe.as_ref().expect("just set");
+                    }
+                }
+            }
             let mut gap = Vec::with_capacity(n);
             let with_skin = |g: f32| if g == 0.0 { 0.0 } else { g + c.skin_m };
             match &self.coarse {

@@ -61,19 +61,20 @@ impl Camera {
     /// Where `p` appears in a `width` x `height` image (pixels, top-left origin, the inverse of
     /// `image_plane`); None behind the eye.
     pub fn project(&self, p: Vec3, width: u32, height: u32) -> Option<(f32, f32)> {
+        self.projector(width, height).project(p)
+    }
+
+    /// `project` with what depends only on the camera and the image computed once.
+    pub fn projector(&self, width: u32, height: u32) -> Projector {
         let plane = self.image_plane(width, height);
-        let w = (self.target - self.eye).normalize();
-        let d = p - self.eye;
-        let z = d.dot(w);
-        if z <= 0.0 {
-            return None;
+        Projector {
+            eye: self.eye,
+            forward: (self.target - self.eye).normalize(),
+            corner: plane.corner,
+            // du and dv are orthogonal to the view direction: a dot product scaled by these.
+            du: plane.du / plane.du.length_squared(),
+            dv: plane.dv / plane.dv.length_squared(),
         }
-        // On the plane one unit ahead, corner + du x + dv y; du and dv are orthogonal to w.
-        let q = d / z - plane.corner;
-        Some((
-            q.dot(plane.du) / plane.du.length_squared(),
-            q.dot(plane.dv) / plane.dv.length_squared(),
-        ))
     }
 
     pub fn image_plane(&self, width: u32, height: u32) -> ImagePlane {
@@ -87,6 +88,30 @@ impl Camera {
             du: u * (2.0 * half_w / width as f32),
             dv: -v * (2.0 * half_h / height as f32),
         }
+    }
+}
+
+/// A camera's projection onto one image size (`Camera::projector`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projector {
+    eye: Vec3,
+    forward: Vec3,
+    corner: Vec3,
+    du: Vec3,
+    dv: Vec3,
+}
+
+impl Projector {
+    /// As `Camera::project`.
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
+        let d = p - self.eye;
+        let z = d.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        // On the plane one unit ahead, corner + du x + dv y.
+        let q = d / z - self.corner;
+        Some((q.dot(self.du), q.dot(self.dv)))
     }
 }
 
