@@ -369,6 +369,10 @@ def test_bad_input_is_a_clear_error_and_status_2(xvfb, tmp_path):
         (("--rates", "steep"), "--rates: "),
         (("--mode", "full", "--rates", "eccentricity"), "--rates / --saccade-refresh apply"),
         (("--saccade-repay", "1"), "--saccade-repay repays the saccade refresh"),
+        (
+            ("--saccade-refresh", "--saccade-repay", "1.5"),
+            "--rates / --saccade-refresh / --saccade-repay: saccade_repay",
+        ),
     ],
 )
 def test_a_bad_configuration_names_its_flag_before_any_window(xvfb, args, flag):

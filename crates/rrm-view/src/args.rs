@@ -445,13 +445,7 @@ pub fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--mode" => o.mode = ViewMode::parse(&value()?).map_err(|e| e.to_string())?,
             "--rates" => o.rates = Rates::parse(&value()?).map_err(|e| format!("--rates: {e}"))?,
             "--saccade-refresh" => o.saccade_refresh = true,
-            "--saccade-repay" => {
-                let r: f32 = number(flag, &value()?)?;
-                if !(0.0..=1.0).contains(&r) {
-                    return Err(format!("--saccade-repay must be in [0, 1], got {r}"));
-                }
-                o.saccade_repay = r;
-            }
+            "--saccade-repay" => o.saccade_repay = number(flag, &value()?)?,
             "--screen-size-m" => {
                 let (w, h) = pair::<f32>(flag, &value()?)?;
                 (o.display.width_m, o.display.height_m) = (w, h);
@@ -552,9 +546,6 @@ mod tests {
             .unwrap()
             .unwrap();
         assert_eq!(o.saccade_repay, 0.5);
-        assert!(p(&["--saccade-refresh", "--saccade-repay", "1.5"])
-            .unwrap_err()
-            .contains("[0, 1]"));
         assert!(p(&["--saccade-repay", "1"])
             .unwrap_err()
             .contains("add --saccade-refresh"));

@@ -180,6 +180,15 @@ mod tests {
         assert!(e(opts(|o| o.block = (0, 1)), at).starts_with("--block: "));
         assert!(e(opts(|o| o.fovea_deg = f32::NAN), at).starts_with("--fovea-deg: "));
         assert!(e(opts(|o| o.order = "zigzag".into()), at).starts_with("--order: "));
+        let repay = e(
+            opts(|o| (o.saccade_refresh, o.saccade_repay) = (true, 1.5)),
+            at,
+        );
+        assert!(
+            repay.starts_with("--rates / --saccade-refresh / --saccade-repay: ")
+                && repay.contains("in [0, 1]"),
+            "{repay}"
+        );
         // The size alone: more pixels than the schedule's index arithmetic holds.
         assert!(e(opts(|o| o.size = Some((8192, 8192))), (8192, 8192)).starts_with("--size: "));
         assert!(e(Options::default(), (8192, 8192)).starts_with("--window: "));
