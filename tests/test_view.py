@@ -172,10 +172,16 @@ def test_reprojecting_modes_show_the_newest_of_the_two_targets(xvfb, tmp_path, m
     assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= image_tol(recs[-1])
 
 
-def test_graded_rates_and_the_saccade_refresh_in_the_window(xvfb, tmp_path):
-    """`--rates eccentricity --saccade-refresh` under the synthetic tracker, whose saccades the
-    gaze filter reports: the landing frames add rays, no other frame does, and the still scene
-    is render_full() exactly after the graded rates' longest period."""
+def landings(recs: list[dict]) -> list[int]:
+    """Where in `recs` a saccade lands: the first frame without the source's saccade flag
+    after one with it."""
+    return [i for i in range(1, len(recs)) if recs[i - 1]["saccade"] and not recs[i]["saccade"]]
+
+
+def test_graded_rates_converge_to_the_full_image_in_the_window(xvfb, tmp_path):
+    """`--rates eccentricity --saccade-refresh` under the synthetic tracker: the still scene is
+    render_full() exactly after the graded rates' longest period, and a frame adds saccade
+    rays only where a saccade lands (the landings themselves: the next test)."""
     shot = tmp_path / "rates.png"
     frames = rrm._core.max_period(12, rates="eccentricity") + 1
     v = Viewer(
@@ -187,34 +193,55 @@ def test_graded_rates_and_the_saccade_refresh_in_the_window(xvfb, tmp_path):
     )
     recs = v.run_to_end()
     assert len(recs) == frames and all(r["rates"] == "eccentricity" for r in recs)
-    pairs = list(zip(recs[:-1], recs[1:], strict=True))
-    landings = [b for a, b in pairs if a["saccade"] and not b["saccade"]]
-    assert landings, "no saccade landed"
-    assert all(b["saccade_rays"] > 0 for b in landings), "a landing refreshed nothing"
-    assert sum(b["saccade_rays"] > 0 for _, b in pairs) == len(landings)
+    landed = set(landings(recs))
+    assert all(i in landed for i, r in enumerate(recs) if r["saccade_rays"] > 0)
     x, y, w, h = recs[-1]["image"]
     view = read_png(shot)[y : y + h, x : x + w, :3].astype(int)
     r = rrm.Renderer(rrm.scenes.whitted(3), W, H, device="cpu")
     assert np.abs(view - r.render_full()[..., :3].astype(int)).max() <= image_tol(recs[-1])
 
 
+def test_the_saccade_refresh_adds_rays_on_the_landing_frames_in_the_window(xvfb, tmp_path):
+    """The synthetic tracker's saccades, which the gaze filter reports: each landing frame adds
+    rays, no other frame does. The trace plays in wall time, so the run lasts until three
+    saccades have landed, however many frames that takes."""
+    v = Viewer(
+        xvfb,
+        tmp_path,
+        *("--gaze", "synthetic:2", "--size", f"{W}x{H}", "--overlays", "none"),
+        *("--rates", "eccentricity", "--saccade-refresh"),
+    )
+    try:
+        recs = v.wait_log(lambda rs: rs if len(landings(rs)) >= 3 else None, "3 saccade landings")
+    finally:
+        v.kill()
+    landed = landings(recs)
+    assert all(recs[i]["saccade_rays"] > 0 for i in landed), "a landing refreshed nothing"
+    assert sum(r["saccade_rays"] > 0 for r in recs) == len(landed)
+
+
 def test_the_saccade_repay_pauses_the_periphery_in_the_window(xvfb, tmp_path):
     """`--saccade-refresh --saccade-repay 1`: the frame after a landing traces the foveal
-    rectangle alone (the regular refresh pauses to pay for the landing's cycle)."""
+    rectangle alone (the regular refresh pauses to pay for the landing's cycle). The run lasts
+    until two landings have had a quiet frame after them."""
     v = Viewer(
         xvfb,
         tmp_path,
         *("--gaze", "synthetic:2", "--size", f"{W}x{H}", "--overlays", "none"),
         # Depth 0: no secondary rays, so a frame's rays are its traced pixels.
-        *("--depth", "0", "--saccade-refresh", "--saccade-repay", "1", "--frames", "90"),
+        *("--depth", "0", "--saccade-refresh", "--saccade-repay", "1"),
     )
-    recs = v.run_to_end()
-    after = [
-        c
-        for a, b, c in zip(recs, recs[1:], recs[2:], strict=False)
-        if a["saccade"] and not b["saccade"] and not c["saccade"]
-    ]
-    assert after, "no saccade landed with a quiet frame after it"
+
+    def quiet_after_landing(rs):
+        return [rs[i + 1] for i in landings(rs[:-1]) if not rs[i + 1]["saccade"]]
+
+    try:
+        after = v.wait_log(
+            lambda rs: a if len(a := quiet_after_landing(rs)) >= 2 else None,
+            "2 saccade landings with a quiet frame after each",
+        )
+    finally:
+        v.kill()
     for c in after:
         x0, y0, x1, y1 = c["fovea"]
         assert c["rays"] == (x1 - x0) * (y1 - y0), c

@@ -110,6 +110,17 @@ class Viewer:
 
         return wait_until(check, what, timeout_s)
 
+    def wait_log(self, find, what: str, timeout_s: float = FIRST_FRAME_S + CONDITION_S):
+        """For a run without --frames: polls the whole log until `find(records)` returns
+        something truthy, and returns it. Wall-clock events (a replayed trace's saccades) come
+        after however many frames they take, not within a fixed count."""
+
+        def check():
+            self.assert_running()
+            return find(self.records())
+
+        return wait_until(check, what, timeout_s)
+
     def assert_running(self) -> None:
         if self.proc.poll() is not None:
             _, err = self.proc.communicate()
