@@ -9,7 +9,9 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/rrm-wheel.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 
 echo "wheel: building the abi3 wheel ..."
-(cd "$repo" && "$repo/.venv/bin/maturin" build --release -q -o "$work/dist")
+# With the virtualenv's interpreter, as `maturin develop` has it: the same environment, so cargo
+# finds the extension's release build fresh and links nothing again.
+(cd "$repo" && "$repo/.venv/bin/maturin" build --release -q -i "$repo/.venv/bin/python" -o "$work/dist")
 wheel=$(ls "$work"/dist/rrm-*-abi3-*.whl)
 echo "wheel: $(basename "$wheel") into a fresh virtualenv in $work"
 "$py" -m venv "$work/venv"

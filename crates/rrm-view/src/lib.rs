@@ -19,6 +19,8 @@ pub mod physics;
 pub mod prepare;
 pub mod scenes;
 mod screenshot;
+#[cfg(test)]
+mod shader_layout;
 pub mod stats_log;
 pub mod summary;
 mod surface;

@@ -1,11 +1,12 @@
-//! The viewer's shader checks that need no GPU, as the core's (crates/rrm-core/tests/
+//! The viewer's shader checks that need no GPU, as the core's (crates/rrm-core/tests/suite/cpu/
 //! shaders.rs): view.wgsl (the image pass) and view_marks.wgsl (outline, cursor, letterbox)
 //! with their preludes parse and validate under naga, their uniform structs have the byte
-//! layout of the `#[repr(C)]` mirrors, and the flags they test are the Rust ones.
+//! layout of the `#[repr(C)]` mirrors, and the flags they test are the Rust ones. Unit tests
+//! rather than an integration test: cargo links no test binary of the whole tree for them.
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
-use rrm_view::display::{self, ViewGpu};
-use rrm_view::marks::{self, MarkGpu};
+use crate::display::{self, ViewGpu};
+use crate::marks::{self, MarkGpu};
 use std::mem::{offset_of, size_of};
 
 /// The module of `src`, validated.

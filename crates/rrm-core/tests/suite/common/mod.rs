@@ -1,4 +1,6 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests, and the fuzzer's mutator (`mutate`).
+
+pub mod mutate;
 
 use std::path::PathBuf;
 

@@ -1,6 +1,6 @@
 //! The GPU renderer against the CPU reference (src/reference), on lavapipe or any adapter.
 
-mod common;
+use crate::common;
 
 use rrm_core::mesh::procedural::lumpy_torus;
 use rrm_core::{reference, scene, Renderer};

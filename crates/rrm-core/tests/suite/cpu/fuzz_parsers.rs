@@ -14,17 +14,15 @@
 //! Inputs are at most `MAX_INPUT` bytes. Everything is seeded, so a failure names an input
 //! that the same iteration makes again on any machine.
 //!
-//! Run: `cargo test --release -p rrm-core --test fuzz_parsers -- --nocapture` (with a
+//! Run: `cargo test --release --workspace --test suite -- fuzz_parsers --nocapture` (with a
 //! summary line per target). On the 2-core development machine, beside a CI run, the 10
 //! targets' 1,000,000 inputs take 5 s (6 s on one test thread), after the build. Release
 //! builds wrap on arithmetic overflow; adding
 //! `--config 'profile.release.package.rrm-core.overflow-checks=true'` makes an overflow in a
 //! parser a panic the fuzzer reports (it passes at 1,000,000 inputs per target too).
 
-#[path = "common/mutate.rs"]
-mod mutate;
 
-use mutate::{Kind, Mutator};
+use crate::common::mutate::{Kind, Mutator};
 use rrm_core::bvh::{BuildParams, Bvh};
 use rrm_core::gaze::recorded::{self, RecordFormat, Recording, MIN_CONFIDENCE};
 use rrm_core::gaze::{hid, native, smi, DropReason, Parsed, Trace};
