@@ -1,13 +1,14 @@
 """Meshes: loading, validation, the BVH and its cache, GPU ray queries against the CPU oracle,
 and the mesh scenes under RRM."""
 
+import functools
 import gzip
 
 import numpy as np
 import pytest
 import rrm
 import trimesh
-from conftest import require_ray_queries, shared_file
+from conftest import require_ray_queries, seeded_rng, shared_file
 
 
 def icosphere(subdiv: int = 2, radius: float = 1.0) -> rrm.Mesh:
@@ -177,29 +178,51 @@ def random_rays(rng, n, spread=3.0):
     return o, d
 
 
+# The meshes the traversals are checked on: the paper's bunny; the teapot, which has sliver
+# triangles; the generated closed mesh, so a fresh clone without the shared data checks the same.
+ORACLE_MESHES = {
+    "stanford-bunny-5k.obj": lambda: rrm.load_mesh(model("stanford-bunny-5k.obj")),
+    "teapot.obj": lambda: rrm.load_mesh(model("teapot.obj")),
+    "lumpy": lumpy,
+}
+ORACLE_RAYS = 20_000
+
+
+@functools.cache
+def oracle(name: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """One mesh's random rays and their brute-force CPU hits, computed once per session: the
+    oracle (every ray against every triangle: 13 s on lumpy's 20,480 here) depends on neither
+    the traversal nor the bounds a test checks, and the rays come from the tests' fixed seed."""
+    m = ORACLE_MESHES[name]()
+    lo, hi = (np.array(x) for x in m.bounds)
+    o, d = random_rays(seeded_rng(), ORACLE_RAYS, spread=float(np.linalg.norm(hi - lo)))
+    o += (lo + hi) / 2
+    cpu = rrm.trace_reference(m, o, d, brute_force=True)
+    for a in (o, d, *cpu.values()):
+        a.flags.writeable = False  # shared by the tests: none may change it
+    return o, d, cpu
+
+
 @pytest.mark.parametrize(("traversal", "bounds"), WGSL_TRAVERSALS)
-# The teapot has sliver triangles; the bunny is the paper's mesh.
 @pytest.mark.parametrize("name", ["stanford-bunny-5k.obj", "teapot.obj"])
-def test_trace_matches_the_brute_force_oracle(traversal, bounds, name, rng):
-    check_trace_against_oracle(rrm.load_mesh(model(name)), bounds, traversal, rng)
+def test_trace_matches_the_brute_force_oracle(traversal, bounds, name):
+    check_trace_against_oracle(name, bounds, traversal)
 
 
 @pytest.mark.parametrize(("traversal", "bounds"), TRAVERSALS)
-def test_trace_of_a_generated_mesh_matches_the_brute_force_oracle(traversal, bounds, rng):
+def test_trace_of_a_generated_mesh_matches_the_brute_force_oracle(traversal, bounds):
     if traversal == "hardware":
         require_ray_queries()
-    check_trace_against_oracle(lumpy(), bounds, traversal, rng)
+    check_trace_against_oracle("lumpy", bounds, traversal)
 
 
-def check_trace_against_oracle(m: rrm.Mesh, bounds: str, traversal: str, rng):
+def check_trace_against_oracle(name: str, bounds: str, traversal: str):
+    m = ORACLE_MESHES[name]()  # a fresh mesh, built with this test's bounds
     m.build(bounds=bounds)
-    lo, hi = (np.array(x) for x in m.bounds)
-    o, d = random_rays(rng, 20_000, spread=float(np.linalg.norm(hi - lo)))
-    o += (lo + hi) / 2
+    o, d, cpu = oracle(name)
     gpu = rrm.trace(m, o, d, traversal=traversal)
-    cpu = rrm.trace_reference(m, o, d, brute_force=True)
     assert set(gpu) == {"t", "prim", "u", "v"}
-    assert gpu["t"].shape == (20_000,) and gpu["prim"].dtype == np.int64
+    assert gpu["t"].shape == (ORACLE_RAYS,) and gpu["prim"].dtype == np.int64
     hit = cpu["prim"] >= 0
     assert hit.mean() > 0.2
     same = gpu["prim"] == cpu["prim"]
@@ -405,12 +428,19 @@ def test_rrm_on_mesh_scenes_converges_to_full_refresh(name):
     assert lr.min() >= 0, "every pixel refreshed within N frames"
 
 
+@functools.cache
+def default_frame(name: str) -> np.ndarray:
+    """The full frame of a mesh scene with its default traversal and bounds, once per session:
+    every traversal's test compares against it, and a renderer costs its pipelines' builds."""
+    return rrm.Renderer(mesh_scene(name), 96, 64).render_full()
+
+
 @pytest.mark.parametrize(("traversal", "bounds"), TRAVERSALS)
 @pytest.mark.parametrize("name", ["bunny-mirror", "lumpy-mirror"])
 def test_every_traversal_renders_the_same_frame(traversal, bounds, name):
     if traversal == "hardware":
         require_ray_queries()
-    base = rrm.Renderer(mesh_scene(name), 96, 64).render_full()
+    base = default_frame(name)
     s = mesh_scene(name).with_mesh_options(traversal=traversal, bounds=bounds)
     img = rrm.Renderer(s, 96, 64).render_full()
     # Same closest hits whatever the traversal: identical images.

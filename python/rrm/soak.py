@@ -48,6 +48,8 @@ SAMPLE_S = 1.0
 PROGRESS_S = 30.0
 # Bounded waits: the viewer's first frame (pipelines on lavapipe), its exit after --seconds.
 FIRST_FRAME_S = 180.0
+# The sender stops this long before the viewer's end, so everything it sent is read first.
+SENDER_MARGIN_S = 5.0
 EXIT_S = 120.0
 
 # The native datagram's fields as the junk reads them from the sample just sent (the layout of
@@ -267,6 +269,7 @@ def run(
     cmd += ["--summary-json", str(summary_path)]
     display = Display()
     err = tempfile.TemporaryFile("w+")
+    started = time.monotonic()
     viewer = subprocess.Popen(cmd, env=display.env, stdout=subprocess.DEVNULL, stderr=err)
     sender = None
     try:
@@ -276,8 +279,14 @@ def run(
         t0 = time.monotonic()
         q: mp.Queue = mp.get_context("spawn").Queue()
         # The sender stops a little before the viewer, so everything it sent is read before
-        # the socket closes.
-        send_s = max(1.0, seconds - 5.0)
+        # the socket closes. The viewer's --seconds run from its start, and its first frame can
+        # take seconds (pipelines, a mesh's physics levels built on a cold cache).
+        send_s = seconds - SENDER_MARGIN_S - (t0 - started)
+        if send_s < 1.0:
+            raise RuntimeError(
+                f"soak: the viewer took {t0 - started:.1f} s to its first frame, which leaves "
+                f"no time to send in a {seconds:g} s run: make the run longer"
+            )
         sender = mp.get_context("spawn").Process(
             target=send, args=(port, t0 + send_s, gaze_hz, junk_hz, size, seed, q), daemon=True
         )
