@@ -1,18 +1,23 @@
 //! Recorded gaze files of real trackers, besides rrm's own CSV (`replay.rs`): an EyeLink ASC
-//! file's samples (edf2asc's text) and Pupil Player's exports (`gaze_positions.csv`, and
-//! `gaze_positions_on_surface_NAME.csv` of the surface tracker). Each becomes a [`Trace`] with
-//! its blinks and lost samples invalid; the format is named or detected from the file.
+//! file (edf2asc's text: `asc.rs`), Pupil Player's exports (`gaze_positions.csv`, and
+//! `gaze_positions_on_surface_NAME.csv` of the surface tracker) and Tobii Pro Lab's data
+//! export (`tobii.rs`). Each becomes a [`Trace`] with its blinks and lost samples invalid, and,
+//! where the file has them, the tracker's own events; the format is named or detected.
 //!
-//! - **EyeLink ASC**: sample lines `TIME X Y PUPIL [X Y PUPIL] ...` (ms on the tracker clock;
-//!   two eyes when `SAMPLES` names LEFT and RIGHT), `.` for a lost eye; samples between an
-//!   `SBLINK` and its `EBLINK` are invalid whatever they hold. Gaze is in screen pixels of
-//!   `DISPLAY_COORDS` (a `MSG` line), which give the screen size. Of two eyes the mean of those
-//!   valid is taken. Events, messages and other lines are skipped.
+//! - **EyeLink ASC**: the samples of the file's recording blocks (one, by index, or all, with
+//!   an invalid sample at each block's END marking the gap to the next) in screen pixels, two
+//!   eyes averaged; fixations, saccades and blinks per eye; the screen from `GAZE_COORDS` or
+//!   `DISPLAY_COORDS`. HREF and PUPIL samples are refused. See `asc.rs` for every line.
 //! - **Pupil Player**: `gaze_timestamp` (s, Pupil time), `norm_pos_x`/`norm_pos_y` (or
 //!   `x_norm`/`y_norm`, with `on_surf`, on a surface) normalised with the origin bottom-left,
 //!   and `confidence`. Coordinates become fractions of the screen with y down; a sample below
 //!   the confidence threshold or off its surface is invalid. Rows are sorted by time (Pupil
 //!   merges its two eyes' streams, which can interleave by a sample).
+//! - **Tobii Pro Lab**: `Recording timestamp`, `Gaze point X`/`Y` in display pixels, validity
+//!   per eye, the screen from `Recording resolution width`/`height`.
+
+mod asc;
+mod tobii;
 
 use super::replay::{read_text, Trace};
 use crate::error::{invalid, Result};
@@ -29,14 +34,17 @@ pub enum RecordFormat {
     PupilGaze,
     /// Pupil Player's `gaze_positions_on_surface_NAME.csv`.
     PupilSurface,
+    /// Tobii Pro Lab's tab-separated data export.
+    TobiiProLab,
 }
 
 /// Every format, in the order `detect` tries them.
-pub const FORMATS: [RecordFormat; 4] = [
+pub const FORMATS: [RecordFormat; 5] = [
     RecordFormat::Csv,
     RecordFormat::EyelinkAsc,
     RecordFormat::PupilGaze,
     RecordFormat::PupilSurface,
+    RecordFormat::TobiiProLab,
 ];
 
 impl RecordFormat {
@@ -46,6 +54,7 @@ impl RecordFormat {
             RecordFormat::EyelinkAsc => "eyelink",
             RecordFormat::PupilGaze => "pupil",
             RecordFormat::PupilSurface => "pupil-surface",
+            RecordFormat::TobiiProLab => "tobii",
         }
     }
 
@@ -74,6 +83,8 @@ impl RecordFormat {
             RecordFormat::PupilSurface
         } else if has("norm_pos_x") && has("gaze_timestamp") {
             RecordFormat::PupilGaze
+        } else if tobii::is_header(first) {
+            RecordFormat::TobiiProLab
         } else if first.starts_with("**")
             || path
                 .extension()
@@ -86,13 +97,117 @@ impl RecordFormat {
     }
 }
 
+/// What an eye-movement event of the tracker's own is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    Fixation,
+    Saccade,
+    Blink,
+}
+
+impl EventKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Fixation => "fixation",
+            EventKind::Saccade => "saccade",
+            EventKind::Blink => "blink",
+        }
+    }
+}
+
+/// The eye an event is of (`as usize`: 0 left, 1 right).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Eye {
+    Left = 0,
+    Right = 1,
+}
+
+impl Eye {
+    pub fn name(self) -> &'static str {
+        match self {
+            Eye::Left => "left",
+            Eye::Right => "right",
+        }
+    }
+}
+
+/// A fixation, saccade or blink as the tracker detected it: its first and last sample's time
+/// (microseconds, the trace's clock) and the recording block it is in (0 outside ASC files).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Event {
+    pub kind: EventKind,
+    pub eye: Eye,
+    pub start_us: i64,
+    pub end_us: i64,
+    pub block: usize,
+}
+
+/// Lines (or rows) a reader passed over as none of the file's samples: how many, and the first
+/// few line numbers, to find them by.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Skipped {
+    pub count: usize,
+    pub first_lines: Vec<usize>,
+}
+
+/// How many skipped line numbers are kept.
+const SKIPPED_LINES_KEPT: usize = 5;
+
+impl Skipped {
+    fn add(&mut self, line: usize) {
+        self.count += 1;
+        if self.first_lines.len() < SKIPPED_LINES_KEPT {
+            self.first_lines.push(line);
+        }
+    }
+
+    /// "; N lines skipped (first at lines ...)", or nothing.
+    fn note(&self) -> String {
+        if self.count == 0 {
+            return String::new();
+        }
+        let at: Vec<String> = self.first_lines.iter().map(|l| l.to_string()).collect();
+        format!(
+            "; {} line(s) skipped (first at line {})",
+            self.count,
+            at.join(", ")
+        )
+    }
+}
+
+/// How a file is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Pupil's samples below this confidence are invalid.
+    pub min_confidence: f64,
+    /// An ASC file's recording block to read, from 0 (None: all of them).
+    pub block: Option<usize>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            min_confidence: MIN_CONFIDENCE,
+            block: None,
+        }
+    }
+}
+
 /// A recorded file, read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
     pub trace: Trace,
     pub format: RecordFormat,
-    /// The screen in the file's pixels, where the file says (ASC's DISPLAY_COORDS).
+    /// The screen in the file's pixels, where the file says (ASC's GAZE_COORDS or
+    /// DISPLAY_COORDS, Tobii's recording resolution).
     pub screen_px: Option<(f64, f64)>,
+    /// The tracker's own events, sorted by start, where the format has them (ASC); None where
+    /// it has none.
+    pub events: Option<Vec<Event>>,
+    /// The file's recording blocks (ASC's START ... END; 1 for other formats).
+    pub blocks: usize,
+    /// Lines passed over as no samples of the file's.
+    pub skipped: Skipped,
 }
 
 /// A small EyeLink ASC file (two eyes, a blink, lost samples, the screen): for tests.
@@ -109,6 +224,7 @@ pub const EXAMPLE_ASC: &str = "** CONVERTED FROM test.edf\n** DATE: Tue Dec 22 2
     SFIX L 1004\n\
     1004\t   .\t   .\t    0.0\t   .\t   .\t    0.0\t.....\n\
     1005.5\t 160.0\t 260.0\t 900.0\t 170.0\t 270.0\t 900.0\t.....\n\
+    EFIX L 1004 1005.5 2\t 160.0\t 260.0\t 900\n\
     END\t1006 \tSAMPLES\tEVENTS\tRES\t 38.0\t 38.0\n";
 
 /// The confidence below which Pupil's samples are invalid (Pupil's own default for its views).
@@ -117,147 +233,75 @@ pub const MIN_CONFIDENCE: f64 = 0.6;
 /// Reads a recorded gaze file of `format` (None: detected); `min_confidence` applies to Pupil's
 /// exports. Errors name the file and the line.
 pub fn load(path: &Path, format: Option<RecordFormat>, min_confidence: f64) -> Result<Recording> {
-    if !(0.0..=1.0).contains(&min_confidence) {
+    let opts = Options {
+        min_confidence,
+        ..Options::default()
+    };
+    load_with(path, format, &opts)
+}
+
+/// `load` with every option.
+pub fn load_with(path: &Path, format: Option<RecordFormat>, opts: &Options) -> Result<Recording> {
+    if !(0.0..=1.0).contains(&opts.min_confidence) {
         return Err(invalid(format!(
-            "min_confidence must be in [0, 1], got {min_confidence}"
+            "min_confidence must be in [0, 1], got {}",
+            opts.min_confidence
         )));
     }
     let text = read_text(path)?;
     let format = format.unwrap_or_else(|| RecordFormat::detect(path, &text));
-    parse(&text, format, min_confidence).map_err(|e| invalid(format!("{}: {e}", path.display())))
+    parse_with(&text, format, opts).map_err(|e| invalid(format!("{}: {e}", path.display())))
 }
 
 /// `load` of a file's text.
 pub fn parse(text: &str, format: RecordFormat, min_confidence: f64) -> Result<Recording> {
-    let (trace, screen_px) = match format {
-        RecordFormat::Csv => (Trace::parse_csv(text)?, None),
-        RecordFormat::EyelinkAsc => parse_asc(text)?,
-        RecordFormat::PupilGaze | RecordFormat::PupilSurface => {
-            (parse_pupil(text, format, min_confidence)?, None)
-        }
+    let opts = Options {
+        min_confidence,
+        ..Options::default()
     };
-    if trace.is_empty() {
+    parse_with(text, format, &opts)
+}
+
+/// `load_with` of a file's text.
+pub fn parse_with(text: &str, format: RecordFormat, opts: &Options) -> Result<Recording> {
+    if opts.block.is_some() && format != RecordFormat::EyelinkAsc {
         return Err(invalid(format!(
-            "no gaze samples in this {} file",
+            "a recording block can be chosen in an eyelink file, not a {} one",
             format.name()
         )));
     }
-    Ok(Recording {
-        trace,
+    let mut rec = Recording {
+        trace: Trace::default(),
         format,
-        screen_px,
-    })
-}
-
-fn parse_asc(text: &str) -> Result<(Trace, Option<(f64, f64)>)> {
-    let mut tr = Trace::default();
-    let mut screen = None;
-    let mut blinks: Vec<(i64, i64)> = Vec::new();
-    let mut open_blink: Option<i64> = None;
-    let mut eyes = 1usize;
-    let mut prev = i64::MIN;
-    let ms = |s: &str, n: usize| -> Result<i64> {
-        let v: f64 = s
-            .parse()
-            .map_err(|_| invalid(format!("line {n}: time '{s}' is not a number")))?;
-        if !(0.0..9.0e12).contains(&v) {
-            return Err(invalid(format!(
-                "line {n}: time {s} is not a plausible timestamp"
-            )));
-        }
-        Ok((v * 1e3).round() as i64)
+        screen_px: None,
+        events: None,
+        blocks: 1,
+        skipped: Skipped::default(),
     };
-    for (i, line) in text.lines().enumerate() {
-        let n = i + 1;
-        let f: Vec<&str> = line.split_whitespace().collect();
-        let Some(&head) = f.first() else { continue };
-        if head.as_bytes()[0].is_ascii_digit() {
-            // TIME then per eye X Y PUPIL; further columns (velocity, resolution, flags) follow.
-            let need = 1 + 3 * eyes;
-            if f.len() < need {
-                return Err(invalid(format!(
-                    "line {n}: a sample of {eyes} eye(s) needs {need} fields, got {}",
-                    f.len()
-                )));
-            }
-            let t = ms(head, n)?;
-            if t < prev {
-                return Err(invalid(format!(
-                    "line {n}: time goes backwards ({t} us after {prev} us)"
-                )));
-            }
-            prev = t;
-            let (mut sx, mut sy, mut k) = (0.0, 0.0, 0.0);
-            for e in 0..eyes {
-                let (x, y) = (coord(f[1 + 3 * e], n)?, coord(f[2 + 3 * e], n)?);
-                if x.is_finite() && y.is_finite() {
-                    (sx, sy, k) = (sx + x, sy + y, k + 1.0);
-                }
-            }
-            let (x, y) = if k > 0.0 {
-                (sx / k, sy / k)
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            // Two huge eyes can sum past f64's range: no position either.
-            tr.push(t, x, y, x.is_finite() && y.is_finite());
-            continue;
+    match format {
+        RecordFormat::Csv => rec.trace = Trace::parse_csv(text)?,
+        RecordFormat::EyelinkAsc => {
+            let a = asc::parse(text, opts)?;
+            (rec.trace, rec.screen_px, rec.blocks, rec.skipped) =
+                (a.trace, a.screen_px, a.blocks, a.skipped);
+            rec.events = Some(a.events);
         }
-        match head {
-            "SAMPLES" => {
-                let left = f.contains(&"LEFT");
-                let right = f.contains(&"RIGHT");
-                eyes = if left && right { 2 } else { 1 };
-            }
-            "SBLINK" if f.len() >= 3 => open_blink = Some(ms(f[2], n)?),
-            "EBLINK" if f.len() >= 4 => {
-                blinks.push((ms(f[2], n)?, ms(f[3], n)?));
-                open_blink = None;
-            }
-            "MSG" if f.len() >= 7 && f[2] == "DISPLAY_COORDS" => {
-                let c = |j: usize| -> Result<f64> {
-                    f[j].parse().map_err(|_| {
-                        invalid(format!(
-                            "line {n}: DISPLAY_COORDS '{}' is not a number",
-                            f[j]
-                        ))
-                    })
-                };
-                let (l, t, r, b) = (c(3)?, c(4)?, c(5)?, c(6)?);
-                // Inclusive pixel bounds: 0 0 1919 1079 is a 1920 x 1080 screen.
-                let (w, h) = (r - l + 1.0, b - t + 1.0);
-                if !(r > l && b > t && w.is_finite() && h.is_finite()) {
-                    return Err(invalid(format!(
-                        "line {n}: DISPLAY_COORDS give an empty or infinite screen"
-                    )));
-                }
-                screen = Some((w, h));
-            }
-            _ => {}
+        RecordFormat::PupilGaze | RecordFormat::PupilSurface => {
+            rec.trace = parse_pupil(text, format, opts.min_confidence)?
+        }
+        RecordFormat::TobiiProLab => {
+            let t = tobii::parse(text)?;
+            (rec.trace, rec.screen_px, rec.skipped) = (t.trace, t.screen_px, t.skipped);
         }
     }
-    // A recording that ends inside a blink: invalid to its end.
-    if let Some(s) = open_blink {
-        blinks.push((s, i64::MAX));
+    if rec.trace.is_empty() {
+        return Err(invalid(format!(
+            "no gaze samples in this {} file{}",
+            format.name(),
+            rec.skipped.note()
+        )));
     }
-    for (s, e) in blinks {
-        let from = tr.t_us.partition_point(|&t| t < s);
-        let to = tr.t_us.partition_point(|&t| t <= e);
-        // An EBLINK that ends before it starts (a corrupt file) covers nothing.
-        for v in &mut tr.valid[from..to.max(from)] {
-            *v = false;
-        }
-    }
-    Ok((tr, screen))
-}
-
-/// An ASC coordinate: `.` (no data) is NaN.
-fn coord(s: &str, n: usize) -> Result<f64> {
-    if s == "." {
-        return Ok(f64::NAN);
-    }
-    s.parse()
-        .map_err(|_| invalid(format!("line {n}: '{s}' is not a gaze coordinate")))
+    Ok(rec)
 }
 
 fn parse_pupil(text: &str, format: RecordFormat, min_confidence: f64) -> Result<Trace> {
@@ -353,7 +397,7 @@ mod tests {
     const ASC: &str = EXAMPLE_ASC;
 
     #[test]
-    fn reads_eyelink_samples_blinks_and_screen() {
+    fn reads_eyelink_samples_blinks_events_and_screen() {
         let r = parse(ASC, RecordFormat::EyelinkAsc, MIN_CONFIDENCE).unwrap();
         assert_eq!(r.screen_px, Some((1920.0, 1080.0)));
         let t = &r.trace;
@@ -366,6 +410,21 @@ mod tests {
         assert_eq!((t.x[0], t.y[0]), (105.0, 205.0));
         assert_eq!((t.x[1], t.y[1]), (120.0, 220.0));
         assert!(!t.normalised);
+        let ev = |kind, eye, s, e| Event {
+            kind,
+            eye,
+            start_us: s,
+            end_us: e,
+            block: 0,
+        };
+        assert_eq!(
+            r.events,
+            Some(vec![
+                ev(EventKind::Blink, Eye::Right, 1_002_000, 1_003_000),
+                ev(EventKind::Fixation, Eye::Left, 1_004_000, 1_005_500),
+            ])
+        );
+        assert_eq!((r.blocks, r.skipped.count), (1, 0));
         assert_eq!(
             RecordFormat::detect(Path::new("x.txt"), ASC),
             RecordFormat::EyelinkAsc
@@ -381,6 +440,7 @@ mod tests {
             RecordFormat::PupilGaze
         );
         let r = parse(g, RecordFormat::PupilGaze, MIN_CONFIDENCE).unwrap();
+        assert_eq!(r.events, None);
         let t = &r.trace;
         assert!(t.normalised);
         assert_eq!(t.t_us, vec![10_001_000, 10_002_000, 10_003_000]);
@@ -399,46 +459,9 @@ mod tests {
         assert!((t.y[0] - 0.8).abs() < 1e-12);
     }
 
-    /// Found by tests/fuzz_parsers.rs: a blink ending before it starts, with a sample between
-    /// its end and its start, sliced `valid[from..to]` with `from > to` and panicked.
-    #[test]
-    fn a_blink_that_ends_before_it_starts_covers_nothing() {
-        let asc = "1000 1 2 3\n1001 1 2 3\n1002 1 2 3\nEBLINK R 1002 1000 2\n";
-        let t = parse(asc, RecordFormat::EyelinkAsc, MIN_CONFIDENCE)
-            .unwrap()
-            .trace;
-        assert_eq!(t.valid, vec![true; 3]);
-    }
-
-    /// Found by tests/fuzz_parsers.rs: a screen of infinite size was accepted, and two eyes'
-    /// huge coordinates averaged to an infinite valid sample.
-    #[test]
-    fn infinite_screens_and_means_are_not_accepted() {
-        let e = parse(
-            "MSG 1 DISPLAY_COORDS -inf 0 1919 1079\n1000 1 2 3\n",
-            RecordFormat::EyelinkAsc,
-            MIN_CONFIDENCE,
-        )
-        .unwrap_err();
-        assert!(e.to_string().contains("infinite screen"), "{e}");
-        let asc = "SAMPLES GAZE LEFT RIGHT\n1000 1e308 1 0 1e308 1 0\n1001 1 1 0 3 1 0\n";
-        let t = parse(asc, RecordFormat::EyelinkAsc, MIN_CONFIDENCE)
-            .unwrap()
-            .trace;
-        assert_eq!(t.valid, vec![false, true]);
-        assert_eq!(t.x[1], 2.0);
-    }
-
     #[test]
     fn bad_files_name_what_is_wrong() {
         let e = |s: &str, f| parse(s, f, MIN_CONFIDENCE).unwrap_err().to_string();
-        assert!(e(
-            "SAMPLES GAZE LEFT RIGHT\n1000 1 2\n",
-            RecordFormat::EyelinkAsc
-        )
-        .contains("line 2"));
-        assert!(e("1001 1 2 3\n1000 1 2 3\n", RecordFormat::EyelinkAsc).contains("backwards"));
-        assert!(e("1000 x 2 3\n", RecordFormat::EyelinkAsc).contains("gaze coordinate"));
         assert!(e("MSG 1 START\n", RecordFormat::EyelinkAsc).contains("no gaze samples"));
         assert!(e("gaze_timestamp,x\n", RecordFormat::PupilGaze).contains("norm_pos_x"));
         let bad = "gaze_timestamp,confidence,norm_pos_x,norm_pos_y\n1,0.9,q,0\n";
@@ -446,10 +469,21 @@ mod tests {
         assert!(RecordFormat::parse("edf")
             .unwrap_err()
             .to_string()
-            .contains("eyelink"));
+            .contains("eyelink, pupil, pupil-surface, tobii"));
         assert_eq!(
             RecordFormat::parse("pupil-surface").unwrap(),
             RecordFormat::PupilSurface
         );
+        assert_eq!(
+            RecordFormat::parse("tobii").unwrap(),
+            RecordFormat::TobiiProLab
+        );
+        // Blocks are an ASC file's.
+        let opts = Options {
+            block: Some(0),
+            ..Options::default()
+        };
+        let e = parse_with("t_ms,x,y\n0,1,2\n", RecordFormat::Csv, &opts).unwrap_err();
+        assert!(e.to_string().contains("not a csv one"), "{e}");
     }
 }
