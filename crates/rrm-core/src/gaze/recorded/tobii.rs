@@ -167,3 +167,67 @@ pub(super) fn parse(text: &str) -> Result<Tobii> {
         skipped,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{parse, RecordFormat, MIN_CONFIDENCE};
+    use std::path::Path;
+
+    const HEADER: &str = "Recording timestamp [μs]\tComputer timestamp [μs]\tSensor\t\
+        Participant name\tRecording resolution height [px]\tRecording resolution width [px]\t\
+        Eye movement type\tGaze point X [DACS px]\tGaze point Y [DACS px]\tValidity left\t\
+        Validity right\tEvent";
+
+    fn read(text: &str) -> crate::error::Result<crate::gaze::Recording> {
+        parse(text, RecordFormat::TobiiProLab, MIN_CONFIDENCE)
+    }
+
+    #[test]
+    fn reads_pro_lab_gaze_rows_their_validity_and_the_screen() {
+        let text = format!(
+            "{HEADER}\n\
+             1000\t9\tEye Tracker\tP1\t1080\t1920\tFixation\t960\t540\tValid\tValid\t\n\
+             1500\t9\t\tP1\t1080\t1920\t\t\t\t\t\tImageStimulusStart\n\
+             9333\t9\tEye Tracker\tP1\t1080\t1920\tFixation\t961,5\t541\tInvalid\tValid\t\n\
+             17666\t9\tMouse\tP1\t1080\t1920\t\t\t\t\t\t\n\
+             17667\t9\tEye Tracker\tP1\t1080\t1920\tEyesNotFound\t\t\tInvalid\tInvalid\t\n\
+             26000\t9\tEye Tracker\tP1\t1080\t1920\tUnclassified\t900\t500\tInvalid\tInvalid\t\n"
+        );
+        assert_eq!(
+            RecordFormat::detect(Path::new("export.tsv"), &text),
+            RecordFormat::TobiiProLab
+        );
+        let r = read(&text).unwrap();
+        let t = &r.trace;
+        // The event row and the mouse row are no gaze samples.
+        assert_eq!(t.t_us, vec![1000, 9333, 17667, 26000]);
+        assert_eq!(
+            (r.skipped.count, &r.skipped.first_lines[..]),
+            (2, &[3, 5][..])
+        );
+        assert_eq!(t.valid, vec![true, true, false, false]);
+        assert_eq!((t.x[1], t.y[1]), (961.5, 541.0));
+        assert!(!t.normalised);
+        assert_eq!(r.screen_px, Some((1920.0, 1080.0)));
+        assert_eq!(r.events, None);
+    }
+
+    #[test]
+    fn milliseconds_without_a_unit_and_bad_rows_named() {
+        let t = read("Recording timestamp\tGaze point X\tGaze point Y\n12.5\t1\t2\n13\t3\t4\n")
+            .unwrap()
+            .trace;
+        // Without validity columns a row with a position is valid.
+        assert_eq!((t.t_us, t.valid), (vec![12_500, 13_000], vec![true, true]));
+        let e = |s: &str| read(s).unwrap_err().to_string();
+        assert!(e("Recording timestamp\tGaze point Y\n").contains("a column 'Gaze point X'"));
+        let h = "Recording timestamp [s]\tGaze point X\tGaze point Y\n1\t2\t3\n";
+        assert!(e(h).contains("unit [s]; expected [μs] or [ms]"));
+        let h = "Recording timestamp\tGaze point X\tGaze point Y\tValidity left\n";
+        assert!(e(&format!("{h}1\t2\t3\tmaybe\n")).contains("line 2: Validity left must be"));
+        assert!(e(&format!("{h}1\tq\t3\tValid\n")).contains("line 2: 'q' in column Gaze point X"));
+        assert!(e(&format!("{h}2\t2\t3\tValid\n1\t2\t3\tValid\n")).contains("backwards"));
+        assert!(e(&format!("{h}1\t2\n")).contains("line 2: 2 fields, the header has 4"));
+        assert!(e(h).contains("no gaze samples in this tobii file"));
+    }
+}
