@@ -1,7 +1,9 @@
-"""Recorded gaze files of real trackers: an EyeLink ASC file and Pupil Player's exports, each
-written here from a synthetic trace in the tracker's own format (blinks, lost samples and low
-confidence included), read back by load_trace and replayed by ReplaySource, and used by
-`rrm eval --gaze FILE`. The parsers' line-level cases are in rrm-core (gaze/recorded.rs)."""
+"""Recorded gaze files of real trackers: an EyeLink ASC file, Pupil Player's exports and a Tobii
+Pro Lab export, each written here from a synthetic trace in the tracker's own format (blinks,
+lost samples and low confidence included), read back by load_trace and replayed by
+ReplaySource, and used by `rrm eval --gaze FILE`; the tracker's own events and an ASC file's
+recording blocks through load_recording. The parsers' line-level cases are in rrm-core
+(gaze/recorded/)."""
 
 from pathlib import Path
 
@@ -89,6 +91,30 @@ def write_pupil(path: Path, tr, surface: bool) -> np.ndarray:
     return tr["valid"] & (conf >= G.MIN_CONFIDENCE) & on
 
 
+def write_tobii(path: Path, tr) -> np.ndarray:
+    """Tobii Pro Lab's data export: microseconds, display pixels to 0.1 with a decimal comma
+    (Pro Lab's locale setting), validity per eye; invalid samples with no gaze point, every 9th
+    valid one seen by the right eye alone (still valid); an event row (no sensor) every 500
+    samples and a mouse row after it, neither of them gaze. Returns the validity the file means."""
+    rows = ["Recording timestamp [μs]\tSensor\tRecording resolution width\t"
+            "Recording resolution height\tGaze point X [DACS px]\tGaze point Y [DACS px]\t"
+            "Validity left\tValidity right\tEvent"]  # fmt: skip
+    good = set(np.flatnonzero(tr["valid"])[::9].tolist())
+    w, h = SCREEN
+    for i, (t, x, y, v) in enumerate(zip(tr["t_us"], tr["x"], tr["y"], tr["valid"], strict=True)):
+        if i % 500 == 0:
+            rows.append(f"{t}\t\t{w}\t{h}\t\t\t\t\tImageStimulusStart")
+            rows.append(f"{t}\tMouse\t{w}\t{h}\t\t\t\t\t")
+        if not v:
+            rows.append(f"{t}\tEye Tracker\t{w}\t{h}\t\t\tInvalid\tInvalid\t")
+            continue
+        left = "Invalid" if i in good else "Valid"
+        px, py = f"{x:.1f}".replace(".", ","), f"{y:.1f}".replace(".", ",")
+        rows.append(f"{t}\tEye Tracker\t{w}\t{h}\t{px}\t{py}\t{left}\tValid\t")
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return tr["valid"].copy()
+
+
 FORMATS = {
     "eyelink": ("recording.asc", lambda p, tr: write_asc(p, tr)),
     "pupil": ("gaze_positions.csv", lambda p, tr: write_pupil(p, tr, surface=False)),
@@ -96,6 +122,7 @@ FORMATS = {
         "gaze_positions_on_surface_Screen.csv",
         lambda p, tr: write_pupil(p, tr, surface=True),
     ),
+    "tobii": ("export.tsv", lambda p, tr: write_tobii(p, tr)),
 }
 
 
@@ -121,6 +148,14 @@ def test_each_format_reads_back_the_trace_it_was_written_from(tmp_path, fmt):
         err = np.abs(got["x"][v] - tr["x"][v])
         assert err.max() <= 1.0 + 0.05 and np.median(err) <= 0.05
         assert np.abs(got["y"][v] - tr["y"][v]).max() <= 0.05 + 1e-9
+    elif fmt == "tobii":
+        # Microseconds as they are; display pixels printed to 0.1 (0.05 rounding).
+        assert np.array_equal(got["t_us"], tr["t_us"])
+        assert not info["normalised"] and info["screen_px"] == SCREEN
+        # Each of the 4 event rows and its mouse row are no samples, and are counted.
+        assert info["skipped"]["count"] == 2 * 4 and info["events"] is None
+        np.testing.assert_allclose(got["x"][v], tr["x"][v], atol=0.05 + 1e-9)
+        np.testing.assert_allclose(got["y"][v], tr["y"][v], atol=0.05 + 1e-9)
     else:
         # Microseconds printed to 6 decimals of a second; positions to 7 decimals of the
         # screen (1920 px: 2e-4 px), sorted back into time order.
@@ -164,6 +199,103 @@ def test_bad_formats_and_files_are_named(tmp_path):
     with pytest.raises(ValueError, match=r"r\.asc: no gaze samples in this eyelink file"):
         G.ReplaySource(asc)
     assert set(G.TRACE_FORMATS) == {"csv", *FORMATS}
+
+
+def test_an_asc_files_blinks_come_back_as_its_events(tmp_path):
+    tr = source_trace()
+    path = tmp_path / "recording.asc"
+    valid = write_asc(path, tr)
+    got, info = G.load_recording(path)
+    ev = info["events"]
+    assert set(ev) == {"kind", "eye", "start_us", "end_us", "block"}
+    assert ev["start_us"].dtype == np.int64 and ev["end_us"].dtype == np.int64
+    # The writer's invalid runs, each an SBLINK/EBLINK pair (a run still open at the end has
+    # no EBLINK: no event, its samples invalid all the same).
+    t = got["t_us"]
+    edges = np.flatnonzero(np.diff(np.r_[1, valid.astype(np.int8), 1]))
+    runs = [(t[a], t[b - 1]) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    if not valid[-1]:
+        runs = runs[:-1]
+    assert len(runs) >= 2, "the trace has blinks"
+    assert list(zip(ev["start_us"], ev["end_us"], strict=True)) == runs
+    assert list(ev["kind"]) == ["blink"] * len(runs) and list(ev["eye"]) == ["right"] * len(runs)
+    assert not ev["block"].any() and info["blocks"] == 1 and info["skipped"]["count"] == 0
+
+
+ASC_TWO_BLOCKS = """** CONVERTED FROM two.edf using edfapi 4.2
+MSG\t900 DISPLAY_COORDS = 0 0 1279 1023
+MSG\t900 !CAL Corner correction:
+  4.9577e-05, -1.1113e-05
+ -2.9447e-05, -4.0225e-05
+START\t1000 \tLEFT\tSAMPLES\tEVENTS
+PRESCALER\t1
+SAMPLES\tGAZE\tLEFT\tVEL\tRES\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2
+SFIX L   1000
+1000\t 100.0\t 200.0\t 900.0\t  1.5\t -2.0\t 38.1\t 38.2\t...
+1001\t 101.0\t 201.0\t 900.0\t  1.5\t -2.0\t 38.1\t 38.2\t...
+MSG\t1002 -8 TRIAL_VAR rt 250
+1002\t 102.0\t 202.0\t 900.0\t  1.5\t -2.0\t 38.1\t 38.2\t.C.
+EFIX L   1000\t1002\t3\t 101.0\t 201.0\t 900
+END\t1003 \tSAMPLES\tEVENTS\tRES\t 38.1\t 38.2
+START\t5000 \tLEFT\tRIGHT\tSAMPLES\tEVENTS
+SAMPLES\tGAZE\tLEFT\tRIGHT\tRATE\t500.00\tTRACKING\tCR\tFILTER\t2
+5000\t 300.0\t 400.0\t 900.0\t 310.0\t 400.0\t 900.0\t.....
+SSACC R  5002
+5002\t   .\t   .\t    0.0\t 330.0\t 420.0\t 900.0\tC.R..
+5004\t 340.0\t 440.0\t 900.0\t 350.0\t 440.0\t 900.0\t.....
+ESACC R  5002\t5004\t4\t 330.0\t 420.0\t 350.0\t 440.0\t 1.20\t  95
+END\t5006 \tSAMPLES\tEVENTS\tRES\t 38.1\t 38.2
+"""
+
+
+def test_asc_blocks_one_by_index_or_all_with_their_events(tmp_path):
+    path = tmp_path / "two.asc"
+    path.write_text(ASC_TWO_BLOCKS)
+    got, info = G.load_recording(path)
+    assert info["blocks"] == 2 and info["screen_px"] == (1280, 1024)
+    # Three and three sample lines, and between the blocks one invalid sample at the first
+    # one's END; the calibration report's rows before the first block are no samples.
+    assert list(got["t_us"]) == [1_000_000, 1_001_000, 1_002_000, 1_003_000, 5_000_000,
+                                 5_002_000, 5_004_000]  # fmt: skip
+    assert list(got["valid"]) == [True, True, True, False, True, True, True]
+    assert got["x"][5] == 330.0 and got["x"][4] == 305.0
+    ev = info["events"]
+    assert list(ev["kind"]) == ["fixation", "saccade"] and list(ev["eye"]) == ["left", "right"]
+    assert list(ev["start_us"]) == [1_000_000, 5_002_000]
+    assert list(ev["end_us"]) == [1_002_000, 5_004_000] and list(ev["block"]) == [0, 1]
+    second, info2 = G.load_recording(path, block=1)
+    assert list(second["t_us"]) == list(got["t_us"][4:])
+    assert list(info2["events"]["kind"]) == ["saccade"]
+    assert np.array_equal(G.load_trace(path, block=0)["x"], [100.0, 101.0, 102.0])
+    with pytest.raises(ValueError, match="block 2 asked for, but the file has 2 recording"):
+        G.load_recording(path, block=2)
+    with pytest.raises(ValueError, match="block must be"):
+        G.load_recording(path, block=-1)
+    with pytest.raises(ValueError, match="can be chosen in an eyelink file, not a csv one"):
+        csv = tmp_path / "t.csv"
+        csv.write_text("t_ms,x,y\n0,1,2\n")
+        G.load_recording(csv, block=0)
+
+
+def test_asc_href_data_and_malformed_lines_are_refused_naming_the_line(tmp_path):
+    path = tmp_path / "href.asc"
+    path.write_text(ASC_TWO_BLOCKS.replace("SAMPLES\tGAZE\tLEFT\tVEL", "SAMPLES\tHREF\tLEFT\tVEL"))
+    with pytest.raises(ValueError, match=r"href\.asc: line 8: the samples are HREF data"):
+        G.load_recording(path)
+    path.write_text(ASC_TWO_BLOCKS.replace("1001\t 101.0\t 201.0\t 900.0\t  1.5\t -2.0", "1001"))
+    with pytest.raises(
+        ValueError, match=r"line 11: a monocular VEL RES sample .* needs 8 .* got 4"
+    ):
+        G.load_recording(path)
+
+
+def test_formats_without_events_say_so(tmp_path):
+    tr = source_trace(0.5)
+    for fmt in ("pupil", "tobii"):
+        name, write = FORMATS[fmt]
+        write(tmp_path / name, tr)
+        _, info = G.load_recording(tmp_path / name)
+        assert info["events"] is None and info["blocks"] == 1, fmt
 
 
 def test_eval_takes_a_gaze_file_on_the_render(tmp_path):

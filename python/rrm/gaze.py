@@ -42,6 +42,7 @@ A trace is a dict of equal-length numpy arrays: ``t_us`` (int64 microseconds), `
 
 from __future__ import annotations
 
+import operator
 import os
 import threading
 import weakref
@@ -152,24 +153,51 @@ def load_recording(
     *,
     format: str | None = None,
     min_confidence: float = MIN_CONFIDENCE,
+    block: int | None = None,
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """A recorded gaze file: its trace in the file's own units, and what the file says about
     them. ``format`` (None: detected from the file):
 
     - ``"csv"``: rrm's trace, a header naming time as ``t_ms``, ``t_us`` or ``t_s``, then ``x``,
       ``y`` and optionally ``valid``; a row with an empty or non-finite x or y is invalid;
-    - ``"eyelink"``: an EyeLink ASC file (edf2asc): its samples in screen pixels (two eyes
-      averaged), lost samples and those inside ``SBLINK``/``EBLINK`` invalid, the screen from
-      ``DISPLAY_COORDS``;
+    - ``"eyelink"``: an EyeLink ASC file as edf2asc writes it: the samples of its recording
+      blocks (``START`` ... ``END``) in screen pixels (two eyes averaged), lost samples and those
+      inside a blink invalid, the screen from ``GAZE_COORDS`` or ``DISPLAY_COORDS``. ``block``
+      (from 0) reads one block; by default all are read, with one invalid sample at each
+      block's ``END`` marking the gap to the next. ``SAMPLES HREF`` or ``PUPIL`` data (not
+      screen pixels) is refused;
     - ``"pupil"`` / ``"pupil-surface"``: Pupil Player's ``gaze_positions.csv`` or
       ``gaze_positions_on_surface_NAME.csv``: normalised positions turned to y down, samples
-      below ``min_confidence`` (or off the surface) invalid, rows sorted by time.
+      below ``min_confidence`` (or off the surface) invalid, rows sorted by time;
+    - ``"tobii"``: Tobii Pro Lab's tab-separated data export: ``Recording timestamp``,
+      ``Gaze point X``/``Y`` (display pixels), a sample valid when one eye's ``Validity`` is
+      ``Valid``, the screen from ``Recording resolution width``/``height``.
 
-    Returns the trace (``t_us``, ``x``, ``y``, ``valid``) and ``{"format", "normalised"`` (x
-    and y are fractions of the screen), ``"screen_px"}`` (the file's screen in pixels, or None).
+    Returns the trace (``t_us``, ``x``, ``y``, ``valid``) and an info dict:
+
+    - ``"format"``; ``"normalised"`` (x and y are fractions of the screen); ``"screen_px"``
+      (the file's screen in pixels, or None);
+    - ``"events"``: the tracker's own events, sorted by start, where the format has them (an
+      ASC file's ``EFIX``, ``ESACC`` and ``EBLINK``), else None: a dict of equal-length arrays
+      ``kind`` (``"fixation"``, ``"saccade"`` or ``"blink"``), ``eye`` (``"left"`` or
+      ``"right"``), ``start_us`` and ``end_us`` (int64, the first and last sample's time on the
+      trace's clock) and ``block`` (the recording block, from 0);
+    - ``"blocks"``: how many recording blocks the file has (1 outside ASC files);
+    - ``"skipped"``: ``{"count", "first_lines"}``, the lines read as none of the file's samples
+      (an ASC line the reader does not know, a sample line outside a block; Tobii rows of
+      another sensor or of events only) and the first few of their line numbers.
+
     A malformed file raises ValueError naming the line."""
-    d = _core.gaze_load_trace(os.fspath(path), format, float(min_confidence))
-    info = {k: d.pop(k) for k in ("format", "normalised", "screen_px")}
+    blk = None if block is None else operator.index(block)
+    if blk is not None and blk < 0:
+        raise ValueError(f"block must be a recording block's index from 0, got {blk}")
+    d = _core.gaze_load_trace(os.fspath(path), format, float(min_confidence), blk)
+    info = {k: d.pop(k) for k in ("format", "normalised", "screen_px", "blocks", "skipped")}
+    ev = d.pop("events")
+    if ev is not None:
+        ev["kind"] = np.asarray(ev["kind"], dtype=str)
+        ev["eye"] = np.asarray(ev["eye"], dtype=str)
+    info["events"] = ev
     return d, info
 
 
@@ -178,10 +206,12 @@ def load_trace(
     *,
     format: str | None = None,
     min_confidence: float = MIN_CONFIDENCE,
+    block: int | None = None,
 ) -> dict[str, np.ndarray]:
     """The trace of a recorded gaze file (``load_recording`` without what describes it): rrm's
-    CSV, an EyeLink ASC or a Pupil Player export, whose positions are fractions of the screen."""
-    return load_recording(path, format=format, min_confidence=min_confidence)[0]
+    CSV, an EyeLink ASC, a Pupil Player export, whose positions are fractions of the screen, or
+    a Tobii Pro Lab export."""
+    return load_recording(path, format=format, min_confidence=min_confidence, block=block)[0]
 
 
 def map_trace(

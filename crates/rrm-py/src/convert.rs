@@ -8,6 +8,7 @@ use pyo3::types::PyDict;
 use rrm_core::bvh::cache::CacheOutcome;
 use rrm_core::bvh::{BuildStats, MeshFeatures, NO_PRIM};
 use rrm_core::gaze::hid::TrackingData;
+use rrm_core::gaze::recorded::Event;
 use rrm_core::gaze::{FilterConfig, Recording, StatsSnapshot, Trace};
 use rrm_core::gpu::AdapterSummary;
 use rrm_core::physics::{self, BodyState, Depth, LevelStats, ProxyOrigin, ProxyStats, StepTiming};
@@ -315,13 +316,34 @@ pub fn trace<'py>(py: Python<'py>, t: Trace) -> Dict<'py> {
     Ok(d)
 }
 
-/// A recorded file: `trace`'s arrays, and `format`, `normalised` and `screen_px` (or None).
+/// A recorded file: `trace`'s arrays, and `format`, `normalised`, `screen_px` (or None),
+/// `blocks`, `skipped` (`{"count", "first_lines"}`) and `events` (None where the format has
+/// none, else `kind` and `eye` as lists of names, `start_us`, `end_us` and `block` as arrays).
 pub fn recording<'py>(py: Python<'py>, r: Recording) -> Dict<'py> {
     let normalised = r.trace.normalised;
     let d = trace(py, r.trace)?;
     d.set_item("format", r.format.name())?;
     d.set_item("normalised", normalised)?;
     d.set_item("screen_px", r.screen_px)?;
+    d.set_item("blocks", r.blocks)?;
+    let skipped = PyDict::new(py);
+    skipped.set_item("count", r.skipped.count)?;
+    skipped.set_item("first_lines", r.skipped.first_lines)?;
+    d.set_item("skipped", skipped)?;
+    match r.events {
+        None => d.set_item("events", py.None())?,
+        Some(ev) => {
+            let e = PyDict::new(py);
+            let names = |f: fn(&Event) -> &'static str| ev.iter().map(f).collect::<Vec<_>>();
+            e.set_item("kind", names(|e| e.kind.name()))?;
+            e.set_item("eye", names(|e| e.eye.name()))?;
+            let col = |f: fn(&Event) -> i64| PyArray1::from_vec(py, ev.iter().map(f).collect());
+            e.set_item("start_us", col(|e| e.start_us))?;
+            e.set_item("end_us", col(|e| e.end_us))?;
+            e.set_item("block", col(|e| e.block as i64))?;
+            d.set_item("events", e)?;
+        }
+    }
     Ok(d)
 }
 

@@ -235,7 +235,8 @@ impl PyUdpSource {
 pub struct PyReplaySource {
     #[pyo3(get)]
     samples: usize,
-    /// The file's format, as named or detected ("csv", "eyelink", "pupil", "pupil-surface").
+    /// The file's format, as named or detected ("csv", "eyelink", "pupil", "pupil-surface",
+    /// "tobii").
     #[pyo3(get)]
     format: &'static str,
 }

@@ -35,18 +35,24 @@ pub fn gaze_synthetic_trace<'py>(
 }
 
 /// A recorded gaze file in its own units, of `format` (None: detected), with its format,
-/// whether it is normalised and its screen where the file gives one.
+/// whether it is normalised, its screen where the file gives one, its events, blocks and
+/// skipped lines; `block` picks one of an ASC file's recording blocks (None: all).
 #[pyfunction]
-#[pyo3(signature = (path, format = None, min_confidence = recorded::MIN_CONFIDENCE))]
+#[pyo3(signature = (path, format = None, min_confidence = recorded::MIN_CONFIDENCE, block = None))]
 pub fn gaze_load_trace<'py>(
     py: Python<'py>,
     path: std::path::PathBuf,
     format: Option<&str>,
     min_confidence: f64,
+    block: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let format = format.map(RecordFormat::parse).transpose().map_err(to_py)?;
+    let opts = recorded::Options {
+        min_confidence,
+        block,
+    };
     let rec = py
-        .detach(|| recorded::load(&path, format, min_confidence))
+        .detach(|| recorded::load_with(&path, format, &opts))
         .map_err(to_py)?;
     convert::recording(py, rec)
 }

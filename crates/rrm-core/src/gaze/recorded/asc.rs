@@ -170,7 +170,8 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
     let mut skipped = Skipped::default();
     let mut block: Option<Block> = None;
     let mut blocks = 0usize;
-    // The END time of the last block read, for the invalid sample marking the gap after it.
+    // The END time of the last block read, for the invalid sample marking the gap after it
+    // (put before the next block's first sample).
     let mut gap_at: Option<i64> = None;
     let mut prescaler = 1.0;
     let mut prev = i64::MIN;
@@ -213,6 +214,10 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
             }
             prev = t;
             if b.wanted {
+                if let (Some(end), Some(&last)) = (gap_at.take(), tr.t_us.last()) {
+                    // Between blocks the tracker did not record: no gaze there.
+                    tr.push(end.clamp(last, t), f64::NAN, f64::NAN, false);
+                }
                 tr.push(t, x, y, valid);
             }
             continue;
@@ -245,15 +250,8 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
                         b.line
                     )));
                 }
-                let t = ms(f.get(1).copied().unwrap_or(""), n)?;
+                ms(f.get(1).copied().unwrap_or(""), n)?;
                 let wanted = opts.block.is_none_or(|k| k == blocks);
-                if wanted {
-                    if let Some(end) = gap_at.take() {
-                        // Between blocks the tracker did not record: no gaze there.
-                        let at = end.max(prev).min(t.max(prev));
-                        tr.push(at, f64::NAN, f64::NAN, false);
-                    }
-                }
                 block = Some(Block {
                     index: blocks,
                     line: n,
@@ -805,6 +803,10 @@ mod tests {
         assert_eq!(second.trace.t_us, t.t_us[21..].to_vec());
         assert_eq!(second.events.unwrap().len(), 4);
         assert_eq!(read_block(&both, Some(0)).unwrap().trace.t_us, t.t_us[..20]);
+        // A block without samples (events only, edf2asc -ns) leaves no gap to mark.
+        let r = read(&format!("START 10 LEFT EVENTS\nEND 20\n{a}")).unwrap();
+        assert_eq!((r.blocks, r.trace.len()), (2, 20));
+        assert!(r.trace.valid[0]);
         let e = read_block(&both, Some(2)).unwrap_err().to_string();
         assert!(
             e.contains("block 2 asked for") && e.contains("2 recording block"),
