@@ -1,7 +1,7 @@
 //! Seeded mutation fuzzing of every parser of outside bytes (issue 26, part 4): HID report
 //! descriptors and reports, `.rrmscene` files, SMI lines, native datagrams, replay CSV, the
-//! recorded formats (EyeLink ASC, Pupil, Pupil surface) and OBJ. Each target runs `INPUTS`
-//! mutated inputs from valid seeds and checks that every one
+//! recorded formats (EyeLink ASC, Pupil, Pupil surface, Tobii Pro Lab) and OBJ. Each target
+//! runs `INPUTS` mutated inputs from valid seeds and checks that every one
 //!
 //! - returns (no panic) within `MAX_PARSE`, and the whole loop within `MAX_LOOP`;
 //! - allocates at most its target's `Bound` (a multiple of the input's size plus a constant)
@@ -555,7 +555,9 @@ fn check_trace(t: &Trace) {
     }
 }
 
-/// An accepted recording: a non-empty trace, and a screen (where given) of finite size.
+/// An accepted recording: a non-empty trace, a screen (where given) of finite size, events
+/// (ASC's alone) sorted, each ending no earlier than it starts, in one of the file's blocks,
+/// and the skipped lines' first few numbers in order.
 fn check_recording(r: &Recording, format: RecordFormat) {
     assert_eq!(r.format, format);
     assert!(!r.trace.is_empty());
@@ -566,6 +568,14 @@ fn check_recording(r: &Recording, format: RecordFormat) {
             "{w} x {h}"
         );
     }
+    assert_eq!(r.events.is_some(), format == RecordFormat::EyelinkAsc);
+    for e in r.events.iter().flatten() {
+        assert!(e.start_us <= e.end_us && e.block < r.blocks, "{e:?}");
+    }
+    let ev = r.events.as_deref().unwrap_or_default();
+    assert!(ev.windows(2).all(|w| w[0].start_us <= w[1].start_us));
+    let s = &r.skipped;
+    assert!(s.first_lines.len() <= s.count && s.first_lines.windows(2).all(|w| w[0] < w[1]));
 }
 
 /// Text parsers hold a Vec of fields per line (16 B per `&str`, 24 per header `String`, for as
@@ -664,13 +674,66 @@ fn fuzz_replay_csv() {
 const ASC: &str = rrm_core::gaze::recorded::EXAMPLE_ASC;
 
 /// One eye, a blink left open at the end.
-const ASC_MONO: &str = "SAMPLES GAZE LEFT RATE 500\n\
-    2000 10 20 800\n2002 11 21 800\nSBLINK L 2004\n2004 . . 0\n2006 12 22 800\n";
+const ASC_MONO: &str = "START 2000 LEFT SAMPLES EVENTS\nSAMPLES GAZE LEFT RATE 500\n\
+    2000 10 20 800\n2002 11 21 800\nSBLINK L 2004\n2004 . . 0\n2006 12 22 800\nEND 2008\n";
+
+/// Two eyes with every optional column (velocity, resolution, input, CR flags), a prescaler,
+/// a message with a time offset, fixation and saccade events.
+const ASC_BINO_FULL: &str = "MSG 900 DISPLAY_COORDS = 0 0 1279 1023\n\
+    START 1000 LEFT RIGHT SAMPLES EVENTS\nPRESCALER 1\nVPRESCALER 1\nPUPIL AREA\n\
+    EVENTS GAZE LEFT RIGHT RATE 1000.00 TRACKING CR FILTER 2\n\
+    SAMPLES GAZE LEFT RIGHT VEL RES RATE 1000.00 TRACKING CR FILTER 2 INPUT\n\
+    SFIX L 1000\nSFIX R 1000\n\
+    1000 100.5 200.5 900 102.5 200.5 910 1.2 -3.4 1.1 -3.3 38.6 38.8 127 .....\n\
+    MSG 1001 -8 TRIAL_VAR rt 250\n\
+    1001 . . 0.0 103.0 201.0 905 . . 1.0 -3.0 38.6 38.8 127 C.R..\n\
+    INPUT 1001 0\nBUTTON 1001 1 1\n\
+    1002 101.0 202.0 901 104.0 202.0 906 1.0 -3.0 1.0 -3.0 38.6 38.8 0 I..C.\n\
+    EFIX L 1000 1002 3 100.7 201.2 900\nEFIX R 1000 1002 3 103.2 201.2 907\n\
+    SSACC L 1003\n1003 140 240 900 150 240 900 80 5 80 5 38.6 38.8 0 .....\n\
+    ESACC L 1003 1003 1 101 202 140 240 1.05 90\n\
+    END 1004 SAMPLES EVENTS RES 38.6 38.8\n";
+
+/// Remote mode (HTARGET: target x, y, distance and 13 flags), one eye, `.` targets.
+const ASC_REMOTE: &str = "MSG 5 GAZE_COORDS 0.00 0.00 1919.00 1079.00\n\
+    START 10 RIGHT SAMPLES EVENTS\nSAMPLES GAZE RIGHT RATE 500.00 TRACKING CR FILTER 2 HTARGET\n\
+    10 960.0 540.0 1200 ... -3040 -2180 650.7 .............\n\
+    12 961.0 541.0 1200 .C. . . . M............\n\
+    SBLINK R 14\n14 . . 0.0 ... 5 6 651.0 .............\nEBLINK R 14 14 2\nEND 16\n";
+
+/// Two blocks, a calibration report with its banner and continuation rows between them, a
+/// stray number line outside the blocks, an unknown keyword inside one.
+const ASC_BLOCKS: &str = "** CONVERTED FROM x.edf\n\
+    START 100 LEFT SAMPLES\nSAMPLES GAZE LEFT RATE 1000\n100 1 2 3\nFUTURE 101 x\n101 2 3 4\n\
+    END 102\nMSG 150 !CAL \n>>>>>>> CALIBRATION (HV9,P-CR) FOR LEFT: <<<<<<<<<\n\
+    MSG 150 !CAL Corner correction:\n  4.9577e-05, -1.1113e-05\n -2.9447e-05, -4.0225e-05\n\
+    7 8 9\nSTART 200 LEFT SAMPLES\nSAMPLES GAZE LEFT RATE 1000\n200 5 6 7\nEND 201\n";
 
 #[test]
 fn fuzz_eyelink_asc() {
-    let t = recorded_target("eyelink asc", 0xA5C, &[ASC, ASC_MONO]);
+    let t = recorded_target(
+        "eyelink asc",
+        0xA5C,
+        &[ASC, ASC_MONO, ASC_BINO_FULL, ASC_REMOTE, ASC_BLOCKS],
+    );
     fuzz_recorded(t, RecordFormat::EyelinkAsc);
+}
+
+#[test]
+fn fuzz_tobii_pro_lab() {
+    let seeds = [
+        "Recording timestamp [\u{3bc}s]\tSensor\tRecording resolution width\t\
+         Recording resolution height\tGaze point X [DACS px]\tGaze point Y [DACS px]\t\
+         Validity left\tValidity right\tEvent\n\
+         1000\tEye Tracker\t1920\t1080\t960\t540\tValid\tValid\t\n\
+         1500\t\t1920\t1080\t\t\t\t\tImageStimulusStart\n\
+         9333\tEye Tracker\t1920\t1080\t961,5\t541\tInvalid\tValid\t\n\
+         9400\tMouse\t1920\t1080\t\t\t\t\t\n\
+         17667\tEye Tracker\t1920\t1080\t\t\tInvalid\tInvalid\t\n",
+        "Recording timestamp\tGaze point X\tGaze point Y\n12.5\t1\t2\n13\t3\t4\n",
+    ];
+    let t = recorded_target("tobii pro lab", 0x70B, &seeds);
+    fuzz_recorded(t, RecordFormat::TobiiProLab);
 }
 
 #[test]

@@ -267,6 +267,11 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
                     return Err(invalid(format!("line {n}: END without a START")));
                 };
                 let t = ms(f.get(1).copied().unwrap_or(""), n)?;
+                if t < prev {
+                    return Err(invalid(format!(
+                        "line {n}: END at {t} us is before the block's last sample ({prev} us)"
+                    )));
+                }
                 if b.wanted {
                     for s in b.open_blink.into_iter().flatten() {
                         blinks.push((s, t));
@@ -369,7 +374,8 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
     for (s, e) in blinks {
         let from = tr.t_us.partition_point(|&t| t < s);
         let to = tr.t_us.partition_point(|&t| t <= e);
-        for v in &mut tr.valid[from..to] {
+        // A blink closed by END before it started (SBLINK after the last sample) covers nothing.
+        for v in &mut tr.valid[from..to.max(from)] {
             *v = false;
         }
     }
@@ -550,13 +556,16 @@ mod tests {
     /// 7th right: some samples have one eye, every 35th none).
     fn eye_at(i: usize, e: usize) -> Option<(f64, f64)> {
         let lost = if e == 0 { i % 5 == 3 } else { i % 7 == 4 };
-        (!lost).then(|| (100.25 + i as f64 + 2.0 * e as f64, 300.5 - i as f64))
+        (!lost).then_some((100.25 + i as f64 + 2.0 * e as f64, 300.5 - i as f64))
     }
+
+    /// A sample's time (us) and position, None where it is invalid.
+    type Expected = (i64, Option<(f64, f64)>);
 
     /// An ASC text of `n` samples of one block as edf2asc writes it, with its header lines, a
     /// calibration report, messages, input and button lines and events between the samples;
     /// and the (time, position) each sample means.
-    fn generate(v: Variant, n: usize) -> (String, Vec<(i64, Option<(f64, f64)>)>) {
+    fn generate(v: Variant, n: usize) -> (String, Vec<Expected>) {
         let eyes: Vec<usize> = [v.left, v.right]
             .iter()
             .enumerate()
@@ -915,6 +924,20 @@ mod tests {
         assert!(err("START 1 LEFT\nSTART 2 LEFT\n").contains("line 2: START inside the block"));
         assert!(err("END 5\n").contains("line 1: END without a START"));
         assert!(err("START 1 LEFT\nEND 2\n").contains("no gaze samples"));
+    }
+
+    /// Found by tests/fuzz_parsers.rs: an END before its block's samples closed a blink left
+    /// open before it started, and slicing the samples it covers panicked.
+    #[test]
+    fn an_end_before_the_blocks_samples_or_its_blink_is_refused_or_covers_nothing() {
+        let e = err("START 2000 LEFT\nSAMPLES GAZE LEFT\n2000 10 20 800\nSBLINK L 2004\nEND 0\n");
+        assert!(
+            e.contains("line 5: END at 0 us is before the block's last sample"),
+            "{e}"
+        );
+        let r =
+            read("START 2000 LEFT\nSAMPLES GAZE LEFT\n2000 10 20 800\nSBLINK L 2004\nEND 2001\n");
+        assert_eq!(r.unwrap().trace.valid, vec![true]);
     }
 
     /// Found by tests/fuzz_parsers.rs: two eyes' huge coordinates averaged to an infinite
