@@ -926,6 +926,40 @@ mod tests {
         assert!(err("START 1 LEFT\nEND 2\n").contains("no gaze samples"));
     }
 
+    /// Issue 43's three files, cut down: (a) a monocular 1000 Hz recording whose calibration
+    /// report's continuation rows (numbers, indented) were read as short samples; (b) a
+    /// binocular 500 Hz one with `DISPLAY_COORDS = ...`; (c) an HREF one, accepted with the
+    /// report's numbers as samples and angles as pixels.
+    #[test]
+    fn the_three_misread_recordings_of_issue_43() {
+        let report = "MSG\t990 !CAL Corner correction:\n  4.9577e-05, -1.1113e-05 \n\
+                      \x20-2.9447e-05, -4.0225e-05 \n  1.0e-05,  2.0e-05 \n";
+        let mono = format!(
+            "{report}START\t1000 \tLEFT\tSAMPLES\tEVENTS\n\
+             SAMPLES\tGAZE\tLEFT\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2\n\
+             1000\t 512.0\t 384.0\t 1000.0\t...\n{report}1001\t 513.0\t 385.0\t 1000.0\t...\n\
+             END\t1002 \tSAMPLES\tEVENTS\tRES\t 40.0\t 40.0\n"
+        );
+        let r = read(&mono).unwrap();
+        assert_eq!(
+            (r.trace.x.clone(), r.trace.valid.clone()),
+            (vec![512.0, 513.0], vec![true; 2])
+        );
+        assert_eq!(r.skipped.count, 0);
+        let bino = "MSG\t1990 DISPLAY_COORDS = 0 0 1919 1079\n\
+                    START\t2000 \tLEFT\tRIGHT\tSAMPLES\tEVENTS\n\
+                    SAMPLES\tGAZE\tLEFT\tRIGHT\tRATE\t 500.00\tTRACKING\tCR\tFILTER\t2\n\
+                    2000\t 900.0\t 500.0\t 800.0\t 910.0\t 500.0\t 800.0\t.....\n\
+                    END\t2002 \tSAMPLES\tEVENTS\tRES\t 40.0\t 40.0\n";
+        let r = read(bino).unwrap();
+        assert_eq!((r.screen_px, r.trace.x[0]), (Some((1920.0, 1080.0)), 905.0));
+        let href = mono
+            .replace("SAMPLES\tGAZE", "SAMPLES\tHREF")
+            .replace("512.0", "-3600.0");
+        let e = err(&href);
+        assert!(e.contains("line 6: the samples are HREF data"), "{e}");
+    }
+
     /// Found by tests/fuzz_parsers.rs: an END before its block's samples closed a blink left
     /// open before it started, and slicing the samples it covers panicked.
     #[test]
