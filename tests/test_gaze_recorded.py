@@ -289,6 +289,33 @@ def test_asc_href_data_and_malformed_lines_are_refused_naming_the_line(tmp_path)
         G.load_recording(path)
 
 
+def test_pupil_players_fixations_and_blinks_beside_its_gaze_export(tmp_path):
+    tr = source_trace(1.0)
+    path = tmp_path / "gaze_positions.csv"
+    expect_valid = write_pupil(path, tr, surface=False)
+    t0 = 1000.0 + tr["t_us"][0] / 1e6
+    (tmp_path / "fixations.csv").write_text(
+        "id,start_timestamp,duration,start_frame_index,end_frame_index,norm_pos_x,norm_pos_y,"
+        f"dispersion,confidence,method\n0,{t0 + 0.1:.6f},150.0,3,7,0.5,0.5,0.9,0.95,3d gaze\n"
+    )
+    (tmp_path / "blinks.csv").write_text(
+        "id,start_timestamp,duration,end_timestamp,start_frame_index,index,end_frame_index,"
+        f"confidence,filter_response,base_data\n1,{t0 + 0.5:.6f},0.02,{t0 + 0.52:.6f},15,16,17,"
+        "0.7,0.6,x\n"
+    )
+    got, info = G.load_recording(path)
+    ev = info["events"]
+    us = int(round(t0 * 1e6))
+    assert list(ev["kind"]) == ["fixation", "blink"] and list(ev["eye"]) == ["both", "both"]
+    assert list(ev["start_us"]) == [us + 100_000, us + 500_000]
+    assert list(ev["end_us"]) == [us + 250_000, us + 520_000]
+    # The blink's 21 samples (1000 Hz, both ends included) are invalid besides the file's own.
+    t = got["t_us"]
+    blink = (t >= us + 500_000) & (t <= us + 520_000)
+    assert blink.sum() == 21
+    assert np.array_equal(got["valid"], expect_valid & ~blink)
+
+
 def test_formats_without_events_say_so(tmp_path):
     tr = source_trace(0.5)
     for fmt in ("pupil", "tobii"):

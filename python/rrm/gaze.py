@@ -177,11 +177,13 @@ def load_recording(
 
     - ``"format"``; ``"normalised"`` (x and y are fractions of the screen); ``"screen_px"``
       (the file's screen in pixels, or None);
-    - ``"events"``: the tracker's own events, sorted by start, where the format has them (an
-      ASC file's ``EFIX``, ``ESACC`` and ``EBLINK``), else None: a dict of equal-length arrays
-      ``kind`` (``"fixation"``, ``"saccade"`` or ``"blink"``), ``eye`` (``"left"`` or
-      ``"right"``), ``start_us`` and ``end_us`` (int64, the first and last sample's time on the
-      trace's clock) and ``block`` (the recording block, from 0);
+    - ``"events"``: the tracker's own events, sorted by start, where the file has them (an
+      ASC file's ``EFIX``, ``ESACC`` and ``EBLINK``; Pupil Player's ``fixations.csv`` and
+      ``blinks.csv`` beside its gaze export, whose blinks make samples invalid too), else None:
+      a dict of equal-length arrays ``kind`` (``"fixation"``, ``"saccade"`` or ``"blink"``),
+      ``eye`` (``"left"``, ``"right"``, or ``"both"`` for Pupil's, of the binocular gaze),
+      ``start_us`` and ``end_us`` (int64, the first and last sample's time on the trace's
+      clock) and ``block`` (the recording block, from 0);
     - ``"blocks"``: how many recording blocks the file has (1 outside ASC files);
     - ``"skipped"``: ``{"count", "first_lines"}``, the lines read as none of the file's samples
       (an ASC line the reader does not know, a sample line outside a block; Tobii rows of

@@ -23,7 +23,7 @@
 //!   no samples. Any other line is counted as skipped (with its first line numbers), or, for a
 //!   malformed sample or event line inside a block, an error.
 
-use super::{Event, EventKind, Eye, Options, Skipped};
+use super::{invalidate, Event, EventKind, Eye, Options, Skipped};
 use crate::error::{invalid, Result};
 use crate::gaze::replay::Trace;
 
@@ -372,12 +372,7 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
         )));
     }
     for (s, e) in blinks {
-        let from = tr.t_us.partition_point(|&t| t < s);
-        let to = tr.t_us.partition_point(|&t| t <= e);
-        // A blink closed by END before it started (SBLINK after the last sample) covers nothing.
-        for v in &mut tr.valid[from..to.max(from)] {
-            *v = false;
-        }
+        invalidate(&mut tr, s, e);
     }
     events.sort_by_key(|e| (e.start_us, e.eye as u8));
     Ok(Asc {

@@ -115,11 +115,12 @@ impl EventKind {
     }
 }
 
-/// The eye an event is of (`as usize`: 0 left, 1 right).
+/// The eye an event is of (`as usize`: 0 left, 1 right); Pupil's are of both eyes' gaze.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Eye {
     Left = 0,
     Right = 1,
+    Both = 2,
 }
 
 impl Eye {
@@ -127,6 +128,7 @@ impl Eye {
         match self {
             Eye::Left => "left",
             Eye::Right => "right",
+            Eye::Both => "both",
         }
     }
 }
@@ -201,8 +203,8 @@ pub struct Recording {
     /// The screen in the file's pixels, where the file says (ASC's GAZE_COORDS or
     /// DISPLAY_COORDS, Tobii's recording resolution).
     pub screen_px: Option<(f64, f64)>,
-    /// The tracker's own events, sorted by start, where the format has them (ASC); None where
-    /// it has none.
+    /// The tracker's own events, sorted by start, where the file has them (ASC's; Pupil
+    /// Player's `fixations.csv` and `blinks.csv` beside its gaze export); None where it has none.
     pub events: Option<Vec<Event>>,
     /// The file's recording blocks (ASC's START ... END; 1 for other formats).
     pub blocks: usize,
@@ -250,7 +252,117 @@ pub fn load_with(path: &Path, format: Option<RecordFormat>, opts: &Options) -> R
     }
     let text = read_text(path)?;
     let format = format.unwrap_or_else(|| RecordFormat::detect(path, &text));
-    parse_with(&text, format, opts).map_err(|e| invalid(format!("{}: {e}", path.display())))
+    let mut rec =
+        parse_with(&text, format, opts).map_err(|e| invalid(format!("{}: {e}", path.display())))?;
+    if matches!(format, RecordFormat::PupilGaze | RecordFormat::PupilSurface) {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let side = |name: &str| -> Result<Option<(std::path::PathBuf, String)>> {
+            let p = dir.join(name);
+            Ok(if p.is_file() {
+                let t = read_text(&p)?;
+                Some((p, t))
+            } else {
+                None
+            })
+        };
+        let (fix, blink) = (side(PUPIL_FIXATIONS)?, side(PUPIL_BLINKS)?);
+        if fix.is_some() || blink.is_some() {
+            let mut events = Vec::new();
+            for (file, kind) in [(fix, EventKind::Fixation), (blink, EventKind::Blink)] {
+                if let Some((p, t)) = file {
+                    let ev = pupil_events(&t, kind)
+                        .map_err(|e| invalid(format!("{}: {e}", p.display())))?;
+                    events.extend(ev);
+                }
+            }
+            for e in events.iter().filter(|e| e.kind == EventKind::Blink) {
+                invalidate(&mut rec.trace, e.start_us, e.end_us);
+            }
+            events.sort_by_key(|e| e.start_us);
+            rec.events = Some(events);
+        }
+    }
+    Ok(rec)
+}
+
+/// Pupil Player's event exports, read from the gaze file's folder.
+const PUPIL_FIXATIONS: &str = "fixations.csv";
+const PUPIL_BLINKS: &str = "blinks.csv";
+
+/// Samples from `s` to `e` (us, inclusive) invalid; nothing when `e < s`.
+fn invalidate(tr: &mut Trace, s: i64, e: i64) {
+    let from = tr.t_us.partition_point(|&t| t < s);
+    let to = tr.t_us.partition_point(|&t| t <= e);
+    for v in &mut tr.valid[from..to.max(from)] {
+        *v = false;
+    }
+}
+
+/// Pupil Player's `fixations.csv` (`start_timestamp` in s of Pupil time, `duration` in ms) or
+/// `blinks.csv` (`start_timestamp`, `end_timestamp`, s): events of both eyes' gaze.
+fn pupil_events(text: &str, kind: EventKind) -> Result<Vec<Event>> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Ok(Vec::new());
+    };
+    let cols: Vec<&str> = header
+        .trim_start_matches('\u{feff}')
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let end_col = if kind == EventKind::Fixation {
+        "duration"
+    } else {
+        "end_timestamp"
+    };
+    let idx = |w: &str| {
+        cols.iter().position(|c| *c == w).ok_or_else(|| {
+            invalid(format!(
+                "Pupil's {} export needs a column '{w}'; the header is '{header}'",
+                kind.name()
+            ))
+        })
+    };
+    let (is, ie) = (idx("start_timestamp")?, idx(end_col)?);
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        let n = i + 1;
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let num = |k: usize, what: &str| -> Result<f64> {
+            let s = f.get(k).copied().unwrap_or("");
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && v.abs() < 9.0e9)
+                .ok_or_else(|| invalid(format!("line {n}: {what} '{s}' is not a plausible number")))
+        };
+        let s = num(is, "start_timestamp")?;
+        let e = if kind == EventKind::Fixation {
+            let d = num(ie, "duration")?;
+            if d < 0.0 {
+                return Err(invalid(format!("line {n}: duration {d} ms is negative")));
+            }
+            s + d / 1e3
+        } else {
+            num(ie, "end_timestamp")?
+        };
+        if e < s {
+            return Err(invalid(format!(
+                "line {n}: the {} ends at {e} s before it starts at {s} s",
+                kind.name()
+            )));
+        }
+        out.push(Event {
+            kind,
+            eye: Eye::Both,
+            start_us: (s * 1e6).round() as i64,
+            end_us: (e * 1e6).round() as i64,
+            block: 0,
+        });
+    }
+    Ok(out)
 }
 
 /// `load` of a file's text.
@@ -457,6 +569,62 @@ mod tests {
             .trace;
         assert_eq!(t.valid, vec![true, false]);
         assert!((t.y[0] - 0.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pupil_players_fixations_and_blinks_beside_its_gaze_file() {
+        let dir = std::env::temp_dir().join(format!("rrm-pupil-events-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let gaze = "gaze_timestamp,world_index,confidence,norm_pos_x,norm_pos_y\n\
+                    10.000,0,0.9,0.5,0.5\n10.004,0,0.9,0.5,0.5\n10.008,0,0.9,0.5,0.5\n\
+                    10.012,0,0.9,0.5,0.5\n";
+        std::fs::write(dir.join("gaze_positions.csv"), gaze).unwrap();
+        let path = dir.join("gaze_positions.csv");
+        assert_eq!(load(&path, None, MIN_CONFIDENCE).unwrap().events, None);
+        std::fs::write(
+            dir.join(PUPIL_FIXATIONS),
+            "id,start_timestamp,duration,start_frame_index,end_frame_index,norm_pos_x,\
+             norm_pos_y,dispersion,confidence,method\n0,10.000,6.0,0,0,0.5,0.5,0.1,0.9,3d gaze\n",
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join(PUPIL_BLINKS),
+            "id,start_timestamp,duration,end_timestamp,start_frame_index,index,\
+             end_frame_index,confidence,filter_response,base_data\n\
+             1,10.008,0.004,10.012,0,0,0,0.8,0.5,x\n",
+        )
+        .unwrap();
+        let r = load(&path, None, MIN_CONFIDENCE).unwrap();
+        let ev = |kind, s, e| Event {
+            kind,
+            eye: Eye::Both,
+            start_us: s,
+            end_us: e,
+            block: 0,
+        };
+        assert_eq!(
+            r.events,
+            Some(vec![
+                ev(EventKind::Fixation, 10_000_000, 10_006_000),
+                ev(EventKind::Blink, 10_008_000, 10_012_000),
+            ])
+        );
+        // The blink's samples are invalid, as an ASC file's are.
+        assert_eq!(r.trace.valid, vec![true, true, false, false]);
+        std::fs::write(
+            dir.join(PUPIL_BLINKS),
+            "start_timestamp,end_timestamp\n5,4\n",
+        )
+        .unwrap();
+        let e = load(&path, None, MIN_CONFIDENCE).unwrap_err().to_string();
+        assert!(
+            e.contains("blinks.csv: line 2: the blink ends at 4 s"),
+            "{e}"
+        );
+        std::fs::write(dir.join(PUPIL_BLINKS), "start_timestamp,duration\n5,4\n").unwrap();
+        let e = load(&path, None, MIN_CONFIDENCE).unwrap_err().to_string();
+        assert!(e.contains("needs a column 'end_timestamp'"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
