@@ -252,6 +252,8 @@ pub(super) fn parse(text: &str, opts: &Options) -> Result<Asc> {
                 }
                 ms(f.get(1).copied().unwrap_or(""), n)?;
                 let wanted = opts.block.is_none_or(|k| k == blocks);
+                // Each block's header says its own (edf2asc writes PRESCALER after each START).
+                prescaler = 1.0;
                 block = Some(Block {
                     index: blocks,
                     line: n,
