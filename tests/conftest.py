@@ -80,6 +80,58 @@ def pytest_sessionfinish(session, exitstatus):
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
+# The slow tests, by their measured cost (pytest --durations on the 2-core machine: about 2 s or
+# more each, or a module of them), not by what they check: `make check`, the quick loop, runs
+# the others (`-m "not slow"`), `make test` every test. A whole module, or one test function
+# with all its parameters.
+SLOW = (
+    "test_view.py",  # a viewer process per test
+    "test_soak.py",
+    "test_device_shape.py",  # every frame again in a child at the other vector width
+    "test_eval_workers.py",  # the eval on worker processes and Ray actors
+    "test_api.py::test_scenes_pickle_and_round_trip_through_bytes",
+    "test_api.py::test_step_returns_rgba_and_none_without_readback",
+    "test_cli.py::test_bench_measures_any_preset_but_full",
+    "test_eval_baseline.py::test_the_image_is_the_newest_samples_whatever_the_frames_before_read_back",
+    "test_eval_pipeline.py::test_quick_eval_writes_the_whole_report",
+    "test_eval_pipeline.py::test_the_schedules_focus_runs_its_configurations_alone",
+    "test_failure_paths.py::test_a_tiny_queue_drops_and_counts_rays_through_the_python_api",
+    "test_failure_paths.py::test_the_layers_messages_reach_rrm",
+    "test_gaze_lsl.py::test_labrecorder_records_the_timeline_into_xdf",
+    "test_gaze_lsl.py::test_a_stream_that_goes_away_and_comes_back_is_recovered_by_liblsl",
+    "test_gaze_udp.py::test_flood_is_bounded_and_responsive",
+    "test_mesh.py::test_bench_mesh_times_the_packet_walks_and_the_primary_pass",
+    "test_mesh.py::test_trace_matches_the_brute_force_oracle",
+    "test_mesh.py::test_trace_of_a_generated_mesh_matches_the_brute_force_oracle",
+    "test_mesh.py::test_every_traversal_renders_the_same_frame",
+    "test_physics.py::test_bodies_are_rendered_where_the_world_puts_them",
+    "test_physics.py::test_sync_with_a_renderer_of_another_scene_moves_nothing",
+    "test_physics.py::test_no_body_penetrates_the_true_surface",
+    "test_physics.py::test_auto_coarsens_far_from_a_corner_gaze_with_every_gap_below_the_acuity_limit",
+    "test_rates.py::test_a_repaid_refresh_pauses_the_regular_one_and_keeps_the_bound",
+    "test_reproject.py::test_bench_reproject_runs_every_method_side_by_side",
+    "test_schedule.py::test_still_scene_converges_to_full_render",
+    "test_schedule.py::test_moving_camera_refreshes_every_pixel_every_n_frames",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Marks the SLOW tests; an entry of SLOW that names no test of a module collected here is a
+    usage error (a test renamed or removed), so the list cannot go stale quietly."""
+    used = set()
+    modules = set()
+    for item in items:
+        module, _, name = item.nodeid.split("[")[0].rpartition("/")[2].partition("::")
+        modules.add(module)
+        for entry in SLOW:
+            if entry == module or entry == f"{module}::{name}":
+                item.add_marker(pytest.mark.slow)
+                used.add(entry)
+    stale = [e for e in SLOW if e.partition("::")[0] in modules and e not in used]
+    if stale:
+        raise pytest.UsageError(f"conftest.SLOW names tests that do not exist: {stale}")
+
+
 # The seed of the tests' random data. No expected value may depend on it: a test whose numbers
 # do (a tolerance measured on particular data) keeps its own seed and says so.
 TEST_SEED = 20261216

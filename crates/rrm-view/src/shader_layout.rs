@@ -4,9 +4,9 @@
 //! layout of the `#[repr(C)]` mirrors, and the flags they test are the Rust ones. Unit tests
 //! rather than an integration test: cargo links no test binary of the whole tree for them.
 
-use naga::valid::{Capabilities, ValidationFlags, Validator};
 use crate::display::{self, ViewGpu};
 use crate::marks::{self, MarkGpu};
+use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::mem::{offset_of, size_of};
 
 /// The module of `src`, validated.

@@ -1,5 +1,5 @@
 //! The flattened BVH's node and triangle, laid out as the GPU reads them (shaders/common/mesh.wgsl
-//! declares the same structs; `tests/cpu/shaders.rs` checks every offset through naga).
+//! declares the same structs; `tests/suite/cpu/shaders.rs` checks every offset through naga).
 
 use bytemuck::{Pod, Zeroable};
 

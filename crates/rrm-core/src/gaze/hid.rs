@@ -555,7 +555,7 @@ mod tests {
         assert_eq!(d.parse_report(&[1, 2]), Err(DropReason::Garbage));
     }
 
-    /// Found by tests/cpu/fuzz_parsers.rs: an Input before any Report Size made 0-bit fields, whose
+    /// Found by tests/suite/cpu/fuzz_parsers.rs: an Input before any Report Size made 0-bit fields, whose
     /// sign extension (a negative Logical Minimum) computes `bit_size - 1` and overflowed.
     #[test]
     fn an_input_before_a_report_size_makes_no_fields() {
@@ -564,7 +564,7 @@ mod tests {
         assert!(parse_descriptor(&desc).unwrap().fields.is_empty());
     }
 
-    /// Found by tests/cpu/fuzz_parsers.rs: a Usage Minimum of u32::MAX overflowed counting the
+    /// Found by tests/suite/cpu/fuzz_parsers.rs: a Usage Minimum of u32::MAX overflowed counting the
     /// range's usages (a panic in debug builds, usage 0 in release ones).
     #[test]
     fn a_usage_range_at_u32_max_stays_there() {

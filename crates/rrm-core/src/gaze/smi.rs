@@ -147,7 +147,7 @@ mod tests {
         assert!(!raw(parse_line(b"ET_SPL 100 r 0 0")).valid);
     }
 
-    /// Found by tests/cpu/fuzz_parsers.rs: two eyes near f64::MAX summed to infinity, a valid
+    /// Found by tests/suite/cpu/fuzz_parsers.rs: two eyes near f64::MAX summed to infinity, a valid
     /// sample with an infinite x.
     #[test]
     fn the_mean_of_huge_eyes_is_finite() {

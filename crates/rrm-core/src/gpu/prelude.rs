@@ -1,6 +1,6 @@
 //! The WGSL prelude: every constant that Rust and WGSL share is defined once, in Rust, and each
 //! shader starts with its generated `const` declarations. No WGSL file declares one by hand;
-//! `tests/cpu/shaders.rs` checks that, and that naga reads back the very values Rust holds.
+//! `tests/suite/cpu/shaders.rs` checks that, and that naga reads back the very values Rust holds.
 
 use crate::bvh::traverse::{
     BIG, EDGE_REL, MIN_DIR, NODE_SLACK, SLAB_SCALE, SPHERE_WIDEN, TMAX_SLACK,

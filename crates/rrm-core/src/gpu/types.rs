@@ -1,5 +1,5 @@
 //! `#[repr(C)]` Pod mirrors of the WGSL structs in shaders/common/types.wgsl. Field comments say
-//! the same on both sides; `tests/cpu/shaders.rs` checks every offset against what naga reflects.
+//! the same on both sides; `tests/suite/cpu/shaders.rs` checks every offset against what naga reflects.
 
 use bytemuck::{Pod, Zeroable};
 

@@ -471,7 +471,7 @@ mod tests {
     use super::*;
     use crate::mesh::icosphere;
 
-    /// Found by tests/cpu/fuzz_parsers.rs: a scene file with a NaN sky was accepted.
+    /// Found by tests/suite/cpu/fuzz_parsers.rs: a scene file with a NaN sky was accepted.
     #[test]
     fn a_sky_that_is_not_finite_is_refused() {
         let mut s = builtin::whitted(1);

@@ -322,7 +322,7 @@ mod tests {
         bytes[at[0]..at[0] + to.len()].copy_from_slice(to);
     }
 
-    /// Found reading the parser for tests/cpu/fuzz_parsers.rs (its mutations seldom make both at
+    /// Found reading the parser for tests/suite/cpu/fuzz_parsers.rs (its mutations seldom make both at
     /// once): a dropped-face count near u64::MAX plus the faces the reader drops itself
     /// overflowed the sum (a panic in debug builds, a wrapped count in release ones).
     #[test]

@@ -957,7 +957,7 @@ mod tests {
         assert!(e.contains("line 6: the samples are HREF data"), "{e}");
     }
 
-    /// Found by tests/fuzz_parsers.rs: an END before its block's samples closed a blink left
+    /// Found by tests/suite/cpu/fuzz_parsers.rs: an END before its block's samples closed a blink left
     /// open before it started, and slicing the samples it covers panicked.
     #[test]
     fn an_end_before_the_blocks_samples_or_its_blink_is_refused_or_covers_nothing() {
@@ -971,7 +971,7 @@ mod tests {
         assert_eq!(r.unwrap().trace.valid, vec![true]);
     }
 
-    /// Found by tests/fuzz_parsers.rs: two eyes' huge coordinates averaged to an infinite
+    /// Found by tests/suite/cpu/fuzz_parsers.rs: two eyes' huge coordinates averaged to an infinite
     /// valid sample.
     #[test]
     fn infinite_means_are_not_valid() {

@@ -21,7 +21,6 @@
 //! `--config 'profile.release.package.rrm-core.overflow-checks=true'` makes an overflow in a
 //! parser a panic the fuzzer reports (it passes at 1,000,000 inputs per target too).
 
-
 use crate::common::mutate::{Kind, Mutator};
 use rrm_core::bvh::{BuildParams, Bvh};
 use rrm_core::gaze::recorded::{self, RecordFormat, Recording, MIN_CONFIDENCE};
