@@ -23,13 +23,25 @@ PYDIRS := python tests scripts benchmarks
 # pytest prints its slowest tests (a test costs what it checks: BENCHMARKS.md, "The checks' cost").
 DURATIONS := --durations=25
 
+# maturin builds the extension with pyo3's configuration in these variables, and pyo3's build
+# scripts rerun, and pyo3, numpy and rrm-py compile again, whenever one of them changes: clippy
+# gets the same, so that the wheel and the later passes find the extension's build fresh. The
+# file is the one maturin writes during the build.
+PYO3_CFG = $(firstword $(wildcard $(CURDIR)/target/maturin/pyo3-config-*-abi3.txt))
+PY_SIGNATURE = $(shell $(VPY) -c 'import sys; v = sys.version_info; \
+	print(f"{sys.implementation.name}-{v[0]}.{v[1]}-{64 if sys.maxsize > 2**32 else 32}bit")')
+MATURIN_ENV = $(if $(PYO3_CFG),PYO3_BUILD_EXTENSION_MODULE=1 PYO3_CONFIG_FILE=$(PYO3_CFG) \
+	PYO3_ENVIRONMENT_SIGNATURE=$(PY_SIGNATURE) PYO3_PYTHON=$(abspath $(VPY)) \
+	PYTHON_SYS_EXECUTABLE=$(abspath $(VPY)))
+CLIPPY = env $(MATURIN_ENV) cargo clippy --release --workspace --all-targets -- -D warnings
+
 # RRM_REQUIRE_VDP=1 (CI) installs pyfvvdp first, so the FovVideoVDP tests run instead of skipping.
 # One build serves everything: cargo test, the wheel and the 4-wide pass reuse the extension's
 # release build (scripts/check_features.py fails if a dev-dependency would part the feature sets).
 test: build x11 validation-layer $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vdp-installed)
 	$(STAGE) fmt cargo fmt --all --check
 	$(STAGE) features $(VPY) scripts/check_features.py
-	$(STAGE) clippy cargo clippy --release --workspace --all-targets -- -D warnings
+	$(STAGE) clippy $(CLIPPY)
 	$(STAGE) cargo-test-build cargo test --release --workspace --no-run
 	$(STAGE) cargo-test cargo test --release --workspace
 	$(STAGE) ruff sh -c '$(VENV)/bin/ruff check $(PYDIRS) && $(VENV)/bin/ruff format --check $(PYDIRS)'
@@ -37,13 +49,13 @@ test: build x11 validation-layer $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vd
 	$(STAGE) stubtest $(VPY) -m mypy.stubtest rrm._core --allowlist scripts/stubtest-allowlist.txt
 	$(STAGE) wheel bash scripts/check-wheel.sh
 
-# The quick loop (README, "Development"): format, lints (clippy is cargo check and more), the Rust
-# unit tests and the fast Python tests (those not marked slow: tests/conftest.py), after a build.
+# The quick loop (README, "Development"): format, lints (clippy is cargo check and more) and the
+# fast Python tests (those not marked slow: tests/conftest.py), after a build. Not the Rust tests:
+# their test binaries link the whole tree again after a Rust change (minutes); `make test` runs them.
 check: build
 	$(STAGE) fmt cargo fmt --all --check
-	$(STAGE) clippy cargo clippy --release --workspace --all-targets -- -D warnings
+	$(STAGE) clippy $(CLIPPY)
 	$(STAGE) ruff sh -c '$(VENV)/bin/ruff check $(PYDIRS) && $(VENV)/bin/ruff format --check $(PYDIRS)'
-	$(STAGE) cargo-unit cargo test --release --workspace --lib
 	$(STAGE) pytest-fast $(VPY) -m pytest -q -m "not slow" tests
 
 # A second device shape: lavapipe at 128-bit vectors, 4-wide subgroups and another mapping of

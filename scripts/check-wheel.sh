@@ -9,9 +9,10 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/rrm-wheel.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 
 echo "wheel: building the abi3 wheel ..."
-# With the virtualenv's interpreter, as `maturin develop` has it: the same environment, so cargo
-# finds the extension's release build fresh and links nothing again.
-(cd "$repo" && "$repo/.venv/bin/maturin" build --release -q -i "$repo/.venv/bin/python" -o "$work/dist")
+# With the virtualenv's interpreter, as `maturin develop` has it, so the wheel reuses the
+# extension's release build (not quiet: what it compiles again shows in the stage's count; after
+# clippy, pyo3's build script reruns and pyo3 and rrm-py link again: BENCHMARKS.md).
+(cd "$repo" && "$repo/.venv/bin/maturin" build --release -i "$repo/.venv/bin/python" -o "$work/dist")
 wheel=$(ls "$work"/dist/rrm-*-abi3-*.whl)
 echo "wheel: $(basename "$wheel") into a fresh virtualenv in $work"
 "$py" -m venv "$work/venv"
