@@ -50,8 +50,9 @@ test: build x11 validation-layer $(if $(filter 1,$(RRM_REQUIRE_VDP)),$(VENV)/.vd
 	$(STAGE) wheel bash scripts/check-wheel.sh
 
 # The quick loop (README, "Development"): format, lints (clippy is cargo check and more) and the
-# fast Python tests (those not marked slow: tests/conftest.py), after a build. Not the Rust tests:
-# their test binaries link the whole tree again after a Rust change (minutes); `make test` runs them.
+# fast Python tests (those not marked slow: tests/conftest.py), after a build. Not the Rust
+# tests: their binaries link the whole tree again after a Rust change (minutes); make test runs
+# them.
 check: build
 	$(STAGE) fmt cargo fmt --all --check
 	$(STAGE) clippy $(CLIPPY)
