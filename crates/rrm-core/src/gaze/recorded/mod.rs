@@ -416,17 +416,27 @@ pub fn parse_with(text: &str, format: RecordFormat, opts: &Options) -> Result<Re
     Ok(rec)
 }
 
-fn parse_pupil(text: &str, format: RecordFormat, min_confidence: f64) -> Result<Trace> {
+/// A delimited export (Pupil Player's CSV, Tobii Pro Lab's TSV): its header line, the header's
+/// columns (a byte-order mark dropped, each trimmed), and the numbered non-blank lines after it.
+pub(super) fn delimited(
+    text: &str,
+    sep: char,
+) -> Result<(&str, Vec<&str>, impl Iterator<Item = (usize, &str)>)> {
     let mut lines = text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
     let (_, header) = lines.next().ok_or_else(|| invalid("empty file"))?;
-    let cols: Vec<&str> = header
+    let cols = header
         .trim_start_matches('\u{feff}')
-        .split(',')
+        .split(sep)
         .map(str::trim)
         .collect();
+    Ok((header, cols, lines))
+}
+
+fn parse_pupil(text: &str, format: RecordFormat, min_confidence: f64) -> Result<Trace> {
+    let (header, cols, lines) = delimited(text, ',')?;
     let surface = format == RecordFormat::PupilSurface;
     let (xn, yn) = if surface {
         ("x_norm", "y_norm")

@@ -53,16 +53,7 @@ fn number(s: &str, n: usize, col: &str) -> Result<f64> {
 }
 
 pub(super) fn parse(text: &str) -> Result<Tobii> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or_else(|| invalid("empty file"))?;
-    let cols: Vec<&str> = header
-        .trim_start_matches('\u{feff}')
-        .split('\t')
-        .map(str::trim)
-        .collect();
+    let (header, cols, lines) = super::delimited(text, '\t')?;
     let need = |name: &str| {
         column(&cols, name).ok_or_else(|| {
             invalid(format!(
